@@ -1,0 +1,1 @@
+"""The simulated world and the simulated drivers that view it. Never imports perception."""

@@ -1,0 +1,126 @@
+"""YAML files whose errors point at a line.
+
+:func:`load` returns plain Python data and a :class:`Locator` that maps a key
+path (``("devices", "mount", "params", "node_ids", 0)``) to the (line, column)
+where it stands, so that every validator can report
+``file:line:col: path: message``. Duplicate mapping keys, which PyYAML
+accepts silently, are reported as problems. The executive's tree loader, the
+hardware profile and the scenario loader all read YAML through here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable
+
+import yaml
+
+PathKey = tuple  # tuple of str | int
+
+
+@dataclass(frozen=True)
+class Problem:
+    file: str
+    line: int  # 1-based; 0 when unknown
+    col: int  # 1-based; 0 when unknown
+    path: str  # "devices.mount.params" or "" for the whole file
+    message: str
+
+    def __str__(self) -> str:
+        where = f"{self.file}:{self.line}:{self.col}" if self.line else self.file
+        return f"{where}: {self.path}: {self.message}" if self.path else f"{where}: {self.message}"
+
+
+class ConfigError(Exception):
+    """One or more problems in a configuration file; ``str()`` lists them one per line."""
+
+    def __init__(self, problems: Iterable[Problem]):
+        self.problems = list(problems)
+        super().__init__("\n".join(str(p) for p in self.problems))
+
+
+def format_path(path: PathKey) -> str:
+    out = ""
+    for part in path:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+@dataclass
+class Locator:
+    file: str
+    marks: dict = field(default_factory=dict)  # path tuple -> (line, col), 1-based
+
+    def where(self, path: PathKey) -> tuple[int, int]:
+        """Line and column of ``path``, or of its nearest ancestor that has one."""
+        path = tuple(path)
+        while path not in self.marks and path:
+            path = path[:-1]
+        return self.marks.get(path, (0, 0))
+
+    def problem(self, path: PathKey, message: str) -> Problem:
+        line, col = self.where(path)
+        return Problem(self.file, line, col, format_path(path), message)
+
+
+def _build(node: yaml.Node, path: tuple, marks: dict, problems: list, file: str) -> Any:
+    marks[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
+    if isinstance(node, yaml.MappingNode):
+        out: dict = {}
+        for key_node, value_node in node.value:
+            # a non-scalar key (legal YAML, never meaningful here) is kept as its text
+            key = _scalar(key_node) if isinstance(key_node, yaml.ScalarNode) else str(key_node.value)
+            if key in out:
+                problems.append(Problem(file, key_node.start_mark.line + 1, key_node.start_mark.column + 1,
+                                        format_path(path + (key,)), "duplicate key"))
+            out[key] = _build(value_node, path + (key,), marks, problems, file)
+            # a key's own position is more useful than its value's for "unknown key" messages
+            marks[path + (key,)] = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
+        return out
+    if isinstance(node, yaml.SequenceNode):
+        return [_build(v, path + (i,), marks, problems, file) for i, v in enumerate(node.value)]
+    return _scalar(node)
+
+
+def _scalar(node: yaml.ScalarNode) -> Any:
+    loader = yaml.SafeLoader("")
+    try:
+        return loader.construct_object(node, deep=True)
+    finally:
+        loader.dispose()
+
+
+def loads(text: str, file: str = "<string>") -> tuple[Any, Locator]:
+    """Parse YAML text; raise ConfigError (with the parser's line) on malformed YAML or duplicate keys."""
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        line, col = (mark.line + 1, mark.column + 1) if mark else (0, 0)
+        raise ConfigError([Problem(file, line, col, "", f"malformed YAML: {e.problem or e}")]) from None
+    except yaml.YAMLError as e:
+        raise ConfigError([Problem(file, 0, 0, "", f"malformed YAML: {e}")]) from None
+    locator = Locator(file)
+    if node is None:
+        return None, locator
+    problems: list[Problem] = []
+    data = _build(node, (), locator.marks, problems, file)
+    if problems:
+        raise ConfigError(problems)
+    return data, locator
+
+
+def load(path: str | Path) -> tuple[Any, Locator]:
+    """Read and parse a YAML file; a missing or unreadable file is a ConfigError naming it."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError([Problem(str(path), 0, 0, "", "no such file")]) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError([Problem(str(path), 0, 0, "", f"cannot read: {e}")]) from None
+    return loads(text, str(path))

@@ -1,0 +1,1 @@
+"""Behaviours (py_trees) and the planners and controller they use. Hardware only through ``drivers.base``."""
