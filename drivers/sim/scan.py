@@ -1,0 +1,111 @@
+"""Rendering a whole recorded scan of a scenario (what ``ironing sim render`` writes).
+
+:func:`render_scan` renders ``n_frames`` depth frames over
+:func:`drivers.mount_model.sweep_path`, the two light images and their
+bare-table references from the colour camera at the mount's home pose, and
+writes them with :func:`drivers.scanfile.write_scan`, plus ``truth.json``
+(:func:`cloth_truth`): the cloth rectangle, every bump and every wrinkle as a
+table-frame segment, for training and scoring perception.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..base import DepthFrame, Intrinsics
+from ..mount_model import MountModel, sweep_path
+from ..rig import Rig
+from ..scanfile import write_scan
+from .cloth import Cloth
+from .render import (DEFAULT_COLOR_INTRINSICS, DEFAULT_DEPTH_INTRINSICS, ClothScene, render_depth,
+                     render_light)
+from .scenario import Scenario, load_scenario
+
+TRUTH_FORMAT = "ironing-sim-truth/1"
+
+
+def cloth_truth(cloth: Cloth, min_height: float = 0.0) -> dict:
+    """JSON-able description of the cloth now: rectangle, bumps, wrinkles (current heights)."""
+    hx, hy = cloth.half
+    wrinkles = []
+    for i, w in enumerate(cloth.wrinkles):
+        t = w.as_truth(cloth.bump_ratio(w), i)
+        if t["max_height"] >= min_height:
+            wrinkles.append(t)
+    bumps = [dict(b.as_truth(), index=i) for i, b in enumerate(cloth.bumps) if b.height >= min_height]
+    return {
+        "cloth": {"min": [-hx, -hy], "max": [hx, hy], "size": list(cloth.size), "thickness": cloth.thickness,
+                  "texture": cloth.texture, "albedo": cloth.albedo_base},
+        "bumps": bumps,
+        "wrinkles": wrinkles,
+    }
+
+
+class SceneRenderer:
+    """Renders one cloth: caches the ray-casting scenes (cloth, bare table) until the cloth changes."""
+
+    def __init__(self, cloth: Cloth, scenario: Scenario):
+        self.cloth = cloth
+        self.scenario = scenario
+        self._scene: ClothScene | None = None
+        self._bare = ClothScene(None)
+
+    @property
+    def scene(self) -> ClothScene:
+        if self._scene is None or self._scene.version != self.cloth.version:
+            self._scene = ClothScene(self.cloth)
+        return self._scene
+
+    def depth(self, T_table_depth: np.ndarray, K: Intrinsics, rng: np.random.Generator) -> np.ndarray:
+        s = self.scenario.sensors
+        return render_depth(self.scene, T_table_depth, K, rng, noise=s.depth_noise == "kinect",
+                            noise_scale=s.depth_noise_scale, smoothing_px=s.smoothing_px, holes=s.holes)
+
+    def light(self, T_table_color: np.ndarray, K: Intrinsics, light: int | None, rng: np.random.Generator | None,
+              *, reference: bool = False) -> np.ndarray:
+        """Image with ``light`` (1, 2 or None = dark) on; ``reference``: the bare table instead of the cloth."""
+        L = self.scenario.lights
+        pos = L.positions[light - 1] if light else None
+        scene, cloth = (self._bare, None) if reference else (self.scene, self.cloth)
+        return render_light(scene, cloth, T_table_color, K, pos, power=L.power, ambient=L.ambient,
+                            table_albedo=self.cloth.table_albedo, rng=rng,
+                            image_noise=self.scenario.sensors.image_noise)
+
+
+def render_scan(scenario: Scenario | str | Path, out_dir: str | Path, *, n_frames: int = 12,
+                amplitude: float = 0.10, rig: Rig | None = None, mount: MountModel | None = None,
+                depth_intrinsics: Intrinsics = DEFAULT_DEPTH_INTRINSICS,
+                color_intrinsics: Intrinsics = DEFAULT_COLOR_INTRINSICS, cloth: Cloth | None = None) -> Path:
+    """Render and write a scan directory plus ``truth.json``; returns the scan.yaml path.
+
+    ``scenario`` is a :class:`Scenario` or a scenario file (ConfigError if invalid).
+    The mount model defaults to the scenario's true mount (``mount:`` key).
+    ``cloth`` renders a given cloth state instead of the scenario's initial one.
+    All noise is drawn from the scenario's seed: the same call writes the same files.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    rig = rig or Rig()
+    mount = mount or MountModel.from_params(sc.mount)
+    cloth = cloth or Cloth.from_scenario(sc)
+    renderer = SceneRenderer(cloth, sc)
+    rng = np.random.default_rng([sc.seed, 1])
+    frames = []
+    for i, (pan, tilt) in enumerate(sweep_path(n_frames, amplitude)):
+        T = mount.T_table_depth(pan, tilt)
+        frames.append(DepthFrame(renderer.depth(T, depth_intrinsics, rng), depth_intrinsics, T, 0.1 * i,
+                                 (pan, tilt)))
+    T_c = mount.T_table_color(0.0, 0.0)
+    lights = []
+    for k in (1, 2):
+        img = renderer.light(T_c, color_intrinsics, k, rng)
+        ref = renderer.light(T_c, color_intrinsics, k, rng, reference=True)
+        lights.append((img, ref, sc.lights.positions[k - 1]))
+    path = write_scan(out_dir, depth_frames=frames, color_intrinsics=color_intrinsics, T_table_color=T_c,
+                      lights=lights, work_area=(rig.work_area_min, rig.work_area_max))
+    truth = {"format": TRUTH_FORMAT, "scenario": sc.source, "seed": sc.seed, **cloth_truth(cloth),
+             "lights": [list(p) for p in sc.lights.positions]}
+    (Path(out_dir) / "truth.json").write_text(json.dumps(truth, indent=1), encoding="utf-8")
+    return path

@@ -1,0 +1,88 @@
+"""``ironing sim``: tools for scenario authors.
+
+- ``ironing sim render SCENARIO --out DIR``: render a recorded scan of the
+  scenario (12 depth frames over the mount sweep, both light images and
+  their references) plus ``truth.json``;
+- ``ironing sim show SCENARIO --out PNG``: draw the cloth's height map and
+  albedo with the wrinkles and bumps marked;
+- ``ironing sim random SEED --out FILE``: write a random valid scenario.
+
+A bad scenario is reported as ``file:line:col: key: message`` lines (exit 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("sim", help="simulated world: render scans, draw scenarios")
+    sub = p.add_subparsers(dest="sim_command", required=True, metavar="SIM_COMMAND")
+
+    r = sub.add_parser("render", help="render a recorded scan of a scenario (and truth.json)")
+    r.add_argument("scenario", help="scenario YAML file")
+    r.add_argument("--out", required=True, help="scan directory to write")
+    r.add_argument("--frames", type=int, default=12, help="depth frames over the mount sweep (default 12)")
+    r.add_argument("--amplitude", type=float, default=0.10, help="sweep amplitude in rad (default 0.10)")
+    r.set_defaults(func=_render)
+
+    s = sub.add_parser("show", help="draw a scenario's height map and albedo to a PNG")
+    s.add_argument("scenario", help="scenario YAML file")
+    s.add_argument("--out", required=True, help="PNG file to write")
+    s.set_defaults(func=_show)
+
+    g = sub.add_parser("random", help="write a random valid scenario drawn from a seed")
+    g.add_argument("seed", type=int)
+    g.add_argument("--out", required=True, help="scenario YAML file to write")
+    g.set_defaults(func=_random)
+
+
+def _usage(message: str) -> Exception:
+    from executive.cli import UsageError
+
+    return UsageError(message)
+
+
+def _render(args: argparse.Namespace) -> int:
+    from drivers.sim import load_scenario, render_scan
+
+    if args.frames < 1:
+        raise _usage(f"--frames must be at least 1, got {args.frames}")
+    sc = load_scenario(args.scenario)
+    try:
+        path = render_scan(sc, args.out, n_frames=args.frames, amplitude=args.amplitude)
+    except OSError as e:
+        raise _usage(f"{args.out}: cannot write the scan: {e}") from None
+    truth = json.loads((path.parent / "truth.json").read_text())
+    print(f"wrote {path} ({args.frames} depth frames, 2 lights) and {path.parent / 'truth.json'} "
+          f"({len(truth['wrinkles'])} wrinkles, {len(truth['bumps'])} bumps)")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from drivers.sim import load_scenario
+    from drivers.sim.show import draw_scenario
+
+    sc = load_scenario(args.scenario)
+    try:
+        draw_scenario(sc, Path(args.out))
+    except OSError as e:
+        raise _usage(f"{args.out}: cannot write: {e}") from None
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _random(args: argparse.Namespace) -> int:
+    import yaml
+
+    from drivers.sim import random_scenario
+
+    sc = random_scenario(args.seed)
+    try:
+        Path(args.out).write_text(yaml.safe_dump(sc.to_dict(), sort_keys=False, default_flow_style=None))
+    except OSError as e:
+        raise _usage(f"{args.out}: cannot write: {e}") from None
+    print(f"wrote {args.out} ({len(sc.wrinkles)} wrinkles, {len(sc.bumps)} bumps, texture {sc.texture})")
+    return 0
