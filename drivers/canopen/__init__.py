@@ -1,0 +1,26 @@
+"""CANopen drivers: CiA 402 mount drives and a CiA 401 lamp module.
+
+The drivers talk to the bus through the ``canopen`` library (SDO, PDO, NMT,
+heartbeat, SYNC); the same code drives real nodes on a real interface and
+simulated nodes (:mod:`.sim_drive`, :mod:`.sim_io`) on python-can's
+in-process ``virtual`` interface. The EDS files the package ships are in
+``eds/`` (:func:`eds_path`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+EDS_DIR = Path(__file__).resolve().parent / "eds"
+DRIVE_EDS = EDS_DIR / "cia402_servo.eds"
+IO_EDS = EDS_DIR / "cia401_io.eds"
+
+
+def eds_path(name_or_path: str | None, default: Path) -> Path:
+    """The EDS to use: ``default`` for None, a shipped file by bare name (``cia402_servo``), else the path itself."""
+    if not name_or_path:
+        return default
+    shipped = EDS_DIR / (name_or_path if name_or_path.endswith(".eds") else f"{name_or_path}.eds")
+    if "/" not in name_or_path and shipped.exists():
+        return shipped
+    return Path(name_or_path)

@@ -1,0 +1,129 @@
+"""One CAN bus shared by the drivers of a rig, and the simulated nodes living on it.
+
+The mount and the lights sit on the same bus. :func:`acquire_bus` returns
+the :class:`CanBus` for ``(interface, channel)``, opening it on first use and
+keeping it in ``context.shared`` so that both drivers use one
+``canopen.Network``; :meth:`CanBus.release` closes it when the last user is
+done.
+
+With ``simulate``, a :class:`SimulatedBus` joins the same python-can
+``virtual`` channel as a second network (python-can's virtual interface
+connects the buses of one process) and hosts the simulated nodes; it ticks
+them after every advance of the clock (SimClock.subscribe), or every 10 ms
+on a background thread under a wall clock.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import can
+import canopen
+
+from ..errors import DeviceUnavailable
+
+# How long the receive thread blocks in one read: also how long closing a bus waits for it
+# (the library's 1 s made every shutdown take a second per network).
+NOTIFIER_CYCLE = 0.05
+
+
+class SimulatedBus:
+    """A second network on a virtual channel holding :class:`~.sim_node.SimulatedNode`\\ s."""
+
+    TICK_PERIOD = 0.01  # wall-clock ticks, only without a SimClock
+
+    def __init__(self, channel: str, clock) -> None:
+        self.clock = clock
+        self.network = canopen.Network()
+        self.network.NOTIFIER_CYCLE = NOTIFIER_CYCLE
+        self.network.connect(interface="virtual", channel=channel, receive_own_messages=False)
+        self.nodes: dict[int, object] = {}
+        self._unsubscribe = None
+        self._stop = threading.Event()
+        self._thread = None
+        if hasattr(clock, "subscribe"):
+            self._unsubscribe = clock.subscribe(self._tick)
+        else:
+            self._thread = threading.Thread(target=self._run, name=f"sim-can-{channel}", daemon=True)
+            self._thread.start()
+
+    def add(self, node) -> None:
+        """Put ``node`` on the bus and power it on (boot-up, PRE-OPERATIONAL)."""
+        if node.id in self.nodes:
+            raise ValueError(f"simulated node id {node.id} is already on the bus")
+        self.network.add_node(node)
+        self.nodes[node.id] = node
+        node.boot()
+
+    def remove(self, node_id: int) -> None:
+        """Take a node off the bus (its driver shut down)."""
+        node = self.nodes.pop(node_id, None)
+        if node is not None:
+            self.network.pop(node_id, None)
+
+    def _tick(self, now: float) -> None:
+        for node in list(self.nodes.values()):
+            node.tick(now)
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.TICK_PERIOD):
+            self._tick(self.clock.now())
+
+    def close(self) -> None:
+        if self._unsubscribe:
+            self._unsubscribe()
+        self._stop.set()
+        if self._thread:
+            self._thread.join(1.0)
+        self.network.disconnect()
+
+
+class CanBus:
+    """The driver-side ``canopen.Network`` of one channel, shared by reference count."""
+
+    def __init__(self, key, network: canopen.Network, shared: dict, sim: SimulatedBus | None) -> None:
+        self.key = key
+        self.network = network
+        self.sim = sim
+        self._shared = shared
+        self.users = 0
+
+    def release(self) -> None:
+        self.users -= 1
+        if self.users > 0:
+            return
+        self._shared.pop(self.key, None)
+        try:
+            self.network.disconnect()
+        finally:
+            if self.sim is not None:
+                self.sim.close()
+
+
+def acquire_bus(context, device: str, interface: str, channel: str, bitrate: int | None,
+                simulate: bool) -> CanBus:
+    """The shared bus for ``(interface, channel)``; DeviceUnavailable naming ``device`` if it cannot be opened."""
+    key = ("can", interface, str(channel))
+    bus = context.shared.get(key)
+    if bus is None:
+        if simulate and interface != "virtual":
+            raise DeviceUnavailable(device, f"simulated nodes need interface: virtual, not {interface!r}")
+        sim = SimulatedBus(str(channel), context.clock) if simulate else None
+        network = canopen.Network()
+        network.NOTIFIER_CYCLE = NOTIFIER_CYCLE
+        kwargs = {"interface": interface, "channel": channel}
+        if bitrate and interface != "virtual":
+            kwargs["bitrate"] = bitrate
+        try:
+            network.connect(**kwargs)
+        except (can.CanError, OSError, ValueError, ImportError, NotImplementedError) as e:
+            if sim is not None:
+                sim.close()
+            raise DeviceUnavailable(device, f"cannot open CAN interface {interface!r} channel {channel!r}: "
+                                            f"{str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+        bus = CanBus(key, network, context.shared, sim)
+        context.shared[key] = bus
+    elif simulate and bus.sim is None:
+        raise DeviceUnavailable(device, f"CAN channel {channel!r} is already open without simulated nodes")
+    bus.users += 1
+    return bus
