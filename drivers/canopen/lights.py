@@ -28,7 +28,7 @@ from ..errors import CommandRefused, DeviceFault, DeviceTimeout, DeviceUnavailab
 from . import IO_EDS, eds_path
 from .bus import acquire_bus
 from .mechanics import LampBank
-from .mount import BUS_PROPERTIES, world_faults
+from .mount import BUS_PROPERTIES, WorldFaults
 from .sim_io import SimulatedOutputModule
 
 OUTPUTS = (0x6200, 1)
@@ -87,7 +87,7 @@ class CiA401Lights(Lights):
                 if lamps is None:
                     lamps = self.context.shared.setdefault("sim_lamps", LampBank(self.count))
                 self.sim_module = SimulatedOutputModule(self.node_id, lamps, self.clock, count=self.count,
-                                                        eds=self.eds, fault_source=world_faults(world, self.name))
+                                                        eds=self.eds, faults=WorldFaults(world, self.name))
                 self.bus.sim.add(self.sim_module)
             self.node = canopen.RemoteNode(self.node_id, self.eds)
             self.node.sdo.RESPONSE_TIMEOUT = self.sdo_timeout

@@ -96,12 +96,27 @@ class _Move:
     sent: bool = False
 
 
-def world_faults(world, device: str):
-    """``kind -> bool`` from the simulated world's fault schedule for ``device`` (False without one)."""
-    faults = getattr(world, "faults", None)
-    if faults is None:
-        return lambda kind: False
-    return lambda kind: bool(faults.active(device, kind))
+class WorldFaults:
+    """The simulated world's fault schedule as one device's simulated node sees it.
+
+    ``active(kind)``: is a ``device/kind`` fault active now; ``clear(kind)``: try
+    to clear a latched one (a drive's fault reset), True if none is left. The
+    world schedules faults per device (``mount``, ``lights``), so both axes of
+    the mount see a ``mount/fault`` together. Without a world nothing is ever active.
+    """
+
+    def __init__(self, world, device: str) -> None:
+        self.faults = getattr(world, "faults", None)
+        self.device = device
+
+    def active(self, kind: str) -> bool:
+        return self.faults is not None and self.faults.active(self.device, kind) is not None
+
+    def clear(self, kind: str) -> bool:
+        if self.faults is None:
+            return True
+        fault = self.faults.active(self.device, kind)
+        return fault is None or bool(self.faults.clear(fault))
 
 
 class CiA402Mount(Mount):
@@ -197,7 +212,7 @@ class CiA402Mount(Mount):
         for axis in self.axes:
             c = axis.config
             drive = SimulatedDrive402(c.node_id, c.name, mechanics, self.clock, c.counts_per_rad, eds=self.eds,
-                                      fault_source=world_faults(world, f"{self.name}/{c.name}"))
+                                      faults=WorldFaults(world, self.name))
             self.bus.sim.add(drive)
             self.sim_drives[c.name] = drive
 
@@ -289,21 +304,23 @@ class CiA402Mount(Mount):
         raise DeviceTimeout(axis.device, f"did not reach OPERATION ENABLED (state {axis.state})")
 
     def _check_faults(self) -> None:
-        """DeviceFault for a drive in FAULT, after the one reset the profile allows per move."""
-        for axis in self.axes:
-            if not axis.faulted():
-                continue
-            message = axis.fault_message()
-            move = self._move
-            if self.fault_reset and move is not None and not move.reset_tried:
-                move.reset_tried = True
-                if self._try_reset(axis):
-                    self._send(move)
-                    continue
-                self._move = None
-                raise DeviceFault(axis.device, f"drive in FAULT ({message}); one fault reset tried, still in FAULT")
+        """DeviceFault for a drive in FAULT, after the one reset (of every faulted drive) the profile allows per move."""
+        faulted = [a for a in self.axes if a.faulted()]
+        if not faulted:
+            return
+        messages = {id(a): a.fault_message() for a in faulted}
+        move = self._move
+        if self.fault_reset and move is not None and not move.reset_tried:
+            move.reset_tried = True
+            still = [a for a in faulted if not self._try_reset(a)]
+            if not still:
+                self._send(move)  # the drives dropped the set-point when they faulted
+                return
             self._move = None
-            raise DeviceFault(axis.device, f"drive in FAULT ({message})")
+            raise DeviceFault(still[0].device, f"drive in FAULT ({messages[id(still[0])]}); "
+                                               "one fault reset tried, still in FAULT")
+        self._move = None
+        raise DeviceFault(faulted[0].device, f"drive in FAULT ({messages[id(faulted[0])]})")
 
     def _try_reset(self, axis: Axis402) -> bool:
         """Rising edge of the fault-reset bit, then back to OPERATION ENABLED; False if the fault stays."""

@@ -14,23 +14,23 @@ driver reads:
 - homing (mode 6): bit 4 starts it, bit 12 + bit 10 say it is attained. The
   simulated axis has its home switch at 0 rad, so every homing method drives
   there at the search speed 0x6099:1;
-- faults: :meth:`inject_fault` (or the world's ``fault`` for this axis) puts
-  the drive in FAULT, stops the axis, sets 0x603F and sends an EMCY; a fault
-  reset clears it unless the cause is still active. The world's ``timeout``
-  mutes the node. :meth:`stall` makes the axis stop short of every target.
+- faults: :meth:`inject_fault` (or an active ``fault`` of ``faults``, the
+  world's schedule for the mount: :class:`~.mount.WorldFaults`) puts the drive
+  in FAULT, stops the axis, sets 0x603F and sends an EMCY; a fault reset
+  clears it unless the cause stays (the world refuses to clear it, or
+  :meth:`inject_lasting_fault`). An active ``timeout`` mutes the node.
+  :meth:`stall` makes the axis stop short of every target.
 
 Positions are in counts: ``counts = radians * counts_per_rad``.
 """
 
 from __future__ import annotations
 
-from typing import Callable
-
 from canopen.profiles.p402 import State402
 
 from . import DRIVE_EDS
 from .mechanics import AxisMechanics
-from .sim_node import SimulatedNode
+from .sim_node import NoFaults, SimulatedNode
 
 # statusword bits
 SW_VOLTAGE_ENABLED = 1 << 4
@@ -58,12 +58,12 @@ class SimulatedDrive402(SimulatedNode):
 
     def __init__(self, node_id: int, axis: str, mechanics: AxisMechanics, clock,
                  counts_per_rad: float, eds=DRIVE_EDS,
-                 fault_source: Callable[[str], bool] | None = None, window: int = 2) -> None:
+                 faults=None, window: int = 2) -> None:
         super().__init__(node_id, eds, clock)
         self.axis = axis
         self.mechanics = mechanics
         self.counts_per_rad = float(counts_per_rad)
-        self.fault_source = fault_source or (lambda kind: False)
+        self.faults = faults or NoFaults()
         self.window = window
         self.state = "SWITCH ON DISABLED"
         self.mode = 0
@@ -74,6 +74,7 @@ class SimulatedDrive402(SimulatedNode):
         self.homing = None  # None, "running", "attained"
         self.stalled = False
         self._fault_from_world = False
+        self._lasting = False
         self._last_cw = 0
         self.add_read_callback(self._on_read)
 
@@ -83,9 +84,24 @@ class SimulatedDrive402(SimulatedNode):
         with self.lock:
             self._enter_fault(code)
 
+    def inject_lasting_fault(self, code: int = FOLLOWING_ERROR) -> None:
+        """Enter FAULT with a cause that stays: resets fail until :meth:`clear_injected_fault`."""
+        with self.lock:
+            self._lasting = True
+            self._enter_fault(code)
+
     def clear_injected_fault(self) -> None:
-        """Remove the cause of an injected fault (a reset is still needed to leave FAULT)."""
+        """Remove the cause of a lasting fault (a reset is still needed to leave FAULT)."""
+        self._lasting = False
+
+    def _fault_cleared(self) -> bool:
+        """Can a reset clear the fault now: no lasting cause, and the world lets its fault go."""
+        if self._lasting:
+            return False
+        if self._fault_from_world and not self.faults.clear("fault"):
+            return False
         self._fault_from_world = False
+        return True
 
     def stall(self, stalled: bool = True) -> None:
         """The axis gets blocked: it stops where it is and never reaches a target."""
@@ -106,8 +122,8 @@ class SimulatedDrive402(SimulatedNode):
 
     # -- time ----------------------------------------------------------
     def on_tick(self, now: float) -> None:
-        self.muted = bool(self.fault_source("timeout"))
-        if self.fault_source("fault"):
+        self.muted = self.faults.active("timeout")
+        if self.faults.active("fault"):
             self._fault_from_world = True
             with self.lock:
                 self._enter_fault(FOLLOWING_ERROR)
@@ -161,7 +177,7 @@ class SimulatedDrive402(SimulatedNode):
         falling = self._last_cw & ~cw
         self._last_cw = cw
         if self.state == "FAULT":
-            if rising & CW_FAULT_RESET and not self._fault_from_world:
+            if rising & CW_FAULT_RESET and self._fault_cleared():
                 self.state = "SWITCH ON DISABLED"
                 self.error_code = 0
                 self.emcy.reset()

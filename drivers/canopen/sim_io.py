@@ -4,29 +4,28 @@ Output bit ``k`` of object 0x6200:01 switches lamp ``k + 1``. Writing the
 object switches the lamps of ``lamps`` (the world's, or a
 :class:`~.mechanics.LampBank`); reading it returns what the lamps really do,
 so a lamp that does not follow its output (burnt bulb, stuck relay) shows up
-in the read-back. The world's ``timeout`` fault for the lights mutes the node.
+in the read-back. A ``timeout`` fault of ``faults`` (see
+:class:`~.sim_node.NoFaults`) mutes the node.
 """
 
 from __future__ import annotations
 
-from typing import Callable
-
 from . import IO_EDS
 from .mechanics import Lamps
-from .sim_node import SimulatedNode
+from .sim_node import NoFaults, SimulatedNode
 
 
 class SimulatedOutputModule(SimulatedNode):
     def __init__(self, node_id: int, lamps: Lamps, clock, count: int = 2, eds=IO_EDS,
-                 fault_source: Callable[[str], bool] | None = None) -> None:
+                 faults=None) -> None:
         super().__init__(node_id, eds, clock)
         self.lamps = lamps
         self.count = count
-        self.fault_source = fault_source or (lambda kind: False)
+        self.faults = faults or NoFaults()
         self.add_read_callback(self._on_read)
 
     def on_tick(self, now: float) -> None:
-        self.muted = bool(self.fault_source("timeout"))
+        self.muted = self.faults.active("timeout")
 
     def on_object_written(self, index: int, subindex: int, value) -> None:
         if index == 0x6200 and subindex == 1:

@@ -26,6 +26,16 @@ _STATE_CODE = {name: code for code, name in NMT_STATES.items()}
 SYNC_COB_ID = 0x80
 
 
+class NoFaults:
+    """The fault source of a node nothing goes wrong with: ``active(kind)`` / ``clear(kind)``."""
+
+    def active(self, kind: str) -> bool:
+        return False
+
+    def clear(self, kind: str) -> bool:
+        return True
+
+
 def _unsubscribe(network, can_id, callback) -> None:
     """Remove ``callback`` for ``can_id`` if it is subscribed (the library raises otherwise)."""
     if callback in network.subscribers.get(can_id, ()):

@@ -88,8 +88,7 @@ def test_fault_that_stays_names_axis_node_and_error_code(make_mount, sim_clock):
     mount.start_move(0.4, 0.4, timeout=5.0)
     sim_clock.advance(0.3)
     drive = mount.sim_drives["tilt"]
-    drive.inject_fault(0x2310)
-    drive._fault_from_world = True  # the cause persists: a reset cannot clear it
+    drive.inject_lasting_fault(0x2310)
     with pytest.raises(DeviceFault, match=r"mount/tilt \(node 12\): drive in FAULT \(error code 0x2310 "
                                           r"\(continuous overcurrent\)\); one fault reset tried"):
         mount._wait_settled()
