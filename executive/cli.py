@@ -18,10 +18,7 @@ from drivers.errors import DeviceError
 from drivers.yamlsource import ConfigError
 
 from . import commands
-
-
-class UsageError(Exception):
-    """A user-facing error: printed as it is, exit 2."""
+from .errors import UsageError
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,216 @@
+"""Turn a validated :class:`~executive.spec.Document` into a py_trees tree.
+
+Paths: the main tree's root is named after the tree (``main``); every other
+node's path is its parent's path, ``/`` and its name; a subtree instance is
+represented by its tree's root node under the instance's path, so
+``main/scan/capture`` is the node ``capture`` inside the instance ``scan``.
+Decorator attributes become wrapper behaviours named ``<path>@<kind>``
+(inverter, timeout, retry, loop, while, skip_if, hooks, from the inside out).
+
+Blackboard scopes: the main tree's keys live at the root (``{x}`` -> ``/x``);
+a subtree instance at path ``P`` keeps its keys under ``/P`` (``/main/scan/x``),
+except its declared ports, which are remapped to the keys the instance names
+(``frames: "{frames}"``); ``{@x}`` is always ``/x``. An ``in`` port given a
+constant (or left at its declared default) is written into the instance's
+scope before the first tick (:attr:`BuiltTree.initial_values`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import py_trees
+from py_trees.behaviour import Behaviour
+from py_trees.common import ParallelPolicy
+
+from skills.base import Skill
+from skills.ports import REQUIRED, Binding
+
+from . import conditions
+from .decorators import BlackboardCondition, ClockTimeout, ConditionNode, Guard, Hooks, Loop, SkipIf
+from .spec import Document, KeyRef, NodeSpec
+
+
+@dataclass
+class NodeInfo:
+    """One node of the YAML tree: its path, the behaviour its parent ticks (``outer``) and the node itself."""
+
+    path: str
+    kind: str
+    type: str  # "sequence", "Wait", "subtree Scan -> sequence"
+    outer: Behaviour
+    inner: Behaviour
+    file: str
+    line: int
+    parent: str | None
+    trivial: bool  # conditions: not printed on every change
+    wrappers: list[Behaviour] = field(default_factory=list)
+
+
+@dataclass
+class BuiltTree:
+    root: Behaviour
+    document: Document
+    nodes: list[NodeInfo]  # YAML nodes, parents before children
+    by_path: dict[str, NodeInfo]
+    behaviours: list[Behaviour]  # every py_trees node (YAML nodes and wrappers), root.iterate() order
+    paths: dict[int, str]  # id(behaviour) -> path ("main/scan", "main/scan@retry")
+    initial_values: list[tuple[str, Any]]  # (absolute key, value) to write before the first tick
+    errors: list[dict] = field(default_factory=list)  # errors skills record while ticking
+
+    def path_of(self, behaviour: Behaviour) -> str:
+        return self.paths.get(id(behaviour), behaviour.name)
+
+    def skills(self) -> list[Skill]:
+        return [b for b in self.behaviours if isinstance(b, Skill)]
+
+
+@dataclass
+class _Scope:
+    ns: str  # "" for the root scope, "/main/scan" for an instance
+    aliases: dict[str, str]  # port name -> absolute key
+
+    def resolve(self, name: str, root: bool = False) -> str:
+        if root or not self.ns:
+            return "/" + name
+        return self.aliases.get(name) or f"{self.ns}/{name}"
+
+
+class _Builder:
+    def __init__(self, document: Document):
+        self.doc = document
+        self.nodes: list[NodeInfo] = []
+        self.initial: list[tuple[str, Any]] = []
+        self.errors: list[dict] = []
+        self.paths: dict[int, str] = {}
+        self.used: set[str] = set()
+
+    def build(self) -> BuiltTree:
+        main = self.doc.trees[self.doc.main]
+        root = self.node(main.root, main.name, _Scope("", {}), None)
+        behaviours = list(root.iterate())
+        self.nodes.sort(key=lambda n: n.path.count("/"))
+        return BuiltTree(root, self.doc, self.nodes, {n.path: n for n in self.nodes}, behaviours,
+                         self.paths, self.initial, self.errors)
+
+    # ------------------------------------------------------------ nodes
+    def node(self, spec: NodeSpec, path: str, scope: _Scope, parent: str | None,
+             instance: NodeSpec | None = None, instance_scope: _Scope | None = None) -> Behaviour:
+        name = path.rsplit("/", 1)[-1]
+        if spec.kind == "subtree":
+            return self.subtree(spec, path, scope, parent)
+        if spec.kind in ("sequence", "selector", "parallel"):
+            children = [self.node(c, f"{path}/{c.name}", scope, path) for c in spec.children]
+            if spec.kind == "sequence":
+                inner: Behaviour = py_trees.composites.Sequence(name, memory=spec.memory, children=children)
+            elif spec.kind == "selector":
+                inner = py_trees.composites.Selector(name, memory=spec.memory, children=children)
+            else:
+                inner = py_trees.composites.Parallel(name, policy=self.policy(spec, children), children=children)
+        elif spec.kind == "condition":
+            inner = ConditionNode(name, self.condition(spec.check, path, scope))
+        else:
+            inner = self.action(spec, name, path, scope)
+        self.paths[id(inner)] = path
+        outer, wrappers = self.decorate(inner, spec, path, scope)
+        type_label = spec.type
+        if instance is not None:
+            type_label = f"subtree {instance.tree}: {spec.type}"
+            outer, more = self.decorate(outer, instance, path, instance_scope)
+            wrappers += more
+        self.nodes.append(NodeInfo(path, spec.kind if instance is None else "subtree", type_label, outer, inner,
+                                   (instance or spec).file, (instance or spec).line, parent,
+                                   trivial=spec.kind == "condition", wrappers=wrappers))
+        return outer
+
+    def subtree(self, spec: NodeSpec, path: str, scope: _Scope, parent: str | None) -> Behaviour:
+        tree = self.doc.trees[spec.tree]
+        ns = "/" + path
+        aliases: dict[str, str] = {}
+        inner_scope = _Scope(ns, aliases)
+        for decl in tree.ports.values():
+            value = spec.ports.get(decl.name, REQUIRED)
+            if isinstance(value, KeyRef):
+                aliases[decl.name] = scope.resolve(value.name, value.root)
+            elif value is not REQUIRED:
+                self.initial.append((f"{ns}/{decl.name}", value))
+            elif decl.default is not REQUIRED:
+                self.initial.append((f"{ns}/{decl.name}", decl.default))
+        # the tree's own root decorators sit inside the instance's
+        return self.node(tree.root, path, inner_scope, parent, instance=spec, instance_scope=scope)
+
+    def policy(self, spec: NodeSpec, children: list[Behaviour]) -> Any:
+        if spec.policy == "one":
+            return ParallelPolicy.SuccessOnOne()
+        if spec.policy == "selected":
+            chosen = [c for c, s in zip(children, spec.children) if s.name in spec.selected]
+            return ParallelPolicy.SuccessOnSelected(children=chosen, synchronise=spec.synchronise)
+        return ParallelPolicy.SuccessOnAll(synchronise=spec.synchronise)
+
+    def action(self, spec: NodeSpec, name: str, path: str, scope: _Scope) -> Behaviour:
+        values: dict[str, Any] = {}
+        for port in spec.cls.PORTS:
+            given = spec.ports.get(port.name, REQUIRED)
+            if port.direction == "param":
+                if given is not REQUIRED:
+                    values[port.name] = given
+                continue
+            if isinstance(given, KeyRef):
+                values[port.name] = Binding(key=scope.resolve(given.name, given.root))
+            elif given is not REQUIRED:
+                values[port.name] = Binding.const(given)
+            else:
+                values[port.name] = Binding(key=scope.resolve(port.name))
+        skill = spec.cls(name, **values)
+        skill.path = path
+        skill.errors = self.errors
+        object.__setattr__(skill.blackboard, "name", path)  # activity shows the node's path
+        return skill
+
+    def condition(self, cond: conditions.Condition, owner: str, scope: _Scope) -> BlackboardCondition:
+        return BlackboardCondition(owner, cond, lambda c: scope.resolve(c.key, c.root))
+
+    # ------------------------------------------------------------ decorators
+    def decorate(self, node: Behaviour, spec: NodeSpec, path: str,
+                 scope: _Scope) -> tuple[Behaviour, list[Behaviour]]:
+        """Wrap ``node`` in ``spec``'s decorators; conditions and hooks read/write in ``scope``."""
+        d = spec.deco
+        wrappers: list[Behaviour] = []
+        name = path.rsplit("/", 1)[-1]
+
+        def wrap(kind: str, make) -> None:
+            nonlocal node
+            label, n = kind, 1
+            while f"{path}@{label}" in self.used:  # a subtree's root and its instance both decorated
+                n += 1
+                label = f"{kind}{n}"
+            self.used.add(f"{path}@{label}")
+            node = make(f"{name}@{label}", node)
+            self.paths[id(node)] = f"{path}@{label}"
+            wrappers.append(node)
+
+        if d.inverter:
+            wrap("inverter", lambda n, c: py_trees.decorators.Inverter(n, c))
+        if d.timeout is not None:
+            wrap("timeout", lambda n, c: ClockTimeout(n, c, d.timeout))
+        if d.retry is not None:
+            wrap("retry", lambda n, c: py_trees.decorators.Retry(n, c, d.retry))
+        if d.repeat is not None or d.until is not None:
+            until = self.condition(d.until, f"{path}@until", scope) if d.until is not None else None
+            wrap("loop", lambda n, c: Loop(n, c, d.repeat, until))
+        if d.while_ is not None:
+            wrap("while", lambda n, c: Guard(n, c, self.condition(d.while_, f"{path}@while", scope)))
+        if d.skip_if is not None:
+            wrap("skip_if", lambda n, c: SkipIf(n, c, self.condition(d.skip_if, f"{path}@skip_if", scope)))
+        if d.hooks:
+            hooks = {event: {"set": {scope.resolve(k.name, k.root): v for k, v in h.set.items()},
+                             "unset": [scope.resolve(k.name, k.root) for k in h.unset], "log": h.log}
+                     for event, h in d.hooks.items()}
+            wrap("hooks", lambda n, c: Hooks(n, c, hooks, f"{path}@hooks"))
+        return node, wrappers
+
+
+def build_tree(document: Document) -> BuiltTree:
+    """Build the document's main tree (fresh behaviours and blackboard clients each call)."""
+    return _Builder(document).build()

@@ -1,0 +1,84 @@
+"""``ironing nodes [NAME...]``: the node types a tree can use, with their ports and docs."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+CONTROL_DOCS = {
+    "sequence": ("Tick children in order; FAILURE/RUNNING as soon as one is, SUCCESS when all succeed.",
+                 ["memory (required, bool): true resumes the running child; false re-ticks earlier children",
+                  "children (required): list of nodes"]),
+    "selector": ("Tick children in order until one does not fail (alias: fallback); FAILURE when all fail.",
+                 ["memory (required, bool): true resumes the running child; false re-checks earlier children",
+                  "children (required): list of nodes"]),
+    "parallel": ("Tick all children every tick; the policy decides when it succeeds; FAILURE when any fails.",
+                 ["policy (required): all | one | selected",
+                  "synchronise (bool, default false): do not re-tick children that already succeeded",
+                  "selected (list of child names): for policy: selected",
+                  "children (required): list of nodes"]),
+    "subtree": ("An instance of another tree, with its own blackboard scope.",
+                ["tree (required): the tree's name (this file or an included one)",
+                 "ports: port -> value, \"{key}\" or \"{@key}\""]),
+    "condition": ("SUCCESS if a blackboard condition holds, else FAILURE.",
+                  ["check (required): {key, op, value} or {all|any: [...]} or {not: ...}"]),
+}
+DECORATOR_DOCS = [
+    "inverter: true            swap SUCCESS and FAILURE",
+    "timeout: SECONDS          FAILURE (child halted) after SECONDS on the executive's clock",
+    "retry: ATTEMPTS           run again after a FAILURE, up to ATTEMPTS runs in all",
+    "repeat: N                 run again after a SUCCESS, N runs in all (-1: forever; with until: the limit)",
+    "until: CONDITION          after each SUCCESS, stop with SUCCESS once CONDITION holds",
+    "while: CONDITION          checked every tick; false halts the child and FAILS",
+    "skip_if: CONDITION        checked when the node starts; true SUCCEEDS without running it",
+    "on_success|on_failure|on_halted: {set: {key: value}, unset: [key], log: text}",
+]
+
+
+def _describe(name: str, out) -> bool:
+    from ..registry import UnknownBehaviour, behaviour_class
+    from skills.ports import type_name
+
+    if name in CONTROL_DOCS:
+        doc, lines = CONTROL_DOCS[name]
+        out.write(f"{name}  {doc}\n")
+        for line in lines:
+            out.write(f"    {line}\n")
+        return True
+    try:
+        cls = behaviour_class(name)
+    except UnknownBehaviour as e:
+        out.write(f"{name}  ({e})\n")
+        return False
+    out.write(f"{name}  {cls.doc()}\n")
+    for port in cls.PORTS:
+        default = "" if port.required else f", default {port.default!r}"
+        out.write(f"    {port.name} ({port.direction}, {type_name(port.type)}{default}): {port.doc}\n")
+    if not cls.PORTS:
+        out.write("    (no ports)\n")
+    return True
+
+
+def nodes(args: argparse.Namespace) -> int:
+    from ..registry import names
+
+    out = sys.stdout
+    if args.names:
+        ok = [_describe(n, out) for n in args.names]
+        return 0 if all(ok) else 2
+    out.write("Control nodes:\n")
+    for name in CONTROL_DOCS:
+        _describe(name, out)
+    out.write("\nDecorators (attributes of any node, applied in this order from the inside out):\n")
+    for line in DECORATOR_DOCS:
+        out.write(f"    {line}\n")
+    out.write("\nBehaviours:\n")
+    for name in names():
+        _describe(name, out)
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("nodes", help="list the node types trees can use", description=__doc__)
+    parser.add_argument("names", nargs="*", help="describe only these types")
+    parser.set_defaults(func=nodes)

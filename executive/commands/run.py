@@ -1,0 +1,36 @@
+"""``ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE]``."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_run_options(parser: argparse.ArgumentParser) -> None:
+    """The options ``run`` and ``debug`` share."""
+    parser.add_argument("tree", help="the tree file (format ironing-tree/1)")
+    parser.add_argument("--scenario", help="the simulated world's scenario (default trees/scenarios/default.yaml)")
+    parser.add_argument("--hardware", default=None,
+                        help="hardware profile: a file, or a name under trees/hardware "
+                             "(default: the tree's hardware:, else sim)")
+    parser.add_argument("--max-ticks", type=int, default=None, help="stop (exit 1) after N ticks")
+    pace = parser.add_mutually_exclusive_group()
+    pace.add_argument("--rate", type=float, default=None,
+                      help="tick rate in Hz, paced in real time (default 10)")
+    pace.add_argument("--fast", action="store_true",
+                      help="simulated clock advancing 1/rate per tick, as fast as the machine goes")
+    parser.add_argument("--report", metavar="DIR", help="write summary.json and the tick log there")
+    parser.add_argument("--log", metavar="FILE", help="write the JSON Lines tick log there")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..runner import run_tree
+
+    result = run_tree(args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
+                      rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log)
+    return result.exit_code
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("run", help="run a behaviour tree", description=__doc__)
+    add_run_options(parser)
+    parser.set_defaults(func=run)

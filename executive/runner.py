@@ -1,0 +1,375 @@
+"""Running a tree: the executive owns the clock, the drivers and the tick loop.
+
+:func:`run_tree` is what ``ironing run`` and the mission tests call::
+
+    result = run_tree("trees/demo.yaml", hardware="none", fast=True)
+    assert result.exit_code == 0
+
+Clock: under ``fast`` a :class:`~drivers.clock.SimClock` advances ``1/rate``
+per tick with no sleeping (faster than real time); otherwise ticks are paced
+at ``rate`` Hz in real time (a hardware profile's WallClock, or a simulated
+world's SimClock advanced in step with the wall). ``fast`` with a
+``clock: wall`` profile is refused: real hardware runs in real time.
+
+A run: load and validate the tree (ConfigError), load the profile, build the
+world (for ``clock: sim`` profiles with devices, from the scenario) and the
+drivers, clear the blackboard, build the tree, bring the drivers up, call
+``setup(drivers=..., clock=...)`` on every node, write the subtrees' constant
+ports, then tick until the root is not RUNNING, ``max_ticks`` is reached, or
+SIGINT/SIGTERM arrives. The first signal halts the tree after the current
+tick (a second one interrupts the tick itself); halting stops every RUNNING
+behaviour with ``terminate(INVALID)``. The drivers are always shut down.
+
+Exit codes: 0 the root succeeded; 1 it failed, an error escaped a behaviour,
+or ``max_ticks`` ran out; 130 interrupted (SIGINT or SIGTERM); the CLI gives
+2 for invalid input (a ConfigError, UsageError or DeviceError raised here).
+
+Reports: with ``report_dir`` the runner writes ``summary.json`` and the tick
+log ``ticks.jsonl`` there; every callable in :data:`REPORT_CONTRIBUTORS` (and
+in the ``report_contributors`` argument) is called as ``f(result, dir)`` and
+the dict it returns is merged into the summary.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import sys
+import threading
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, IO, Iterator
+
+import py_trees
+from py_trees.common import Access, Status
+
+from drivers.base import DriverSet
+from drivers.clock import SimClock, WallClock
+from drivers.profile import build_drivers, load_profile, make_clock
+
+from .builder import BuiltTree, build_tree
+from .errors import UsageError
+from .loader import load_document
+from .ticker import Change, Ticker, TickRecord, node_of_exception
+from .ticklog import TickLog, jsonable
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_SCENARIO = ROOT / "trees" / "scenarios" / "default.yaml"
+EXIT_CODES = {"SUCCESS": 0, "FAILURE": 1, "MAX_TICKS": 1, "ERROR": 1, "INTERRUPTED": 130}
+
+ReportContributor = Callable[["RunResult", Path], dict]
+REPORT_CONTRIBUTORS: list[ReportContributor] = []
+
+
+class TickCrash(Exception):
+    """An exception escaped a behaviour during a tick (it is recorded with the node's path)."""
+
+
+@dataclass
+class RunResult:
+    status: Status  # the root's last status
+    outcome: str  # SUCCESS | FAILURE | MAX_TICKS | ERROR | INTERRUPTED
+    exit_code: int
+    ticks: int
+    sim_time: float  # the executive clock's time at the end (simulated seconds under a SimClock)
+    wall_time: float  # seconds of real time the tick loop took
+    drivers: DriverSet | None
+    world: Any
+    blackboard: dict  # a snapshot of the blackboard at the end
+    errors: list[dict] = field(default_factory=list)
+    log_path: Path | None = None
+    report_dir: Path | None = None
+    tree: BuiltTree | None = None
+    summary: dict = field(default_factory=dict)
+
+
+class Reporter:
+    """Prints one line per status change of a non-trivial node, errors, and the final summary."""
+
+    def __init__(self, out: IO[str]):
+        self.out = out
+
+    def record(self, record: TickRecord) -> None:
+        where = f"tick {record.tick} t={record.time:.2f}" if record.event == "tick" else f"halt t={record.time:.2f}"
+        for c in record.changes:
+            if c.trivial or c.node is None or not _shown(c):
+                continue
+            note = " (halted)" if c.new is Status.INVALID else ""
+            msg = f": {c.message}" if c.message and c.new is not Status.INVALID else ""
+            self.out.write(f"{where} {c.node}: {c.old.name} -> {c.new.name}{note}{msg}\n")
+        for e in record.errors:
+            self.out.write(f"{where} {e['path']}: error in {e.get('phase', 'tick')}: {e['error']}\n")
+
+    def summary(self, result: RunResult, root_name: str) -> None:
+        clock = "sim" if result.summary.get("clock") == "sim" else "wall clock"
+        self.out.write(f"{root_name}: {result.outcome} after {result.ticks} tick(s), "
+                       f"{result.sim_time:.2f} s {clock} time, {result.wall_time:.2f} s wall (exit {result.exit_code})\n")
+        self.out.flush()
+
+
+def _shown(c: Change) -> bool:
+    # a reset of a finished node (SUCCESS/FAILURE -> INVALID) is bookkeeping, not news
+    return not (c.new is Status.INVALID and c.old is not Status.RUNNING)
+
+
+class _Signals:
+    """SIGINT/SIGTERM: the first asks the loop to halt after this tick, a second interrupts at once."""
+
+    def __init__(self) -> None:
+        self.requested: str | None = None
+        self._old: dict = {}
+
+    def _handler(self, signum, frame) -> None:
+        if self.requested is not None:
+            raise KeyboardInterrupt
+        self.requested = signal.Signals(signum).name
+
+    @contextmanager
+    def installed(self) -> Iterator["_Signals"]:
+        if threading.current_thread() is not threading.main_thread():
+            yield self
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handler)
+        try:
+            yield self
+        finally:
+            for sig, old in self._old.items():
+                signal.signal(sig, old)
+
+
+class Session:
+    """A tree ready to tick with its clock, drivers and outputs; shared by ``run`` and ``debug``."""
+
+    def __init__(self, tree_path: str | Path, *, scenario: str | Path | None = None,
+                 hardware: str | Path | None = "sim",
+                 rate: float = 10.0, fast: bool = True, log_path: str | Path | None = None,
+                 report_dir: str | Path | None = None, out: IO[str] | None = None,
+                 drivers: DriverSet | None = None, activity: bool = False,
+                 report_contributors: list[ReportContributor] | None = None):
+        if rate <= 0:
+            raise UsageError(f"--rate must be > 0 Hz, not {rate}")
+        self.out = out if out is not None else sys.stdout
+        self.rate = float(rate)
+        self.period = 1.0 / self.rate
+        self.fast = fast
+        self.tree_path = Path(tree_path)
+        self.report_dir = Path(report_dir) if report_dir is not None else None
+        self.log_path = Path(log_path) if log_path is not None else (
+            self.report_dir / "ticks.jsonl" if self.report_dir is not None else None)
+        self.contributors = list(REPORT_CONTRIBUTORS) + list(report_contributors or [])
+        self.document = load_document(self.tree_path)
+        self.world = None
+        self.profile = None
+        if drivers is not None:
+            self.drivers = drivers
+            self.clock = drivers.clock or (SimClock() if fast else WallClock())
+            drivers.clock = self.clock
+            self.world = drivers.world
+        else:
+            self.profile = load_profile(hardware or self.document.hardware or "sim")
+            if fast and self.profile.clock != "sim":
+                raise UsageError(f"{self.profile.path}: --fast needs a simulated clock, but this profile has "
+                                 "clock: wall (real hardware runs in real time; use --rate)")
+            self.clock = make_clock(self.profile)
+            if self.profile.clock == "sim" and (self.profile.devices or scenario is not None):
+                self.world = self._make_world(scenario)
+            self.drivers = build_drivers(self.profile, self.clock, self.world)
+        self.scenario = scenario
+        py_trees.blackboard.Blackboard.clear()  # nothing of a previous run leaks into this one
+        self.built = build_tree(self.document)
+        self.ticker = Ticker(self.built, self.clock, activity=activity or self.log_path is not None)
+        self.reporter = Reporter(self.out)
+        self.log: TickLog | None = None
+        self.errors: list[dict] = []
+        self.up = False
+        self.wall_start = time.perf_counter()
+        self._next_deadline = 0.0
+
+    def _make_world(self, scenario: str | Path | None) -> Any:
+        path = Path(scenario) if scenario is not None else DEFAULT_SCENARIO
+        try:
+            from drivers.sim import make_world
+        except ImportError as e:
+            raise UsageError(f"the simulated world is not available (drivers.sim.make_world): {e}") from None
+        return make_world(path, self.clock, self.profile.rig)
+
+    # ------------------------------------------------------------ lifecycle
+    def start(self) -> None:
+        """Bring the drivers up, set the tree up, write the subtrees' constant ports, open the log."""
+        self.drivers.bring_up()
+        self.up = True
+        for skill in self.built.skills():
+            skill.drivers, skill.clock = self.drivers, self.clock
+        try:
+            py_trees.trees.setup(self.built.root, drivers=self.drivers, clock=self.clock)
+        except Exception as e:  # a skill that cannot work with these drivers: a user error
+            path = node_of_exception(self.built, e)
+            raise UsageError(f"{path}: setup failed: {type(e).__name__}: {e}") from None
+        if self.built.initial_values:
+            client = py_trees.blackboard.Client(name="executive")
+            for key, value in self.built.initial_values:
+                client.register_key(key, Access.WRITE)
+                client.set(key, value)
+        if self.log_path is not None:
+            self.log = TickLog(self.log_path, self.built, meta={
+                "rate": self.rate, "fast": self.fast, "clock": self.clock_kind,
+                "hardware": str(self.profile.path) if self.profile else None,
+                "scenario": str(self.scenario) if self.scenario else None})
+        self.wall_start = time.perf_counter()
+        self._next_deadline = self.wall_start
+
+    @property
+    def clock_kind(self) -> str:
+        return "sim" if getattr(self.clock, "simulated", False) else "wall"
+
+    def emit(self, record: TickRecord) -> None:
+        """Print and log one tick's record."""
+        self.errors.extend(record.errors)
+        self.reporter.record(record)
+        if self.log is not None:
+            self.log.write(record)
+
+    def tick(self) -> TickRecord:
+        """One tick, printed and logged; TickCrash if an exception escaped a behaviour (recorded with its path)."""
+        try:
+            record = self.ticker.tick()
+        except Exception as e:
+            self.record_crash(e)
+            raise TickCrash(str(e)) from e
+        self.emit(record)
+        return record
+
+    def record_crash(self, e: BaseException) -> None:
+        """Log and print an exception that escaped a tick, as an error of the node that raised it."""
+        self.ticker.count += 1
+        error = {"path": node_of_exception(self.built, e), "phase": "tick", "error": f"{type(e).__name__}: {e}"}
+        self.built.errors.clear()
+        self.emit(TickRecord(self.ticker.count, self.clock.now(), [], [], [], [error], self.built.root.status))
+
+    def halt_if_running(self) -> TickRecord | None:
+        """Halt the tree if any behaviour is RUNNING (or a tick is suspended); a finished tree keeps its statuses."""
+        if self.ticker.mid_tick or any(b.status is Status.RUNNING for b in self.built.behaviours):
+            return self.halt()
+        return None
+
+    def abort(self) -> None:
+        """After an error: shut the drivers down and close the log, raising nothing."""
+        try:
+            self.drivers.shutdown()
+        except Exception:
+            pass
+        if self.log is not None:
+            self.log.close()
+
+    def pace(self) -> None:
+        """Let time pass until the next tick: advance a SimClock by 1/rate; in real time, also wait for the wall."""
+        if isinstance(self.clock, SimClock):
+            self.clock.advance(self.period)
+        if not self.fast:
+            self._next_deadline += self.period
+            delay = self._next_deadline - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            else:
+                self._next_deadline = time.perf_counter()  # overran: do not try to catch up
+
+    def halt(self) -> TickRecord:
+        record = self.ticker.halt()
+        self.emit(record)
+        return record
+
+    def close(self, outcome: str, show_summary: bool = True) -> RunResult:
+        """Shut the drivers down, finish the log and the report; the run's result."""
+        wall = time.perf_counter() - self.wall_start
+        shutdown_error = None
+        try:
+            self.drivers.shutdown()
+        except Exception as e:  # report, but the run's outcome stands
+            shutdown_error = f"{type(e).__name__}: {e}"
+            self.out.write(f"warning: driver shutdown: {shutdown_error}\n")
+        storage = dict(py_trees.blackboard.Blackboard.storage)
+        exit_code = EXIT_CODES[outcome]
+        result = RunResult(self.built.root.status, outcome, exit_code, self.ticker.count, self.clock.now(), wall,
+                           self.drivers, self.world, storage, list(self.errors), self.log_path, self.report_dir,
+                           self.built)
+        result.summary = {"tree": str(self.tree_path), "outcome": outcome, "exit_code": exit_code,
+                          "ticks": result.ticks, "sim_time": result.sim_time, "wall_time": wall,
+                          "clock": self.clock_kind, "rate": self.rate, "fast": self.fast,
+                          "hardware": str(self.profile.path) if self.profile else None,
+                          "scenario": str(self.scenario) if self.scenario else None,
+                          "errors": jsonable(self.errors)}
+        if shutdown_error:
+            result.summary["shutdown_error"] = shutdown_error
+        if self.log is not None:
+            self.log.close({"outcome": outcome, "exit_code": exit_code, "ticks": result.ticks,
+                            "time": result.sim_time})
+        if self.report_dir is not None:
+            self._write_report(result)
+        if show_summary:
+            self.reporter.summary(result, self.built.path_of(self.built.root))
+        return result
+
+    def _write_report(self, result: RunResult) -> None:
+        d = self.report_dir
+        d.mkdir(parents=True, exist_ok=True)
+        if self.log_path is not None and self.log_path.resolve() != (d / "ticks.jsonl").resolve():
+            shutil.copyfile(self.log_path, d / "ticks.jsonl")
+        problems = []
+        for contributor in self.contributors:
+            try:
+                extra = contributor(result, d) or {}
+                result.summary.update(jsonable(extra))
+            except Exception as e:  # one broken contributor must not lose the report
+                problems.append(f"{getattr(contributor, '__name__', contributor)}: {type(e).__name__}: {e}")
+        if problems:
+            result.summary["report_errors"] = problems
+        (d / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
+
+
+def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardware: str | Path | None = "sim",
+             max_ticks: int | None = None, rate: float = 10.0, fast: bool = True,
+             report_dir: str | Path | None = None, log_path: str | Path | None = None,
+             out: IO[str] | None = None, drivers: DriverSet | None = None,
+             report_contributors: list[ReportContributor] | None = None) -> RunResult:
+    """Run a tree to its end (see the module doc); ConfigError / UsageError / DeviceError for bad input.
+
+    ``hardware`` is a profile name or file; None takes the tree file's
+    ``hardware:`` (or ``sim``). ``drivers`` replaces the profile (tests inject
+    a DriverSet; its ``clock`` is used, or a new SimClock under ``fast``).
+    """
+    if max_ticks is not None and max_ticks < 1:
+        raise UsageError(f"--max-ticks must be >= 1, not {max_ticks}")
+    session = Session(tree_path, scenario=scenario, hardware=hardware, rate=rate, fast=fast, log_path=log_path,
+                      report_dir=report_dir, out=out, drivers=drivers, report_contributors=report_contributors)
+    signals = _Signals()
+    try:
+        with signals.installed():
+            try:
+                session.start()
+                outcome = _loop(session, signals, max_ticks)
+            except KeyboardInterrupt:
+                outcome = "INTERRUPTED"
+            except TickCrash:
+                outcome = "ERROR"  # recorded and printed with the node's path
+            if session.up:
+                session.halt_if_running()
+    except BaseException:
+        session.abort()  # never leave drivers up; the error itself goes on to the caller
+        raise
+    return session.close(outcome)
+
+
+def _loop(session: Session, signals: _Signals, max_ticks: int | None) -> str:
+    while True:
+        if signals.requested:
+            return "INTERRUPTED"
+        if max_ticks is not None and session.ticker.count >= max_ticks:
+            return "MAX_TICKS"
+        record = session.tick()
+        if record.status is not Status.RUNNING:
+            return record.status.name if record.status in (Status.SUCCESS, Status.FAILURE) else "ERROR"
+        session.pace()
