@@ -1,0 +1,322 @@
+"""The Baxter iron/pull controller: actions in, labelled joint trajectories out.
+
+An iron action becomes (all Cartesian straight lines of the soleplate,
+solved by PlaCo IK every ``path_step`` and timed within the joint limits):
+
+1. ``approach``: from where the iron is to ``lift_height`` above the action's
+   start, yaw already on the wrinkle axis (rising first if it is lower);
+2. ``descend``: down ``lift_height`` to the cloth surface;
+3. ``press`` (static) or ``slide``: press to ``press_depth`` at
+   ``press_speed``, hold ``press_time`` / slide to the end at the action's
+   speed, rise back to the surface -- the only segment in contact;
+4. ``lift``: up ``lift_height``. The next action's approach is the transit.
+
+A pull action moves the other arm's gripper (pointing down): approach,
+descend to ``grasp_height``, ``grasp`` (close, wait), ``pull`` along the
+table, ``release`` (open, wait), ``lift`` and ``retreat`` to its home
+posture so that it is out of the iron's way.
+
+A pose that the IK cannot reach within 2 mm / 2 deg, a jump between IK
+branches, or a path that would dip the iron towards the cloth outside the
+contact segment makes the whole action :class:`Unreachable` with the residual;
+no partial trajectory is returned.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drivers.base import JointState, JointTrajectory
+from drivers.rig import Rig
+from skills.planning.actions import IronAction, PullAction
+
+from .baxter_model import JOINT_NAMES, SOLE_FRAME, BaxterModel, gripper_frame
+from .ik import FrameIK, IKResult
+from .motions import Motion, MotionResult, MotionSegment, Unreachable
+from .poses import gripper_down_pose, line_path, pose_error, sole_pose
+from .timing import time_parameterize
+
+# Nominal arm posture (s0 s1 e0 e1 w0 w1 w2) of the right arm reaching forward
+# and down over the table; the left arm mirrors it (s0, e0, w0, w2 negated).
+_NOMINAL_RIGHT = np.array([0.6, -0.5, 0.0, 1.6, 0.0, 0.5, 0.0])
+_MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+MAX_JOINT_STEP = 0.35  # rad between consecutive 1 cm waypoints: more means the IK changed branch
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """Heights, speeds and waits of the motions (metres, seconds).
+
+    ``surface_z`` is the cloth surface in the table frame (a flat cloth lies
+    at 0). Cartesian speeds are caps; the joint limits may make a motion slower.
+    """
+
+    lift_height: float = 0.05
+    surface_z: float = 0.0
+    transit_speed: float = 0.40
+    vertical_speed: float = 0.15
+    press_speed: float = 0.05
+    cartesian_accel: float = 1.0
+    grasp_height: float = 0.01
+    grasp_time: float = 0.5
+    release_time: float = 0.3
+    path_step: float = 0.01
+    angle_step: float = 0.05
+
+
+class BaxterController:
+    """Turns :class:`IronAction` / :class:`PullAction` into :class:`Motion` s for Baxter.
+
+    Joint vectors are 14 values in :attr:`joint_names` order (``right_s0`` ...
+    ``right_w2``, ``left_s0`` ... ``left_w2``); methods taking a start state
+    also accept a :class:`drivers.base.JointState` or a name -> position dict.
+    """
+
+    def __init__(self, rig: Rig | None = None, *, rate: float = 100.0, motion: MotionConfig | None = None,
+                 acceleration: np.ndarray | None = None):
+        self.rig = rig or Rig()
+        self.rate = float(rate)
+        self.motion = motion or MotionConfig()
+        self.model = BaxterModel(self.rig)
+        self.joint_names: tuple[str, ...] = JOINT_NAMES
+        if acceleration is not None:
+            self.model.acceleration = np.asarray(acceleration, float)
+        self.iron_arm = self.rig.iron.arm
+        self.pull_arm = self.rig.pull_arm
+        nominal = np.zeros(14)
+        right, left = _NOMINAL_RIGHT, _NOMINAL_RIGHT * _MIRROR
+        nominal[:7], nominal[7:] = right, left
+        self.nominal = nominal
+        self.iron_ik = FrameIK(self.model, self.iron_arm, SOLE_FRAME, nominal)
+        self.grip_frame = gripper_frame(self.pull_arm)
+        self.grip_ik = FrameIK(self.model, self.pull_arm, self.grip_frame, nominal)
+        self._home: np.ndarray | None = None
+        self._reach = None
+
+    # ---------------------------------------------------------------- states and poses
+    def as_q(self, q) -> np.ndarray:
+        """A 14-vector from an array, a JointState or a name -> position mapping (missing joints: home)."""
+        if isinstance(q, JointState):
+            q = dict(zip(q.names, np.asarray(q.positions, float)))
+        if isinstance(q, dict):
+            base = self.home_configuration()
+            return np.array([float(q.get(n, base[i])) for i, n in enumerate(self.joint_names)])
+        q = np.asarray(q, float)
+        if q.shape != (14,):
+            raise ValueError(f"expected 14 joint positions in order {self.joint_names}, got shape {q.shape}")
+        return q.copy()
+
+    def soleplate_pose(self, q) -> np.ndarray:
+        """4x4 pose of the iron's soleplate in the table frame (hand link @ rig.iron.T_hand_sole())."""
+        return self.model.pose(SOLE_FRAME, self.as_q(q))
+
+    def gripper_pose(self, q) -> np.ndarray:
+        """4x4 pose of the pulling gripper's tip frame in the table frame."""
+        return self.model.pose(self.grip_frame, self.as_q(q))
+
+    def home_configuration(self) -> np.ndarray:
+        """The rest posture between actions.
+
+        Iron arm: sole flat 15 cm above the work area's centre, V-point away
+        from the robot. Pull arm: gripper down 20 cm above the table, 10 cm
+        outside the work area's side edge on its own side, out of the iron's
+        way. The first gripper yaw (0, 90, 180, -90 deg) that the IK reaches is
+        used; an arm whose home pose is out of reach keeps the nominal posture.
+        """
+        if self._home is None:
+            rig, m = self.rig, self.motion
+            cx = 0.5 * (rig.work_area_min[0] + rig.work_area_max[0])
+            cy = 0.5 * (rig.work_area_min[1] + rig.work_area_max[1])
+            forward = float(rig.robot_base_yaw)
+            q = self.nominal.copy()
+            res = self.iron_ik.solve(sole_pose(cx, cy, m.surface_z + 0.15, forward), q, max_iterations=300)
+            if res.reached:
+                q = res.q
+            side = rig.work_area_min[0] - 0.10 if self.pull_arm == "left" else rig.work_area_max[0] + 0.10
+            for yaw in (0.0, np.pi / 2, np.pi, -np.pi / 2):
+                res = self.grip_ik.solve(gripper_down_pose(side, cy, m.surface_z + 0.20, yaw), q, max_iterations=300)
+                if res.reached:
+                    q = res.q
+                    break
+            self._home = q
+            self.iron_ik.set_posture(q)
+            self.grip_ik.set_posture(q)
+        return self._home.copy()
+
+    @property
+    def reach(self):
+        """The reachability query the planners take (:class:`skills.control.reachability.BaxterReach`)."""
+        if self._reach is None:
+            from .reachability import BaxterReach
+            self._reach = BaxterReach(self)
+        return self._reach
+
+    # ---------------------------------------------------------------- motions
+    def trajectory_for(self, action: IronAction | PullAction, q_start) -> MotionResult:
+        """The motion of one planned action from joint state ``q_start``, or why it cannot be done."""
+        self.home_configuration()
+        q0 = self.as_q(q_start)
+        if not self.model.within_limits(q0, tol=1e-6):
+            return Unreachable(f"{action.label}: start state is outside the joint limits", segment="start")
+        if isinstance(action, PullAction):
+            return self._pull_motion(action, q0)
+        if isinstance(action, IronAction):
+            return self._iron_motion(action, q0)
+        raise TypeError(f"trajectory_for takes an IronAction or a PullAction, not {type(action).__name__}")
+
+    def move_to(self, q_goal, q_start, label: str = "move") -> JointTrajectory:
+        """A joint-space, rest-to-rest trajectory from ``q_start`` to ``q_goal`` within the limits.
+
+        Raises ValueError if either end is outside the joint limits.
+        """
+        q0, q1 = self.as_q(q_start), self.as_q(q_goal)
+        for name, q in (("start", q0), ("goal", q1)):
+            if not self.model.within_limits(q, tol=1e-6):
+                raise ValueError(f"{label}: {name} configuration is outside the joint limits")
+        return self._timed(np.stack([q0, q1]), label)
+
+    def _iron_motion(self, a: IronAction, q0: np.ndarray) -> MotionResult:
+        m = self.motion
+        zs, zl, zp = m.surface_z, m.surface_z + m.lift_height, m.surface_z - a.press_depth
+        (x0, y0), (x1, y1) = a.start, a.end
+        above, touch, pressed = sole_pose(x0, y0, zl, a.yaw), sole_pose(x0, y0, zs, a.yaw), sole_pose(x0, y0, zp, a.yaw)
+        end_pressed, end_touch, end_above = (sole_pose(x1, y1, zp, a.yaw), sole_pose(x1, y1, zs, a.yaw),
+                                             sole_pose(x1, y1, zl, a.yaw))
+        ik, frame = self.iron_ik, SOLE_FRAME
+        current = self.model.pose(frame, q0)
+        approach = [current]
+        if current[2, 3] < zl - 1e-3:
+            up = current.copy()
+            up[2, 3] = zl
+            approach.append(up)
+        approach.append(above)
+        plan = [
+            ("approach", False, [(approach, m.transit_speed)]),
+            ("descend", False, [([above, touch], m.vertical_speed)]),
+        ]
+        if a.kind == "static":
+            contact = [([touch, pressed], m.press_speed), ("hold", a.press_time), ([pressed, touch], m.press_speed)]
+            plan.append(("press", True, contact))
+            last = touch
+        else:
+            contact = [([touch, pressed], m.press_speed), ([pressed, end_pressed], a.speed),
+                       ([end_pressed, end_touch], m.press_speed)]
+            plan.append(("slide", True, contact))
+            last = end_touch
+        plan.append(("lift", False, [([last, end_above], m.vertical_speed)]))
+        return self._run_plan(a.label, ik, frame, plan, q0, min_clear_z=zs)
+
+    def _pull_motion(self, a: PullAction, q0: np.ndarray) -> MotionResult:
+        if a.arm != self.pull_arm:
+            return Unreachable(f"{a.label}: the {a.arm} arm holds the iron; pulls are done by the {self.pull_arm} arm",
+                               segment="arm")
+        m = self.motion
+        zg, zl = m.surface_z + m.grasp_height, m.surface_z + m.grasp_height + m.lift_height
+        (gx, gy), (ex, ey) = a.grasp, a.end
+        above, grasp = gripper_down_pose(gx, gy, zl, a.yaw), gripper_down_pose(gx, gy, zg, a.yaw)
+        pulled, pulled_above = gripper_down_pose(ex, ey, zg, a.yaw), gripper_down_pose(ex, ey, zl, a.yaw)
+        current = self.model.pose(self.grip_frame, q0)
+        approach = [current]
+        if current[2, 3] < zl - 1e-3:
+            up = current.copy()
+            up[2, 3] = zl
+            approach.append(up)
+        approach.append(above)
+        plan = [
+            ("approach", False, [(approach, m.transit_speed)], "open"),
+            ("descend", False, [([above, grasp], m.vertical_speed)], None),
+            ("grasp", False, [("hold", m.grasp_time)], "closed"),
+            ("pull", False, [([grasp, pulled], m.press_speed)], None),
+            ("release", False, [("hold", m.release_time)], "open"),
+            ("lift", False, [([pulled, pulled_above], m.vertical_speed)], None),
+        ]
+        result = self._run_plan(a.label, self.grip_ik, self.grip_frame, plan, q0, min_clear_z=None)
+        if not result.ok:
+            return result
+        q_end = result.final_positions
+        home = self.home_configuration()
+        goal = q_end.copy()
+        sl = self.model.arm_slice(self.pull_arm)
+        goal[sl] = home[sl]
+        retreat = self._timed(np.stack([q_end, goal]), f"{a.label}: retreat")
+        seg = MotionSegment("retreat", retreat, False, None, result.duration)
+        return Motion(result.label, result.segments + (seg,), result.tracking_error)
+
+    # ---------------------------------------------------------------- machinery
+    def _run_plan(self, label, ik: FrameIK, frame: str, plan, q0, *, min_clear_z):
+        """Solve and time every piece of every segment; the first failure aborts the whole motion."""
+        segments, q, t = [], q0, 0.0
+        worst = (0.0, 0.0)
+        for entry in plan:
+            name, contact, pieces = entry[0], entry[1], entry[2]
+            gripper = entry[3] if len(entry) > 3 else None
+            parts = []
+            for piece in pieces:
+                if piece[0] == "hold":
+                    n = max(1, int(round(piece[1] * self.rate)))
+                    times = np.arange(n + 1) / self.rate
+                    parts.append((times, np.repeat(q[None], n + 1, axis=0)))
+                    continue
+                corners, speed = piece
+                poses = [corners[0]]
+                for a, b in zip(corners[:-1], corners[1:]):
+                    poses += line_path(a, b, step=self.motion.path_step, angle_step=self.motion.angle_step)[1:]
+                solved = self._solve_path(ik, frame, poses, q, f"{label}: {name}", name)
+                if isinstance(solved, Unreachable):
+                    return solved
+                waypoints, errs = solved
+                if min_clear_z is not None and not contact:
+                    low = min(p[2, 3] for p in poses[1:])
+                    if low < min_clear_z - 1e-6:
+                        return Unreachable(f"{label}: {name} would pass {1000 * (min_clear_z - low):.1f} mm below "
+                                           "the cloth surface outside a contact segment", segment=name)
+                worst = (max(worst[0], errs[0]), max(worst[1], errs[1]))
+                lengths = np.concatenate([[0.0], np.cumsum([np.linalg.norm(b[:3, 3] - a[:3, 3])
+                                                            for a, b in zip(poses[:-1], poses[1:])])])
+                times, pos, _, _ = time_parameterize(waypoints, self.model.velocity, self.model.acceleration,
+                                                     self.rate, cart_lengths=lengths, cart_speed=speed,
+                                                     cart_accel=self.motion.cartesian_accel,
+                                                     lower=self.model.lower, upper=self.model.upper)
+                parts.append((times, pos))
+                q = pos[-1]
+            traj = self._concat(parts, f"{label}: {name}")
+            segments.append(MotionSegment(name, traj, contact, gripper, t))
+            t += traj.duration
+            q = traj.positions[-1]
+        return Motion(label, tuple(segments), worst)
+
+    def _solve_path(self, ik: FrameIK, frame: str, poses, q, where: str, segment: str):
+        """IK along ``poses`` warm-started from ``q``; (waypoints, worst error) or Unreachable."""
+        qs = [q]
+        worst = (0.0, 0.0)
+        for T in poses[1:]:
+            res: IKResult = ik.solve(T, qs[-1], max_iterations=40)
+            if not res.reached:
+                x, y, z = T[:3, 3]
+                return Unreachable(f"{where}: pose ({x:.3f}, {y:.3f}, {z:.3f}) unreachable by the {ik.arm} arm "
+                                   f"(residual {1000 * res.position_error:.1f} mm, {res.angle_error:.1f} deg)",
+                                   res.position_error, res.angle_error, segment)
+            jump = float(np.max(np.abs(res.q - qs[-1])))
+            if jump > MAX_JOINT_STEP:
+                return Unreachable(f"{where}: the IK changed branch ({jump:.2f} rad in one step)",
+                                   res.position_error, res.angle_error, segment)
+            worst = (max(worst[0], res.position_error), max(worst[1], res.angle_error))
+            qs.append(res.q)
+        return np.stack(qs), worst
+
+    def _timed(self, waypoints: np.ndarray, label: str) -> JointTrajectory:
+        times, pos, vel, _ = time_parameterize(waypoints, self.model.velocity, self.model.acceleration, self.rate,
+                                               lower=self.model.lower, upper=self.model.upper)
+        return JointTrajectory(self.joint_names, times, pos, vel, label)
+
+    def _concat(self, parts, label: str) -> JointTrajectory:
+        times, pos = [parts[0][0]], [parts[0][1]]
+        for tt, pp in parts[1:]:
+            times.append(tt[1:] + times[-1][-1])
+            pos.append(pp[1:])
+        t, p = np.concatenate(times), np.concatenate(pos)
+        v = np.gradient(p, t, axis=0) if len(t) > 1 else np.zeros_like(p)
+        v[0] = v[-1] = 0.0
+        return JointTrajectory(self.joint_names, t, p, v, label)

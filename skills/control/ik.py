@@ -1,0 +1,109 @@
+"""Inverse kinematics of one frame on one Baxter arm with a PlaCo ``KinematicsSolver``.
+
+Tasks and constraints (kept apart, as in PlaCo's examples):
+
+- a soft frame task on the tool frame (soleplate or gripper), position and
+  orientation both weighted 1 (metres and radians);
+- a weak posture task (weight 1e-6) pulling the arm towards a nominal
+  posture, which only resolves the arm's redundancy: a weight of 1e-3 left
+  9 mm of error in prototypes (environment.md);
+- joint position limits and joint velocity limits. The solver's ``dt`` turns
+  the velocity limits into a bound on each iteration's step, which keeps
+  iterations from jumping between IK branches. A *hard* frame task together
+  with velocity limits made the QP infeasible, hence a soft one.
+
+Every degree of freedom but the seven of the chosen arm is masked: the
+floating base (PlaCo's world is the table frame), the head, the fingers and
+the other arm, which holds its position.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import placo
+
+from .baxter_model import BaxterModel, arm_joints
+from .poses import pose_error
+
+POSITION_TOLERANCE = 0.002  # m: beyond this a pose is reported unreachable
+ANGLE_TOLERANCE = 2.0  # deg
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of one IK solve: the 14-joint solution and the remaining error."""
+
+    q: np.ndarray
+    position_error: float  # m
+    angle_error: float  # deg
+    iterations: int
+
+    @property
+    def reached(self) -> bool:
+        """True when within the controller's tolerance (2 mm, 2 deg)."""
+        return self.position_error <= POSITION_TOLERANCE and self.angle_error <= ANGLE_TOLERANCE
+
+
+class FrameIK:
+    """Puts ``frame`` at a target pose by moving only ``arm``'s joints."""
+
+    def __init__(self, model: BaxterModel, arm: str, frame: str, posture: np.ndarray, *,
+                 dt: float = 0.1, posture_weight: float = 1e-6):
+        self.model = model
+        self.arm = arm
+        self.frame = frame
+        robot = model.robot
+        self.solver = placo.KinematicsSolver(robot)
+        self.solver.mask_fbase(True)
+        active = set(arm_joints(arm))
+        for name in robot.joint_names():
+            if name not in active:
+                self.solver.mask_dof(name)
+        self.solver.enable_joint_limits(True)
+        self.solver.enable_velocity_limits(True)
+        self.solver.dt = dt
+        self.posture = self.solver.add_joints_task()
+        self.posture.configure("posture", "soft", posture_weight)
+        self.set_posture(posture)
+        self.task = self.solver.add_frame_task(frame, np.eye(4))
+        self.task.configure(frame, "soft", 1.0, 1.0)
+
+    def set_posture(self, q: np.ndarray) -> None:
+        """Nominal posture of the arm (from a 14-vector)."""
+        sl = self.model.arm_slice(self.arm)
+        self.posture.set_joints({n: float(v) for n, v in zip(arm_joints(self.arm), q[sl])})
+
+    def step(self, T_target: np.ndarray) -> None:
+        """One solver iteration towards ``T_target`` from the model's current state."""
+        self.task.T_world_frame = T_target
+        self.solver.solve(True)
+        self.model.robot.update_kinematics()
+
+    def solve(self, T_target: np.ndarray, q_seed: np.ndarray, *, max_iterations: int = 60,
+              position_tol: float = 2e-5, angle_tol: float = 0.01) -> IKResult:
+        """Iterate from ``q_seed`` until the error is below the (tight) tolerances or stops falling.
+
+        Returns the best state found; ``reached`` tells whether it is within
+        2 mm / 2 deg. Never raises on an unreachable pose.
+        """
+        model = self.model
+        model.set_q(q_seed)
+        self.task.T_world_frame = T_target
+        best_q = model.get_q()
+        best = pose_error(np.array(model.robot.get_T_world_frame(self.frame)), T_target)
+        it = 0
+        stall = 0
+        for it in range(1, max_iterations + 1):
+            self.solver.solve(True)
+            model.robot.update_kinematics()
+            err = pose_error(np.array(model.robot.get_T_world_frame(self.frame)), T_target)
+            score, best_score = err[0] + np.radians(err[1]) * 0.1, best[0] + np.radians(best[1]) * 0.1
+            if score < best_score - 1e-7:
+                best, best_q, stall = err, model.get_q(), 0
+            else:
+                stall += 1
+            if (err[0] <= position_tol and err[1] <= angle_tol) or stall >= 5:
+                break
+        return IKResult(best_q, best[0], best[1], it)

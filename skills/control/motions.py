@@ -1,0 +1,96 @@
+"""What the controller returns: a motion in labelled segments, or the reason it cannot be done."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drivers.base import JointTrajectory
+
+
+@dataclass(frozen=True)
+class MotionSegment:
+    """One tick-visible step of an action.
+
+    ``label`` is one of approach / descend / press / slide / lift (iron) or
+    approach / descend / grasp / pull / release / lift / retreat (pull).
+    ``contact`` is True when the iron touches the cloth during this segment
+    (exactly the press / slide segments: they start and end at the cloth
+    surface). ``gripper`` is the state the pulling gripper must be put in
+    before the segment runs ("open" / "closed"), None to leave it.
+    ``start`` is the segment's start time within the whole motion.
+    """
+
+    label: str
+    trajectory: JointTrajectory
+    contact: bool = False
+    gripper: str | None = None
+    start: float = 0.0
+
+    @property
+    def duration(self) -> float:
+        return self.trajectory.duration
+
+    @property
+    def end(self) -> float:
+        return self.start + self.duration
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A reachable action as consecutive segments, each starting where the previous one ended, at rest."""
+
+    label: str
+    segments: tuple[MotionSegment, ...]
+    tracking_error: tuple[float, float] = (0.0, 0.0)  # worst (m, deg) over all samples vs the Cartesian path
+    ok: bool = field(default=True, init=False)
+
+    @property
+    def duration(self) -> float:
+        return self.segments[-1].end if self.segments else 0.0
+
+    @property
+    def contact_intervals(self) -> list[tuple[float, float]]:
+        """(start, end) times within the motion during which the iron touches the cloth."""
+        return [(s.start, s.end) for s in self.segments if s.contact]
+
+    @property
+    def final_positions(self) -> np.ndarray:
+        return self.segments[-1].trajectory.positions[-1].copy()
+
+    def segment(self, label: str) -> MotionSegment:
+        for s in self.segments:
+            if s.label == label:
+                return s
+        raise KeyError(f"{self.label}: no segment {label!r}")
+
+    def joined(self) -> JointTrajectory:
+        """All segments as one trajectory (for a driver that should run the action in one go)."""
+        names = self.segments[0].trajectory.names
+        times, pos, vel = [], [], []
+        for k, s in enumerate(self.segments):
+            tr = s.trajectory
+            sl = slice(0 if k == 0 else 1, None)
+            times.append(tr.times[sl] + s.start)
+            pos.append(tr.positions[sl])
+            vel.append(tr.velocities[sl] if tr.velocities is not None else np.zeros_like(tr.positions[sl]))
+        return JointTrajectory(names, np.concatenate(times), np.concatenate(pos), np.concatenate(vel), self.label)
+
+
+@dataclass(frozen=True)
+class Unreachable:
+    """The action cannot be done: no trajectory is produced.
+
+    ``residual`` is the position error (m) left by the IK at the worst pose,
+    ``residual_deg`` its rotation error; ``segment`` names the step that failed.
+    """
+
+    reason: str
+    residual: float = float("nan")
+    residual_deg: float = float("nan")
+    segment: str = ""
+    ok: bool = field(default=False, init=False)
+
+
+MotionResult = Motion | Unreachable

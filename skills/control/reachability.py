@@ -1,0 +1,125 @@
+"""Reachability of tool poses over the table, for the planners and the benchmark's map.
+
+A query is an IK solve of the sole (or gripper) pose; it is reachable when
+the residual is within 2 mm / 2 deg. A single seed leaves some reachable
+poses in local minima (wrist limits), so the IK is tried from up to three
+seeds: the nearest solutions of a seed grid built once by flood fill over
+the table (each cell seeded by its solved neighbours, outward from the arm's
+home pose), then the home posture.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from skills.planning.checks import ReachCheck
+
+from .poses import gripper_down_pose, sole_pose
+
+_YAWS = np.linspace(-math.pi, math.pi, 8, endpoint=False)
+
+
+class BaxterReach:
+    """Implements the planners' ``Reach`` protocol on a :class:`BaxterController`."""
+
+    def __init__(self, controller, *, grid_step: float = 0.1, margin: float = 0.15):
+        self.c = controller
+        self.grid_step = grid_step
+        self.margin = margin
+        self._seeds = {}
+
+    def check_iron(self, xy, yaw: float, z: float = 0.0) -> ReachCheck:
+        """Sole flat at (x, y, surface + z), V-point at ``yaw``."""
+        T = sole_pose(xy[0], xy[1], self.c.motion.surface_z + z, yaw)
+        return self._check("iron", self.c.iron_ik, T, xy, yaw)
+
+    def check_grasp(self, xy, yaw: float, z: float = 0.0) -> ReachCheck:
+        """Pulling gripper pointing down at (x, y, surface + grasp height + z), x axis at ``yaw``."""
+        T = gripper_down_pose(xy[0], xy[1], self.c.motion.surface_z + self.c.motion.grasp_height + z, yaw)
+        return self._check("grip", self.c.grip_ik, T, xy, yaw)
+
+    def _check(self, tool, ik, T, xy, yaw) -> ReachCheck:
+        home = self.c.home_configuration()
+        best = None
+        for seed in self._nearest_seeds(tool, ik, xy, yaw)[:2] + [home]:
+            res = ik.solve(T, seed, max_iterations=80)
+            if best is None or res.position_error + math.radians(res.angle_error) * 0.1 < \
+                    best.position_error + math.radians(best.angle_error) * 0.1:
+                best = res
+            if res.reached:
+                break
+        return ReachCheck(best.reached, best.position_error, best.angle_error)
+
+    # ------------------------------------------------------------ seed grid
+    def _grid(self):
+        rig = self.c.rig
+        xs = np.arange(rig.work_area_min[0] - self.margin, rig.work_area_max[0] + self.margin + 1e-9, self.grid_step)
+        ys = np.arange(rig.work_area_min[1] - self.margin, rig.work_area_max[1] + self.margin + 1e-9, self.grid_step)
+        return xs, ys
+
+    def _build(self, tool, ik):
+        home = self.c.home_configuration()
+        xs, ys = self._grid()
+        frame_pose = sole_pose if tool == "iron" else gripper_down_pose
+        z = self.c.motion.surface_z + (0.0 if tool == "iron" else self.c.motion.grasp_height)
+        home_xy = self.c.model.pose(ik.frame, home)[:2, 3]
+        home_yaw = float(np.arctan2(self.c.model.pose(ik.frame, home)[1, 0], self.c.model.pose(ik.frame, home)[0, 0]))
+        # yaws outward from the home yaw, so that each yaw can be seeded by its solved neighbour yaw
+        yaw_order = sorted(range(len(_YAWS)), key=lambda k: abs(math.remainder(_YAWS[k] - home_yaw, 2 * math.pi)))
+        cells = sorted(((i, j) for i in range(len(xs)) for j in range(len(ys))),
+                       key=lambda c: math.hypot(xs[c[0]] - home_xy[0], ys[c[1]] - home_xy[1]))
+        seeds = {}
+        n_yaw = len(_YAWS)
+        for k in yaw_order:
+            yaw = _YAWS[k]
+            for i, j in cells:
+                near = [seeds[(n, k)] for n in ((i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1)) if (n, k) in seeds]
+                near += [seeds[((i, j), kk)] for kk in ((k - 1) % n_yaw, (k + 1) % n_yaw) if ((i, j), kk) in seeds]
+                for seed in (near[:3] or [home]):
+                    res = ik.solve(frame_pose(xs[i], ys[j], z, yaw), seed, max_iterations=60)
+                    if res.reached:
+                        seeds[((i, j), k)] = res.q
+                        break
+        # re-key by cell for lookup
+        self._seeds[tool] = {(c[0], c[1], k): q for (c, k), q in seeds.items()}
+
+    def _nearest_seeds(self, tool, ik, xy, yaw) -> list[np.ndarray]:
+        if tool not in self._seeds:
+            self._build(tool, ik)
+        table = self._seeds[tool]
+        if not table:
+            return []
+        xs, ys = self._grid()
+        k0 = int(np.argmin(np.abs(np.angle(np.exp(1j * (_YAWS - yaw))))))
+        i0 = int(np.clip(round((xy[0] - xs[0]) / self.grid_step), 0, len(xs) - 1))
+        j0 = int(np.clip(round((xy[1] - ys[0]) / self.grid_step), 0, len(ys) - 1))
+        found = []
+        for r in range(0, 3):
+            for di in range(-r, r + 1):
+                for dj in range(-r, r + 1):
+                    q = table.get((i0 + di, j0 + dj, k0))
+                    if q is not None and max(abs(di), abs(dj)) == r:
+                        found.append(q)
+            if len(found) >= 2:
+                break
+        return found
+
+
+def reachability_map(controller, *, step: float = 0.025, yaws=(0.0, math.pi / 2, math.pi, -math.pi / 2),
+                     z: float = 0.0):
+    """Which work-area points the iron arm reaches with the sole flat at every one of ``yaws``.
+
+    Returns (xs, ys, reachable) with ``reachable[j, i]`` for point (xs[i], ys[j]),
+    and the reachable fraction of the work area.
+    """
+    rig = controller.rig
+    xs = np.arange(rig.work_area_min[0], rig.work_area_max[0] + 1e-9, step)
+    ys = np.arange(rig.work_area_min[1], rig.work_area_max[1] + 1e-9, step)
+    reach = controller.reach
+    ok = np.zeros((len(ys), len(xs)), dtype=bool)
+    for j, y in enumerate(ys):
+        for i, x in enumerate(xs):
+            ok[j, i] = all(reach.check_iron((x, y), yaw, z).ok for yaw in yaws)
+    return xs, ys, ok, float(ok.mean())

@@ -1,0 +1,111 @@
+"""Time-parameterisation of joint paths: trapezoidal speed along the path, sampled at a fixed rate.
+
+A path is a list of joint waypoints (IK solutions along a Cartesian line).
+It is interpolated in the path parameter s (one unit per waypoint interval)
+by a cubic spline (C2: no acceleration spikes at the waypoints); where that
+would overshoot a joint limit given in ``lower``/``upper``, by a monotone
+cubic (PCHIP) instead, which never leaves its waypoints' range. It is then timed along s: at each waypoint interval ds/dt is the largest that keeps
+every joint within its velocity limit (and the tool within a Cartesian
+speed cap, if given), and a forward/backward pass limits how fast ds/dt may
+change so that every joint stays within its acceleration limit (the
+classic phase-plane profile, with s piecewise linear in time between knots). The curvature
+term of the acceleration (d2q/ds2 * sdot^2) is not in that bound, so the
+sampled trajectory is checked by finite differences and slowed down until it
+passes: limits hold on the samples the robot receives, not just on paper.
+Every segment starts and ends at rest.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import CubicSpline, PchipInterpolator
+
+LIMIT_MARGIN = 0.95  # use at most 95% of each limit, for the sampled check's rounding
+
+
+def _speed_profile(caps: np.ndarray, accel: float, ds: float) -> np.ndarray:
+    """Largest ds/dt at each grid point (``ds`` apart): below ``caps``, rest at both ends, |d(sdot^2)/ds| <= 2 accel."""
+    v = caps.copy()
+    v[0] = v[-1] = 0.0
+    for i in range(1, len(v)):  # forward: accelerate no faster than allowed
+        v[i] = min(v[i], np.sqrt(v[i - 1] ** 2 + 2.0 * accel * ds))
+    for i in range(len(v) - 2, -1, -1):  # backward: be able to stop
+        v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + 2.0 * accel * ds))
+    return v
+
+
+def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray, rate: float, *,
+                      cart_lengths: np.ndarray | None = None, cart_speed: float | None = None,
+                      cart_accel: float | None = None, slowdown: float = 1.0,
+                      lower: np.ndarray | None = None, upper: np.ndarray | None = None):
+    """Time a joint path.
+
+    Args:
+        waypoints: (M, J) joint positions along the path (M >= 1).
+        vmax, amax: (J,) velocity and acceleration limits.
+        rate: sampling rate in Hz.
+        cart_lengths: (M,) cumulative Cartesian path length at each waypoint (metres); with
+            ``cart_speed`` / ``cart_accel`` it caps the tool's speed and acceleration.
+        slowdown: start with the speed divided by this factor (>= 1).
+
+    Returns:
+        (times (N,), positions (N, J), velocities (N, J), s (N,)): samples at ``1/rate`` from 0 to
+        the end (the last sample is exactly the last waypoint, at rest); ``s`` is the path
+        parameter (fractional waypoint index) of each sample.
+    """
+    waypoints = np.atleast_2d(np.asarray(waypoints, float))
+    m = len(waypoints)
+    dt = 1.0 / rate
+    if m == 1:
+        return np.array([0.0]), waypoints.copy(), np.zeros_like(waypoints), np.array([0.0])
+    knots = np.arange(m, dtype=float)
+    spline = CubicSpline(knots, waypoints, axis=0, bc_type="clamped")
+    if lower is not None and upper is not None:
+        dense = spline(np.linspace(0.0, m - 1.0, 8 * (m - 1) + 1))
+        if np.any(dense < lower) or np.any(dense > upper):
+            spline = PchipInterpolator(knots, waypoints, axis=0)
+    steps = np.maximum(np.abs(np.diff(waypoints, axis=0)), 1e-12)  # (M-1, J): |dq/ds| per interval
+    seg_cap = np.min(LIMIT_MARGIN * vmax / steps, axis=1)  # ds/dt allowed by the joint velocities
+    a_s = float(np.min(LIMIT_MARGIN * amax / steps.max(axis=0)))
+    if cart_lengths is not None:
+        dc = np.diff(np.asarray(cart_lengths, float))
+        if cart_speed:
+            seg_cap = np.minimum(seg_cap, np.where(dc > 0, cart_speed / np.maximum(dc, 1e-12), np.inf))
+        if cart_accel and dc.max() > 0:
+            a_s = min(a_s, cart_accel / float(dc.max()))
+    seg_cap = seg_cap / slowdown
+    a_s /= slowdown * slowdown
+    for _ in range(30):
+        sub = 16  # profile grid points per waypoint interval
+        grid = np.linspace(0.0, float(m - 1), sub * (m - 1) + 1)
+        cell_cap = np.repeat(seg_cap, sub)  # cap of each grid interval
+        grid_cap = np.minimum(np.concatenate([[cell_cap[0]], cell_cap]), np.concatenate([cell_cap, [cell_cap[-1]]]))
+        v = _speed_profile(grid_cap, a_s, 1.0 / sub)
+        # time across each grid interval at the mean of its end speeds
+        dt_seg = (2.0 / sub) / np.maximum(v[:-1] + v[1:], 1e-12)
+        t_knots = np.concatenate([[0.0], np.cumsum(dt_seg)])
+        n = max(1, int(np.ceil(t_knots[-1] / dt - 1e-9)))
+        stretch = (n * dt) / t_knots[-1]  # stretch slightly so that the end falls on a sample
+        t_knots *= stretch
+        dt_seg = dt_seg * stretch
+        v = v / stretch
+        times = np.arange(n + 1) * dt
+        # exact constant-acceleration motion within each grid interval
+        acc_s = (v[1:] ** 2 - v[:-1] ** 2) * sub / 2.0
+        idx = np.clip(np.searchsorted(t_knots, times, side="right") - 1, 0, len(dt_seg) - 1)
+        tau = times - t_knots[idx]
+        s = np.minimum(grid[idx] + v[idx] * tau + 0.5 * acc_s[idx] * tau * tau, grid[idx + 1])
+        s[-1] = length = float(m - 1)
+        q = spline(s)
+        vel = np.gradient(q, times, axis=0)
+        vel[0] = vel[-1] = 0.0
+        step_vel = np.diff(q, axis=0) / dt  # what a driver checking successive samples sees
+        acc = np.diff(q, 2, axis=0) / (dt * dt)
+        over_v = np.max(np.abs(step_vel) / vmax)
+        over_a = np.max(np.abs(acc) / amax) if len(acc) else 0.0
+        if over_v <= 1.0 and over_a <= 1.0:
+            return times, q, vel, s
+        factor = max(over_v, np.sqrt(over_a), 1.05)
+        seg_cap = seg_cap / factor
+        a_s /= factor * factor
+    raise RuntimeError("time parameterisation did not converge within the limits")

@@ -1,0 +1,78 @@
+"""What a plan is made of: iron actions, pull actions and rejected items, all in the table frame."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class IronAction:
+    """One press or slide of the iron.
+
+    ``start``/``end`` are the soleplate centre's xy at the beginning and end
+    of the contact (equal for a static press). ``yaw`` is the direction of
+    the iron's long axis, V-point first: for a slide it points from ``start``
+    to ``end`` so the point leads. ``wrinkle`` is the index of the wrinkle in
+    the planner's input list and ``piece`` which piece of it when it was split.
+    """
+
+    kind: str  # "static" | "slide"
+    start: tuple[float, float]
+    end: tuple[float, float]
+    yaw: float
+    press_depth: float  # m below the cloth surface
+    press_time: float  # s held at depth (static press)
+    speed: float  # m/s along the slide
+    wrinkle: int = 0
+    piece: int = 0
+    probability: float = 1.0
+
+    @property
+    def length(self) -> float:
+        return float(np.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1]))
+
+    @property
+    def label(self) -> str:
+        return f"iron wrinkle {self.wrinkle}" + (f".{self.piece}" if self.piece else "")
+
+    def reversed(self) -> "IronAction":
+        """The same action run the other way (a slide's V-point leads the other way; a press turns 180 deg)."""
+        yaw = float(np.arctan2(np.sin(self.yaw + np.pi), np.cos(self.yaw + np.pi)))
+        return IronAction(self.kind, self.end, self.start, yaw, self.press_depth, self.press_time,
+                          self.speed, self.wrinkle, self.piece, self.probability)
+
+
+@dataclass(frozen=True)
+class PullAction:
+    """Grasp the cloth edge at ``grasp`` with ``arm`` and pull it ``distance`` metres along ``direction``.
+
+    ``yaw`` is the gripper's x axis on the table (the gripper points down).
+    """
+
+    arm: str
+    bump: int
+    grasp: tuple[float, float]
+    direction: tuple[float, float]  # unit vector, outward
+    distance: float
+    excess: float  # the bump's excess length (arc minus chord) the pull takes up
+    yaw: float = 0.0
+
+    @property
+    def end(self) -> tuple[float, float]:
+        return (self.grasp[0] + self.distance * self.direction[0],
+                self.grasp[1] + self.distance * self.direction[1])
+
+    @property
+    def label(self) -> str:
+        return f"pull bump {self.bump}"
+
+
+@dataclass(frozen=True)
+class Rejected:
+    """An item the planner dropped, with the reason (``what`` names it: ``wrinkle 2``, ``bump 0``)."""
+
+    what: str
+    reason: str
+    action: IronAction | PullAction | None = None

@@ -1,0 +1,60 @@
+"""Planner parameters, with their safe bounds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from drivers.rig import Rig
+
+MAX_PRESS_DEPTH = 0.015  # m into the foam: deeper is refused (the foam is ~6 cm, paper)
+MAX_PRESS_TIME = 10.0  # s: a hot iron never rests longer on one spot
+MAX_SLIDE_SPEED = 0.30  # m/s
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """What the planners need to know beyond the targets.
+
+    ``iron_length`` / ``iron_width`` default to the rig's iron (use
+    :meth:`for_rig`). ``static_fraction`` (0.7) and ``split_factor`` (2.0) are
+    the paper's rules. ``iron_threshold`` is the probability a wrinkle needs
+    to be ironed; a bump is pulled when both its height and its volume reach
+    ``pull_min_height`` / ``pull_min_volume``. ``reach_step`` is the spacing of
+    the reachability checks along a slide.
+    """
+
+    iron_length: float = 0.24
+    iron_width: float = 0.13
+    press_depth: float = 0.010
+    press_time: float = 1.0
+    slide_speed: float = 0.10
+    lift_height: float = 0.05
+    static_fraction: float = 0.7
+    split_factor: float = 2.0
+    iron_threshold: float = 0.5
+    pull_min_height: float = 0.005
+    pull_min_volume: float = 1e-5
+    max_pull: float = 0.08
+    grasp_inset: float = 0.02
+    reach_step: float = 0.05
+
+    def __post_init__(self):
+        problems = []
+        if not 0.0 < self.press_depth <= MAX_PRESS_DEPTH:
+            problems.append(f"press_depth {self.press_depth} m is outside (0, {MAX_PRESS_DEPTH}]")
+        if not 0.0 <= self.press_time <= MAX_PRESS_TIME:
+            problems.append(f"press_time {self.press_time} s is outside [0, {MAX_PRESS_TIME}]")
+        if not 0.0 < self.slide_speed <= MAX_SLIDE_SPEED:
+            problems.append(f"slide_speed {self.slide_speed} m/s is outside (0, {MAX_SLIDE_SPEED}]")
+        for name in ("iron_length", "iron_width", "lift_height", "split_factor", "max_pull", "reach_step"):
+            if not getattr(self, name) > 0:
+                problems.append(f"{name} must be positive, got {getattr(self, name)}")
+        if not 0.0 < self.static_fraction <= 1.0:
+            problems.append(f"static_fraction {self.static_fraction} is outside (0, 1]")
+        if problems:
+            raise ValueError("planner config: " + "; ".join(problems))
+
+    @classmethod
+    def for_rig(cls, rig: Rig, **overrides) -> "PlannerConfig":
+        """Defaults with the rig's iron dimensions, then ``overrides`` (validated)."""
+        return replace(cls(iron_length=rig.iron.length, iron_width=rig.iron.width), **overrides)

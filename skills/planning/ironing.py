@@ -1,0 +1,178 @@
+"""The ironing planner: wrinkles in, checked and ordered iron actions out (paper, "Ironing path planning").
+
+Choices where the paper leaves one (each measured or argued in docs/control.md):
+
+- A wrinkle longer than ``split_factor`` (2) x the iron's length is cut into
+  the fewest equal pieces no longer than that.
+- A piece shorter than ``static_fraction`` (70%) of the iron's length is a
+  static press at its midpoint, otherwise a slide of the sole's centre from
+  one end to the other.
+- The iron's long axis lies along the piece. On a slide its V-point leads
+  (yaw = direction of motion), so the direction is part of the plan: the
+  optimiser picks it among the directions that are reachable. On a press
+  the V-point faces away from the robot, or towards it when only that is
+  reachable (both lie on the wrinkle's axis).
+- Checks: both ends inside the work area (sole centre), and, with a
+  ``reach`` model, the sole flat at press depth every ``reach_step`` along
+  the piece plus at lift height over both ends. A piece that fails is
+  dropped into ``plan.rejected`` with the reason; it is never moved or clipped.
+- Wrinkles below the ironing threshold are listed in ``rejected`` too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from drivers.rig import Rig
+
+from . import ordering
+from .actions import IronAction, Rejected
+from .checks import Reach, Rect, sample_segment
+from .config import PlannerConfig
+from .targets import WrinkleTarget
+
+
+@dataclass(frozen=True)
+class IroningPlan:
+    """Actions in execution order, what was dropped, and the travel figures (metres of lifted transit).
+
+    ``optimal_travel`` is the exact optimum when it was computable (at most
+    ``ordering.EXACT_LIMIT`` actions), else None; ``ratio_to_optimal`` is
+    ``travel / optimal_travel`` (1.0 when there is nothing to travel).
+    """
+
+    actions: tuple[IronAction, ...]
+    rejected: tuple[Rejected, ...] = ()
+    order: str = "optimal"
+    travel: float = 0.0
+    greedy_travel: float = 0.0
+    optimal_travel: float | None = 0.0
+    exact: bool = True
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def ratio_to_optimal(self) -> float | None:
+        if self.optimal_travel is None:
+            return None
+        if self.optimal_travel <= 1e-12:
+            return 1.0
+        return self.travel / self.optimal_travel
+
+    @property
+    def greedy_ratio(self) -> float | None:
+        """Greedy travel over the optimum (None when the optimum is not computable)."""
+        if self.optimal_travel is None:
+            return None
+        return 1.0 if self.optimal_travel <= 1e-12 else self.greedy_travel / self.optimal_travel
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def split_wrinkle(w: WrinkleTarget, max_length: float) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """The fewest equal pieces of ``w`` each at most ``max_length`` long, from p0 to p1."""
+    n = max(1, math.ceil(w.length / max_length - 1e-9))
+    (x0, y0), (x1, y1) = w.p0, w.p1
+    pts = [(x0 + (x1 - x0) * k / n, y0 + (y1 - y0) * k / n) for k in range(n + 1)]
+    return list(zip(pts[:-1], pts[1:]))
+
+
+def make_action(p0, p1, config: PlannerConfig, *, wrinkle: int = 0, piece: int = 0, probability: float = 1.0,
+                forward_yaw: float = math.pi / 2) -> IronAction:
+    """The action for one piece: static press or slide from ``p0`` to ``p1``.
+
+    ``forward_yaw`` is the direction away from the robot: a press's V-point faces that way.
+    """
+    length = math.hypot(p1[0] - p0[0], p1[1] - p0[1])
+    axis = math.atan2(p1[1] - p0[1], p1[0] - p0[0]) if length > 0 else forward_yaw
+    if length < config.static_fraction * config.iron_length:
+        mid = ((p0[0] + p1[0]) / 2, (p0[1] + p1[1]) / 2)
+        yaw = axis if math.cos(axis - forward_yaw) >= 0 else axis + math.pi
+        return IronAction("static", mid, mid, _wrap(yaw), config.press_depth, config.press_time,
+                          config.slide_speed, wrinkle, piece, probability)
+    return IronAction("slide", tuple(p0), tuple(p1), _wrap(axis), config.press_depth, config.press_time,
+                      config.slide_speed, wrinkle, piece, probability)
+
+
+def _reach_failure(a: IronAction, config: PlannerConfig, reach: Reach) -> str | None:
+    """Why ``a`` cannot be done as it stands, or None."""
+    checks = [(p, -config.press_depth) for p in sample_segment(a.start, a.end, config.reach_step)]
+    checks += [(a.start, config.lift_height), (a.end, config.lift_height)]
+    for p, z in checks:
+        r = reach.check_iron(p, a.yaw, z)
+        if not r.ok:
+            return (f"iron arm cannot reach ({p[0]:.3f}, {p[1]:.3f}) at z {z:+.3f} with yaw "
+                    f"{math.degrees(a.yaw):.0f} deg ({r.describe()})")
+    return None
+
+
+def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = None, rig: Rig | None = None, *,
+                 order: str = "optimal", reach: Reach | None = None, work_area=None,
+                 start=None) -> IroningPlan:
+    """Plan the ironing of ``wrinkles`` (table frame).
+
+    Args:
+        wrinkles: the targets, e.g. ``WrinkleTarget.from_analysis(analysis)``.
+        config: defaults to ``PlannerConfig.for_rig(rig)``.
+        rig: the rig (iron size, work area, robot placement); default ``Rig()``.
+        order: "optimal" (exact up to 10 actions, greedy + local search beyond) or
+            "greedy" (the paper's rule from the most probable wrinkle).
+        reach: a reachability model (``BaxterController.reach``); None checks the work area only.
+        work_area: a :class:`Rect` or ``{min, max}``; default the rig's.
+        start: the iron's xy before the first action, counted in the travel if given.
+
+    Returns:
+        An :class:`IroningPlan`. Raises ValueError for an unknown ``order``.
+    """
+    if order not in ("optimal", "greedy"):
+        raise ValueError(f"order must be 'optimal' or 'greedy', not {order!r}")
+    rig = rig or Rig()
+    config = config or PlannerConfig.for_rig(rig)
+    area = Rect.of(work_area) if work_area is not None else Rect(rig.work_area_min, rig.work_area_max)
+    forward = float(rig.robot_base_yaw)
+    rejected: list[Rejected] = []
+    accepted: list[list[IronAction]] = []  # per action: its runnable variants (one or two)
+    for wi, w in enumerate(wrinkles):
+        if w.probability < config.iron_threshold:
+            rejected.append(Rejected(f"wrinkle {wi}", f"probability {w.probability:.2f} is below the ironing "
+                                     f"threshold {config.iron_threshold:.2f}"))
+            continue
+        pieces = split_wrinkle(w, config.split_factor * config.iron_length)
+        for pi, (p0, p1) in enumerate(pieces):
+            name = f"wrinkle {wi}" + (f" piece {pi}" if len(pieces) > 1 else "")
+            a = make_action(p0, p1, config, wrinkle=wi, piece=pi if len(pieces) > 1 else 0,
+                            probability=w.probability, forward_yaw=forward)
+            outside = [p for p in (a.start, a.end) if not area.contains(p)]
+            if outside:
+                rejected.append(Rejected(name, f"({outside[0][0]:.3f}, {outside[0][1]:.3f}) is outside the work "
+                                         f"area {list(area.min)}..{list(area.max)}", a))
+                continue
+            variants = [a, a.reversed()]
+            if reach is not None:
+                reasons = [_reach_failure(v, config, reach) for v in variants]
+                kept = [v for v, r in zip(variants, reasons) if r is None]
+                if not kept:
+                    rejected.append(Rejected(name, reasons[0], a))
+                    continue
+                variants = kept
+            if a.kind == "static":
+                variants = variants[:1]  # a press's direction does not change the travel
+            accepted.append(variants)
+    options = [[(v.start, v.end) for v in vs] for vs in accepted]
+    if not accepted:
+        return IroningPlan((), tuple(rejected), order, 0.0, 0.0, 0.0, True)
+    first = max(range(len(accepted)), key=lambda i: (accepted[i][0].probability, -i))
+    g_tour = ordering.greedy(options, first, start)
+    g_len = ordering.travel(g_tour, options, start)
+    exact = len(accepted) <= ordering.EXACT_LIMIT
+    if exact:
+        o_tour = ordering.exact(options, start)
+    else:
+        o_tour = ordering.improve(g_tour, options, start)
+    o_len = ordering.travel(o_tour, options, start)
+    tour = g_tour if order == "greedy" else o_tour
+    actions = tuple(accepted[i][b] for i, b in tour)
+    return IroningPlan(actions, tuple(rejected), order, ordering.travel(tour, options, start), g_len,
+                       o_len if exact else None, exact)

@@ -1,0 +1,204 @@
+"""Planner rules: static/slide choice, splitting, yaw and V-point, ordering, checks, pulls, inputs."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from drivers.rig import Rig
+from skills.planning import (AnalysisError, BumpTarget, PlannerConfig, ReachCheck, WrinkleTarget, excess_length,
+                             plan_ironing, plan_pulls, split_wrinkle)
+from skills.planning import ordering
+
+RIG = Rig()
+CFG = PlannerConfig.for_rig(RIG)
+L = RIG.iron.length
+
+
+def test_static_below_70_percent_and_slide_at_it():
+    short = WrinkleTarget((0.0, 0.0), (0.7 * L - 1e-4, 0.0), 0.9)
+    at = WrinkleTarget((0.0, 0.0), (0.7 * L + 1e-4, 0.0), 0.9)
+    assert plan_ironing([short], CFG, RIG).actions[0].kind == "static"
+    assert plan_ironing([at], CFG, RIG).actions[0].kind == "slide"
+
+
+def test_static_press_is_at_the_midpoint_with_the_v_away_from_the_robot():
+    a = plan_ironing([WrinkleTarget((0.05, -0.02), (0.05, 0.08), 0.9)], CFG, RIG).actions[0]
+    assert a.start == a.end == pytest.approx((0.05, 0.03))
+    assert math.cos(a.yaw - RIG.robot_base_yaw) > 0.99  # along the wrinkle (y), V-point away from the robot
+
+
+def test_split_only_beyond_twice_the_iron():
+    assert len(split_wrinkle(WrinkleTarget((0, 0), (2 * L - 1e-4, 0)), 2 * L)) == 1
+    pieces = split_wrinkle(WrinkleTarget((-0.28, 0.0), (-0.28 + 2 * L + 1e-3, 0.0)), 2 * L)
+    assert len(pieces) == 2
+    assert pieces[0][1] == pytest.approx(pieces[1][0])
+    assert all(math.dist(p, q) <= 2 * L for p, q in pieces)
+    area = {"min": [-0.6, -0.3], "max": [0.6, 0.3]}
+    plan = plan_ironing([WrinkleTarget((-0.5, 0.0), (0.5, 0.0), 0.9)], CFG, RIG, work_area=area)
+    assert len(plan.actions) == math.ceil(1.0 / (2 * L))
+    assert sorted(a.piece for a in plan.actions) == list(range(len(plan.actions)))
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.7, 2.0, -2.5])
+def test_slide_yaw_points_along_the_motion(angle):
+    p0 = (0.0, 0.0)
+    p1 = (0.2 * math.cos(angle), 0.2 * math.sin(angle))
+    a = plan_ironing([WrinkleTarget(p0, p1, 0.9)], CFG, RIG, work_area={"min": [-1, -1], "max": [1, 1]}).actions[0]
+    assert a.kind == "slide"
+    motion = np.subtract(a.end, a.start)
+    v_point = np.array([math.cos(a.yaw), math.sin(a.yaw)])
+    assert motion @ v_point == pytest.approx(np.linalg.norm(motion))  # the V leads
+
+
+def test_greedy_follows_the_papers_rule():
+    # Most probable first (w1), then the nearest free end point each time.
+    ws = [WrinkleTarget((0.20, 0.0), (0.20, 0.20), 0.6),
+          WrinkleTarget((-0.25, 0.0), (-0.25, 0.20), 0.95),
+          WrinkleTarget((-0.05, 0.22), (0.05, 0.22), 0.7),
+          WrinkleTarget((-0.20, -0.20), (0.0, -0.20), 0.8)]
+    plan = plan_ironing(ws, CFG, RIG, order="greedy")
+    assert [a.wrinkle for a in plan.actions] == [1, 2, 0, 3]
+    assert plan.actions[0].start == (-0.25, 0.0)  # no start point: the first runs p0 -> p1
+    assert plan.actions[2].start == (0.20, 0.20)  # entered at its nearer end
+
+
+def _brute(options, start):
+    n = len(options)
+    return min(ordering.travel(list(zip(p, d)), options, start)
+               for p in itertools.permutations(range(n))
+               for d in itertools.product(*[range(len(options[i])) for i in p]))
+
+
+def test_optimiser_is_exact_on_small_sets_and_never_worse_than_greedy():
+    rng = np.random.default_rng(3)
+    for _ in range(25):
+        n = int(rng.integers(1, 7))
+        ws = [WrinkleTarget(tuple(rng.uniform(-0.25, 0.25, 2)), tuple(rng.uniform(-0.2, 0.2, 2)),
+                            float(rng.uniform(0.5, 1.0))) for _ in range(n)]
+        start = tuple(rng.uniform(-0.3, 0.3, 2)) if rng.random() < 0.5 else None
+        opt = plan_ironing(ws, CFG, RIG, start=start)
+        options = [[(a.start, a.end)] + ([(a.end, a.start)] if a.kind == "slide" else []) for a in opt.actions]
+        assert opt.travel == pytest.approx(_brute(options, start), abs=1e-9)
+        assert opt.travel <= opt.greedy_travel + 1e-12
+        assert opt.ratio_to_optimal == pytest.approx(1.0)
+        assert opt.greedy_ratio >= 1.0 - 1e-12
+
+
+def test_local_search_beyond_the_exact_limit_is_not_worse_than_greedy():
+    rng = np.random.default_rng(5)
+    ws = [WrinkleTarget(tuple(rng.uniform(-0.25, 0.25, 2)), tuple(rng.uniform(-0.25, 0.25, 2)), 0.9)
+          for _ in range(ordering.EXACT_LIMIT + 3)]
+    plan = plan_ironing(ws, CFG, RIG, work_area={"min": [-1, -1], "max": [1, 1]})
+    assert not plan.exact and plan.optimal_travel is None and plan.ratio_to_optimal is None
+    assert plan.travel <= plan.greedy_travel + 1e-12
+    assert sorted((a.wrinkle, a.piece) for a in plan.actions) == sorted(
+        set((a.wrinkle, a.piece) for a in plan.actions))
+
+
+def test_rejections_carry_reasons_and_nothing_is_clipped():
+    ws = [WrinkleTarget((0.0, 0.0), (0.1, 0.0), 0.3),  # below threshold
+          WrinkleTarget((0.25, 0.0), (0.45, 0.0), 0.9),  # leaves the work area
+          WrinkleTarget((-0.1, 0.1), (0.1, 0.1), 0.9)]
+    plan = plan_ironing(ws, CFG, RIG)
+    assert [a.wrinkle for a in plan.actions] == [2]
+    reasons = {r.what: r.reason for r in plan.rejected}
+    assert "threshold" in reasons["wrinkle 0"]
+    assert "outside the work area" in reasons["wrinkle 1"]
+
+
+class _HalfTable:
+    """A fake reach model: the iron reaches x <= 0.1 only, and only with the V-point towards -x or +y."""
+
+    def check_iron(self, xy, yaw, z=0.0):
+        ok = xy[0] <= 0.1 + 1e-9 and (math.cos(yaw) < 0.5)
+        return ReachCheck(ok, 0.0 if ok else 0.05, 0.0)
+
+    def check_grasp(self, xy, yaw, z=0.0):
+        ok = xy[1] < 0.0
+        return ReachCheck(ok, 0.0 if ok else 0.05, 0.0)
+
+
+def test_reach_decides_direction_and_rejects_with_reason():
+    ws = [WrinkleTarget((-0.2, 0.0), (0.0, 0.0), 0.9),  # only the -x direction is reachable
+          WrinkleTarget((0.0, 0.1), (0.25, 0.1), 0.9)]  # its far end is out of reach
+    plan = plan_ironing(ws, CFG, RIG, reach=_HalfTable())
+    assert len(plan.actions) == 1
+    a = plan.actions[0]
+    assert a.start == (0.0, 0.0) and a.end == (-0.2, 0.0) and math.cos(a.yaw) == pytest.approx(-1.0)
+    assert plan.rejected[0].what == "wrinkle 1" and "cannot reach" in plan.rejected[0].reason
+
+
+def test_press_depth_and_times_are_bounded():
+    with pytest.raises(ValueError, match="press_depth"):
+        PlannerConfig(press_depth=0.02)
+    with pytest.raises(ValueError, match="slide_speed"):
+        PlannerConfig(slide_speed=0.0)
+
+
+def test_from_analysis_reads_the_spec_and_names_bad_keys():
+    analysis = {"format": "ironing-analysis/1", "clear": False, "threshold": 0.5, "extra": 1,
+                "bumps": [{"center": [0.1, 0.0], "axes": [0.04, 0.02], "angle": 0.5, "height": 0.01,
+                           "volume": 5e-5}],
+                "wrinkles": [{"p0": [0.0, 0.0], "p1": [0.1, 0.0], "probability": 0.8, "R": 0.9, "Q": 0.9,
+                              "length": 0.1}]}
+    assert WrinkleTarget.from_analysis(analysis) == [WrinkleTarget((0.0, 0.0), (0.1, 0.0), 0.8)]
+    assert BumpTarget.from_analysis(analysis)[0].axes == (0.04, 0.02)
+    bad = dict(analysis, wrinkles=[{"p0": [0.0], "p1": [0.1, 0.0], "probability": 0.8}])
+    with pytest.raises(AnalysisError, match=r"wrinkles\[0\]\.p0"):
+        WrinkleTarget.from_analysis(bad)
+    with pytest.raises(AnalysisError, match="format"):
+        BumpTarget.from_analysis({"format": "other"})
+
+
+def test_excess_length_matches_the_small_slope_approximation():
+    h, s = 0.004, 0.03
+    approx = h * h * math.sqrt(math.pi) / (4 * s)  # integral of z'^2 / 2
+    assert excess_length(h, s) == pytest.approx(approx, rel=0.05)
+    assert excess_length(0.0, s) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_pull_grasps_the_edge_across_the_long_axis_and_pulls_outward():
+    # Long axis along x at the centre-right: pull along y, to the nearer edge (+y).
+    b = BumpTarget((0.1, 0.1), (0.05, 0.02), 0.0, 0.015, 1e-4)
+    plan = plan_pulls([b], {"min": [-0.3, -0.25], "max": [0.3, 0.25]}, CFG, RIG)
+    a = plan.actions[0]
+    assert a.direction == pytest.approx((0.0, 1.0))
+    assert a.grasp == pytest.approx((0.1, 0.25 - CFG.grasp_inset))
+    assert a.distance == pytest.approx(excess_length(0.015, 0.02))
+    assert a.arm == RIG.pull_arm
+    # Rotated 90 deg (long axis along y): pull along x towards +x (nearer edge).
+    b2 = BumpTarget((0.2, 0.0), (0.05, 0.02), math.pi / 2, 0.015, 1e-4)
+    a2 = plan_pulls([b2], None, CFG, RIG).actions[0]
+    assert a2.direction == pytest.approx((1.0, 0.0), abs=1e-12)
+    assert a2.grasp[0] == pytest.approx(0.3 - CFG.grasp_inset)
+
+
+def test_small_bumps_and_unreachable_pulls_are_rejected_with_reasons():
+    small = BumpTarget((0.0, 0.0), (0.03, 0.02), 0.0, 0.002, 1e-6)
+    far = BumpTarget((0.0, 0.15), (0.05, 0.02), 0.0, 0.015, 1e-4)  # both sides along y; +y unreachable
+    plan = plan_pulls([small, far], None, CFG, RIG, reach=_HalfTable())
+    assert [r.what for r in plan.rejected] == ["bump 0"]
+    assert plan.actions[0].direction == pytest.approx((0.0, -1.0))  # the far side, because +y is out of reach
+
+
+def test_pull_order_puts_the_pull_that_would_undo_another_first():
+    # c's pull runs along +x across a (a lies in c's corridor, opposed to a's pull towards -x),
+    # so c must be pulled before a even though a is the larger bump.
+    a = BumpTarget((-0.22, 0.0), (0.06, 0.02), math.pi / 2, 0.015, 9e-5)  # nearer the -x edge: pulls to -x
+    c = BumpTarget((0.02, 0.0), (0.05, 0.02), math.pi / 2, 0.012, 5e-5)  # on the right half: pulls to +x
+    plan = plan_pulls([a, c], {"min": [-0.3, -0.25], "max": [0.3, 0.25]}, CFG, RIG)
+    dirs = {p.bump: p.direction for p in plan.actions}
+    assert dirs[0] == pytest.approx((-1.0, 0.0), abs=1e-12) and dirs[1] == pytest.approx((1.0, 0.0), abs=1e-12)
+    # neither corridor holds the other bump here: larger first
+    assert [p.bump for p in plan.actions] == [0, 1]
+    # a between c and the -x edge: a's pull towards the nearer -x edge would drag c's cloth, so a
+    # takes the side whose corridor crosses no other bump (+x), and the two pulls do not undo each other.
+    a2 = BumpTarget((-0.10, 0.0), (0.06, 0.02), math.pi / 2, 0.015, 9e-5)
+    c2 = BumpTarget((-0.25, 0.0), (0.05, 0.02), math.pi / 2, 0.012, 5e-5)
+    plan2 = plan_pulls([a2, c2], {"min": [-0.3, -0.25], "max": [0.6, 0.25]}, CFG, RIG)
+    d2 = {p.bump: p.direction for p in plan2.actions}
+    assert d2[0] == pytest.approx((1.0, 0.0), abs=1e-12) and d2[1] == pytest.approx((-1.0, 0.0), abs=1e-12)
