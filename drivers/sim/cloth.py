@@ -187,14 +187,28 @@ class Cloth:
         x, y = self.grid_axes()
         return x, y, self.thickness + self.heights(x, y)
 
-    def height_at(self, xy: np.ndarray) -> np.ndarray:
-        """Table-frame z of the surface at points (N, 2): the cloth top, or 0 on the bare table."""
-        xy = np.atleast_2d(np.asarray(xy, float))
-        out = np.zeros(len(xy))
-        inside = self.contains(xy)
-        for i in np.flatnonzero(inside):
-            out[i] = self.thickness + self.heights(np.array([xy[i, 0]]), np.array([xy[i, 1]]))[0, 0]
-        return out
+    def features_at(self, xy: np.ndarray) -> np.ndarray:
+        """Height above the flat cloth top at arbitrary points (N, 2) (0 off the cloth)."""
+        P = np.atleast_2d(np.asarray(xy, float))
+        H = np.zeros(len(P))
+        for b in self.bumps:
+            if b.height > 0:
+                H += b.height * np.exp(-0.5 * b.mahalanobis(P) ** 2)
+        for w in self.wrinkles:
+            amp = self.wrinkle_heights(w)
+            if amp.max(initial=0.0) <= 0:
+                continue
+            d, t = _segment_distance(P, w.p0, w.p1)
+            near = d < w.width / 2
+            if near.any():
+                a = np.interp(t[near], np.linspace(0.0, 1.0, len(amp)), amp)
+                H[near] += a * (1.0 - 2.0 * d[near] / w.width)
+        return np.where(self.contains(P), H, 0.0)
+
+    def surface_at(self, xy: np.ndarray) -> np.ndarray:
+        """Table-frame z of the top surface at points (N, 2): the cloth top, or 0 on the bare table."""
+        P = np.atleast_2d(np.asarray(xy, float))
+        return np.where(self.contains(P), self.thickness + self.features_at(P), 0.0)
 
     # -- albedo -------------------------------------------------------
     def albedo_map(self) -> np.ndarray:

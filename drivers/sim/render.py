@@ -156,9 +156,10 @@ def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, r
 
 
 def render_light(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.ndarray, K: Intrinsics,
-                 light: tuple[float, float, float] | None, *, power: float, ambient: float,
+                 light, *, power: float, ambient: float,
                  table_albedo: float, rng: np.random.Generator | None, image_noise: float = 0.0) -> np.ndarray:
-    """A (H, W) float32 image in [0, 1] with one point light (or none) plus ambient; see the module docstring."""
+    """A (H, W) float32 image in [0, 1] lit by ``light`` (one position [x, y, z], a list of them, or None)
+    plus ambient; see the module docstring."""
     c = scene.cast(T_table_camera, K)
     pts = c["points"]
     if cloth is not None:
@@ -166,8 +167,9 @@ def render_light(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.ndar
     else:
         albedo = np.full(pts.shape[:2], table_albedo)
     radiance = np.full(pts.shape[:2], ambient)
-    if light is not None:
-        L = np.asarray(light, float)
+    lights = [] if light is None else [light] if np.ndim(light) == 1 else list(light)
+    for L in lights:
+        L = np.asarray(L, float)
         to_light = L - pts
         r = np.linalg.norm(to_light, axis=-1)
         lam = np.clip(np.sum(c["normals"] * to_light, -1) / np.maximum(r, 1e-9), 0.0, None)

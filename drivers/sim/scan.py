@@ -64,11 +64,12 @@ class SceneRenderer:
         return render_depth(self.scene, T_table_depth, K, rng, noise=s.depth_noise == "kinect",
                             noise_scale=s.depth_noise_scale, smoothing_px=s.smoothing_px, holes=s.holes)
 
-    def light(self, T_table_color: np.ndarray, K: Intrinsics, light: int | None, rng: np.random.Generator | None,
+    def light(self, T_table_color: np.ndarray, K: Intrinsics, light, rng: np.random.Generator | None,
               *, reference: bool = False) -> np.ndarray:
-        """Image with ``light`` (1, 2 or None = dark) on; ``reference``: the bare table instead of the cloth."""
+        """Image with ``light`` on (1, 2, a list of them, or None = dark); ``reference``: the bare table instead."""
         L = self.scenario.lights
-        pos = L.positions[light - 1] if light else None
+        on = [] if light is None else [light] if isinstance(light, int) else list(light)
+        pos = [L.positions[k - 1] for k in on]
         scene, cloth = (self._bare, None) if reference else (self.scene, self.cloth)
         return render_light(scene, cloth, T_table_color, K, pos, power=L.power, ambient=L.ambient,
                             table_albedo=self.cloth.table_albedo, rng=rng,

@@ -1,0 +1,186 @@
+"""The simulated world: one cloth, the mount's true mechanics, the lamps, Baxter and the fault schedule.
+
+A :class:`World` advances only on the executive's :class:`~drivers.clock.SimClock`
+(it subscribes to it): after every advance it integrates the arms' trajectory
+and the cloth physics (:mod:`drivers.sim.physics`) in sub-steps of at most
+10 ms while anything moves, in one step while everything rests (the rules
+compose exactly then). The simulated drivers (:mod:`drivers.sim.drivers`) and
+the CANopen engineer's simulated drives are views of it; tests and reports
+read the ground truth through :meth:`World.truth` and the helpers below.
+
+E-stop: when ``robot/estop`` fires, the running trajectory stops where the
+arm is (FAILED), the robot is disabled and the iron's heater is cut (the
+iron is not hot while the e-stop is engaged), so a frozen arm cannot scorch
+the cloth.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from ..base import Intrinsics, TrajectoryState
+from ..mount_model import MountModel
+from ..rig import Rig
+from .cloth import Cloth
+from .faults import FaultSchedule
+from .mount import Lamps, MountMechanics
+from .physics import ClothPhysics, IronContact
+from .robot import ArmState, BaxterKinematics
+from .scan import SceneRenderer, cloth_truth
+from .scenario import Scenario
+
+MAX_STEP = 0.01  # s: physics sub-step while the arms move
+
+
+class World:
+    def __init__(self, scenario: Scenario, clock, rig: Rig | None = None) -> None:
+        self.scenario = scenario
+        self.clock = clock
+        self.rig = rig or Rig()
+        self.cloth = Cloth.from_scenario(scenario)
+        self.faults = FaultSchedule(scenario.faults, clock)
+        self.mount = MountMechanics(clock, self.faults)
+        self.lamps = Lamps(self.faults)
+        self.mount_model = MountModel.from_params(scenario.mount)  # the TRUE mount geometry
+        self.kinematics = BaxterKinematics()
+        self.arms = ArmState()
+        self.physics = ClothPhysics(self.cloth, scenario.physics, self.rig)
+        self.renderer = SceneRenderer(self.cloth, scenario)
+        self.rng = np.random.default_rng([scenario.seed, 2])
+        self.iron_hot = True
+        self.estop = False
+        self._lock = threading.RLock()
+        self._t = clock.now()
+        self._T_table_base = self.rig.T_table_base()
+        self._T_hand_sole = self.rig.iron.T_hand_sole()
+        self._frames = (self.rig.iron.hand_frame, f"{self.rig.pull_arm}_gripper")
+        self._update_poses()
+        self.physics.step(self._t, self._t, self.sole_pose, self.tip_pose, self.arms.grippers[self.rig.pull_arm],
+                          self.iron_hot)
+        self._unsubscribe = clock.subscribe(self._on_tick)
+
+    # ------------------------------------------------------------ stepping
+    def _update_poses(self) -> None:
+        hand, tip = self.kinematics.poses(self.arms.q, self._frames)
+        self.sole_pose = self._T_table_base @ hand @ self._T_hand_sole
+        self.tip_pose = self._T_table_base @ tip
+
+    def _on_tick(self, t: float) -> None:
+        with self._lock:
+            t0 = self._t
+            if t <= t0:
+                return
+            moving = self.arms.running()
+            n = int(np.ceil((t - t0) / MAX_STEP)) if moving else 1
+            edges = np.linspace(t0, t, n + 1)
+            for a, b in zip(edges[:-1], edges[1:]):
+                self._substep(float(a), float(b))
+            self._t = t
+
+    def _substep(self, t0: float, t1: float) -> None:
+        fault = self.faults.active("robot", "estop", at=t1)
+        if fault is not None and not self.estop:
+            self.estop = True
+            self.iron_hot = False
+            self.arms.halt(max(t0, fault.at_s), TrajectoryState.FAILED, "e-stop engaged")
+            self.arms.enabled = False
+        elif fault is None and self.estop:
+            self.estop = False
+            self.iron_hot = True
+        if self.arms.running():
+            self.arms.advance(t1)
+            self._update_poses()
+        self.physics.step(t0, t1, self.sole_pose, self.tip_pose, self.arms.grippers[self.rig.pull_arm],
+                          self.iron_hot)
+
+    def set_gripper(self, side: str, closed: bool) -> None:
+        """Open/close a gripper now (the physics sees the change at once)."""
+        with self._lock:
+            self.arms.grippers[side] = bool(closed)
+            t = self.clock.now()
+            self.physics.step(t, t, self.sole_pose, self.tip_pose, self.arms.grippers[self.rig.pull_arm],
+                              self.iron_hot)
+
+    def set_joints(self, q: dict[str, float]) -> None:
+        """Place the arms (tests and set-up only: no limit checks, no motion in between)."""
+        from .robot import ARM_JOINTS
+
+        with self._lock:
+            for n, v in q.items():
+                self.arms.q[ARM_JOINTS.index(n)] = float(v)
+            self._update_poses()
+            t = self.clock.now()
+            self.physics.step(t, t, self.sole_pose, self.tip_pose, self.arms.grippers[self.rig.pull_arm],
+                              self.iron_hot)
+
+    def close(self) -> None:
+        """Stop following the clock."""
+        self._unsubscribe()
+
+    # ------------------------------------------------------------ sensors
+    def true_depth_pose(self) -> np.ndarray:
+        return self.mount_model.T_table_depth(*self.mount.angles())
+
+    def true_color_pose(self) -> np.ndarray:
+        return self.mount_model.T_table_color(*self.mount.angles())
+
+    def render_depth(self, K: Intrinsics) -> np.ndarray:
+        """A noisy depth image from the depth camera at the mount's TRUE angles now."""
+        with self._lock:
+            return self.renderer.depth(self.true_depth_pose(), K, self.rng)
+
+    def lit_lamps(self) -> list[int]:
+        return [k for k in (1, 2) if self.lamps.lit(k)]
+
+    def render_color(self, K: Intrinsics) -> np.ndarray:
+        """A float (0..1) gray image from the colour camera at the TRUE angles, under the lamps that give light."""
+        with self._lock:
+            return self.renderer.light(self.true_color_pose(), K, self.lit_lamps(), self.rng)
+
+    def render_reference(self, light: int, K: Intrinsics) -> np.ndarray:
+        """The bare table under lamp ``light`` alone, from the colour camera at the mount's home pose."""
+        with self._lock:
+            return self.renderer.light(self.mount_model.T_table_color(0.0, 0.0), K, light, self.rng, reference=True)
+
+    # ------------------------------------------------------------ ground truth
+    def iron_contact(self) -> IronContact:
+        """Is the sole touching / pressing the cloth now, how deep (m below the flat cloth top), where."""
+        return self.physics.contact
+
+    def remaining_wrinkles(self, min_height: float = 0.001) -> list[dict]:
+        """Wrinkles (permanent, riding and creases) whose highest point is still at least ``min_height``."""
+        return cloth_truth(self.cloth, min_height)["wrinkles"]
+
+    def remaining_bumps(self, min_height: float = 0.003) -> list[dict]:
+        return cloth_truth(self.cloth, min_height)["bumps"]
+
+    def scorch_marks(self) -> list[dict]:
+        return list(self.physics.scorch_marks)
+
+    def truth(self) -> dict:
+        """JSON-able ground truth: cloth, wrinkles and bumps now, scorch marks, dwell, contacts, pulls, faults."""
+        with self._lock:
+            ph = self.physics
+            episodes = [e.as_dict() for e in ph.episodes]
+            c = ph.contact
+            return {
+                "time": self.clock.now(),
+                **cloth_truth(self.cloth),
+                "scorch_marks": list(ph.scorch_marks),
+                "max_dwell": ph.max_dwell,
+                "contacts_on_bumps": list(ph.contacts_on_bumps),
+                "iron_contact": {
+                    "now": {"touching": c.touching, "pressed": c.pressed, "depth": c.depth,
+                            "position": list(c.position)},
+                    "count": len(episodes),
+                    "total_time": float(sum((e["end"] or e["start"]) - e["start"] for e in episodes)),
+                    "max_depth": max((e["max_depth"] for e in episodes), default=0.0),
+                    "episodes": episodes[-100:],
+                },
+                "pulls": [dict(p) for p in ph.pulls],
+                "faults": self.faults.fired(),
+                "estop": self.estop,
+                "iron_hot": self.iron_hot,
+            }
