@@ -36,6 +36,7 @@ BUILTIN: dict[str, str] = {
     "cia401_lights": "drivers.canopen.lights:CiA401Lights",
     # cameras
     "recorded": "drivers.cameras.recorded:RecordedCamera",
+    "recorded_lights": "drivers.cameras.recorded:RecordedLights",  # lamps without hardware, for playback rigs
     "azure_kinect": "drivers.cameras.azure_kinect:AzureKinectCamera",
     # Baxter through rosbridge
     "baxter_rosbridge": "drivers.baxter.rosbridge:BaxterRosbridge",

@@ -24,6 +24,7 @@ import canopen
 from canopen.sdo import SdoAbortedError, SdoCommunicationError
 
 from ..base import Lights
+from ..cameras import LAMP_STATE_KEY
 from ..errors import CommandRefused, DeviceFault, DeviceTimeout, DeviceUnavailable
 from . import IO_EDS, eds_path
 from .bus import acquire_bus
@@ -64,6 +65,9 @@ class CiA401Lights(Lights):
         self.node: canopen.RemoteNode | None = None
         self.sim_module: SimulatedOutputModule | None = None
         self._outputs = 0
+        self._confirmed = (False, False)
+        # cameras take the lamp state from here (drivers.cameras.LAMP_STATE_KEY)
+        context.shared[LAMP_STATE_KEY] = lambda: self._confirmed
 
     @classmethod
     def from_params(cls, name: str, params: dict, context) -> "CiA401Lights":
@@ -150,6 +154,8 @@ class CiA401Lights(Lights):
         except SdoAbortedError as e:
             raise DeviceFault(self.device, f"module refused {what}: {e}") from None
         self._outputs = outputs
+        if outputs == 0:
+            self._confirmed = (False, False)
 
     def _read(self) -> int:
         try:
@@ -169,7 +175,9 @@ class CiA401Lights(Lights):
         mask = 1 << self.bits[light - 1]
         outputs = (self._outputs | mask) if on else (self._outputs & ~mask)
         self._write(outputs, f"switching light {light} {'on' if on else 'off'}")
-        read_back = bool(self._read() & mask)
+        value = self._read()
+        self._confirmed = tuple(bool(value & (1 << b)) for b in self.bits)
+        read_back = bool(value & mask)
         if read_back != bool(on):
             raise DeviceFault(self.device, f"light {light} did not switch {'on' if on else 'off'} "
                                            f"(reads back {'on' if read_back else 'off'})")
