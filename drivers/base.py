@@ -22,7 +22,7 @@ from typing import ClassVar, Sequence
 
 import numpy as np
 
-from .errors import DeviceTimeout
+from .errors import DeviceTimeout, DeviceUnavailable
 from .lifecycle import Device
 
 ROLES = ("mount", "lights", "camera", "robot")
@@ -220,6 +220,14 @@ class Camera(Device, abc.ABC):
     @abc.abstractmethod
     def capture_color(self, mount: tuple[float, float] = (0.0, 0.0)) -> ColorFrame:
         """One colour image under the lights as they are now."""
+
+    def reference_color(self, light: int) -> ColorFrame:
+        """The bare table under ``light`` alone, from the camera's calibration (the paper's I_ref).
+
+        Drivers that hold reference images override this; the default has none.
+        """
+        raise DeviceUnavailable(self.name, f"no reference image for light {light}: "
+                                           "give the camera driver its reference images")
 
 
 class Robot(Device, abc.ABC):
