@@ -2,10 +2,12 @@
 
 A query is an IK solve of the sole (or gripper) pose; it is reachable when
 the residual is within 2 mm / 2 deg. A single seed leaves some reachable
-poses in local minima (wrist limits), so the IK is tried from up to three
+poses in local minima (wrist limits), so the IK is tried from several
 seeds: the nearest solutions of a seed grid built once by flood fill over
 the table (each cell seeded by its solved neighbours, outward from the arm's
-home pose), then the home posture.
+home pose), solutions at other yaws with the last wrist joint (w2, about
+the tool's vertical axis when the tool is level) turned by the yaw
+difference, and the home posture.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ class BaxterReach:
     def _check(self, tool, ik, T, xy, yaw) -> ReachCheck:
         home = self.c.home_configuration()
         best = None
-        for seed in self._nearest_seeds(tool, ik, xy, yaw)[:2] + [home]:
+        for seed in self._nearest_seeds(tool, ik, xy, yaw)[:2] + [home] + self._turned_seeds(tool, ik, xy, yaw):
             res = ik.solve(T, seed, max_iterations=80)
             if best is None or res.position_error + math.radians(res.angle_error) * 0.1 < \
                     best.position_error + math.radians(best.angle_error) * 0.1:
@@ -76,14 +78,36 @@ class BaxterReach:
             yaw = _YAWS[k]
             for i, j in cells:
                 near = [seeds[(n, k)] for n in ((i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1)) if (n, k) in seeds]
-                near += [seeds[((i, j), kk)] for kk in ((k - 1) % n_yaw, (k + 1) % n_yaw) if ((i, j), kk) in seeds]
-                for seed in (near[:3] or [home]):
+                for kk, dk in (((k - 1) % n_yaw, 1), ((k + 1) % n_yaw, -1)):
+                    if ((i, j), kk) in seeds:
+                        near += self._w2_turned(ik, seeds[((i, j), kk)], dk * 2 * math.pi / n_yaw)
+                for seed in (near[:4] or [home]):
                     res = ik.solve(frame_pose(xs[i], ys[j], z, yaw), seed, max_iterations=60)
                     if res.reached:
                         seeds[((i, j), k)] = res.q
                         break
         # re-key by cell for lookup
         self._seeds[tool] = {(c[0], c[1], k): q for (c, k), q in seeds.items()}
+
+    def _w2_turned(self, ik, q, dyaw) -> list[np.ndarray]:
+        """``q`` with the arm's w2 turned by -dyaw and +dyaw (whichever stay within the limits)."""
+        k = self.c.model.arm_slice(ik.arm).start + 6
+        out = []
+        for sign in (-1.0, 1.0):
+            q2 = q.copy()
+            q2[k] = q[k] + sign * dyaw
+            if self.c.model.lower[k] <= q2[k] <= self.c.model.upper[k]:
+                out.append(q2)
+        return out
+
+    def _turned_seeds(self, tool, ik, xy, yaw) -> list[np.ndarray]:
+        """Seeds at the two neighbouring grid yaws and the opposite one, w2 turned to ``yaw``."""
+        out = []
+        for dk in (2, -2, 4):
+            kk_yaw = yaw + dk * (2 * math.pi / len(_YAWS))
+            for q in self._nearest_seeds(tool, ik, xy, kk_yaw)[:1]:
+                out += self._w2_turned(ik, q, dk * (2 * math.pi / len(_YAWS)))
+        return out
 
     def _nearest_seeds(self, tool, ik, xy, yaw) -> list[np.ndarray]:
         if tool not in self._seeds:

@@ -1,0 +1,159 @@
+"""The PlaCo Baxter controller on the real URDF: IK over the table, refusals, trajectory limits, FK contract."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from drivers.rig import Rig
+from drivers.robot_model import baxter_urdf_path, package_root
+from skills.control import JOINT_NAMES, BaxterController, Motion, Unreachable
+from skills.control.poses import pose_error, tilt_deg, yaw_of
+from skills.planning import IronAction, PlannerConfig, PullAction, WrinkleTarget, plan_ironing
+
+RIG = Rig()
+
+
+@pytest.fixture(scope="module")
+def ctrl() -> BaxterController:
+    return BaxterController(RIG)
+
+
+def _slide(p0, p1, depth=0.01):
+    yaw = math.atan2(p1[1] - p0[1], p1[0] - p0[0])
+    return IronAction("slide", p0, p1, yaw, depth, 1.0, 0.1)
+
+
+def test_soleplate_pose_is_hand_link_times_t_hand_sole_by_pinocchio(ctrl):
+    """The simulated robot's FK (pinocchio, fixed base) must agree with the controller's tool frame."""
+    model = pin.buildModelFromUrdf(str(baxter_urdf_path()))
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    fid = model.getFrameId(RIG.iron.hand_frame)
+    for _ in range(5):
+        q14 = rng.uniform(ctrl.model.lower, ctrl.model.upper)
+        q = pin.neutral(model)
+        for name, v in zip(JOINT_NAMES, q14):
+            q[model.joints[model.getJointId(name)].idx_q] = v
+        pin.framesForwardKinematics(model, data, q)
+        T = RIG.T_table_base() @ data.oMf[fid].homogeneous @ RIG.iron.T_hand_sole()
+        np.testing.assert_allclose(ctrl.soleplate_pose(q14), T, atol=1e-9)
+    assert package_root().exists()
+
+
+def test_home_is_flat_above_the_table_and_within_limits(ctrl):
+    q = ctrl.home_configuration()
+    T = ctrl.soleplate_pose(q)
+    assert ctrl.model.within_limits(q)
+    assert tilt_deg(T) < 0.1 and T[2, 3] == pytest.approx(0.15, abs=1e-3)
+    assert ctrl.gripper_pose(q)[2, 3] > 0.1  # the pulling gripper is parked above the table
+
+
+@pytest.mark.parametrize("yaw", [0.0, math.pi / 2, math.pi, -math.pi / 2])
+def test_ik_reaches_poses_over_the_work_area_with_the_sole_flat(ctrl, yaw):
+    reach = ctrl.reach
+    pts = [(x, y) for x in (-0.2, 0.0, 0.2) for y in (-0.2, 0.0, 0.2)]
+    for p in pts:
+        r = reach.check_iron(p, yaw, -0.01)
+        assert r.ok, (p, yaw, r)
+        assert r.position_error <= 0.002 and r.angle_error <= 2.0
+
+
+def test_an_unreachable_action_is_refused_with_the_residual(ctrl):
+    result = ctrl.trajectory_for(_slide((1.2, 0.6), (1.4, 0.6)), ctrl.home_configuration())
+    assert isinstance(result, Unreachable) and not result.ok
+    assert result.residual > 0.002 and "unreachable" in result.reason
+    assert result.segment == "approach"
+    assert not ctrl.reach.check_iron((1.2, 0.6), 0.0).ok
+
+
+def _check_limits(ctrl, traj, rate=100.0):
+    q = traj.positions
+    assert traj.names == JOINT_NAMES
+    np.testing.assert_allclose(np.diff(traj.times), 1.0 / rate, atol=1e-9)
+    assert np.all(q >= ctrl.model.lower - 1e-9) and np.all(q <= ctrl.model.upper + 1e-9)
+    vel = np.diff(q, axis=0) * rate
+    assert np.all(np.abs(vel) <= ctrl.model.velocity + 1e-9)
+    if len(q) > 2:
+        acc = np.diff(q, 2, axis=0) * rate * rate
+        assert np.all(np.abs(acc) <= ctrl.model.acceleration + 1e-6)
+
+
+def test_slide_motion_segments_limits_and_contact(ctrl):
+    a = _slide((-0.1, 0.05), (0.1, 0.05))
+    m = ctrl.trajectory_for(a, ctrl.home_configuration())
+    assert isinstance(m, Motion), m
+    assert [s.label for s in m.segments] == ["approach", "descend", "slide", "lift"]
+    assert [s.contact for s in m.segments] == [False, False, True, False]
+    for s in m.segments:
+        _check_limits(ctrl, s.trajectory)
+    for prev, nxt in zip(m.segments, m.segments[1:]):  # continuous, at rest between segments
+        np.testing.assert_allclose(prev.trajectory.positions[-1], nxt.trajectory.positions[0], atol=1e-12)
+        assert nxt.start == pytest.approx(prev.end)
+    (t0, t1), = m.contact_intervals
+    slide = m.segment("slide")
+    assert (t0, t1) == pytest.approx((slide.start, slide.end))
+    # along the slide the sole stays flat, on the wrinkle axis, on the line, at or above press depth
+    for q in slide.trajectory.positions[::10]:
+        T = ctrl.soleplate_pose(q)
+        assert tilt_deg(T) < 2.0
+        assert abs(math.remainder(yaw_of(T) - a.yaw, 2 * math.pi)) < math.radians(2.0)
+        assert abs(T[1, 3] - 0.05) < 0.002 and -0.01 - 0.002 < T[2, 3] < 0.002
+    end = ctrl.soleplate_pose(m.final_positions)
+    assert pose_error(end, np.array([[math.cos(a.yaw), -math.sin(a.yaw), 0, 0.1],
+                                     [math.sin(a.yaw), math.cos(a.yaw), 0, 0.05],
+                                     [0, 0, 1, 0.05], [0, 0, 0, 1]]))[0] < 0.002
+    joined = m.joined()
+    assert joined.duration == pytest.approx(m.duration)
+    _check_limits(ctrl, joined)
+
+
+def test_static_press_holds_at_depth_for_the_press_time(ctrl):
+    a = IronAction("static", (0.05, -0.1), (0.05, -0.1), math.pi / 2, 0.008, 1.5, 0.1)
+    m = ctrl.trajectory_for(a, ctrl.home_configuration())
+    assert m.ok
+    press = m.segment("press")
+    z = np.array([ctrl.soleplate_pose(q)[2, 3] for q in press.trajectory.positions])
+    at_depth = np.abs(z + 0.008) < 1e-4
+    assert at_depth.sum() / 100.0 >= 1.5 - 1e-9
+    assert z.min() > -0.008 - 0.002 and abs(z[0]) < 1e-3 and abs(z[-1]) < 1e-3
+
+
+def test_pull_motion_uses_the_free_arm_and_leaves_the_iron_still(ctrl):
+    q0 = ctrl.home_configuration()
+    pull = PullAction(RIG.pull_arm, 0, (-0.25, 0.0), (-1.0, 0.0), 0.02, 0.02, math.pi)
+    m = ctrl.trajectory_for(pull, q0)
+    assert m.ok, m
+    assert [s.label for s in m.segments] == ["approach", "descend", "grasp", "pull", "release", "lift", "retreat"]
+    assert m.segment("grasp").gripper == "closed" and m.segment("release").gripper == "open"
+    iron = ctrl.model.arm_slice(RIG.iron.arm)
+    for s in m.segments:
+        _check_limits(ctrl, s.trajectory)
+        np.testing.assert_allclose(s.trajectory.positions[:, iron], q0[iron][None].repeat(len(s.trajectory.times), 0))
+        assert not s.contact
+    pulled = ctrl.gripper_pose(m.segment("pull").trajectory.positions[-1])
+    assert pulled[:2, 3] == pytest.approx((-0.27, 0.0), abs=0.002)
+    wrong_arm = PullAction(RIG.iron.arm, 0, (-0.25, 0.0), (-1.0, 0.0), 0.02, 0.02, math.pi)
+    assert not ctrl.trajectory_for(wrong_arm, q0).ok
+
+
+def test_planner_with_the_real_reach_keeps_only_reachable_actions(ctrl):
+    ws = [WrinkleTarget((-0.1, 0.0), (0.1, 0.05), 0.9), WrinkleTarget((1.0, 1.0), (1.1, 1.0), 0.9)]
+    plan = plan_ironing(ws, PlannerConfig.for_rig(RIG), RIG, reach=ctrl.reach,
+                        work_area={"min": [-2, -2], "max": [2, 2]})
+    assert [a.wrinkle for a in plan.actions] == [0]
+    assert plan.rejected[0].what == "wrinkle 1" and "cannot reach" in plan.rejected[0].reason
+    q = ctrl.home_configuration()
+    m = ctrl.trajectory_for(plan.actions[0], q)
+    assert m.ok
+
+
+def test_start_state_outside_limits_and_bad_shapes_are_refused(ctrl):
+    q = ctrl.home_configuration()
+    q[3] = 5.0
+    assert not ctrl.trajectory_for(_slide((0, 0), (0.2, 0)), q).ok
+    with pytest.raises(ValueError, match="14 joint positions"):
+        ctrl.as_q(np.zeros(7))
