@@ -167,7 +167,7 @@ def render_light(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.ndar
     else:
         albedo = np.full(pts.shape[:2], table_albedo)
     radiance = np.full(pts.shape[:2], ambient)
-    lights = [] if light is None else [light] if np.ndim(light) == 1 else list(light)
+    lights = [] if light is None or len(light) == 0 else [light] if np.ndim(light) == 1 else list(light)
     for L in lights:
         L = np.asarray(L, float)
         to_light = L - pts

@@ -26,14 +26,14 @@ SIDES = ("left", "right")
 JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 ARM_JOINTS = tuple(f"{side}_{j}" for side in SIDES for j in JOINTS)
 START_TOLERANCE = 1e-3  # rad: a trajectory's first point must be this close to the arm, if it starts at t = 0
-# A ready posture: the iron's sole (right hand) flat, 12 cm above (0.12, 0) in the table frame, its
-# long axis along +y; the left gripper pointing down 15 cm above (-0.15, -0.05). Found by least squares on the default rig (see
-# tests/sim/test_robot.py, which checks these poses).
+# A ready posture on the default rig: the iron's sole (right hand) flat, 12 cm above (0.10, 0) in the
+# table frame, its long axis along +y; the left gripper pointing down 15 cm above (-0.20, -0.10).
+# Found by least squares (tests/sim/test_robot.py checks these poses).
 READY_POSTURE = {
-    "left_s0": -1.003, "left_s1": -0.977, "left_e0": -0.48, "left_e1": 2.153, "left_w0": 0.551,
-    "left_w1": 0.515, "left_w2": 0.0,
-    "right_s0": 1.076, "right_s1": -0.763, "right_e0": -0.394, "right_e1": 2.18, "right_w0": 0.985,
-    "right_w1": 0.34, "right_w2": 2.192,
+    "left_s0": -0.984, "left_s1": -1.064, "left_e0": -0.458, "left_e1": 2.366, "left_w0": 0.619,
+    "left_w1": 0.379, "left_w2": 0.0,
+    "right_s0": 1.126, "right_s1": -0.761, "right_e0": -0.399, "right_e1": 2.18, "right_w0": 0.99,
+    "right_w1": 0.343, "right_w2": 2.237,
 }
 
 
