@@ -1,0 +1,164 @@
+"""The whole surface analysis: scan in, bumps and wrinkles with P = Q * R out (``ironing-analysis/1``).
+
+``analyze(scan, config)`` runs, timing each stage (``Analysis.timings``, seconds):
+
+1. ``fusion``: TSDF of all depth frames -> height map (:mod:`perception.fusion`);
+2. ``bumps``: shape index, regions, volume, PCA, one Gaussian per bump (:mod:`perception.bumps`);
+3. ``discontinuity``: normalised light images on the height-map grid, cloth mask
+   (:mod:`perception.discontinuity`);
+4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
+5. ``segments``: Hough, collinear merge, NMS, boundary exclusion (:mod:`perception.segments`);
+6. ``probability``: R = mean S along each segment (max over +-1 cell across it, so a one-cell offset of the
+   Hough line from the ridge does not lower R), Q from the bump Gaussians (worst case over the segment's points
+   by default, see :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .bumps import Bump, BumpParams, Curvature, bump_q, find_bumps
+from .classifier import PixelClassifier
+from .config import AnalysisConfig
+from .discontinuity import Discontinuity, cloth_mask, discontinuity_scan
+from .fusion import HeightMap, fuse_height_map
+from .scan import Scan
+from .segments import Segment, boundary_band, hough_segments, merge_collinear, near_boundary, sample_along, suppress
+
+FORMAT = "ironing-analysis/1"
+
+
+@dataclass
+class Wrinkle:
+    """A candidate permanent wrinkle in the table frame, with the paper's R, Q and P = Q * R."""
+
+    p0: tuple
+    p1: tuple
+    R: float
+    Q: float
+
+    @property
+    def probability(self) -> float:
+        return self.Q * self.R
+
+    @property
+    def length(self) -> float:
+        return math.dist(self.p0, self.p1)
+
+    def to_json(self) -> dict:
+        return {"p0": [float(self.p0[0]), float(self.p0[1])], "p1": [float(self.p1[0]), float(self.p1[1])],
+                "probability": float(self.probability), "R": float(self.R), "Q": float(self.Q),
+                "length": float(self.length)}
+
+
+@dataclass
+class Analysis:
+    """What perception concluded, plus the intermediate maps for figures and debugging."""
+
+    bumps: list
+    wrinkles: list  # sorted by probability, highest first
+    config: AnalysisConfig
+    height_map: HeightMap
+    curvature: Curvature
+    discontinuity: Discontinuity
+    score_map: np.ndarray
+    cloth: np.ndarray
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def threshold(self) -> float:
+        return self.config.threshold
+
+    def bumps_to_pull(self) -> list:
+        c = self.config
+        return [b for b in self.bumps if b.height > c.pull_height or (c.pull_volume > 0 and b.volume > c.pull_volume)]
+
+    def wrinkles_to_iron(self) -> list:
+        return [w for w in self.wrinkles if w.probability >= self.config.threshold]
+
+    @property
+    def clear(self) -> bool:
+        return not self.bumps_to_pull() and not self.wrinkles_to_iron()
+
+    def to_json(self) -> dict:
+        return {"format": FORMAT, "clear": bool(self.clear), "threshold": float(self.threshold),
+                "pull_height": float(self.config.pull_height),
+                "bumps": [b.to_json() for b in self.bumps], "wrinkles": [w.to_json() for w in self.wrinkles],
+                "timings": {k: round(v, 4) for k, v in self.timings.items()}}
+
+
+_MODEL_CACHE: dict = {}
+
+
+def _model(path: str) -> PixelClassifier:
+    if path not in _MODEL_CACHE:
+        _MODEL_CACHE[path] = PixelClassifier.load(path or None)
+    return _MODEL_CACHE[path]
+
+
+def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelClassifier | None = None) -> Analysis:
+    """Analyse one scan. Raises ScanError for a scan that cannot be analysed, ModelError for a bad model."""
+    cfg = config or AnalysisConfig()
+    clf = classifier or _model(cfg.model)
+    t = {}
+    t0 = time.perf_counter()
+    hm = fuse_height_map(scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
+    t["fusion"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    bumps, curv = find_bumps(hm, BumpParams(cfg.bump_scale, (-0.125, 1.0), cfg.bump_min_height,
+                                            cfg.bump_min_curvedness, cfg.bump_min_volume))
+    t["bumps"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
+    cloth = cloth_mask(disc, hm)
+    t["discontinuity"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    S = clf.score_map(disc, mask=cloth, stride=cfg.stride)
+    t["classifier"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    segs = find_segments(S, cloth, hm.cell, cfg)
+    t["segments"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    wrinkles = score_segments(segs, S, bumps, hm, cfg.q_mode)
+    t["probability"] = time.perf_counter() - t0
+    t["total"] = sum(t.values())
+    return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, t)
+
+
+def find_segments(S: np.ndarray, cloth: np.ndarray, cell: float, cfg: AnalysisConfig) -> list[Segment]:
+    """Line segments of the wrinkle cells (S > ``wrinkle_pixel``), merged, suppressed, off the cloth's edge."""
+    mask = S > cfg.wrinkle_pixel
+    min_len = cfg.min_wrinkle_length / cell
+    raw = hough_segments(mask, min_length=min_len * 0.5, max_gap=0.006 / cell)
+    # generous merging: a fold across a bump breaks into collinear pieces that must become one segment,
+    # or the pieces off the bump escape its Q
+    merged = merge_collinear(raw, max_offset=0.006 / cell, max_gap=0.04 / cell)
+    band = boundary_band(cloth, cfg.boundary_band / cell)
+    out = []
+    for s in merged:
+        if s.length < min_len or near_boundary(s, band) > 0.5 or near_boundary(s, ~cloth) > 0.5:
+            continue
+        s.score = float(np.mean(sample_along(S, s)))
+        out.append(s)
+    return suppress(out, tol=0.01 / cell)
+
+
+def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: HeightMap,
+                   q_mode: str = "worst") -> list[Wrinkle]:
+    """R, Q for each segment, as table-frame wrinkles sorted by P = Q * R (highest first)."""
+    out = []
+    for s in segs:
+        R = float(np.mean(sample_along(S, s)))
+        p = s.samples(1.0)
+        x, y = hm.to_xy(p[:, 0], p[:, 1])
+        q = bump_q(bumps, x, y)
+        Q = float(q.min() if q_mode == "worst" else q.mean())
+        p0 = tuple(float(v) for v in hm.to_xy(s.c0, s.r0))
+        p1 = tuple(float(v) for v in hm.to_xy(s.c1, s.r1))
+        out.append(Wrinkle(p0, p1, R, Q))
+    out.sort(key=lambda w: -w.probability)
+    return out

@@ -1,0 +1,247 @@
+"""The per-pixel wrinkle classifier: a SIFT descriptor per cell plus shading features, an SVM, a sigmoid.
+
+Paper: ``S(I_uv) = sigmoid(sum_j a_j y_j k(x_j, x) + b)`` with a SIFT descriptor per pixel. Here, on the
+rectified table grid of :mod:`perception.discontinuity`:
+
+- features of a cell: the upright SIFT descriptor (OpenCV, fixed size ``sift_size`` cells) of the log of the
+  combined image, L2-normalised as SIFT is, plus ``N_SHADING`` scalar shading features (ridge strength and
+  gradient of each log-normalised image and of their log ratio at two scales). SIFT alone normalises the
+  contrast away; the scalars keep it, and the ratio's are blind to printed albedo.
+- the kernel: an RBF kernel approximated by a Nystroem map (``n_components`` landmarks) followed by a linear
+  SVM, so a decision costs one small matrix product instead of a sum over thousands of support vectors.
+- the sigmoid: Platt's ``1 / (1 + exp(A f + B))`` fitted on held-out decision values, so ``S`` is a
+  calibrated probability (the paper's bare sigmoid of the decision value is the case A = -1, B = 0).
+- speed: only *candidate* cells are classified (ridge strength of either normalised image above
+  ``candidate_threshold``, set at training time to keep 99% of the labelled wrinkle cells) and, with
+  ``stride`` > 1, only every stride-th of them in each direction, the score spread to the skipped cells by a
+  max filter. ``bench/perception.py`` measures what each costs in F1 against the literal dense RBF SVM.
+
+The model is an ``.npz`` of plain arrays (no pickle: safe to load from anywhere, independent of the
+scikit-learn version it was trained with).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from .discontinuity import Discontinuity
+from .errors import ModelError
+
+N_SHADING = 11
+DEFAULT_MODEL = Path(__file__).with_name("models") / "wrinkle_svm.npz"
+FORMAT = "ironing-wrinkle-svm/1"
+
+_SIFT = None
+
+
+def _sift():
+    global _SIFT
+    if _SIFT is None:
+        _SIFT = cv2.SIFT_create()
+    return _SIFT
+
+
+def _log_images(d: Discontinuity) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """log I'_1, log I'_2 and log of the combined image, each minus its median on the valid cells."""
+    out = []
+    for img in (d.norm1, d.norm2, d.combined):
+        L = np.log(np.maximum(img, 1e-3))
+        med = float(np.median(L[d.valid])) if d.valid.any() else 0.0
+        out.append(np.where(d.valid, L - med, 0).astype(np.float32))
+    return out[0], out[1], out[2]
+
+
+def _hessian_strength(L: np.ndarray, sigma: float) -> np.ndarray:
+    """Largest |eigenvalue| of the scale-normalised Hessian of L at ``sigma`` cells (a ridge or valley)."""
+    g = cv2.GaussianBlur(L, (0, 0), sigma)
+    lxx = cv2.Sobel(g, cv2.CV_32F, 2, 0, ksize=3)
+    lyy = cv2.Sobel(g, cv2.CV_32F, 0, 2, ksize=3)
+    lxy = cv2.Sobel(g, cv2.CV_32F, 1, 1, ksize=3)
+    rad = np.sqrt(0.25 * (lxx - lyy) ** 2 + lxy * lxy)
+    return (sigma * sigma) * (np.abs(0.5 * (lxx + lyy)) + rad)
+
+
+def _gradient(L: np.ndarray, sigma: float) -> np.ndarray:
+    g = cv2.GaussianBlur(L, (0, 0), sigma)
+    return sigma * np.hypot(cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)) / 8
+
+
+@dataclass
+class FeatureMaps:
+    """Dense per-cell maps the features are cut from; ``ridge`` is the candidate criterion."""
+
+    sift_image: np.ndarray  # uint8
+    shading: np.ndarray  # (N_SHADING, H, W) float32
+    ridge: np.ndarray
+
+
+def feature_maps(d: Discontinuity) -> FeatureMaps:
+    L1, L2, LC = _log_images(d)
+    LR = L1 - L2
+    maps = []
+    for L in (L1, L2, LR):
+        maps += [_hessian_strength(L, 1.0), _hessian_strength(L, 2.0), _gradient(L, 1.0)]
+    ridge = np.maximum(maps[0], maps[3])
+    local = cv2.GaussianBlur(LC, (0, 0), 3.0)
+    maps.append(np.abs(LC - local))
+    maps.append(np.sqrt(np.maximum(cv2.GaussianBlur(LR * LR, (0, 0), 3.0) - cv2.GaussianBlur(LR, (0, 0), 3.0) ** 2, 0)))
+    shading = np.stack(maps).astype(np.float32)
+    sift_image = np.clip(128 + 400 * LC, 0, 255).astype(np.uint8)
+    return FeatureMaps(sift_image, shading, ridge.astype(np.float32))
+
+
+def sift_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: float) -> np.ndarray:
+    """Upright SIFT descriptors (N, 128), L2-normalised, at the given cells."""
+    if len(rows) == 0:
+        return np.zeros((0, 128), np.float32)
+    kps = [cv2.KeyPoint(float(c), float(r), size, 0.0) for r, c in zip(rows.tolist(), cols.tolist())]
+    kps2, desc = _sift().compute(img, kps)
+    if desc is None or len(kps2) != len(kps):
+        # OpenCV drops keypoints too close to the border: pad the image so none is dropped
+        pad = int(size * 2) + 2
+        big = cv2.copyMakeBorder(img, pad, pad, pad, pad, cv2.BORDER_REFLECT)
+        kps = [cv2.KeyPoint(float(c + pad), float(r + pad), size, 0.0) for r, c in zip(rows.tolist(), cols.tolist())]
+        kps2, desc = _sift().compute(big, kps)
+        if desc is None or len(kps2) != len(kps):
+            raise RuntimeError("SIFT dropped keypoints")
+    desc = desc.astype(np.float32)
+    desc /= np.maximum(np.linalg.norm(desc, axis=1, keepdims=True), 1e-6)
+    return desc
+
+
+def features_at(fm: FeatureMaps, rows: np.ndarray, cols: np.ndarray, sift_size: float,
+                use_sift: bool = True, use_shading: bool = True) -> np.ndarray:
+    parts = []
+    if use_sift:
+        parts.append(sift_at(fm.sift_image, rows, cols, sift_size))
+    if use_shading:
+        parts.append(fm.shading[:, rows, cols].T)
+    return np.concatenate(parts, axis=1).astype(np.float32)
+
+
+@dataclass
+class PixelClassifier:
+    """A trained model: standardisation, Nystroem map, linear SVM, Platt sigmoid and speed settings."""
+
+    mean: np.ndarray
+    scale: np.ndarray
+    landmarks: np.ndarray  # (m, F) standardised feature vectors
+    normalization: np.ndarray  # (m, m) Nystroem K^-1/2
+    gamma: float
+    coef: np.ndarray  # (m,)
+    intercept: float
+    platt_a: float
+    platt_b: float
+    candidate_threshold: float
+    sift_size: float = 12.0
+    use_sift: bool = True
+    use_shading: bool = True
+    stride: int = 1
+    info: dict = field(default_factory=dict)
+
+    # -------------------------------------------------------------------------- inference
+    def decision(self, X: np.ndarray) -> np.ndarray:
+        """The SVM decision value of feature rows X (N, F)."""
+        Z = (X - self.mean) / self.scale
+        d2 = (Z * Z).sum(1)[:, None] - 2 * Z @ self.landmarks.T + (self.landmarks ** 2).sum(1)[None, :]
+        K = np.exp(-self.gamma * np.maximum(d2, 0))
+        return (K @ self.normalization.T) @ self.coef + self.intercept
+
+    def probability(self, X: np.ndarray) -> np.ndarray:
+        """S = Platt sigmoid of the decision value, in (0, 1)."""
+        f = self.decision(X)
+        return 1.0 / (1.0 + np.exp(np.clip(self.platt_a * f + self.platt_b, -50, 50)))
+
+    def candidates(self, fm: FeatureMaps, mask: np.ndarray, stride: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        s = self.stride if stride is None else stride
+        c = (fm.ridge >= self.candidate_threshold) & mask
+        if s > 1:
+            lattice = np.zeros_like(c)
+            lattice[::s, ::s] = True
+            c &= lattice
+        return np.nonzero(c)
+
+    def score_map(self, d: Discontinuity, mask: np.ndarray | None = None, stride: int | None = None,
+                  fm: FeatureMaps | None = None) -> np.ndarray:
+        """S for every cell (0 where not a candidate or outside ``mask``)."""
+        fm = fm or feature_maps(d)
+        mask = d.valid if mask is None else (mask & d.valid)
+        rows, cols = self.candidates(fm, mask, stride)
+        S = np.zeros(d.valid.shape, np.float32)
+        if len(rows):
+            S[rows, cols] = self.probability(features_at(fm, rows, cols, self.sift_size, self.use_sift,
+                                                         self.use_shading))
+        s = self.stride if stride is None else stride
+        if s > 1:
+            S = cv2.dilate(S, np.ones((s, s), np.uint8)) * mask
+        return S
+
+    # -------------------------------------------------------------------------- files
+    def save(self, path: str | Path) -> None:
+        np.savez_compressed(path, format=np.array(FORMAT), mean=self.mean, scale=self.scale,
+                            landmarks=self.landmarks, normalization=self.normalization,
+                            coef=self.coef, scalars=np.array([self.gamma, self.intercept, self.platt_a, self.platt_b,
+                                                              self.candidate_threshold, self.sift_size,
+                                                              float(self.use_sift), float(self.use_shading),
+                                                              float(self.stride)]),
+                            info=np.array(repr(self.info)))
+
+    @classmethod
+    def load(cls, path: str | Path | None = None) -> "PixelClassifier":
+        """Read a model file (default: the shipped one); raises ModelError naming the file."""
+        p = Path(path) if path else DEFAULT_MODEL
+        try:
+            z = np.load(p, allow_pickle=False)
+            if str(z["format"]) != FORMAT:
+                raise ModelError(p, f"not a wrinkle classifier model (format {z['format']!s})")
+            sc = z["scalars"]
+            return cls(z["mean"], z["scale"], z["landmarks"], z["normalization"], float(sc[0]), z["coef"],
+                       float(sc[1]), float(sc[2]), float(sc[3]), float(sc[4]), float(sc[5]), bool(sc[6]),
+                       bool(sc[7]), int(sc[8]), {"source": str(p)})
+        except FileNotFoundError:
+            raise ModelError(p, "classifier model file missing") from None
+        except ModelError:
+            raise
+        except Exception as e:  # a corrupt or foreign file: numpy raises many kinds
+            raise ModelError(p, f"unreadable classifier model ({type(e).__name__}: {e})") from None
+
+
+def fit_platt(f: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Platt's sigmoid ``1/(1+exp(A f + B))`` fitted to decision values f and labels y in {0, 1}."""
+    from sklearn.linear_model import LogisticRegression
+
+    lr = LogisticRegression(C=1e4, max_iter=1000)
+    lr.fit(f.reshape(-1, 1), y)
+    return -float(lr.coef_[0, 0]), -float(lr.intercept_[0])
+
+
+def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, sift_size: float = 12.0,
+                     use_sift: bool = True, use_shading: bool = True, n_components: int = 300, C: float = 1.0,
+                     stride: int = 1, seed: int = 0) -> PixelClassifier:
+    """Fit scaler, Nystroem RBF map, linear SVM on 80% of (X, y) and Platt's sigmoid on the other 20%."""
+    from sklearn.kernel_approximation import Nystroem
+    from sklearn.svm import LinearSVC
+
+    rng = np.random.default_rng(seed)
+    idx = rng.permutation(len(y))
+    cut = int(0.8 * len(y))
+    tr, va = idx[:cut], idx[cut:]
+    mean = X[tr].mean(0)
+    scale = X[tr].std(0) + 1e-6
+    Z = (X - mean) / scale
+    gamma = 1.0 / Z.shape[1]
+    ny = Nystroem(gamma=gamma, n_components=min(n_components, len(tr)), random_state=seed)
+    Ftr = ny.fit_transform(Z[tr])
+    svm = LinearSVC(C=C, class_weight="balanced", max_iter=5000, random_state=seed)
+    svm.fit(Ftr, y[tr])
+    model = PixelClassifier(mean.astype(np.float32), scale.astype(np.float32),
+                            ny.components_.astype(np.float32), ny.normalization_.astype(np.float32), gamma,
+                            svm.coef_[0].astype(np.float32), float(svm.intercept_[0]), -1.0, 0.0,
+                            candidate_threshold, sift_size, use_sift, use_shading, stride)
+    a, b = fit_platt(model.decision(X[va]), y[va])
+    model.platt_a, model.platt_b = a, b
+    return model

@@ -1,0 +1,123 @@
+"""Thresholds and tunables of the analysis, with ``AnalysisConfig.from_file`` for ``ironing analyze --config``.
+
+A config file is YAML (or JSON) mapping any of the field names below to a number; unknown keys and values
+of the wrong type or range are rejected with a one-line ConfigFileError naming the file, line and key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from .errors import ConfigFileError
+
+
+@dataclass
+class AnalysisConfig:
+    """What the analysis uses; defaults are the shipped behaviour.
+
+    - ``threshold``: the ironing threshold on P = Q * R (a wrinkle at or above it is ironed).
+    - ``pull_height`` / ``pull_volume``: a bump needs pulling when its height is above ``pull_height`` (m) or,
+      if ``pull_volume`` is set (m^3, > 0), its volume is above it. ``clear`` is false while one does.
+    - ``cell``: height-map cell (m, 1-2 mm); ``voxel``: TSDF voxel (m).
+    - ``bump_scale``, ``bump_min_height``, ``bump_min_curvedness``, ``bump_min_volume``: see
+      :class:`perception.bumps.BumpParams`.
+    - ``wrinkle_pixel``: S above which a cell is a wrinkle pixel for the Hough transform;
+      ``min_wrinkle_length`` (m) shorter segments are dropped; ``boundary_band`` (m): segments mostly this
+      close to the cloth's edge against the table are the edge, not wrinkles.
+    - ``q_mode``: "worst" (Q is the minimum over the segment's points: a segment touching a bump is
+      suppressed) or "mean" (Q averaged over its points). Worst case is the default: ironing a bump makes new
+      wrinkles, so one end on a bump is enough to hold off.
+    - ``stride``: classify every stride-th candidate cell (1 = all candidates); ``model``: classifier file
+      ("" = the shipped one).
+    """
+
+    threshold: float = 0.5
+    pull_height: float = 0.005
+    pull_volume: float = 0.0
+    cell: float = 0.0015
+    voxel: float = 0.004
+    bump_scale: float = 0.008
+    bump_min_height: float = 0.003
+    bump_min_curvedness: float = 2.0
+    bump_min_volume: float = 1.0e-5
+    wrinkle_pixel: float = 0.5
+    min_wrinkle_length: float = 0.03
+    boundary_band: float = 0.012
+    q_mode: str = "worst"
+    stride: int = 1
+    model: str = ""
+
+    def __post_init__(self):
+        problems = self.problems()
+        if problems:
+            key, msg = problems[0]
+            raise ConfigFileError("<AnalysisConfig>", f"{key}: {msg}")
+
+    def problems(self) -> list[tuple[str, str]]:
+        out = []
+        if not 0.0 <= self.threshold <= 1.0:
+            out.append(("threshold", f"must be in [0, 1], got {self.threshold}"))
+        for k in ("pull_height", "bump_scale", "bump_min_height", "min_wrinkle_length", "boundary_band"):
+            if getattr(self, k) <= 0:
+                out.append((k, f"must be positive, got {getattr(self, k)}"))
+        if not 0.0005 <= self.cell <= 0.005:
+            out.append(("cell", f"must be in [0.0005, 0.005] m, got {self.cell}"))
+        if not 0.001 <= self.voxel <= 0.02:
+            out.append(("voxel", f"must be in [0.001, 0.02] m, got {self.voxel}"))
+        if self.pull_volume < 0 or self.bump_min_volume < 0 or self.bump_min_curvedness < 0:
+            out.append(("pull_volume", "volumes and curvedness must not be negative"))
+        if not 0.0 < self.wrinkle_pixel < 1.0:
+            out.append(("wrinkle_pixel", f"must be in (0, 1), got {self.wrinkle_pixel}"))
+        if self.q_mode not in ("worst", "mean"):
+            out.append(("q_mode", f"must be 'worst' or 'mean', got {self.q_mode!r}"))
+        if not isinstance(self.stride, int) or not 1 <= self.stride <= 8:
+            out.append(("stride", f"must be an integer in [1, 8], got {self.stride!r}"))
+        return out
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> "AnalysisConfig":
+        """Read a YAML/JSON mapping of field names to values; raises ConfigFileError naming file:line."""
+        p = Path(path)
+        try:
+            text = p.read_text()
+        except FileNotFoundError:
+            raise ConfigFileError(p, "config file missing") from None
+        except (OSError, UnicodeDecodeError) as e:
+            raise ConfigFileError(p, f"cannot read: {e}") from None
+        try:
+            node = yaml.compose(text, Loader=yaml.SafeLoader)
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as e:
+            mark = getattr(e, "problem_mark", None)
+            raise ConfigFileError(f"{p}:{mark.line + 1}:{mark.column + 1}" if mark else p,
+                                  f"invalid YAML: {getattr(e, 'problem', e)}") from None
+        if data is None:
+            return cls()
+        if not isinstance(data, dict):
+            raise ConfigFileError(p, "expected a mapping of setting names to values")
+        lines = {}
+        if isinstance(node, yaml.MappingNode):
+            lines = {str(k.value): (k.start_mark.line + 1, k.start_mark.column + 1) for k, _ in node.value}
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        kwargs = {}
+        for key, value in data.items():
+            where = f"{p}:{lines[str(key)][0]}:{lines[str(key)][1]}" if str(key) in lines else str(p)
+            if key not in fields:
+                raise ConfigFileError(where, f"{key}: unknown setting (known: {', '.join(sorted(fields))})")
+            ftype = type(fields[key].default)
+            if ftype is float and isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+            if not isinstance(value, ftype) or isinstance(value, bool):
+                raise ConfigFileError(where, f"{key}: expected {ftype.__name__}, got {value!r}")
+            kwargs[key] = value
+        cfg = object.__new__(cls)
+        for f in dataclasses.fields(cls):
+            setattr(cfg, f.name, kwargs.get(f.name, f.default))
+        for key, msg in cfg.problems():
+            line = lines.get(key)
+            raise ConfigFileError(f"{p}:{line[0]}:{line[1]}" if line else p, f"{key}: {msg}")
+        return cfg

@@ -1,0 +1,109 @@
+"""The discontinuity scan: each light image divided by its reference, rectified onto the height-map grid.
+
+``I'_k = I_k / I_ref_k`` removes the light's fall-off, the vignetting and the table's own texture (the
+reference is the bare table under the same light). The paper's combined image is
+``I = sqrt(I'_1^2 + I'_2^2)``. Both normalised images are kept: with a Lambertian cloth
+``I'_k = a * s_k`` (albedo ratio a, shading s_k), so ``log I'_1 - log I'_2`` holds shading only — a printed
+or striped albedo cancels, a fold does not (except a fold whose cross-section tilts equally towards both
+lights; the classifier also sees each image's own ridges for those).
+
+Rectification: every height-map cell's surface point ``(x, y, h(x, y))`` is projected into the colour camera
+and the normalised images are sampled there (bilinear), so the classifier, the Hough transform and the
+bump Gaussians all work in the same table-frame grid, whatever the camera pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .fusion import HeightMap
+
+MIN_REFERENCE = 0.01  # reference pixels darker than this (1% of full scale) carry no information
+
+
+@dataclass
+class Discontinuity:
+    """Normalised images on the height-map grid (NaN-free; ``valid`` marks cells seen in all four images)."""
+
+    norm1: np.ndarray
+    norm2: np.ndarray
+    combined: np.ndarray
+    valid: np.ndarray
+
+    @property
+    def log_ratio(self) -> np.ndarray:
+        """``log I'_1 - log I'_2``: shading only, the albedo cancels."""
+        return np.log(np.maximum(self.norm1, 1e-3)) - np.log(np.maximum(self.norm2, 1e-3))
+
+
+def normalise(image: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``image / reference`` and the mask of pixels with a usable reference."""
+    ok = reference > MIN_REFERENCE
+    out = np.where(ok, image / np.where(ok, reference, 1.0), 0.0).astype(np.float32)
+    return out, ok
+
+
+def projection_maps(hm: HeightMap, K: np.ndarray, T_table_camera: np.ndarray, image_shape) -> tuple:
+    """(map_u, map_v, inside) for cv2.remap: the colour pixel seen at every height-map cell's surface point."""
+    X, Y = hm.cell_centers()
+    Z = hm.height.astype(np.float32)
+    T_cam_table = np.linalg.inv(T_table_camera).astype(np.float32)
+    R, t = T_cam_table[:3, :3], T_cam_table[:3, 3]
+    xc = R[0, 0] * X + R[0, 1] * Y + R[0, 2] * Z + t[0]
+    yc = R[1, 0] * X + R[1, 1] * Y + R[1, 2] * Z + t[1]
+    zc = R[2, 0] * X + R[2, 1] * Y + R[2, 2] * Z + t[2]
+    front = zc > 1e-3
+    zc = np.where(front, zc, 1.0)
+    u = (K[0, 0] * xc / zc + K[0, 2]).astype(np.float32)
+    v = (K[1, 1] * yc / zc + K[1, 2]).astype(np.float32)
+    h, w = image_shape[:2]
+    inside = front & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
+    return u, v, inside
+
+
+def rectify(img: np.ndarray, maps, interpolation=cv2.INTER_LINEAR) -> np.ndarray:
+    u, v, _ = maps
+    return cv2.remap(img, u, v, interpolation, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+
+
+def discontinuity_scan(lights, hm: HeightMap, color_K: np.ndarray, T_table_color: np.ndarray) -> Discontinuity:
+    """Normalise both lights (list of :class:`perception.scan.LightView`) and rectify them onto ``hm``'s grid."""
+    maps = projection_maps(hm, color_K, T_table_color, lights[0].image.shape)
+    valid = maps[2].copy()
+    norms = []
+    for lv in lights:
+        n, ok = normalise(lv.image, lv.reference)
+        norms.append(rectify(n, maps))
+        valid &= rectify(ok.astype(np.uint8), maps, cv2.INTER_NEAREST) > 0
+    n1, n2 = [np.where(valid, n, 0).astype(np.float32) for n in norms]
+    return Discontinuity(n1, n2, np.sqrt(n1 * n1 + n2 * n2), valid)
+
+
+def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06) -> np.ndarray:
+    """Where the cloth is: the normalised images differ from 1 (bare table) or the surface stands up.
+
+    Returns the filled largest region; when the cloth's albedo matches the table's and nothing stands up,
+    the whole valid area (nothing to exclude is better than a wrong boundary).
+    """
+    dev = np.maximum(np.abs(d.norm1 - 1.0), np.abs(d.norm2 - 1.0))
+    dev = cv2.GaussianBlur(dev, (0, 0), 2.0)
+    raised = cv2.GaussianBlur(hm.height, (0, 0), 2.0) > 0.004
+    m = ((dev > contrast) | raised) & d.valid
+    k = max(3, int(round(0.01 / hm.cell)) | 1)
+    m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((k, k), np.uint8))
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+    if n <= 1:
+        return d.valid.copy()
+    big = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    if stats[big, cv2.CC_STAT_AREA] < 0.05 * m.size:
+        return d.valid.copy()
+    m = (lab == big).astype(np.uint8)
+    # fill holes: everything not reachable from the border through non-cloth
+    inv = 1 - m
+    n2, lab2 = cv2.connectedComponents(inv, connectivity=4)
+    border = set(np.unique(np.concatenate([lab2[0], lab2[-1], lab2[:, 0], lab2[:, -1]]))) - {0} if n2 > 1 else set()
+    holes = (inv > 0) & ~np.isin(lab2, list(border))
+    return (m > 0) | holes

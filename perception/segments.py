@@ -1,0 +1,177 @@
+"""Wrinkle pixels to line segments: Hough transform, collinear merging, non-maximum suppression.
+
+All geometry is in height-map cells (col = x index, row = y index); :mod:`perception.analysis` turns it into
+the table frame. Steps, each a small function:
+
+1. ``hough_segments``: probabilistic Hough (``cv2.HoughLinesP``) on the binary wrinkle mask.
+2. ``merge_collinear``: pieces with directions within ``max_angle`` whose end points lie within
+   ``max_offset`` of each other's line and whose spans overlap or leave a gap below ``max_gap`` become one
+   segment spanning them all (repeated until nothing merges). A wrinkle broken by noise is one segment.
+3. ``suppress``: non-maximum suppression: a segment with more than half its length within ``max_offset``
+   of a better one (higher score, then longer) is dropped: one segment per wrinkle.
+4. ``near_boundary``: the fraction of a segment's length within ``band`` of the cloth's own boundary
+   against the table; such segments are the cloth's edge, not wrinkles.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+
+@dataclass
+class Segment:
+    """A segment from (c0, r0) to (c1, r1) in cells."""
+
+    c0: float
+    r0: float
+    c1: float
+    r1: float
+    score: float = 0.0
+
+    @property
+    def length(self) -> float:
+        return math.hypot(self.c1 - self.c0, self.r1 - self.r0)
+
+    @property
+    def direction(self) -> np.ndarray:
+        d = np.array([self.c1 - self.c0, self.r1 - self.r0], float)
+        return d / max(np.linalg.norm(d), 1e-9)
+
+    def samples(self, step: float = 1.0) -> np.ndarray:
+        """(N, 2) points (col, row) every ``step`` cells from end to end (both ends included)."""
+        n = max(2, int(math.ceil(self.length / step)) + 1)
+        t = np.linspace(0, 1, n)[:, None]
+        return np.array([self.c0, self.r0]) * (1 - t) + np.array([self.c1, self.r1]) * t
+
+
+def hough_segments(mask: np.ndarray, min_length: float, max_gap: float, votes: int = 12) -> list[Segment]:
+    lines = cv2.HoughLinesP(mask.astype(np.uint8) * 255, 1, math.pi / 180, votes, minLineLength=min_length,
+                            maxLineGap=max_gap)
+    if lines is None:
+        return []
+    return [Segment(float(a), float(b), float(c), float(d)) for a, b, c, d in np.asarray(lines).reshape(-1, 4)]
+
+
+def _line_distance(p: np.ndarray, s: Segment) -> np.ndarray:
+    """Perpendicular distance of points p (N, 2) to the infinite line of s."""
+    d = s.direction
+    q = p - np.array([s.c0, s.r0])
+    return np.abs(q[:, 0] * d[1] - q[:, 1] * d[0])
+
+
+def _angle_between(a: Segment, b: Segment) -> float:
+    c = abs(float(a.direction @ b.direction))
+    return math.acos(min(1.0, c))
+
+
+def _can_merge(a: Segment, b: Segment, max_angle: float, max_offset: float, max_gap: float) -> bool:
+    if _angle_between(a, b) > max_angle:
+        return False
+    pa = np.array([[a.c0, a.r0], [a.c1, a.r1]])
+    pb = np.array([[b.c0, b.r0], [b.c1, b.r1]])
+    if min(_line_distance(pb, a).max(), _line_distance(pa, b).max()) > max_offset:
+        return False
+    d = a.direction
+    o = np.array([a.c0, a.r0])
+    ta = sorted(((pa - o) @ d).tolist())
+    tb = sorted(((pb - o) @ d).tolist())
+    gap = max(tb[0] - ta[1], ta[0] - tb[1])
+    return gap <= max_gap
+
+
+def _union(segs: list[Segment]) -> Segment:
+    """One segment through the length-weighted principal direction of all end points, spanning them."""
+    pts = np.array([[s.c0, s.r0] for s in segs] + [[s.c1, s.r1] for s in segs], float)
+    w = np.array([s.length for s in segs] * 2) + 1e-6
+    m = (w[:, None] * pts).sum(0) / w.sum()
+    q = pts - m
+    cov = (w[:, None, None] * q[:, :, None] * q[:, None, :]).sum(0)
+    evals, evecs = np.linalg.eigh(cov)
+    d = evecs[:, int(np.argmax(evals))]
+    t = q @ d
+    p0, p1 = m + d * t.min(), m + d * t.max()
+    return Segment(p0[0], p0[1], p1[0], p1[1], max(s.score for s in segs))
+
+
+def merge_collinear(segs: list[Segment], max_angle: float = math.radians(12), max_offset: float = 4.0,
+                    max_gap: float = 12.0) -> list[Segment]:
+    segs = list(segs)
+    changed = True
+    while changed:
+        changed = False
+        segs.sort(key=lambda s: -s.length)
+        out: list[Segment] = []
+        used = [False] * len(segs)
+        for i, s in enumerate(segs):
+            if used[i]:
+                continue
+            group = [s]
+            used[i] = True
+            cur = s
+            for j in range(i + 1, len(segs)):
+                if not used[j] and _can_merge(cur, segs[j], max_angle, max_offset, max_gap):
+                    group.append(segs[j])
+                    used[j] = True
+                    cur = _union(group)
+                    changed = True
+            out.append(cur)
+        segs = out
+    return segs
+
+
+def covered_fraction(s: Segment, other: Segment, tol: float) -> float:
+    """Fraction of s's length within ``tol`` cells of the segment ``other``."""
+    p = s.samples(1.0)
+    a = np.array([other.c0, other.r0])
+    ab = np.array([other.c1 - other.c0, other.r1 - other.r0])
+    t = np.clip(((p - a) @ ab) / max(ab @ ab, 1e-9), 0, 1)
+    d = np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
+    return float(np.mean(d <= tol))
+
+
+def suppress(segs: list[Segment], tol: float = 4.0) -> list[Segment]:
+    order = sorted(segs, key=lambda s: (-s.score, -s.length))
+    kept: list[Segment] = []
+    for s in order:
+        if all(covered_fraction(s, k, tol) <= 0.5 for k in kept):
+            kept.append(s)
+    return kept
+
+
+def near_boundary(s: Segment, band_mask: np.ndarray) -> float:
+    """Fraction of the segment's samples inside ``band_mask`` (True near the cloth's boundary)."""
+    p = np.round(s.samples(1.0)).astype(int)
+    h, w = band_mask.shape
+    p[:, 0] = np.clip(p[:, 0], 0, w - 1)
+    p[:, 1] = np.clip(p[:, 1], 0, h - 1)
+    return float(np.mean(band_mask[p[:, 1], p[:, 0]]))
+
+
+def boundary_band(cloth: np.ndarray, width_cells: float) -> np.ndarray:
+    """Cells within ``width_cells`` of the cloth mask's boundary (inside or outside)."""
+    m = cloth.astype(np.uint8)
+    inside = cv2.distanceTransform(m, cv2.DIST_L2, 3)
+    outside = cv2.distanceTransform(1 - m, cv2.DIST_L2, 3)
+    edge = np.where(m > 0, inside, outside)
+    band = edge <= width_cells
+    if m.all():  # no table in view: the boundary is the grid's border
+        band = np.zeros_like(m, bool)
+    return band
+
+
+def sample_along(S: np.ndarray, s: Segment, halfwidth: int = 1) -> np.ndarray:
+    """Values of map S along the segment, each the max over +-halfwidth cells across it."""
+    p = s.samples(1.0)
+    n = np.array([-s.direction[1], s.direction[0]])
+    h, w = S.shape
+    best = np.zeros(len(p), np.float32)
+    for k in range(-halfwidth, halfwidth + 1):
+        q = np.round(p + k * n).astype(int)
+        q[:, 0] = np.clip(q[:, 0], 0, w - 1)
+        q[:, 1] = np.clip(q[:, 1], 0, h - 1)
+        best = np.maximum(best, S[q[:, 1], q[:, 0]])
+    return best

@@ -1,0 +1,135 @@
+"""Training the wrinkle classifier from labelled scans (``ironing train-classifier`` and ``bench/train_classifier.py``).
+
+A label is a mask over the light images' pixels (PNG, wrinkle pixels non-zero), or a list of true wrinkle
+segments in the table frame. Per scan the samples are, on the rectified grid (as in the paper: labelled
+pixels positive, pixels scattered over the image mostly negative):
+
+- positives: labelled cells on the cloth (at most ``n_pos``);
+- negatives: ``n_random`` cells scattered over the valid area plus ``n_hard`` cells drawn in proportion to
+  their ridge strength (stripe edges, print, the cloth's boundary: what a wrinkle is confused with), both
+  at least ``exclusion`` metres away from any labelled cell (the rim of a wrinkle is neither).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from .bumps import BumpParams
+from .classifier import PixelClassifier, feature_maps, features_at, train_classifier
+from .config import AnalysisConfig
+from .discontinuity import cloth_mask, discontinuity_scan, projection_maps
+from .errors import TrainingError
+from .fusion import HeightMap, fuse_height_map
+from .scan import Scan
+
+
+@dataclass
+class Samples:
+    X: np.ndarray
+    y: np.ndarray
+    ridge_pos: np.ndarray  # ridge strength of the positives (sets the candidate threshold)
+
+
+def label_from_image(mask: np.ndarray, hm: HeightMap, scan: Scan) -> np.ndarray:
+    """A light-image pixel mask (non-zero = wrinkle) carried onto the height-map grid."""
+    maps = projection_maps(hm, scan.color_K, scan.T_table_color, mask.shape)
+    m = (np.asarray(mask) > 0).astype(np.uint8)
+    if m.ndim == 3:
+        m = m.max(axis=2)
+    return cv2.remap(m, maps[0], maps[1], cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0) > 0
+
+
+def label_from_segments(segments, hm: HeightMap, halfwidth: float = 0.002) -> np.ndarray:
+    """Cells within ``halfwidth`` of any segment ((x0, y0), (x1, y1)) in the table frame (ends trimmed 3%)."""
+    X, Y = hm.cell_centers()
+    out = np.zeros(hm.shape, bool)
+    for (x0, y0), (x1, y1) in segments:
+        ax, ay = x1 - x0, y1 - y0
+        L2 = ax * ax + ay * ay
+        if L2 <= 0:
+            continue
+        t = ((X - x0) * ax + (Y - y0) * ay) / L2
+        d = np.abs((X - x0) * ay - (Y - y0) * ax) / np.sqrt(L2)
+        out |= (t > 0.03) & (t < 0.97) & (d <= halfwidth)
+    return out
+
+
+def prepare(scan: Scan, cfg: AnalysisConfig | None = None):
+    """Height map, discontinuity images, cloth mask and feature maps of a scan (the classifier's inputs)."""
+    cfg = cfg or AnalysisConfig()
+    hm = fuse_height_map(scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
+    disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
+    cloth = cloth_mask(disc, hm)
+    return hm, disc, cloth, feature_maps(disc)
+
+
+def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, rng: np.random.Generator,
+                      n_pos: int = 600, n_random: int = 600, n_hard: int = 900, exclusion: float = 0.006,
+                      sift_size: float = 12.0) -> Samples:
+    valid = disc.valid & cloth
+    pos = label_cells & valid
+    k = int(round(2 * exclusion / hm.cell)) | 1
+    near = cv2.dilate(label_cells.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))) > 0
+    negpool = disc.valid & ~near
+    pr, pc = np.nonzero(pos)
+    if len(pr) > n_pos:
+        i = rng.choice(len(pr), n_pos, replace=False)
+        pr, pc = pr[i], pc[i]
+    nr, nc = np.nonzero(negpool)
+    rows, cols = [pr], [pc]
+    if len(nr):
+        i = rng.choice(len(nr), min(n_random, len(nr)), replace=False)
+        rows.append(nr[i])
+        cols.append(nc[i])
+        w = fm.ridge[nr, nc].astype(np.float64) ** 2 + 1e-12
+        i = rng.choice(len(nr), min(n_hard, len(nr)), replace=False, p=w / w.sum())
+        rows.append(nr[i])
+        cols.append(nc[i])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    y = np.zeros(len(r), np.int32)
+    y[:len(pr)] = 1
+    X = features_at(fm, r, c, sift_size)
+    return Samples(X, y, fm.ridge[pr, pc])
+
+
+def train_from_samples(samples: list[Samples], recall: float = 0.99, **kw) -> PixelClassifier:
+    """Fit the classifier on pooled samples; the candidate threshold keeps ``recall`` of the positives."""
+    X = np.concatenate([s.X for s in samples])
+    y = np.concatenate([s.y for s in samples])
+    ridge = np.concatenate([s.ridge_pos for s in samples])
+    if y.sum() < 20:
+        raise TrainingError("training data", f"only {int(y.sum())} labelled wrinkle pixels on the cloth (need >= 20)")
+    if (y == 0).sum() < 20:
+        raise TrainingError("training data", "no negative pixels")
+    thr = float(np.quantile(ridge, 1.0 - recall))
+    # the classifier only ever sees candidates: train it on candidates
+    neg_keep = (y == 1) | (_ridge_of(X) >= thr)
+    return train_classifier(X[neg_keep], y[neg_keep], thr, **kw)
+
+
+def _ridge_of(X: np.ndarray) -> np.ndarray:
+    """The candidate criterion recovered from the shading features (columns 128+0 and 128+3)."""
+    return np.maximum(X[:, 128 + 0], X[:, 128 + 3])
+
+
+def load_label_png(path: Path, shape) -> np.ndarray:
+    m = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if m is None:
+        raise TrainingError(path, "missing or unreadable label PNG")
+    if m.shape[:2] != tuple(shape[:2]):
+        raise TrainingError(path, f"label is {m.shape[1]}x{m.shape[0]}, light images are {shape[1]}x{shape[0]}")
+    return m
+
+
+def find_label_file(label_arg: Path, scan_dir: Path) -> Path:
+    """A label argument is a PNG file, or a directory holding ``<scan name>.png`` or ``label.png``."""
+    if label_arg.is_file():
+        return label_arg
+    for cand in (label_arg / f"{scan_dir.name}.png", label_arg / "label.png"):
+        if cand.is_file():
+            return cand
+    raise TrainingError(label_arg, f"no label for scan {scan_dir.name} (expected {scan_dir.name}.png or label.png)")
