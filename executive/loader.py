@@ -484,13 +484,14 @@ class _FileLoader:
                 if node.kind == "subtree" and node.tree in self.trees:
                     edges[name].append(node)
                 stack.extend(node.children)
-        reported: set[int] = set()
+        reported: set[frozenset] = set()
 
         def visit(name: str, chain: tuple[str, ...]) -> None:
             for node in edges[name]:
                 if node.tree in chain:
-                    if id(node) not in reported:
-                        reported.add(id(node))
+                    cycle = frozenset(chain[chain.index(node.tree):])
+                    if cycle not in reported:  # one problem per cycle, at the instance that closes it
+                        reported.add(cycle)
                         loop = " -> ".join(chain[chain.index(node.tree):] + (node.tree,))
                         where = self.locators[node.file]
                         self.problems.append(where.problem(node.yaml_path + ("tree",), f"subtree recursion: {loop}"))

@@ -30,6 +30,22 @@ BUILTIN: dict[str, str] = {
     "Log": "skills.common:Log",
     "Fail": "skills.common:Fail",
     "FailTimes": "skills.common:FailTimes",
+    # the ironing mission (issue 7)
+    "MountSweep": "skills.scan:MountSweep",
+    "CaptureDepth": "skills.scan:CaptureDepth",
+    "CaptureLights": "skills.scan:CaptureLights",
+    "RecordScan": "skills.record:RecordScan",
+    "AnalyzeSurface": "skills.analyze:AnalyzeSurface",
+    "IsClear": "skills.analyze:IsClear",
+    "PlanPulls": "skills.act:PlanPulls",
+    "PlanIroning": "skills.act:PlanIroning",
+    "ExecutePull": "skills.act:ExecutePull",
+    "ExecuteIron": "skills.act:ExecuteIron",
+    "LiftIron": "skills.safety:LiftIron",
+    "SafeStop": "skills.safety:SafeStop",
+    "BeginIteration": "skills.mission:BeginIteration",
+    "EndIteration": "skills.mission:EndIteration",
+    "MissionOutcome": "skills.mission:MissionOutcome",
 }
 
 _TARGET_RE = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
@@ -52,6 +68,7 @@ def _plugin_targets() -> dict[str, str]:
 def entries() -> list[Entry]:
     """Every registered type (built-in first, then plugins), sorted by name."""
     targets = dict(_plugin_targets())
+    targets.update(_registered)
     targets.update(BUILTIN)  # a plugin cannot shadow a built-in name
     return [Entry(name, targets[name]) for name in sorted(targets)]
 
@@ -81,6 +98,24 @@ def _import(target: str, label: str) -> type:
 
 
 _cache: dict[str, type] = {}
+_registered: dict[str, str] = {}  # register()ed at run time: name -> target
+
+
+def register(name: str, cls: type | str) -> None:
+    """Add a type at run time (tests, notebooks): a Skill subclass or a ``"module:Class"`` string."""
+    if isinstance(cls, str):
+        _registered[name] = cls
+        _cache.pop(name, None)
+        return
+    if not (isinstance(cls, type) and issubclass(cls, Skill)):
+        raise TypeError(f"{cls!r} is not a skills.base.Skill subclass")
+    _registered[name] = f"{cls.__module__}:{cls.__qualname__}"
+    _cache[name] = cls
+
+
+def unregister(name: str) -> None:
+    _registered.pop(name, None)
+    _cache.pop(name, None)
 
 
 def behaviour_class(name: str) -> type:
@@ -88,7 +123,7 @@ def behaviour_class(name: str) -> type:
     cls = _cache.get(name)
     if cls is not None:
         return cls
-    target = BUILTIN.get(name) or _plugin_targets().get(name)
+    target = BUILTIN.get(name) or _registered.get(name) or _plugin_targets().get(name)
     if target is None and is_target(name):
         target = name
     if target is None:

@@ -58,7 +58,7 @@ from .ticklog import TickLog, jsonable
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = ROOT / "trees" / "scenarios" / "default.yaml"
-EXIT_CODES = {"SUCCESS": 0, "FAILURE": 1, "MAX_TICKS": 1, "ERROR": 1, "INTERRUPTED": 130}
+EXIT_CODES = {"SUCCESS": 0, "FAILURE": 1, "MAX_TICKS": 1, "ERROR": 1, "QUIT": 1, "INTERRUPTED": 130}
 
 ReportContributor = Callable[["RunResult", Path], dict]
 REPORT_CONTRIBUTORS: list[ReportContributor] = []

@@ -114,6 +114,13 @@ def tree_nodes(built: BuiltTree) -> list[dict]:
     return out
 
 
+def yaml_nodes(built: BuiltTree) -> list[dict]:
+    """The header's YAML node list: path, type, YAML parent, the behaviour its parent ticks and its parts."""
+    return [{"path": n.path, "type": n.type, "parent": n.parent, "outer": built.path_of(n.outer),
+             "parts": [built.path_of(n.inner)] + [built.path_of(w) for w in n.wrappers], "trivial": n.trivial}
+            for n in built.nodes]
+
+
 def record_json(record: TickRecord) -> dict:
     return {
         "type": record.event, "tick": record.tick, "time": round(record.time, 9), "status": record.status.name,
@@ -134,7 +141,7 @@ class TickLog:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[str] | None = self.path.open("w", encoding="utf-8")
         self._write({"type": "header", "format": FORMAT, "tree": built.document.path, "main": built.document.main,
-                     "nodes": tree_nodes(built), "meta": jsonable(meta or {})})
+                     "nodes": tree_nodes(built), "yaml": yaml_nodes(built), "meta": jsonable(meta or {})})
 
     def _write(self, data: dict) -> None:
         if self._file is None:

@@ -1,0 +1,51 @@
+"""``ironing debug TREE.yaml [run options]``: tick a tree step by step from a prompt or a pipe (see ``help``)."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+from .run import add_run_options
+
+
+def debug(args: argparse.Namespace) -> int:
+    from py_trees.common import Status
+
+    from .._cli_util import read_commands
+    from ..debugger import Debugger
+    from ..runner import Session
+
+    session = Session(args.tree, scenario=args.scenario, hardware=args.hardware, rate=args.rate or 10.0,
+                      fast=args.fast, log_path=args.log, report_dir=args.report, out=sys.stdout, activity=True)
+    interactive = sys.stdin.isatty()
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, on_term)
+    debugger = None
+    try:
+        session.start()
+        debugger = Debugger(session, sys.stdout, max_ticks=args.max_ticks)
+        if interactive:
+            print(f"debugging {args.tree}: {len(session.built.nodes)} nodes; `help` lists the commands")
+        debugger.run(read_commands(sys.stdin, interactive), echo=not interactive)
+        finished = debugger.finished
+        outcome = finished.name if finished in (Status.SUCCESS, Status.FAILURE) else "QUIT"
+    except KeyboardInterrupt:
+        if session.up:
+            session.halt_if_running()
+        outcome = "INTERRUPTED"
+    except BaseException:
+        session.abort()
+        raise
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    return session.close(outcome).exit_code
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("debug", help="step through a tree tick by tick", description=__doc__)
+    add_run_options(parser)
+    parser.set_defaults(func=debug)
