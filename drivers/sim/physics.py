@@ -34,7 +34,10 @@ Pull
   edge (inside or outside); it lets go when it opens. Each displacement
   ``d`` of the grasping tip in the table plane lowers every bump it pulls
   away from: with ``u`` the unit vector from the bump centre to the grip,
-  only the outward part counts (``w = max(0, cos(d, u))``), and it takes up
+  only the outward part counts (``w = max(0, cos(d, u))``), weighted by
+  ``exp(-l^2 / 2 (e + 3 cm)^2)`` for a bump whose centre lies ``l`` off the
+  pull's line (``e``: the bump's sigma across that line: a pull drags a band
+  of cloth, not the whole sheet), and it takes up
   the bump's excess length across its long axis,
   ``E = h^2 sqrt(pi) / (4 sigma_short)`` (arc length minus chord of the
   Gaussian cross-section, small-slope form), by
@@ -58,6 +61,8 @@ from .scenario import PhysicsParams, Wrinkle
 
 SLOW = 0.005  # m/s: below this the sole is resting (static press), above it slides
 CREASE_WIDTH = 0.006
+PULL_BAND = 0.03  # m: half-width of the cloth band a pull drags, beyond the bump's own extent
+MOVING = 0.02  # m/s: a sole faster than this is not resting anywhere (its dwell restarts where it stops)
 CREASE_MAX = 0.005
 BUMP_SAMPLES = np.array([(a, b) for a in (-1.0, 0.0, 1.0) for b in (-1.0, 0.0, 1.0)])
 
@@ -248,7 +253,8 @@ class ClothPhysics:
             self._dwell_anchor = None
             self.dwell = 0.0
             return
-        if self._dwell_anchor is None or np.linalg.norm(o[:2] - self._dwell_anchor) > p.dwell_radius:
+        moving = self.contact.speed > MOVING
+        if self._dwell_anchor is None or moving or np.linalg.norm(o[:2] - self._dwell_anchor) > p.dwell_radius:
             self._dwell_anchor = o[:2].copy()
             self._dwell_start = t0
             self._dwell_scorched = False
@@ -299,6 +305,12 @@ class ClothPhysics:
             if w <= 0:
                 continue
             a1, a2 = b.axes
+            # the pull acts on a band of cloth along its line: a bump off that line feels less of it
+            u = d / dn
+            lateral = abs(u[0] * out[1] - u[1] * out[0])
+            across = np.array([-u[1], u[0]])
+            extent = np.hypot(b.spec.sigma[0] * np.dot(across, a1), b.spec.sigma[1] * np.dot(across, a2))
+            w *= float(np.exp(-0.5 * (lateral / (extent + PULL_BAND)) ** 2))
             (s_long, n_long), (s_short, n_short) = sorted(((b.spec.sigma[0], a1), (b.spec.sigma[1], a2)),
                                                           key=lambda s: -s[0])
             take = w * np.hypot(np.dot(d, n_short), (s_short / s_long) ** 2 * np.dot(d, n_long))

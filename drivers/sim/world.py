@@ -57,7 +57,7 @@ class World:
         self._T_hand_sole = self.rig.iron.T_hand_sole()
         self._frames = (self.rig.iron.hand_frame, f"{self.rig.pull_arm}_gripper")
         self._update_poses()
-        self.physics.step(self._t, self._t, self.sole_pose, self.tip_pose, self.arms.grippers[self.rig.pull_arm],
+        self.physics.step(self._t, self._t, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self.rig.pull_arm],
                           self.iron_hot)
         self._unsubscribe = clock.subscribe(self._on_tick)
 
@@ -92,7 +92,7 @@ class World:
         if self.arms.running():
             self.arms.advance(t1)
             self._update_poses()
-        self.physics.step(t0, t1, self.sole_pose, self.tip_pose, self.arms.grippers[self.rig.pull_arm],
+        self.physics.step(t0, t1, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self.rig.pull_arm],
                           self.iron_hot)
 
     def set_gripper(self, side: str, closed: bool) -> None:
@@ -100,7 +100,7 @@ class World:
         with self._lock:
             self.arms.grippers[side] = bool(closed)
             t = self.clock.now()
-            self.physics.step(t, t, self.sole_pose, self.tip_pose, self.arms.grippers[self.rig.pull_arm],
+            self.physics.step(t, t, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self.rig.pull_arm],
                               self.iron_hot)
 
     def set_joints(self, q: dict[str, float]) -> None:
@@ -112,7 +112,7 @@ class World:
                 self.arms.q[ARM_JOINTS.index(n)] = float(v)
             self._update_poses()
             t = self.clock.now()
-            self.physics.step(t, t, self.sole_pose, self.tip_pose, self.arms.grippers[self.rig.pull_arm],
+            self.physics.step(t, t, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self.rig.pull_arm],
                               self.iron_hot)
 
     def close(self) -> None:
