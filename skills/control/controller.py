@@ -43,6 +43,9 @@ from .timing import time_parameterize
 _NOMINAL_RIGHT = np.array([0.6, -0.5, 0.0, 1.6, 0.0, 0.5, 0.0])
 _MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 MAX_JOINT_STEP = 0.35  # rad between consecutive 1 cm waypoints: more means the IK changed branch
+JOINT_PATH_STEP = 0.02  # rad between the waypoints of a joint-space transit
+TRANSIT_CLEARANCE = 0.02  # m: a joint-space transit keeps the tool this far above the cloth
+SAFE_HEIGHT = 0.15  # m above the cloth: where joint-space transits go when lower ones would dip
 
 
 @dataclass(frozen=True)
@@ -185,15 +188,8 @@ class BaxterController:
         end_pressed, end_touch, end_above = (sole_pose(x1, y1, zp, a.yaw), sole_pose(x1, y1, zs, a.yaw),
                                              sole_pose(x1, y1, zl, a.yaw))
         ik, frame = self.iron_ik, SOLE_FRAME
-        current = self.model.pose(frame, q0)
-        approach = [current]
-        if current[2, 3] < zl - 1e-3:
-            up = current.copy()
-            up[2, 3] = zl
-            approach.append(up)
-        approach.append(above)
         plan = [
-            ("approach", False, [(approach, m.transit_speed)]),
+            ("approach", False, [("approach", above, m.transit_speed)]),
             ("descend", False, [([above, touch], m.vertical_speed)]),
         ]
         if a.kind == "static":
@@ -206,7 +202,20 @@ class BaxterController:
             plan.append(("slide", True, contact))
             last = end_touch
         plan.append(("lift", False, [([last, end_above], m.vertical_speed)]))
-        return self._run_plan(a.label, ik, frame, plan, q0, min_clear_z=zs)
+        return self._with_branches(a.label, ik, frame, plan, q0, above, zs)
+
+    def _with_branches(self, label, ik, frame, plan, q0, above, min_clear_z):
+        """Run ``plan`` continuing from ``q0``; if it fails, again through each other IK branch of the
+        pose above the start (reached by a joint-space transit). The first success wins; if none, the
+        first failure is returned."""
+        first = self._run_plan(label, ik, frame, plan, q0, min_clear_z=min_clear_z)
+        if first.ok:
+            return first
+        for q_goal in self._solutions(ik, above):
+            retry = self._run_plan(label, ik, frame, plan, q0, min_clear_z=min_clear_z, approach_goal=q_goal)
+            if retry.ok:
+                return retry
+        return first
 
     def _pull_motion(self, a: PullAction, q0: np.ndarray) -> MotionResult:
         if a.arm != self.pull_arm:
@@ -217,22 +226,15 @@ class BaxterController:
         (gx, gy), (ex, ey) = a.grasp, a.end
         above, grasp = gripper_down_pose(gx, gy, zl, a.yaw), gripper_down_pose(gx, gy, zg, a.yaw)
         pulled, pulled_above = gripper_down_pose(ex, ey, zg, a.yaw), gripper_down_pose(ex, ey, zl, a.yaw)
-        current = self.model.pose(self.grip_frame, q0)
-        approach = [current]
-        if current[2, 3] < zl - 1e-3:
-            up = current.copy()
-            up[2, 3] = zl
-            approach.append(up)
-        approach.append(above)
         plan = [
-            ("approach", False, [(approach, m.transit_speed)], "open"),
+            ("approach", False, [("approach", above, m.transit_speed)], "open"),
             ("descend", False, [([above, grasp], m.vertical_speed)], None),
             ("grasp", False, [("hold", m.grasp_time)], "closed"),
             ("pull", False, [([grasp, pulled], m.press_speed)], None),
             ("release", False, [("hold", m.release_time)], "open"),
             ("lift", False, [([pulled, pulled_above], m.vertical_speed)], None),
         ]
-        result = self._run_plan(a.label, self.grip_ik, self.grip_frame, plan, q0, min_clear_z=None)
+        result = self._with_branches(a.label, self.grip_ik, self.grip_frame, plan, q0, above, zg)
         if not result.ok:
             return result
         q_end = result.final_positions
@@ -245,8 +247,12 @@ class BaxterController:
         return Motion(result.label, result.segments + (seg,), result.tracking_error)
 
     # ---------------------------------------------------------------- machinery
-    def _run_plan(self, label, ik: FrameIK, frame: str, plan, q0, *, min_clear_z):
-        """Solve and time every piece of every segment; the first failure aborts the whole motion."""
+    def _run_plan(self, label, ik: FrameIK, frame: str, plan, q0, *, min_clear_z, approach_goal=None):
+        """Solve and time every piece of every segment; the first failure aborts the whole motion.
+
+        A piece is ``("hold", seconds)``, ``(corner poses, speed)`` for Cartesian lines through the
+        corners, or ``("approach", pose, speed)`` for a transit to ``pose`` (see :meth:`_approach`).
+        """
         segments, q, t = [], q0, 0.0
         worst = (0.0, 0.0)
         for entry in plan:
@@ -259,33 +265,129 @@ class BaxterController:
                     times = np.arange(n + 1) / self.rate
                     parts.append((times, np.repeat(q[None], n + 1, axis=0)))
                     continue
-                corners, speed = piece
-                poses = [corners[0]]
-                for a, b in zip(corners[:-1], corners[1:]):
-                    poses += line_path(a, b, step=self.motion.path_step, angle_step=self.motion.angle_step)[1:]
-                solved = self._solve_path(ik, frame, poses, q, f"{label}: {name}", name)
+                where = f"{label}: {name}"
+                if piece[0] == "approach":
+                    solved = self._approach(ik, frame, q, piece[1], piece[2], where, name, min_clear_z,
+                                            approach_goal)
+                else:
+                    solved = self._cartesian(ik, frame, piece[0], q, piece[1], where, name,
+                                             None if contact else min_clear_z)
                 if isinstance(solved, Unreachable):
                     return solved
-                waypoints, errs = solved
-                if min_clear_z is not None and not contact:
-                    low = min(p[2, 3] for p in poses[1:])
-                    if low < min_clear_z - 1e-6:
-                        return Unreachable(f"{label}: {name} would pass {1000 * (min_clear_z - low):.1f} mm below "
-                                           "the cloth surface outside a contact segment", segment=name)
-                worst = (max(worst[0], errs[0]), max(worst[1], errs[1]))
-                lengths = np.concatenate([[0.0], np.cumsum([np.linalg.norm(b[:3, 3] - a[:3, 3])
-                                                            for a, b in zip(poses[:-1], poses[1:])])])
-                times, pos, _, _ = time_parameterize(waypoints, self.model.velocity, self.model.acceleration,
-                                                     self.rate, cart_lengths=lengths, cart_speed=speed,
-                                                     cart_accel=self.motion.cartesian_accel,
-                                                     lower=self.model.lower, upper=self.model.upper)
-                parts.append((times, pos))
-                q = pos[-1]
+                for waypoints, lengths, speed, errs in solved:
+                    worst = (max(worst[0], errs[0]), max(worst[1], errs[1]))
+                    times, pos, _, _ = time_parameterize(waypoints, self.model.velocity, self.model.acceleration,
+                                                         self.rate, cart_lengths=lengths, cart_speed=speed,
+                                                         cart_accel=self.motion.cartesian_accel,
+                                                         lower=self.model.lower, upper=self.model.upper)
+                    parts.append((times, pos))
+                    q = pos[-1]
             traj = self._concat(parts, f"{label}: {name}")
             segments.append(MotionSegment(name, traj, contact, gripper, t))
             t += traj.duration
             q = traj.positions[-1]
         return Motion(label, tuple(segments), worst)
+
+    def _cartesian(self, ik, frame, corners, q, speed, where, name, min_clear_z):
+        """Straight lines through ``corners`` from ``q``: [(waypoints, lengths, speed, errors)] or Unreachable."""
+        poses = [corners[0]]
+        for a, b in zip(corners[:-1], corners[1:]):
+            poses += line_path(a, b, step=self.motion.path_step, angle_step=self.motion.angle_step)[1:]
+        if min_clear_z is not None:
+            low = min(p[2, 3] for p in poses[1:])
+            if low < min_clear_z - 1e-6:
+                return Unreachable(f"{where} would pass {1000 * (min_clear_z - low):.1f} mm below "
+                                   "the cloth surface outside a contact segment", segment=name)
+        solved = self._solve_path(ik, frame, poses, q, where, name)
+        if isinstance(solved, Unreachable):
+            return solved
+        waypoints, errs = solved
+        lengths = np.concatenate([[0.0], np.cumsum([np.linalg.norm(b[:3, 3] - a[:3, 3])
+                                                    for a, b in zip(poses[:-1], poses[1:])])])
+        return [(waypoints, lengths, speed, errs)]
+
+    def _approach(self, ik, frame, q, target, speed, where, name, min_clear_z, q_goal=None):
+        """Transit from ``q`` to ``target`` (the pose above an action's start).
+
+        First choice: rise vertically to the target's height if lower, then a
+        straight line (yaw turning on the way). When the line is out of reach
+        (typically a yaw turn that would cross a wrist limit), a joint-space
+        move to an IK solution of ``target`` from the reachability seeds,
+        provided the tool stays ``TRANSIT_CLEARANCE`` above the cloth; else the
+        same move at ``SAFE_HEIGHT`` with vertical moves down and up.
+        With ``q_goal`` (a solution of ``target``) only the joint-space moves are tried, to it.
+        """
+        current = self.model.pose(frame, q)
+        corners = [current]
+        if current[2, 3] < target[2, 3] - 1e-3:
+            up = current.copy()
+            up[2, 3] = target[2, 3]
+            corners.append(up)
+        corners.append(target)
+        if q_goal is None:
+            direct = self._cartesian(ik, frame, corners, q, speed, where, name, min_clear_z)
+            if not isinstance(direct, Unreachable):
+                return direct
+            q_goal = self._solve_anywhere(ik, target)
+            if q_goal is None:
+                return direct
+        else:
+            direct = Unreachable(f"{where}: no collision-free transit to the chosen arm configuration",
+                                 segment=name)
+        floor = (min_clear_z if min_clear_z is not None else self.motion.surface_z) + TRANSIT_CLEARANCE
+        moved = self._joint_move(frame, q, q_goal, speed, floor)
+        if moved is not None:
+            return [moved]
+        # via the safe height
+        safe_z = self.motion.surface_z + SAFE_HEIGHT
+        up = current.copy()
+        up[2, 3] = max(safe_z, current[2, 3])
+        high = target.copy()
+        high[2, 3] = up[2, 3]
+        rise = self._cartesian(ik, frame, [current, up], q, speed, where, name, min_clear_z)
+        res_high = ik.solve(high, q_goal, max_iterations=80)
+        q_high = res_high.q if res_high.reached else None
+        if isinstance(rise, Unreachable) or q_high is None:
+            return direct
+        moved = self._joint_move(frame, rise[0][0][-1], q_high, speed, floor)
+        if moved is None:
+            return direct
+        down = self._cartesian(ik, frame, [high, target], moved[0][-1], speed, where, name, min_clear_z)
+        if isinstance(down, Unreachable):
+            return direct
+        return rise + [moved] + down
+
+    def _solve_anywhere(self, ik, T):
+        """An IK solution of ``T`` from the reachability seeds (any branch), or None."""
+        found = self._solutions(ik, T, first_only=True)
+        return found[0] if found else None
+
+    def _solutions(self, ik, T, first_only: bool = False) -> list[np.ndarray]:
+        """Distinct IK solutions of ``T`` (arm configurations > 0.1 rad apart) from the reachability seeds."""
+        reach = self.reach
+        xy, yaw = (T[0, 3], T[1, 3]), float(np.arctan2(T[1, 0], T[0, 0]))
+        tool = "iron" if ik is self.iron_ik else "grip"
+        seeds = reach._nearest_seeds(tool, ik, xy, yaw)[:2] + [self.home_configuration()] + \
+            reach._turned_seeds(tool, ik, xy, yaw)
+        out: list[np.ndarray] = []
+        for seed in seeds:
+            res = ik.solve(T, seed, max_iterations=80)
+            if res.reached and all(np.max(np.abs(res.q - o)) > 0.1 for o in out):
+                out.append(res.q)
+                if first_only:
+                    break
+        return out
+
+    def _joint_move(self, frame, q0, q1, speed, floor):
+        """A straight joint-space path from q0 to q1 as (waypoints, lengths, speed, errors), or None if
+        the tool would come below ``floor`` on the way."""
+        n = max(2, int(np.ceil(np.max(np.abs(q1 - q0)) / JOINT_PATH_STEP)) + 1)
+        waypoints = q0[None] + (q1 - q0)[None] * np.linspace(0.0, 1.0, n)[:, None]
+        xyz = np.array([self.model.pose(frame, w)[:3, 3] for w in waypoints])
+        if xyz[:, 2].min() < floor - 1e-6:
+            return None
+        lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xyz, axis=0), axis=1))])
+        return waypoints, lengths, speed, (0.0, 0.0)
 
     def _solve_path(self, ik: FrameIK, frame: str, poses, q, where: str, segment: str):
         """IK along ``poses`` warm-started from ``q``; (waypoints, worst error) or Unreachable."""

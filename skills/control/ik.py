@@ -5,16 +5,24 @@ Tasks and constraints (kept apart, as in PlaCo's examples):
 - a soft frame task on the tool frame (soleplate or gripper), position and
   orientation both weighted 1 (metres and radians);
 - a weak posture task (weight 1e-6) pulling the arm towards a nominal
-  posture, which only resolves the arm's redundancy: a weight of 1e-3 left
-  9 mm of error in prototypes (environment.md);
-- joint position limits and joint velocity limits. The solver's ``dt`` turns
-  the velocity limits into a bound on each iteration's step, which keeps
-  iterations from jumping between IK branches. A *hard* frame task together
-  with velocity limits made the QP infeasible, hence a soft one.
-
-Every degree of freedom but the seven of the chosen arm is masked: the
-floating base (PlaCo's world is the table frame), the head, the fingers and
-the other arm, which holds its position.
+  posture, which only resolves the arm's redundancy while far from the
+  target. A weight of 1e-3 left 9 mm of error in prototypes (environment.md),
+  and even 1e-6 left 7.7 mm at some mid-table poses where the arm's Jacobian
+  is poorly conditioned (measured), so when the iterations stall short
+  of the target it is switched off for the last ones: there the seed (the
+  previous waypoint) fixes the redundancy;
+- joint position limits, and PlaCo's joint velocity limits with the
+  solver's ``dt`` (0.1 s) turning them into a bound on each iteration's
+  step: that keeps iterations from far seeds on one IK branch (without it,
+  full Gauss-Newton steps bounced off the joint limits and stalled 7-10 cm
+  away). Near the solution the bound is dropped: with it on, iterations
+  stalled 11.6 mm from poses in the middle of the table, from three seeds,
+  with no joint at a limit, and converged to 1e-5 mm with it off (measured
+  with placo 0.10.2). So :meth:`FrameIK.solve` runs step-bounded until within
+  ``POLISH_RADIUS`` (or stalled), then unbounded, then without posture. The joint velocities and
+  accelerations of the motion itself are guaranteed on the final samples by
+  the time parameterisation (``timing.py``). A *hard* frame task together
+  with velocity limits made the QP infeasible (environment.md), hence a soft one.
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ from .poses import pose_error
 
 POSITION_TOLERANCE = 0.002  # m: beyond this a pose is reported unreachable
 ANGLE_TOLERANCE = 2.0  # deg
+POLISH_RADIUS = 0.02  # m: closer than this the per-iteration step bound is dropped
 
 
 @dataclass(frozen=True)
@@ -65,6 +74,7 @@ class FrameIK:
         self.solver.enable_velocity_limits(True)
         self.solver.dt = dt
         self.posture = self.solver.add_joints_task()
+        self.posture_weight = posture_weight
         self.posture.configure("posture", "soft", posture_weight)
         self.set_posture(posture)
         self.task = self.solver.add_frame_task(frame, np.eye(4))
@@ -95,6 +105,7 @@ class FrameIK:
         best = pose_error(np.array(model.robot.get_T_world_frame(self.frame)), T_target)
         it = 0
         stall = 0
+        phase = 0  # 0: step-bounded with posture, 1: unbounded with posture, 2: unbounded without posture
         for it in range(1, max_iterations + 1):
             self.solver.solve(True)
             model.robot.update_kinematics()
@@ -104,6 +115,16 @@ class FrameIK:
                 best, best_q, stall = err, model.get_q(), 0
             else:
                 stall += 1
-            if (err[0] <= position_tol and err[1] <= angle_tol) or stall >= 5:
+            if err[0] <= position_tol and err[1] <= angle_tol:
                 break
+            if phase == 0 and (score < POLISH_RADIUS or stall >= 3):
+                phase, stall = 1, 0
+                self.solver.enable_velocity_limits(False)
+            elif phase == 1 and stall >= 3:
+                phase, stall = 2, 0
+                self.posture.configure("posture", "soft", 0.0)
+            elif stall >= 5:
+                break
+        self.solver.enable_velocity_limits(True)
+        self.posture.configure("posture", "soft", self.posture_weight)
         return IKResult(best_q, best[0], best[1], it)

@@ -66,7 +66,15 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
             spline = PchipInterpolator(knots, waypoints, axis=0)
     steps = np.maximum(np.abs(np.diff(waypoints, axis=0)), 1e-12)  # (M-1, J): |dq/ds| per interval
     seg_cap = np.min(LIMIT_MARGIN * vmax / steps, axis=1)  # ds/dt allowed by the joint velocities
-    a_s = float(np.min(LIMIT_MARGIN * amax / steps.max(axis=0)))
+    # Joint acceleration is q'' sdot^2 + q' sddot: half of each limit goes to each term. The first
+    # caps sdot locally where the path bends in joint space (q'' ~ the waypoints' second difference),
+    # so one sharp corner slows the path near it only; the second bounds sddot everywhere.
+    a_s = float(np.min(0.5 * LIMIT_MARGIN * amax / steps.max(axis=0)))
+    if m > 2:
+        bend = np.maximum(np.abs(np.diff(waypoints, 2, axis=0)), 1e-12)  # (M-2, J) at inner knots
+        knot_cap = np.sqrt(np.min(0.5 * LIMIT_MARGIN * amax / bend, axis=1))
+        knot_cap = np.concatenate([[np.inf], knot_cap, [np.inf]])
+        seg_cap = np.minimum(seg_cap, np.minimum(knot_cap[:-1], knot_cap[1:]))
     if cart_lengths is not None:
         dc = np.diff(np.asarray(cart_lengths, float))
         if cart_speed:
