@@ -1,0 +1,1 @@
+"""Baxter drivers: the real robot through rosbridge (:mod:`.rosbridge`)."""
