@@ -24,6 +24,7 @@ import py_trees
 from py_trees.behaviour import Behaviour
 from py_trees.common import ParallelPolicy
 
+from drivers.yamlsource import ConfigError, Problem, format_path
 from skills.base import Skill
 from skills.ports import REQUIRED, Binding
 
@@ -162,7 +163,11 @@ class _Builder:
                 values[port.name] = Binding.const(given)
             else:
                 values[port.name] = Binding(key=scope.resolve(port.name))
-        skill = spec.cls(name, **values)
+        try:
+            skill = spec.cls(name, **values)
+        except Exception as e:  # a skill whose constructor rejects what validation let through
+            raise ConfigError([Problem(spec.file, spec.line, spec.col, format_path(spec.yaml_path),
+                                       f"cannot create {spec.type}: {type(e).__name__}: {e}")]) from None
         skill.path = path
         skill.errors = self.errors
         object.__setattr__(skill.blackboard, "name", path)  # activity shows the node's path

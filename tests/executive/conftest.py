@@ -71,6 +71,9 @@ class Interrupter(Skill):
 class BadTick(Skill):
     """A skill that breaks the Behaviour contract: its tick itself raises."""
 
+    def update(self):
+        return Status.SUCCESS
+
     def tick(self):
         raise ValueError("broken tick")
         yield self  # pragma: no cover
