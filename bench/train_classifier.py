@@ -81,6 +81,7 @@ def label_cells(scan_dir: Path, hm) -> np.ndarray:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sim", type=int, default=24, help="simulator scenes")
+    ap.add_argument("--sim-patterned", type=int, default=12, help="simulator scenes with stripes or print")
     ap.add_argument("--alt", type=int, default=24, help="alt_render scenes")
     ap.add_argument("--data", default="/tmp/ironing-train", help="where rendered scenes are cached")
     ap.add_argument("--out", default=str(ROOT / "perception/models/wrinkle_svm.npz"))
@@ -89,6 +90,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     data = Path(args.data)
     dirs = [sim_scene(1000 + i, data / f"sim_{1000 + i}") for i in range(args.sim)]
+    dirs += [sim_scene(1500 + i, data / f"sim_patterned_{1500 + i}", textures=("stripes", "print"))
+             for i in range(args.sim_patterned)]
     dirs += [alt_scene(2000 + i, data / f"alt_{2000 + i}") for i in range(args.alt)]
     rng = np.random.default_rng(0)
     samples = []

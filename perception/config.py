@@ -31,7 +31,9 @@ class AnalysisConfig:
     - ``q_mode``: "worst" (Q is the minimum over the segment's points: a segment touching a bump is
       suppressed) or "mean" (Q averaged over its points). Worst case is the default: ironing a bump makes new
       wrinkles, so one end on a bump is enough to hold off.
-    - ``stride``: classify every stride-th candidate cell (1 = all candidates); ``model``: classifier file
+    - ``stride``: classify every stride-th candidate cell in each direction (1 = all candidates; 2, the
+      default, measured in ``bench/perception.py``: same F1 within noise at about a third of the time);
+      ``model``: classifier file
       ("" = the shipped one).
     """
 
@@ -48,7 +50,7 @@ class AnalysisConfig:
     min_wrinkle_length: float = 0.03
     boundary_band: float = 0.012
     q_mode: str = "worst"
-    stride: int = 1
+    stride: int = 2
     model: str = ""
 
     def __post_init__(self):

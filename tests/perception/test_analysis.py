@@ -1,0 +1,126 @@
+"""The whole analysis on a rendered scan: JSON as the spec says, bump and wrinkles found, P = Q * R near bumps."""
+
+import json
+import math
+
+import jsonschema
+import numpy as np
+import pytest
+
+from executive.cli import main
+from perception import AnalysisConfig, analyze, load_scan
+from perception.analysis import score_segments
+from perception.bumps import Bump
+from perception.fusion import HeightMap
+from perception.segments import Segment
+
+NUM = {"type": "number"}
+XY = {"type": "array", "items": NUM, "minItems": 2, "maxItems": 2}
+SCHEMA = {
+    "type": "object",
+    "required": ["format", "clear", "threshold", "bumps", "wrinkles"],
+    "properties": {
+        "format": {"const": "ironing-analysis/1"}, "clear": {"type": "boolean"}, "threshold": NUM,
+        "bumps": {"type": "array", "items": {"type": "object", "required": ["center", "axes", "angle", "height", "volume"],
+                                             "properties": {"center": XY, "axes": XY, "angle": NUM, "height": NUM,
+                                                            "volume": NUM}}},
+        "wrinkles": {"type": "array", "items": {"type": "object",
+                                                "required": ["p0", "p1", "probability", "R", "Q", "length"],
+                                                "properties": {"p0": XY, "p1": XY, "probability": NUM, "R": NUM,
+                                                               "Q": NUM, "length": NUM}}},
+    },
+}
+
+
+@pytest.fixture(scope="module")
+def result(scan_master):
+    return analyze(load_scan(scan_master))
+
+
+def _near(w, a, b, tol=0.015):
+    t = np.linspace(0, 1, 30)[:, None]
+    p = np.asarray(w["p0"]) * (1 - t) + np.asarray(w["p1"]) * t
+    a, b = np.asarray(a), np.asarray(b)
+    ab = b - a
+    s = np.clip((p - a) @ ab / (ab @ ab), 0, 1)
+    return np.mean(np.linalg.norm(p - (a + s[:, None] * ab), axis=1) < tol)
+
+
+def test_json_follows_the_spec_and_is_sorted(result):
+    doc = result.to_json()
+    jsonschema.validate(doc, SCHEMA)
+    probs = [w["probability"] for w in doc["wrinkles"]]
+    assert probs == sorted(probs, reverse=True)
+    for w in doc["wrinkles"]:
+        assert w["probability"] == pytest.approx(w["Q"] * w["R"])
+        assert w["length"] == pytest.approx(math.dist(w["p0"], w["p1"]))
+    json.dumps(doc)
+
+
+def test_bump_and_both_wrinkles_are_found(result, scan_master):
+    truth = json.loads((scan_master / "truth.json").read_text())
+    doc = result.to_json()
+    assert len(doc["bumps"]) == 1
+    b = doc["bumps"][0]
+    assert math.dist(b["center"], truth["bumps"][0]["center"]) < 0.01
+    assert b["height"] == pytest.approx(0.018, abs=0.003)
+    above = [w for w in doc["wrinkles"] if w["probability"] >= doc["threshold"]]
+    for tw in truth["wrinkles"]:
+        assert any(_near(w, tw["p0"], tw["p1"]) > 0.7 or _near({"p0": tw["p0"], "p1": tw["p1"]}, w["p0"], w["p1"]) > 0.7
+                   for w in above), tw
+    assert not doc["clear"]  # an 18 mm bump and two wrinkles
+
+
+def test_height_map_error_below_one_millimetre(result, scan_master):
+    import cv2
+
+    gt = np.load(scan_master / "truth_height.npy")
+    hm = result.height_map
+    g = cv2.resize(gt, (hm.shape[1], hm.shape[0]), interpolation=cv2.INTER_AREA)
+    err = (hm.height - g)[hm.valid]
+    assert hm.valid.mean() > 0.95
+    assert np.sqrt(np.mean(err ** 2)) < 0.001
+
+
+def test_clear_uses_the_thresholds_in_force(scan_master):
+    scan = load_scan(scan_master)
+    lax = analyze(scan, AnalysisConfig(threshold=1.0, pull_height=0.05))
+    assert lax.to_json()["clear"] is True and lax.to_json()["threshold"] == 1.0
+    assert analyze(scan, AnalysisConfig(threshold=1.0, pull_height=0.005)).to_json()["clear"] is False
+
+
+def test_p_falls_near_a_bump():
+    hm = HeightMap(np.zeros((100, 100), np.float32), np.ones((100, 100), bool), (0.0, 0.0), 0.002)
+    S = np.full(hm.shape, 0.9, np.float32)
+    bump = Bump((0.1, 0.1), (0.02, 0.01), 0.0, 0.02, 1e-4)
+    far = Segment(5, 90, 40, 90)  # y = 0.181 m: 8 sigma away
+    across = Segment(30, 50, 70, 50)  # through the centre
+    beside = Segment(30, 65, 70, 65)  # 3 sigma off in y
+    wr = {id(s): w for s, w in zip((far, across, beside), score_segments([far, across, beside], S, [bump], hm))}
+    by_y = {round(w.p0[1], 3): w for w in wr.values()}
+    w_far, w_across, w_beside = by_y[0.181], by_y[0.101], by_y[0.131]
+    assert w_far.R == pytest.approx(0.9, abs=1e-6) and w_far.Q == pytest.approx(1.0, abs=1e-6)
+    assert w_across.Q < 0.01 and w_across.probability < 0.01
+    assert w_far.probability > w_beside.probability > w_across.probability
+    assert w_beside.probability == pytest.approx(w_beside.Q * w_beside.R)
+
+
+def test_cli_writes_json_and_figure(scan_master, tmp_path):
+    out, fig = tmp_path / "a.json", tmp_path / "f.png"
+    assert main(["analyze", str(scan_master), "--out", str(out), "--figure", str(fig)]) == 0
+    jsonschema.validate(json.loads(out.read_text()), SCHEMA)
+    assert fig.stat().st_size > 10000
+
+
+def test_cli_config_errors_name_file_and_line(scan_master, tmp_path, capsys):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("threshold: 0.6\nthreshhold: 0.2\n")
+    assert main(["analyze", str(scan_master), "--config", str(cfg)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"{cfg}:2:1: threshhold: unknown setting")
+    cfg.write_text("threshold: 1.5\n")
+    assert main(["analyze", str(scan_master), "--config", str(cfg)]) == 2
+    assert "threshold: must be in [0, 1]" in capsys.readouterr().err
+    cfg.write_text("threshold: 0.7\npull_height: 0.01\n")
+    c = AnalysisConfig.from_file(cfg)
+    assert c.threshold == 0.7 and c.pull_height == 0.01

@@ -1,0 +1,64 @@
+"""Bump volume, axes, angle and height on analytic Gaussians; round bumps found; small ones discarded."""
+
+import math
+
+import numpy as np
+import pytest
+
+from perception.bumps import BumpParams, bump_q, find_bumps
+from perception.fusion import HeightMap
+
+CELL = 0.0015
+ORIGIN = (-0.3, -0.25)
+
+
+def _hm(*gaussians, noise=0.0, seed=0):
+    h, w = 333, 400
+    xs = ORIGIN[0] + (np.arange(w) + 0.5) * CELL
+    ys = ORIGIN[1] + (np.arange(h) + 0.5) * CELL
+    X, Y = np.meshgrid(xs, ys)
+    Z = np.zeros_like(X)
+    for (cx, cy), (s1, s2), a, A in gaussians:
+        c, s = math.cos(a), math.sin(a)
+        u, v = c * (X - cx) + s * (Y - cy), -s * (X - cx) + c * (Y - cy)
+        Z += A * np.exp(-0.5 * ((u / s1) ** 2 + (v / s2) ** 2))
+    Z += noise * np.random.default_rng(seed).standard_normal(Z.shape)
+    return HeightMap(Z.astype(np.float32), np.ones(Z.shape, bool), ORIGIN, CELL)
+
+
+def test_elongated_gaussian_volume_axes_angle():
+    g = ((0.08, 0.04), (0.05, 0.02), 0.6, 0.015)
+    bumps, _ = find_bumps(_hm(g))
+    assert len(bumps) == 1
+    b = bumps[0]
+    assert b.center == pytest.approx(g[0], abs=0.001)
+    assert b.axes[0] == pytest.approx(0.05, rel=0.03)
+    assert b.axes[1] == pytest.approx(0.02, rel=0.03)
+    assert b.angle == pytest.approx(0.6, abs=0.02)
+    assert b.height == pytest.approx(0.015, rel=0.01)
+    assert b.volume == pytest.approx(2 * math.pi * 0.05 * 0.02 * 0.015, rel=0.03)
+
+
+def test_round_bump_is_found_despite_the_paper_window():
+    bumps, curv = find_bumps(_hm(((-0.1, 0.0), (0.03, 0.03), 0.0, 0.012), noise=0.0003))
+    assert len(bumps) == 1
+    assert bumps[0].center == pytest.approx((-0.1, 0.0), abs=0.002)
+    assert bumps[0].axes[0] / bumps[0].axes[1] < 1.1
+    # its cap is outside the paper's [-1/8, 5/8) window, which is why the window is widened
+    r, c = curv.shape_index.shape[0] // 2, int((-0.1 - ORIGIN[0]) / CELL)
+    assert curv.shape_index[r, c] > 0.625
+
+
+def test_small_bump_is_discarded_by_volume_and_flat_noise_gives_none():
+    tiny = ((0.0, 0.0), (0.01, 0.01), 0.0, 0.006)  # 3.8 cm^3
+    assert find_bumps(_hm(tiny), BumpParams(min_volume=1e-5))[0] == []
+    assert len(find_bumps(_hm(tiny), BumpParams(min_volume=1e-6))[0]) == 1
+    assert find_bumps(_hm(noise=0.0005))[0] == []
+
+
+def test_two_bumps_get_one_gaussian_each():
+    bumps, _ = find_bumps(_hm(((-0.15, 0.0), (0.03, 0.02), 0.0, 0.015), ((0.12, 0.05), (0.04, 0.03), 1.0, 0.02)))
+    assert len(bumps) == 2
+    assert bumps[0].center == pytest.approx((0.12, 0.05), abs=0.002)  # largest volume first
+    q = bump_q(bumps, np.array([0.12, -0.15, 0.0]), np.array([0.05, 0.0, -0.2]))
+    assert q[0] < 0.01 and q[1] < 0.01 and q[2] > 0.99

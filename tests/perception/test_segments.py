@@ -1,0 +1,30 @@
+"""Hough segments: a broken wrinkle merged into one, distinct wrinkles kept, duplicates suppressed."""
+
+import cv2
+import numpy as np
+
+from perception.segments import Segment, hough_segments, merge_collinear, suppress
+
+
+def test_split_wrinkle_is_merged_into_one_segment():
+    m = np.zeros((200, 300), np.uint8)
+    cv2.line(m, (20, 50), (120, 80), 1, 2)
+    cv2.line(m, (135, 84), (260, 122), 1, 2)  # same line, a 15-cell gap
+    raw = hough_segments(m > 0, min_length=15, max_gap=4)
+    assert len(raw) >= 2
+    merged = merge_collinear(raw, max_offset=4, max_gap=20)
+    assert len(merged) == 1
+    s = merged[0]
+    ends = sorted([(s.c0, s.r0), (s.c1, s.r1)])
+    assert np.allclose(ends[0], (20, 50), atol=3) and np.allclose(ends[1], (260, 122), atol=3)
+
+
+def test_crossing_and_parallel_wrinkles_stay_apart():
+    segs = [Segment(0, 0, 100, 0), Segment(0, 20, 100, 20), Segment(50, -50, 50, 50)]
+    assert len(merge_collinear(segs, max_offset=4, max_gap=20)) == 3
+
+
+def test_non_maximum_suppression_keeps_the_best_of_overlapping_segments():
+    a, b, c = Segment(0, 0, 100, 0, 0.9), Segment(10, 2, 90, 2, 0.7), Segment(0, 30, 100, 30, 0.5)
+    kept = suppress([b, a, c], tol=4)
+    assert kept == [a, c]
