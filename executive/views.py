@@ -69,7 +69,9 @@ def why(root: View) -> list[str]:
         msg = f": {node.message}" if node.message else ""
         lines.append(f"{'  ' * depth}{node.path} [{node.type}] {node.status.name}{msg}")
         if node.status is Status.RUNNING:
-            nxt = [c for c in node.children if c.status is Status.RUNNING]
+            # in the middle of a tick a running parent may already have a child that just failed
+            nxt = [c for c in node.children if c.status is Status.RUNNING] or \
+                [c for c in node.children if c.status is Status.FAILURE]
         elif node.status is Status.FAILURE:
             nxt = [c for c in node.children if c.status is Status.FAILURE]
         else:
