@@ -1,0 +1,28 @@
+"""Objects that several skills of one tree share, built once per rig.
+
+The PlaCo controller loads the Baxter model and builds its solvers (a few
+hundred milliseconds), so every skill of a tree uses the same one, kept in
+``drivers.extra`` beside the rig.
+"""
+
+from __future__ import annotations
+
+from drivers.rig import Rig
+
+
+def rig_of(drivers) -> Rig:
+    """The rig of the profile the drivers were built from (the default rig without one)."""
+    extra = getattr(drivers, "extra", None) or {}
+    return extra.get("rig") or Rig()
+
+
+def controller_of(drivers):
+    """The tree's :class:`skills.control.BaxterController`, built on first use."""
+    extra = drivers.extra if drivers is not None else {}
+    controller = extra.get("controller")
+    if controller is None:
+        from .control import BaxterController
+
+        controller = BaxterController(rig_of(drivers))
+        extra["controller"] = controller
+    return controller
