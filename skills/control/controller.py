@@ -144,8 +144,8 @@ class BaxterController:
                     q = res.q
                     break
             self._home = q
-            self.iron_ik.set_posture(q)
-            self.grip_ik.set_posture(q)
+            self.iron_ik.set_nominal(q)
+            self.grip_ik.set_nominal(q)
         return self._home.copy()
 
     @property
@@ -394,7 +394,7 @@ class BaxterController:
         qs = [q]
         worst = (0.0, 0.0)
         for T in poses[1:]:
-            res: IKResult = ik.solve(T, qs[-1], max_iterations=40)
+            res: IKResult = ik.solve(T, qs[-1], max_iterations=40, stay_near_seed=True)
             if not res.reached:
                 x, y, z = T[:3, 3]
                 return Unreachable(f"{where}: pose ({x:.3f}, {y:.3f}, {z:.3f}) unreachable by the {ik.arm} arm "

@@ -76,12 +76,17 @@ class FrameIK:
         self.posture = self.solver.add_joints_task()
         self.posture_weight = posture_weight
         self.posture.configure("posture", "soft", posture_weight)
-        self.set_posture(posture)
+        self.set_nominal(posture)
         self.task = self.solver.add_frame_task(frame, np.eye(4))
         self.task.configure(frame, "soft", 1.0, 1.0)
 
+    def set_nominal(self, q: np.ndarray) -> None:
+        """The posture the arm is pulled towards (from a 14-vector)."""
+        self.nominal = np.array(q, float)
+        self.set_posture(q)
+
     def set_posture(self, q: np.ndarray) -> None:
-        """Nominal posture of the arm (from a 14-vector)."""
+        """Target of the posture task, from a 14-vector (for this solve)."""
         sl = self.model.arm_slice(self.arm)
         self.posture.set_joints({n: float(v) for n, v in zip(arm_joints(self.arm), q[sl])})
 
@@ -92,13 +97,18 @@ class FrameIK:
         self.model.robot.update_kinematics()
 
     def solve(self, T_target: np.ndarray, q_seed: np.ndarray, *, max_iterations: int = 60,
-              position_tol: float = 2e-5, angle_tol: float = 0.01) -> IKResult:
+              position_tol: float = 2e-5, angle_tol: float = 0.01, stay_near_seed: bool = False) -> IKResult:
         """Iterate from ``q_seed`` until the error is below the (tight) tolerances or stops falling.
 
         Returns the best state found; ``reached`` tells whether it is within
-        2 mm / 2 deg. Never raises on an unreachable pose.
+        2 mm / 2 deg. Never raises on an unreachable pose. With
+        ``stay_near_seed`` the posture task pulls towards the seed instead of
+        the nominal posture: along a path (seed = previous waypoint) that keeps
+        the arm's redundant motion from wandering between waypoints.
         """
         model = self.model
+        if stay_near_seed:
+            self.set_posture(q_seed)
         model.set_q(q_seed)
         self.task.T_world_frame = T_target
         best_q = model.get_q()
@@ -127,4 +137,6 @@ class FrameIK:
                 break
         self.solver.enable_velocity_limits(True)
         self.posture.configure("posture", "soft", self.posture_weight)
+        if stay_near_seed:
+            self.set_posture(self.nominal)
         return IKResult(best_q, best[0], best[1], it)
