@@ -16,6 +16,8 @@ at the angles the caller measured. A frame that does not come within
 ``frame_timeout`` seconds (wall clock: the camera streams in real time) is a
 DeviceTimeout. Colour images are returned as 8-bit BGR with the lamp state
 of the rig's lights driver (:data:`drivers.cameras.LAMP_STATE_KEY`).
+``references`` (two image files, light 1 then light 2, recorded of the bare
+table at calibration) answer :meth:`reference_color`.
 """
 
 from __future__ import annotations
@@ -64,6 +66,8 @@ class AzureKinectCamera(Camera):
             "sdk_library": {"type": "string", "minLength": 1},
             "frame_timeout": {"type": "number", "exclusiveMinimum": 0, "maximum": 5},
             "sensor_config": {"type": "object", "additionalProperties": {"type": "string"}},
+            "references": {"type": "array", "items": {"type": "string", "minLength": 1}, "minItems": 2,
+                           "maxItems": 2},
             "mount_model": {
                 "type": "object", "additionalProperties": False,
                 "properties": {"pivot": _VEC3, "pivot_to_camera": _NUMBER, "camera_rpy": _VEC3,
@@ -83,7 +87,7 @@ class AzureKinectCamera(Camera):
 
     def __init__(self, name: str, intrinsics: Intrinsics, context, *, device: int = 0,
                  sdk_library: str = SDK_LIBRARY, frame_timeout: float = 1.0, sensor_config: dict | None = None,
-                 mount_model: MountModel | None = None) -> None:
+                 mount_model: MountModel | None = None, references: list | None = None) -> None:
         super().__init__(name, context.clock)
         self.context = context
         self.intrinsics = intrinsics
@@ -92,6 +96,8 @@ class AzureKinectCamera(Camera):
         self.frame_timeout = frame_timeout
         self.sensor_config = {**self.DEFAULT_SENSOR_CONFIG, **(sensor_config or {})}
         self.mount_model = mount_model or MountModel()
+        self.references = [context.resolve(r) for r in references] if references else None
+        self._reference_images: list[np.ndarray] | None = None
         self.sensor = None
 
     @classmethod
@@ -102,6 +108,8 @@ class AzureKinectCamera(Camera):
         return cls(name, K, context, mount_model=model, **p)
 
     def on_configure(self) -> None:
+        if self.references:
+            self._reference_images = [self._load_reference(p) for p in self.references]
         try:
             load_sdk(self.sdk_library)
         except ValueError as e:
@@ -113,6 +121,24 @@ class AzureKinectCamera(Camera):
             raise DeviceUnavailable(self.name, f"no Azure Kinect at device index {self.device_index}: "
                                                "check the USB 3 cable and power, and `k4aviewer`")
         self.sensor = sensor
+
+    def _load_reference(self, path) -> np.ndarray:
+        import cv2
+
+        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if image is None:
+            raise DeviceUnavailable(self.name, f"{path}: reference image missing or unreadable")
+        return self._check_size(image, f"reference {path.name}")
+
+    def reference_color(self, light: int) -> ColorFrame:
+        """The bare-table image under ``light`` from ``references`` (recorded at calibration)."""
+        self.require_active("reference image")
+        if not self._reference_images:
+            return super().reference_color(light)
+        if light not in (1, 2):
+            raise CommandRefused(self.name, f"no light {light}; lights are 1 and 2")
+        return ColorFrame(self._reference_images[light - 1], self.intrinsics, self.mount_model.T_table_color(),
+                          self.clock.now(), (light == 1, light == 2))
 
     def on_shutdown(self) -> None:
         if self.sensor is not None:

@@ -13,8 +13,8 @@ through :func:`drivers.scanfile.read_scan`) at configure time and serves it:
 - ``capture_color()``: the recorded image under the lamp that is on now
   (light 1 -> ``light1.png``, light 2 -> ``light2.png``); both on -> their sum
   (light adds up on a linear sensor), both off -> a black image (a dark
-  room). ``serve: reference`` serves the bare-table references instead, for
-  trees that record references. Images are 16-bit gray.
+  room). Images are 16-bit gray.
+- ``reference_color(light)``: the recorded bare-table reference of that lamp.
 - Which lamp is on comes from the rig's lights driver
   (:data:`drivers.cameras.LAMP_STATE_KEY`); ``RecordedLights`` (driver type
   ``recorded_lights``) is a lights driver with no hardware behind it for
@@ -45,18 +45,16 @@ class RecordedCamera(Camera):
             "scan": {"type": "string", "minLength": 1},
             "select": {"enum": ["nearest", "order"]},
             "tolerance": {"type": "number", "exclusiveMinimum": 0},
-            "serve": {"enum": ["cloth", "reference"]},
         },
     }
 
     def __init__(self, name: str, scan_dir: Path, context, *, select: str = "nearest",
-                 tolerance: float | None = None, serve: str = "cloth") -> None:
+                 tolerance: float | None = None) -> None:
         super().__init__(name, context.clock)
         self.scan_dir = Path(scan_dir)
         self.context = context
         self.select = select
         self.tolerance = tolerance
-        self.serve = serve
         self.scan = None
         self._next = 0
 
@@ -119,9 +117,21 @@ class RecordedCamera(Camera):
         image = np.zeros((K.height, K.width), np.float32)
         for light, lit in zip(self.scan.lights, on):
             if lit:
-                image += light.reference if self.serve == "reference" else light.image
-        u16 = np.rint(np.clip(image, 0.0, 1.0) * 65535.0).astype(np.uint16)
-        return ColorFrame(u16, K, self.scan.T_table_color.copy(), self.clock.now(), on)
+                image += light.image
+        return ColorFrame(_u16(image), K, self.scan.T_table_color.copy(), self.clock.now(), on)
+
+    def reference_color(self, light: int) -> ColorFrame:
+        """The recorded bare table under ``light`` alone."""
+        self.require_active("reference image")
+        if light not in (1, 2):
+            raise CommandRefused(self.name, f"no light {light}; lights are 1 and 2")
+        lit = (light == 1, light == 2)
+        return ColorFrame(_u16(self.scan.lights[light - 1].reference), self.scan.color_intrinsics,
+                          self.scan.T_table_color.copy(), self.clock.now(), lit)
+
+
+def _u16(image: np.ndarray) -> np.ndarray:
+    return np.rint(np.clip(image, 0.0, 1.0) * 65535.0).astype(np.uint16)
 
 
 class RecordedLights(Lights):

@@ -1,6 +1,7 @@
 """One CAN bus shared by the drivers of a rig, and the simulated nodes living on it.
 
-The mount and the lights sit on the same bus. :func:`acquire_bus` returns
+The mount and the lights sit on the same bus (a simulated bus is private to
+the rig: its virtual channel name carries the rig's identity). :func:`acquire_bus` returns
 the :class:`CanBus` for ``(interface, channel)``, opening it on first use and
 keeping it in ``context.shared`` so that both drivers use one
 ``canopen.Network``; :meth:`CanBus.release` closes it when the last user is
@@ -34,6 +35,7 @@ class SimulatedBus:
 
     def __init__(self, channel: str, clock) -> None:
         self.clock = clock
+        self.channel = channel
         self.network = canopen.Network()
         self.network.NOTIFIER_CYCLE = NOTIFIER_CYCLE
         self.network.connect(interface="virtual", channel=channel, receive_own_messages=False)
@@ -81,8 +83,9 @@ class SimulatedBus:
 class CanBus:
     """The driver-side ``canopen.Network`` of one channel, shared by reference count."""
 
-    def __init__(self, key, network: canopen.Network, shared: dict, sim: SimulatedBus | None) -> None:
+    def __init__(self, key, channel: str, network: canopen.Network, shared: dict, sim: SimulatedBus | None) -> None:
         self.key = key
+        self.channel = channel  # the python-can channel actually opened
         self.network = network
         self.sim = sim
         self._shared = shared
@@ -108,6 +111,10 @@ def acquire_bus(context, device: str, interface: str, channel: str, bitrate: int
     if bus is None:
         if simulate and interface != "virtual":
             raise DeviceUnavailable(device, f"simulated nodes need interface: virtual, not {interface!r}")
+        if simulate:
+            # a simulated bus is private to its rig: two rigs built in one process (tests, a
+            # second mission) would otherwise hear each other's nodes on a same-named channel
+            channel = f"{channel}@rig-{id(context.shared):x}"
         sim = SimulatedBus(str(channel), context.clock) if simulate else None
         network = canopen.Network()
         network.NOTIFIER_CYCLE = NOTIFIER_CYCLE
@@ -121,7 +128,7 @@ def acquire_bus(context, device: str, interface: str, channel: str, bitrate: int
                 sim.close()
             raise DeviceUnavailable(device, f"cannot open CAN interface {interface!r} channel {channel!r}: "
                                             f"{str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
-        bus = CanBus(key, network, context.shared, sim)
+        bus = CanBus(key, str(channel), network, context.shared, sim)
         context.shared[key] = bus
     elif simulate and bus.sim is None:
         raise DeviceUnavailable(device, f"CAN channel {channel!r} is already open without simulated nodes")

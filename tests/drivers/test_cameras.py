@@ -76,8 +76,10 @@ def test_colour_follows_the_lamps_of_the_rig(context, scan_dir):
     assert abs(int(cam.capture_color().image[0, 0]) - 0.3 * 65535) <= 2
     lights.set(1, True)
     assert abs(int(cam.capture_color().image[0, 0]) - 0.9 * 65535) <= 2
-    ref = _camera(context, scan_dir, serve="reference")
-    assert abs(int(ref.capture_color().image[0, 0]) - 0.7 * 65535) <= 2
+    reference = cam.reference_color(2)
+    assert reference.lights == (False, True) and abs(int(reference.image[0, 0]) - 0.2 * 65535) <= 2
+    with pytest.raises(CommandRefused, match="no light 3"):
+        cam.reference_color(3)
 
 
 def test_a_scan_from_another_writer_plays_back(context, tmp_path):

@@ -108,3 +108,18 @@ def test_mount_and_lights_share_one_bus(make_mount, make_lights, context, channe
     lights.shutdown()
     assert mount.bus.users == 1
     assert mount.move_to(0.0, 0.0, timeout=5.0).pan == pytest.approx(0.0, abs=1e-4)
+
+
+def test_simulated_buses_of_two_rigs_do_not_hear_each_other(sim_clock, channel):
+    from drivers.registry import DriverContext
+
+    rigs = [CiA401Lights.from_params("lights", {"channel": channel, "simulate": True, "node_id": 20},
+                                     DriverContext(clock=sim_clock)) for _ in range(2)]
+    try:
+        for lights in rigs:
+            lights.bring_up()  # the same node id on the same channel name: fine, the buses are private
+        rigs[0].set(1, True)
+        assert rigs[0].states() == (True, False) and rigs[1].states() == (False, False)
+    finally:
+        for lights in rigs:
+            lights.shutdown()

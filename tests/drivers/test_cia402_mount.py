@@ -50,10 +50,10 @@ def test_new_set_point_handshake(make_mount):
     mount._wait_settled()
 
 
-def test_move_outside_the_soft_limits_is_refused_before_anything_is_sent(make_mount, channel):
+def test_move_outside_the_soft_limits_is_refused_before_anything_is_sent(make_mount):
     mount = make_mount()
     mount.bring_up()
-    sniffer = can.Bus(interface="virtual", channel=channel)
+    sniffer = can.Bus(interface="virtual", channel=mount.bus.channel)
     try:
         with pytest.raises(CommandRefused, match=r"mount/tilt \(node 12\).*outside the soft limits"):
             mount.start_move(0.0, 0.7, timeout=5.0)

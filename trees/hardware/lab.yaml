@@ -1,0 +1,37 @@
+# The real rig: two CiA 402 servo drives on the camera mount and a CiA 401 output module for the lamps on
+# one CAN bus (SocketCAN can0 at 1 Mbit/s), an Azure Kinect on the mount, Baxter through rosbridge.
+# Everything that is calibrated on the rig is here; edit it for yours, then check it with
+#   python -c "from drivers.profile import load_profile; load_profile('lab')"
+format: ironing-hardware/1
+clock: wall
+devices:
+  mount:
+    driver: cia402_mount
+    params:
+      interface: socketcan
+      channel: can0
+      bitrate: 1000000
+      eds: cia402_servo           # shipped in drivers/canopen/eds; or a path to your drive's EDS
+      heartbeat_period: 0.1       # s, written to each drive's 0x1017
+      heartbeat_timeout: 0.5      # s without a heartbeat -> DeviceTimeout
+      fault_reset: true           # one fault reset per move
+      axes:
+        pan:  {node_id: 11, counts_per_rad: 32595.9, min: -0.5, max: 0.5, velocity: 1.0, acceleration: 4.0,
+               homing_method: 35, homing_speed: 0.2}
+        tilt: {node_id: 12, counts_per_rad: 32595.9, min: -0.5, max: 0.5, velocity: 1.0, acceleration: 4.0,
+               homing_method: 35, homing_speed: 0.2}
+  lights:
+    driver: cia401_lights
+    params: {interface: socketcan, channel: can0, bitrate: 1000000, node_id: 20, bits: [0, 1]}
+  camera:
+    driver: azure_kinect
+    params:
+      device: 0
+      # colour camera calibration at 720p (depth is aligned to it by the SDK)
+      intrinsics: {width: 1280, height: 720, fx: 605.0, fy: 605.0, cx: 639.5, cy: 365.5}
+      mount_model: {pivot: [0.0, 0.0, 0.86], pivot_to_camera: 0.06, camera_rpy: [0.0, 0.0, 0.0],
+                    depth_to_color: [0.0, 0.0, 0.0]}
+      frame_timeout: 1.0
+  robot:
+    driver: baxter_rosbridge
+    params: {host: 011502P0001.local, port: 9090, rate: 100, connect_timeout: 3.0}
