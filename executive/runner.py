@@ -53,6 +53,7 @@ from drivers.profile import build_drivers, load_profile, make_clock
 from .builder import BuiltTree, build_tree
 from .errors import UsageError
 from .loader import load_document
+from .mission_report import mission_summary
 from .ticker import Change, Ticker, TickRecord, node_of_exception
 from .ticklog import TickLog, jsonable
 
@@ -61,7 +62,7 @@ DEFAULT_SCENARIO = ROOT / "trees" / "scenarios" / "default.yaml"
 EXIT_CODES = {"SUCCESS": 0, "FAILURE": 1, "MAX_TICKS": 1, "ERROR": 1, "QUIT": 1, "INTERRUPTED": 130}
 
 ReportContributor = Callable[["RunResult", Path], dict]
-REPORT_CONTRIBUTORS: list[ReportContributor] = []
+REPORT_CONTRIBUTORS: list[ReportContributor] = [mission_summary]  # the ironing mission's figures and ground truth
 
 
 class TickCrash(Exception):

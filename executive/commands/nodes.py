@@ -63,6 +63,10 @@ def nodes(args: argparse.Namespace) -> int:
     from ..registry import names
 
     out = sys.stdout
+    if args.schema:
+        from ..treeschema import render
+        out.write(render(names()))
+        return 0
     if args.names:
         ok = [_describe(n, out) for n in args.names]
         return 0 if all(ok) else 2
@@ -81,4 +85,6 @@ def nodes(args: argparse.Namespace) -> int:
 def register(subparsers) -> None:
     parser = subparsers.add_parser("nodes", help="list the node types trees can use", description=__doc__)
     parser.add_argument("names", nargs="*", help="describe only these types")
+    parser.add_argument("--schema", action="store_true",
+                        help="print the tree files' JSON Schema (for editors), with the types registered here")
     parser.set_defaults(func=nodes)

@@ -1,0 +1,121 @@
+"""The JSON Schema of ``ironing-tree/1`` for editors (completion, early red squiggles).
+
+The schema checks the shape of a file; ``ironing validate`` remains the
+authority (it also knows each behaviour's ports, subtree references and
+include files). The shipped copy is ``executive/ironing-tree-1.schema.json``;
+``ironing nodes --schema`` prints one that also lists the behaviour types
+registered on this machine. Point an editor at it, e.g. for VS Code's YAML
+extension: ``# yaml-language-server: $schema=<path>/ironing-tree-1.schema.json``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .conditions import OPS
+from .spec import CONTROL_TYPES, FORMAT, PARALLEL_POLICIES
+
+SCHEMA_PATH = Path(__file__).resolve().parent / "ironing-tree-1.schema.json"
+
+
+def tree_schema(behaviours: list[str]) -> dict:
+    """The schema, with ``behaviours`` offered as node types."""
+    name = {"type": "string", "pattern": "^[A-Za-z_][A-Za-z0-9_-]*$"}
+    key_ref = {"type": "string", "pattern": r"^\{@?[A-Za-z_][A-Za-z0-9_]*\}$"}
+    compare = {
+        "type": "object", "additionalProperties": False, "required": ["key", "op"],
+        "properties": {
+            "key": {"type": "string", "pattern": r"^@?[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$",
+                    "description": "blackboard key in this scope, @key for the root scope, .attr for attributes"},
+            "op": {"enum": list(OPS)},
+            "value": {"description": "what to compare with (not for exists/missing/truthy/falsy)"},
+        },
+    }
+    condition = {"oneOf": [
+        compare,
+        {"type": "object", "additionalProperties": False, "required": ["all"],
+         "properties": {"all": {"type": "array", "minItems": 1, "items": {"$ref": "#/$defs/condition"}}}},
+        {"type": "object", "additionalProperties": False, "required": ["any"],
+         "properties": {"any": {"type": "array", "minItems": 1, "items": {"$ref": "#/$defs/condition"}}}},
+        {"type": "object", "additionalProperties": False, "required": ["not"],
+         "properties": {"not": {"$ref": "#/$defs/condition"}}},
+    ]}
+    hook_key = {"type": "string", "pattern": "^@?[A-Za-z_][A-Za-z0-9_]*$"}
+    hook = {"type": "object", "additionalProperties": False, "properties": {
+        "set": {"type": "object", "propertyNames": hook_key},
+        "unset": {"oneOf": [hook_key, {"type": "array", "items": hook_key}]},
+        "log": {"type": "string"}}}
+    types = list(CONTROL_TYPES) + ["fallback"] + sorted(behaviours)
+    node = {
+        "type": "object", "additionalProperties": False, "required": ["type"],
+        "properties": {
+            "type": {"anyOf": [{"enum": types}, {"type": "string", "pattern": r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$"}],
+                     "description": "a control node, a registered behaviour (ironing nodes) or module:Class"},
+            "name": {**name, "description": "unique among siblings; the node's path is parent/name"},
+            "doc": {"type": "string"},
+            "memory": {"type": "boolean", "description": "sequence/selector: resume the running child (true)"},
+            "children": {"type": "array", "minItems": 1, "items": {"$ref": "#/$defs/node"}},
+            "policy": {"enum": list(PARALLEL_POLICIES)},
+            "synchronise": {"type": "boolean"},
+            "selected": {"type": "array", "items": name},
+            "tree": {**name, "description": "subtree: the tree definition to instantiate"},
+            "ports": {"type": "object", "propertyNames": {"pattern": "^[A-Za-z_][A-Za-z0-9_]*$"},
+                      "additionalProperties": {"description": "a value, \"{key}\" or \"{@key}\""}},
+            "check": {"$ref": "#/$defs/condition"},
+            "inverter": {"type": "boolean"},
+            "timeout": {"type": "number", "exclusiveMinimum": 0, "description": "seconds on the executive's clock"},
+            "retry": {"type": "integer", "minimum": 1, "description": "attempts in all"},
+            "repeat": {"anyOf": [{"type": "integer", "minimum": 1}, {"const": -1}]},
+            "until": {"$ref": "#/$defs/condition"},
+            "while": {"$ref": "#/$defs/condition"},
+            "skip_if": {"$ref": "#/$defs/condition"},
+            "on_success": {"$ref": "#/$defs/hook"},
+            "on_failure": {"$ref": "#/$defs/hook"},
+            "on_halted": {"$ref": "#/$defs/hook"},
+        },
+        "allOf": [
+            {"if": {"properties": {"type": {"enum": ["sequence", "selector", "fallback"]}}, "required": ["type"]},
+             "then": {"required": ["memory", "children"]}},
+            {"if": {"properties": {"type": {"const": "parallel"}}, "required": ["type"]},
+             "then": {"required": ["policy", "children"]}},
+            {"if": {"properties": {"type": {"const": "subtree"}}, "required": ["type"]},
+             "then": {"required": ["tree"]}},
+            {"if": {"properties": {"type": {"const": "condition"}}, "required": ["type"]},
+             "then": {"required": ["check"]}},
+        ],
+    }
+    port_decl = {"oneOf": [
+        {"enum": ["in", "out"]},
+        {"type": "object", "additionalProperties": False, "required": ["direction"], "properties": {
+            "direction": {"enum": ["in", "out"]},
+            "type": {"enum": ["any", "int", "float", "bool", "str", "list", "dict"]},
+            "default": {}, "doc": {"type": "string"}}},
+    ]}
+    tree = {"type": "object", "additionalProperties": False, "required": ["root"], "properties": {
+        "doc": {"type": "string"},
+        "ports": {"type": "object", "additionalProperties": {"$ref": "#/$defs/port"}},
+        "root": {"$ref": "#/$defs/node"}}}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": "urn:ironing-executive:ironing-tree-1",
+        "title": FORMAT,
+        "description": "A behaviour tree file of the ironing executive (docs/trees.md).",
+        "type": "object", "additionalProperties": False, "required": ["format", "trees"],
+        "properties": {
+            "format": {"const": FORMAT},
+            "doc": {"type": "string"},
+            "main": {**name, "description": "the tree to run (default: main)"},
+            "hardware": {"type": "string", "description": "the profile to use when --hardware is not given"},
+            "include": {"oneOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}],
+                        "description": "tree files whose trees this one may use, relative to this file"},
+            "trees": {"type": "object", "minProperties": 1, "propertyNames": name,
+                      "additionalProperties": {"$ref": "#/$defs/tree"}},
+        },
+        "$defs": {"node": node, "tree": tree, "port": port_decl, "condition": condition, "hook": hook,
+                  "keyref": key_ref},
+    }
+
+
+def render(behaviours: list[str]) -> str:
+    return json.dumps(tree_schema(behaviours), indent=2) + "\n"
