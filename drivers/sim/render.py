@@ -90,31 +90,46 @@ class ClothScene:
             any(b.height > 0 for b in cloth.bumps) or any(w.amp.max(initial=0) > 0 for w in cloth.wrinkles)))
 
     def cast(self, T_table_camera: np.ndarray, K: Intrinsics) -> dict:
-        """Cast one ray per pixel: t (z-depth, inf on a miss), points (H, W, 3), normals facing the camera,
-        unit ray directions ``dirs``, ``hit`` mask; float32."""
+        """Cast one ray per pixel. Returns float32 arrays: ``t`` (H, W) z-depth (inf on a miss), ``hit`` mask,
+        ``normals`` (H, W, 3), ``dirs`` (H, W, 3) the unnormalised ray directions (z = 1 in the camera
+        frame), ``origin`` (3,) the camera centre, ``inv_len`` (H, W) 1 / |dirs|.
+
+        The height field's and the table's triangles are wound so that their normals point up (+z), towards
+        any camera above the table, so no normal needs flipping.
+        """
         extrinsic = np.linalg.inv(T_table_camera)
         rays = o3d.t.geometry.RaycastingScene.create_rays_pinhole(
             o3d.core.Tensor(K.matrix()), o3d.core.Tensor(extrinsic), K.width, K.height)
         hit = self.scene.cast_rays(rays)
         r = rays.numpy()
         t = hit["t_hit"].numpy()
-        n = hit["primitive_normals"].numpy()
-        finite = np.isfinite(t)
-        d = r[..., 3:]
-        pts = r[..., :3] + np.where(finite, t, np.float32(0))[..., None] * d
-        dots = np.einsum("ijk,ijk->ij", n, d)
-        n *= np.where(dots > 0, np.float32(-1), np.float32(1))[..., None]
-        dirs = d / np.sqrt(np.einsum("ijk,ijk->ij", d, d))[..., None]
-        return {"t": t, "points": pts, "normals": n, "dirs": dirs, "hit": finite}
+        return {"t": t, "hit": np.isfinite(t), "normals": hit["primitive_normals"].numpy(), "dirs": r[..., 3:],
+                "origin": r[0, 0, :3].copy(), "inv_len": _inverse_ray_lengths(K)}
 
-    def occluded(self, origins: np.ndarray, targets: np.ndarray) -> np.ndarray:
-        """For each origin (N, 3), whether the segment to its target (N, 3) is blocked."""
-        d = targets - origins
-        start = origins + 2e-4 * d / np.maximum(np.linalg.norm(d, axis=-1), 1e-9)[:, None]
+    def occluded_towards(self, points: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """For points (N, 3), whether the segment from each (lifted 0.2 mm off the surface) to ``target`` is blocked."""
+        d = (np.asarray(target, np.float32) - points).astype(np.float32)
+        start = points + np.float32(2e-4) * d / np.sqrt(np.einsum("ij,ij->i", d, d))[:, None]
         # unnormalised directions: t = 1 is the target for every ray, so one tfar serves all
-        rays = np.concatenate([start, targets - start], -1).astype(np.float32)
-        occ = self.scene.test_occlusions(o3d.core.Tensor(rays), tnear=0.0, tfar=0.999)
-        return occ.numpy().astype(bool)
+        rays = np.concatenate([start, d], -1)
+        return self.scene.test_occlusions(o3d.core.Tensor(rays), tnear=0.0, tfar=0.999).numpy().astype(bool)
+
+
+_LEN_CACHE: dict = {}
+
+
+def _inverse_ray_lengths(K: Intrinsics) -> np.ndarray:
+    """1 / |(u - cx) / fx, (v - cy) / fy, 1|: the pinhole rays' lengths do not depend on the pose."""
+    if K not in _LEN_CACHE:
+        u = (np.arange(K.width) - K.cx) / K.fx
+        v = (np.arange(K.height) - K.cy) / K.fy
+        _LEN_CACHE[K] = (1.0 / np.sqrt(u[None, :] ** 2 + v[:, None] ** 2 + 1.0)).astype(np.float32)
+    return _LEN_CACHE[K]
+
+
+def _points(c: dict, idx: np.ndarray) -> np.ndarray:
+    """Table-frame hit points of the flat pixel indices ``idx``."""
+    return c["origin"] + c["t"].ravel()[idx, None] * c["dirs"].reshape(-1, 3)[idx]
 
 
 def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, rng: np.random.Generator, *,
@@ -125,19 +140,19 @@ def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, r
     valid = c["hit"]
     z = np.where(valid, c["t"], np.float32(0))
     if not noise:
-        return z.astype(np.float32)
-    cos_inc = np.abs(np.einsum("ijk,ijk->ij", c["dirs"], c["normals"]))
+        return z
+    cos_inc = np.abs(np.einsum("ijk,ijk->ij", c["dirs"], c["normals"])) * c["inv_len"]
     theta = np.arccos(np.minimum(cos_inc, np.float32(1)))
     valid &= theta < np.float32(np.radians(80))
     if scene.cloth is not None and scene.has_relief:
         # Projector shadows: only raised cloth can hide a point from the projector, so only points
         # over the cloth (plus a margin for shadows cast just past its edge) need the test.
         projector = (T_table_camera @ np.array([baseline, 0.0, 0.0, 1.0]))[:3].astype(np.float32)
-        pts_all = c["points"].reshape(-1, 3)
-        near = valid.ravel() & scene.cloth.contains(pts_all[:, :2], margin=0.02)
-        idx = np.flatnonzero(near)
-        pts = pts_all[idx] + np.float32(1e-4) * c["normals"].reshape(-1, 3)[idx]
-        shadow = scene.occluded(pts, np.broadcast_to(projector, pts.shape))
+        idx = np.flatnonzero(valid)
+        pts = _points(c, idx)
+        near = scene.cloth.contains(pts[:, :2], margin=0.02)
+        idx, pts = idx[near], pts[near]
+        shadow = scene.occluded_towards(pts, projector)
         valid.ravel()[idx[shadow]] = False
     if smoothing_px > 0:
         w = valid.astype(np.float32)
@@ -155,32 +170,46 @@ def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, r
     return z.astype(np.float32)
 
 
+def render_lights(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.ndarray, K: Intrinsics,
+                  light_sets: list, *, power: float, ambient: float, table_albedo: float,
+                  rng: np.random.Generator | None, image_noise: float = 0.0) -> list[np.ndarray]:
+    """One (H, W) float32 image in [0, 1] per entry of ``light_sets`` (each a list of light positions,
+    empty = only ambient), from one ray cast; see the module docstring."""
+    c = scene.cast(T_table_camera, K)
+    idx = np.flatnonzero(c["hit"])
+    pts = _points(c, idx)
+    normals = c["normals"].reshape(-1, 3)[idx]
+    albedo = (cloth.albedo_at(pts[:, :2]) if cloth is not None else np.full(len(idx), table_albedo)).astype(np.float32)
+    shading: dict[tuple, np.ndarray] = {}
+    images = []
+    for lights in light_sets:
+        radiance = np.full(len(idx), ambient, np.float32)
+        for L in lights:
+            key = tuple(float(v) for v in L)
+            if key not in shading:
+                to_light = (np.asarray(key, np.float32) - pts).astype(np.float32)
+                r2 = np.einsum("ij,ij->i", to_light, to_light)
+                cos = np.einsum("ij,ij->i", normals, to_light) / np.sqrt(r2)
+                irr = np.where(cos > 0, np.float32(power) * cos / np.maximum(r2, np.float32(1e-6)), np.float32(0))
+                lit = np.flatnonzero(irr > 0)
+                blocked = scene.occluded_towards(pts[lit], np.asarray(key, np.float32))
+                irr[lit[blocked]] = 0.0
+                shading[key] = irr
+            radiance = radiance + shading[key]
+        img = np.zeros(K.height * K.width, np.float32)
+        img[idx] = albedo * radiance
+        img = img.reshape(K.height, K.width)
+        if rng is not None and image_noise > 0:
+            img = img + rng.standard_normal(img.shape, dtype=np.float32) * np.float32(image_noise) * (img + np.float32(0.005))
+        images.append(np.clip(img, 0.0, 1.0).astype(np.float32))
+    return images
+
+
 def render_light(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.ndarray, K: Intrinsics,
                  light, *, power: float, ambient: float,
                  table_albedo: float, rng: np.random.Generator | None, image_noise: float = 0.0) -> np.ndarray:
     """A (H, W) float32 image in [0, 1] lit by ``light`` (one position [x, y, z], a list of them, or None)
     plus ambient; see the module docstring."""
-    c = scene.cast(T_table_camera, K)
-    pts = c["points"]
-    if cloth is not None:
-        albedo = cloth.albedo_at(pts[..., :2])
-    else:
-        albedo = np.full(pts.shape[:2], table_albedo)
-    radiance = np.full(pts.shape[:2], ambient)
     lights = [] if light is None or len(light) == 0 else [light] if np.ndim(light) == 1 else list(light)
-    for L in lights:
-        L = np.asarray(L, float)
-        to_light = L - pts
-        r = np.linalg.norm(to_light, axis=-1)
-        lam = np.clip(np.sum(c["normals"] * to_light, -1) / np.maximum(r, 1e-9), 0.0, None)
-        lit = (lam > 0) & c["hit"]
-        idx = np.flatnonzero(lit.ravel())
-        flat_pts = pts.reshape(-1, 3)[idx] + 1e-4 * c["normals"].reshape(-1, 3)[idx]
-        blocked = scene.occluded(flat_pts, np.broadcast_to(L, flat_pts.shape))
-        vis = np.zeros(lit.size, bool)
-        vis[idx[~blocked]] = True
-        radiance = radiance + np.where(vis.reshape(lit.shape), power * lam / np.maximum(r, 1e-3) ** 2, 0.0)
-    img = np.where(c["hit"], albedo * radiance, 0.0)
-    if rng is not None and image_noise > 0:
-        img = img + rng.standard_normal(img.shape) * image_noise * (img + 0.005)
-    return np.clip(img, 0.0, 1.0).astype(np.float32)
+    return render_lights(scene, cloth, T_table_camera, K, [lights], power=power, ambient=ambient,
+                         table_albedo=table_albedo, rng=rng, image_noise=image_noise)[0]

@@ -21,7 +21,7 @@ from ..rig import Rig
 from ..scanfile import write_scan
 from .cloth import Cloth
 from .render import (DEFAULT_COLOR_INTRINSICS, DEFAULT_DEPTH_INTRINSICS, ClothScene, render_depth,
-                     render_light)
+                     render_lights)
 from .scenario import Scenario, load_scenario
 
 TRUTH_FORMAT = "ironing-sim-truth/1"
@@ -67,13 +67,17 @@ class SceneRenderer:
     def light(self, T_table_color: np.ndarray, K: Intrinsics, light, rng: np.random.Generator | None,
               *, reference: bool = False) -> np.ndarray:
         """Image with ``light`` on (1, 2, a list of them, or None = dark); ``reference``: the bare table instead."""
-        L = self.scenario.lights
         on = [] if light is None else [light] if isinstance(light, int) else list(light)
-        pos = [L.positions[k - 1] for k in on]
+        return self.images(T_table_color, K, [on], rng, reference=reference)[0]
+
+    def images(self, T_table_color: np.ndarray, K: Intrinsics, lamp_sets: list, rng: np.random.Generator | None,
+               *, reference: bool = False) -> list[np.ndarray]:
+        """One image per set of lamps that are on (e.g. ``[[1], [2]]``), sharing one ray cast."""
+        L = self.scenario.lights
         scene, cloth = (self._bare, None) if reference else (self.scene, self.cloth)
-        return render_light(scene, cloth, T_table_color, K, pos, power=L.power, ambient=L.ambient,
-                            table_albedo=self.cloth.table_albedo, rng=rng,
-                            image_noise=self.scenario.sensors.image_noise)
+        return render_lights(scene, cloth, T_table_color, K, [[L.positions[k - 1] for k in on] for on in lamp_sets],
+                             power=L.power, ambient=L.ambient, table_albedo=self.cloth.table_albedo, rng=rng,
+                             image_noise=self.scenario.sensors.image_noise)
 
 
 def render_scan(scenario: Scenario | str | Path, out_dir: str | Path, *, n_frames: int = 12,
@@ -99,11 +103,9 @@ def render_scan(scenario: Scenario | str | Path, out_dir: str | Path, *, n_frame
         frames.append(DepthFrame(renderer.depth(T, depth_intrinsics, rng), depth_intrinsics, T, 0.1 * i,
                                  (pan, tilt)))
     T_c = mount.T_table_color(0.0, 0.0)
-    lights = []
-    for k in (1, 2):
-        img = renderer.light(T_c, color_intrinsics, k, rng)
-        ref = renderer.light(T_c, color_intrinsics, k, rng, reference=True)
-        lights.append((img, ref, sc.lights.positions[k - 1]))
+    imgs = renderer.images(T_c, color_intrinsics, [[1], [2]], rng)
+    refs = renderer.images(T_c, color_intrinsics, [[1], [2]], rng, reference=True)
+    lights = [(imgs[k], refs[k], sc.lights.positions[k]) for k in (0, 1)]
     path = write_scan(out_dir, depth_frames=frames, color_intrinsics=color_intrinsics, T_table_color=T_c,
                       lights=lights, work_area=(rig.work_area_min, rig.work_area_max))
     truth = {"format": TRUTH_FORMAT, "scenario": sc.source, "seed": sc.seed, **cloth_truth(cloth),

@@ -1,0 +1,113 @@
+"""Speed of the simulator; prints JSON with medians (seconds).
+
+- ``depth_frame``: one 640x480 depth frame of the default scenario (Kinect model on);
+  the baseline ``depth_frame_raw_cast`` is Open3D's bare ``cast_rays`` of the same
+  rays, measured in the same run (what the noise model adds is the difference);
+- ``light_pair``: the two light images (one lamp each, with shadows);
+- ``slide_sim_second``: one simulated second of the iron sliding on the cloth through
+  Baxter's joints (100 physics sub-steps with FK and the cloth rules);
+- ``scene_build``: building the ray-casting scene after the cloth changed.
+
+Usage: ``.venv/bin/python bench/sim.py [--repeat N]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import open3d as o3d
+
+from drivers.base import JointTrajectory
+from drivers.clock import SimClock
+from drivers.rig import Rig
+from drivers.sim import load_scenario, make_world
+from drivers.sim.render import DEFAULT_COLOR_INTRINSICS, DEFAULT_DEPTH_INTRINSICS, ClothScene
+from drivers.sim.robot import ARM_JOINTS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _median(fn, repeat: int) -> float:
+    fn()  # warm-up (BVH build, caches)
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def _slide_waypoints(world, xs, y: float, depth: float) -> list[np.ndarray]:
+    """Joint positions putting the flat sole at (x, y), ``depth`` below the cloth top, for each x."""
+    from scipy.optimize import least_squares
+
+    arm = world.rig.iron.arm
+    idx = [ARM_JOINTS.index(f"{arm}_{j}") for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")]
+    lim = world.kinematics.limits
+    T_base, T_sole = world.rig.T_table_base(), world.rig.iron.T_hand_sole()
+    q = world.arms.q.copy()
+    out = []
+    for x in xs:
+        target = np.array([x, y, world.cloth.thickness - depth])
+
+        def residual(v, q=q):
+            qq = q.copy()
+            qq[idx] = v
+            T = T_base @ world.kinematics.poses(qq, (world.rig.iron.hand_frame,))[0] @ T_sole
+            return np.concatenate([(T[:3, 3] - target) * 10, T[:3, 2] - [0, 0, 1], 0.3 * (T[:3, 0] - [1, 0, 0])])
+
+        r = least_squares(residual, q[idx], bounds=(lim.lower[idx] + 1e-3, lim.upper[idx] - 1e-3))
+        q = q.copy()
+        q[idx] = r.x
+        out.append(q)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=15)
+    args = ap.parse_args()
+    scenario = load_scenario(ROOT / "trees" / "scenarios" / "default.yaml")
+    clock = SimClock()
+    world = make_world(scenario, clock, Rig())
+    K, Kc = DEFAULT_DEPTH_INTRINSICS, DEFAULT_COLOR_INTRINSICS
+    T = world.true_depth_pose()
+    scene = world.renderer.scene
+    rays = o3d.t.geometry.RaycastingScene.create_rays_pinhole(
+        o3d.core.Tensor(K.matrix()), o3d.core.Tensor(np.linalg.inv(T)), K.width, K.height)
+    out = {
+        "depth_frame": _median(lambda: world.render_depth(K), args.repeat),
+        "depth_frame_raw_cast": _median(lambda: scene.scene.cast_rays(rays), args.repeat),
+        "light_pair": _median(lambda: world.renderer.images(world.true_color_pose(), Kc, [[1], [2]], world.rng),
+                              args.repeat),
+        "scene_build": _median(lambda: ClothScene(world.cloth), max(3, args.repeat // 3)),
+    }
+
+    # a slide: joint waypoints (found by least squares) that drag the pressed sole 12 cm along x
+    waypoints = _slide_waypoints(world, np.linspace(-0.02, 0.10, 13), y=-0.05, depth=0.005)
+    world.set_joints(dict(zip(ARM_JOINTS, waypoints[0])))
+    world.arms.enabled = True
+    step = 0  # which 1 s leg of the slide runs next (legs of 1 cm at 1 cm/s, back and forth)
+
+    def sim_second() -> None:
+        nonlocal step
+        a, b = (step, step + 1) if (step // 12) % 2 == 0 else (12 - step % 12, 11 - step % 12)
+        a, b = a % 13, b % 13
+        world.arms.start(np.array([0.0, 1.0]), np.vstack([world.arms.q, waypoints[b]]), clock.now(), "bench slide")
+        clock.advance(1.0)
+        step += 1
+
+    out["slide_sim_second"] = _median(sim_second, args.repeat)
+    out["slide_contact"] = world.truth()["iron_contact"]["count"] > 0
+    out["targets"] = {"depth_frame": 0.050, "light_pair": 0.150}
+    out["repeat"] = args.repeat
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
