@@ -1,0 +1,59 @@
+"""The shipped profiles: sim.yaml runs the CANopen drivers against the simulated world, lab.yaml fails fast here."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from drivers.errors import DeviceUnavailable
+from drivers.profile import build_drivers, load_profile, make_clock
+
+
+def test_both_profiles_validate_with_the_real_drivers():
+    sim, lab = load_profile("sim"), load_profile("lab")
+    assert {r: s.driver for r, s in sim.devices.items()} == {
+        "mount": "cia402_mount", "lights": "cia401_lights", "camera": "sim_camera", "robot": "sim_baxter"}
+    assert {r: s.driver for r, s in lab.devices.items()} == {
+        "mount": "cia402_mount", "lights": "cia401_lights", "camera": "azure_kinect", "robot": "baxter_rosbridge"}
+    assert sim.clock == "sim" and lab.clock == "wall"
+
+
+def test_sim_profile_moves_the_world_mount_over_the_virtual_bus():
+    from drivers.sim import make_world
+
+    profile = load_profile("sim")
+    clock = make_clock(profile)
+    world = make_world(profile.path.parent.parent / "scenarios" / "default.yaml", clock, profile.rig)
+    drivers = build_drivers(profile, clock, world)
+    try:
+        drivers.mount.bring_up()
+        drivers.lights.bring_up()
+        state = drivers.mount.move_to(0.2, -0.1, timeout=5.0)
+        assert (state.pan, state.tilt) == pytest.approx((0.2, -0.1), abs=1e-4)
+        assert world.mount.angles() == pytest.approx((0.2, -0.1), abs=1e-4)
+        drivers.lights.only(2)
+        assert (world.lamps.is_on(1), world.lamps.is_on(2)) == (False, True)
+    finally:
+        drivers.shutdown()
+    assert not world.lamps.is_on(2)
+
+
+def test_lab_profile_without_its_hardware_fails_fast_naming_each_device():
+    profile = load_profile("lab")
+    drivers = build_drivers(profile, make_clock(profile))
+    names = {}
+    try:
+        for device in drivers.devices():
+            t0 = time.monotonic()
+            with pytest.raises(DeviceUnavailable) as caught:
+                device.bring_up()
+            assert time.monotonic() - t0 < 5.0
+            names[device.role] = str(caught.value)
+    finally:
+        drivers.shutdown()
+    assert names["mount"].startswith("mount: cannot open CAN interface 'socketcan' channel 'can0'")
+    assert names["lights"].startswith("lights (node 20): cannot open CAN interface")
+    assert names["camera"].startswith("camera: Azure Kinect SDK missing")
+    assert names["robot"].startswith("robot: no rosbridge ws://011502P0001.local:9090 within 3.0 s")
+    assert all("\n" not in m for m in names.values())
