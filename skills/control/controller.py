@@ -46,6 +46,7 @@ MAX_JOINT_STEP = 0.35  # rad between consecutive 1 cm waypoints: more means the 
 JOINT_PATH_STEP = 0.02  # rad between the waypoints of a joint-space transit
 TRANSIT_CLEARANCE = 0.02  # m: a joint-space transit keeps the tool this far above the cloth
 SAFE_HEIGHT = 0.15  # m above the cloth: where joint-space transits go when lower ones would dip
+PARK_INSET = 0.05  # m: the iron's home is this far inside the work area's edge on the iron arm's side
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,8 @@ class MotionConfig:
     release_time: float = 0.3
     path_step: float = 0.01
     angle_step: float = 0.05
+    arm_clearance: float = 0.02  # m: closer than this between the arms (or iron and other arm) is refused
+    clearance_every: int = 5  # check the clearance on every n-th 100 Hz sample (and the last)
 
 
 class BaxterController:
@@ -97,6 +100,7 @@ class BaxterController:
         self.grip_ik = FrameIK(self.model, self.pull_arm, self.grip_frame, nominal)
         self._home: np.ndarray | None = None
         self._reach = None
+        self._clearance = None
 
     # ---------------------------------------------------------------- states and poses
     def as_q(self, q) -> np.ndarray:
@@ -122,11 +126,13 @@ class BaxterController:
     def home_configuration(self) -> np.ndarray:
         """The rest posture between actions.
 
-        Iron arm: sole flat 15 cm above the work area's centre, V-point away
-        from the robot. Pull arm: gripper down 20 cm above the table, 10 cm
-        outside the work area's side edge on its own side, out of the iron's
-        way. The first gripper yaw (0, 90, 180, -90 deg) that the IK reaches is
-        used; an arm whose home pose is out of reach keeps the nominal posture.
+        Iron arm: sole flat 15 cm above the work area's edge on its own side
+        (``PARK_INSET`` inside it), V-point away from the robot, so that the
+        pulling arm can reach the middle of the cloth. Pull arm: gripper down
+        20 cm above the table, 10 cm outside the work area's side edge on its
+        own side. The first gripper yaw (0, 90, 180, -90 deg) that the IK
+        reaches is used; an arm whose home pose is out of reach falls back to
+        the work area's centre (iron) or keeps the nominal posture.
         """
         if self._home is None:
             rig, m = self.rig, self.motion
@@ -134,9 +140,12 @@ class BaxterController:
             cy = 0.5 * (rig.work_area_min[1] + rig.work_area_max[1])
             forward = float(rig.robot_base_yaw)
             q = self.nominal.copy()
-            res = self.iron_ik.solve(sole_pose(cx, cy, m.surface_z + 0.15, forward), q, max_iterations=300)
-            if res.reached:
-                q = res.q
+            park_x = rig.work_area_max[0] - PARK_INSET if self.iron_arm == "right" else rig.work_area_min[0] + PARK_INSET
+            for x in (park_x, cx):
+                res = self.iron_ik.solve(sole_pose(x, cy, m.surface_z + 0.15, forward), q, max_iterations=300)
+                if res.reached:
+                    q = res.q
+                    break
             side = rig.work_area_min[0] - 0.10 if self.pull_arm == "left" else rig.work_area_max[0] + 0.10
             for yaw in (0.0, np.pi / 2, np.pi, -np.pi / 2):
                 res = self.grip_ik.solve(gripper_down_pose(side, cy, m.surface_z + 0.20, yaw), q, max_iterations=300)
@@ -147,6 +156,14 @@ class BaxterController:
             self.iron_ik.set_nominal(q)
             self.grip_ik.set_nominal(q)
         return self._home.copy()
+
+    @property
+    def clearance(self):
+        """The arm-to-arm clearance model (:class:`skills.control.clearance.ArmClearance`)."""
+        if self._clearance is None:
+            from .clearance import ArmClearance
+            self._clearance = ArmClearance(self.rig, self.motion.arm_clearance)
+        return self._clearance
 
     @property
     def reach(self):
@@ -243,6 +260,9 @@ class BaxterController:
         sl = self.model.arm_slice(self.pull_arm)
         goal[sl] = home[sl]
         retreat = self._timed(np.stack([q_end, goal]), f"{a.label}: retreat")
+        clash = self._clash(retreat, f"{a.label}: retreat", "retreat")
+        if clash is not None:
+            return clash
         seg = MotionSegment("retreat", retreat, False, None, result.duration)
         return Motion(result.label, result.segments + (seg,), result.tracking_error)
 
@@ -283,10 +303,22 @@ class BaxterController:
                     parts.append((times, pos))
                     q = pos[-1]
             traj = self._concat(parts, f"{label}: {name}")
+            clash = self._clash(traj, f"{label}: {name}", name)
+            if clash is not None:
+                return clash
             segments.append(MotionSegment(name, traj, contact, gripper, t))
             t += traj.duration
             q = traj.positions[-1]
         return Motion(label, tuple(segments), worst)
+
+    def _clash(self, traj: JointTrajectory, where: str, name: str) -> Unreachable | None:
+        """Unreachable if the arms (or the iron and the other arm) come closer than the margin."""
+        hit = self.clearance.first_violation(traj.positions, self.motion.clearance_every)
+        if hit is None:
+            return None
+        k, d, names = hit
+        return Unreachable(f"{where}: the arms would come within {1000 * d:.0f} mm of each other ({names}) "
+                           f"at t = {traj.times[k]:.2f} s", segment=name)
 
     def _cartesian(self, ik, frame, corners, q, speed, where, name, min_clear_z):
         """Straight lines through ``corners`` from ``q``: [(waypoints, lengths, speed, errors)] or Unreachable."""

@@ -38,7 +38,11 @@ class BaxterReach:
         return self._check("iron", self.c.iron_ik, T, xy, yaw)
 
     def check_grasp(self, xy, yaw: float, z: float = 0.0) -> ReachCheck:
-        """Pulling gripper pointing down at (x, y, surface + grasp height + z), x axis at ``yaw``."""
+        """Pulling gripper pointing down at (x, y, surface + grasp height + z), x axis at ``yaw``.
+
+        Also refused when, with the iron arm at its home (where it waits during pulls), the arms
+        would come closer than the controller's clearance margin.
+        """
         T = gripper_down_pose(xy[0], xy[1], self.c.motion.surface_z + self.c.motion.grasp_height + z, yaw)
         return self._check("grip", self.c.grip_ik, T, xy, yaw)
 
@@ -52,6 +56,14 @@ class BaxterReach:
                 best = res
             if res.reached:
                 break
+        if best.reached and tool == "grip":
+            q = best.q.copy()
+            iron = self.c.model.arm_slice(self.c.iron_arm)
+            q[iron] = home[iron]
+            d, names = self.c.clearance.distance(q)
+            if d < self.c.motion.arm_clearance:
+                return ReachCheck(False, best.position_error, best.angle_error,
+                                  f"the arms would come within {1000 * d:.0f} mm ({names})")
         return ReachCheck(best.reached, best.position_error, best.angle_error)
 
     # ------------------------------------------------------------ seed grid

@@ -20,9 +20,11 @@ class ReachCheck:
     ok: bool
     position_error: float = 0.0
     angle_error: float = 0.0
+    note: str = ""  # why a pose within the IK tolerance is still refused (e.g. the arms would touch)
 
     def describe(self) -> str:
-        return f"residual {1000 * self.position_error:.1f} mm, {self.angle_error:.1f} deg"
+        text = f"residual {1000 * self.position_error:.1f} mm, {self.angle_error:.1f} deg"
+        return f"{text}; {self.note}" if self.note else text
 
 
 class Reach(Protocol):

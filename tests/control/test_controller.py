@@ -157,3 +157,27 @@ def test_start_state_outside_limits_and_bad_shapes_are_refused(ctrl):
     assert not ctrl.trajectory_for(_slide((0, 0), (0.2, 0)), q).ok
     with pytest.raises(ValueError, match="14 joint positions"):
         ctrl.as_q(np.zeros(7))
+
+
+def test_a_pull_into_the_iron_arm_is_refused_for_clearance(ctrl):
+    q0 = ctrl.home_configuration()
+    d, _ = ctrl.clearance.distance(q0)
+    assert d > ctrl.motion.arm_clearance  # home is clear
+    into_iron = PullAction(RIG.pull_arm, 0, (0.28, -0.2), (1.0, 0.0), 0.02, 0.02, 0.0)
+    result = ctrl.trajectory_for(into_iron, q0)
+    assert not result.ok and "arms would come within" in result.reason
+    park = ctrl.soleplate_pose(q0)[:2, 3]  # right under the parked iron
+    check = ctrl.reach.check_grasp((park[0], park[1]), 0.0, 0.05)
+    assert not check.ok and "arms would come within" in check.describe()
+
+
+def test_pull_planner_with_the_real_reach_avoids_the_iron_side(ctrl):
+    from skills.planning import BumpTarget, plan_pulls
+
+    # Long axis along y, nearer the +x edge (the iron's side): the pull goes to the -x edge or is refused.
+    bump = BumpTarget((0.1, 0.0), (0.05, 0.02), math.pi / 2, 0.015, 1e-4)
+    plan = plan_pulls([bump], None, None, RIG, reach=ctrl.reach)
+    for a in plan.actions:
+        assert a.direction[0] < 0
+        assert ctrl.trajectory_for(a, ctrl.home_configuration()).ok
+    assert len(plan.actions) + len(plan.rejected) == 1
