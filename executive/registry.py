@@ -41,6 +41,7 @@ BUILTIN: dict[str, str] = {
     "PlanIroning": "skills.act:PlanIroning",
     "ExecutePull": "skills.act:ExecutePull",
     "ExecuteIron": "skills.act:ExecuteIron",
+    "ResetMount": "skills.recover:ResetMount",
     "LiftIron": "skills.safety:LiftIron",
     "SafeStop": "skills.safety:SafeStop",
     "BeginIteration": "skills.mission:BeginIteration",

@@ -43,7 +43,7 @@ class Change:
 class TickRecord:
     tick: int  # 1-based; 0 for the records of a halt
     time: float  # clock time when the tick began
-    visited: list[str]
+    visited_nodes: list[Behaviour]  # in the order they finished their tick (the root last)
     changes: list[Change]
     writes: list[dict]
     errors: list[dict]
@@ -73,6 +73,7 @@ class Ticker:
         self._behaviours = built.behaviours
         self._prev = [b.status for b in self._behaviours]
         self._display = {id(n.outer): n for n in built.nodes}
+        self._index = {id(b): i for i, b in enumerate(self._behaviours)}
         self._gen = None
         self._visited: list[Behaviour] = []
         self._t = 0.0
@@ -134,30 +135,33 @@ class Ticker:
         changes = self._changes(visited)
         writes, activity = self._drain_activity()
         errors = self._drain_errors()
-        paths = self.built.paths
-        return TickRecord(self.count, self._t, [paths.get(id(b), b.name) for b in visited], changes, writes,
-                          errors, self.built.root.status, activity)
+        return TickRecord(self.count, self._t, visited, changes, writes, errors, self.built.root.status, activity)
 
     def _changes(self, visited: list[Behaviour] | None) -> list[Change]:
         prev = self._prev
-        visited_ids = None
+        now = [b.status for b in self._behaviours]
+        changed = [i for i, (s, p) in enumerate(zip(now, prev)) if s is not p]
+        if visited:
+            index = self._index
+            for b in visited:  # a node that ran again and ended the same way also changed (INVALID -> it)
+                s = b.status
+                if s is not RUNNING and s is not INVALID:
+                    i = index[id(b)]
+                    if prev[i] is s:
+                        changed.append(i)
+                        prev[i] = INVALID
+        if not changed:
+            self._prev = now
+            return []
         out = []
-        for i, b in enumerate(self._behaviours):
-            s = b.status
-            p = prev[i]
-            if s is p:
-                if s is RUNNING or s is INVALID or visited is None:
-                    continue
-                if visited_ids is None:
-                    visited_ids = {id(v) for v in visited}
-                if id(b) not in visited_ids:
-                    continue
-                p = INVALID  # it ran again and ended the same way
-            prev[i] = s
+        paths = self.built.paths
+        for i in sorted(set(changed)):
+            b = self._behaviours[i]
             info = self._display.get(id(b))
-            out.append(Change(self.built.paths.get(id(b), b.name), p, s, self.message(b),
+            out.append(Change(paths.get(id(b), b.name), prev[i], now[i], self.message(b),
                               info.path if info is not None else None,
                               info is None or info.trivial))
+        self._prev = now
         return out
 
     def message(self, outer: Behaviour) -> str:

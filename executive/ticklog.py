@@ -121,10 +121,10 @@ def yaml_nodes(built: BuiltTree) -> list[dict]:
             for n in built.nodes]
 
 
-def record_json(record: TickRecord) -> dict:
+def record_json(record: TickRecord, built: BuiltTree) -> dict:
     return {
         "type": record.event, "tick": record.tick, "time": round(record.time, 9), "status": record.status.name,
-        "visited": record.visited,
+        "visited": [built.path_of(b) for b in record.visited_nodes],
         "changes": [{"path": c.path, "from": c.old.name, "to": c.new.name, "msg": c.message} for c in record.changes],
         "writes": [{"key": w["key"], "by": w["by"], "op": w["op"], "old": jsonable(w["old"]),
                     "new": jsonable(w["new"])} for w in record.writes],
@@ -140,6 +140,7 @@ class TickLog:
         if self.path.parent and not self.path.parent.exists():
             self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[str] | None = self.path.open("w", encoding="utf-8")
+        self.built = built
         self._write({"type": "header", "format": FORMAT, "tree": built.document.path, "main": built.document.main,
                      "nodes": tree_nodes(built), "yaml": yaml_nodes(built), "meta": jsonable(meta or {})})
 
@@ -150,7 +151,7 @@ class TickLog:
         self._file.flush()
 
     def write(self, record: TickRecord) -> None:
-        self._write(record_json(record))
+        self._write(record_json(record, self.built))
 
     def close(self, end: dict | None = None) -> None:
         if self._file is None:
