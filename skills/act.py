@@ -142,7 +142,8 @@ class _ExecuteActions(Skill):
         self._segment += 1
         while self._segment >= len(self._segments):
             if self._segments:
-                self._done.append(self._actions[self._index].label)
+                self._done.append({"action": self._actions[self._index].label,
+                                   "robot_time": round(self._segments[-1].end, 3)})
                 self._index += 1
             self._segments, self._segment = [], 0
             if self._index >= len(self._actions):
@@ -198,7 +199,7 @@ class ExecutePull(_ExecuteActions):
 
     PORTS = (
         Port("plan", "in", object, doc="a PullPlan"),
-        Port("done", "out", list, doc="labels of the pulls done"),
+        Port("done", "out", list, doc="the pulls done: {action, robot_time}"),
         Port("skipped", "out", list, doc="pulls not done, with the reason"),
     )
 
@@ -229,7 +230,7 @@ class ExecuteIron(_ExecuteActions):
         Port("dwell_radius", "param", float, 0.01, "m: moving less than this is resting"),
         Port("lift_height", "param", float, 0.05, "lift on halt or failure, m"),
         Port("plan", "in", object, doc="an IroningPlan"),
-        Port("done", "out", list, doc="labels of the actions done"),
+        Port("done", "out", list, doc="the actions done: {action, robot_time}"),
         Port("skipped", "out", list, doc="actions not done, with the reason"),
     )
 

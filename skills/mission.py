@@ -59,7 +59,9 @@ class EndIteration(Skill):
         Port("ironed", "in", list, None, "ironing actions done"),
         Port("iron_skipped", "in", list, None, "ironing actions the controller could not do"),
         Port("iterations", "in", list, [], "records so far"),
+        Port("details", "in", list, [], "analysis and plans of the iterations so far (for the report's figures)"),
         Port("records", "out", list, doc="records with this iteration's appended"),
+        Port("details_out", "out", list, doc="details with this iteration's appended"),
         Port("finished", "out", bool, doc="True: stop iterating"),
         Port("outcome", "out", str, doc="clear | left: N"),
     )
@@ -85,6 +87,7 @@ class EndIteration(Skill):
             "pulls_planned": len(pull_plan.actions) if pull_plan is not None else 0,
             "iron_actions_planned": len(iron_plan.actions) if iron_plan is not None else 0,
             "done": done, "skipped": skipped, "rejected": rejected,
+            "robot_time_s": round(sum(d.get("robot_time", 0.0) for d in done), 3),
             "travel_m": float(iron_plan.travel) if iron_plan is not None else 0.0,
             "wrinkles_left": [_wrinkle_left(w) for w in to_iron],
             "clear": clear,
@@ -93,6 +96,8 @@ class EndIteration(Skill):
         finished = clear or (not done and left > 0)
         outcome = "clear" if clear else f"left: {left}"
         self.write("records", records)
+        self.write("details_out", list(self.read("details") or []) + [
+            {"iteration": record["iteration"], "analysis": analysis, "pull_plan": pull_plan, "iron_plan": iron_plan}])
         self.write("finished", finished)
         self.write("outcome", outcome)
         self.feedback_message = f"iteration {record['iteration']}: {outcome}" + \

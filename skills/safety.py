@@ -100,9 +100,12 @@ class SafeStop(Skill):
     """Bring the rig to a safe rest: motion cancelled, iron lifted, gripper open, lamps off.
 
     Meant for a tree's failure branch. Each device is handled even if another
-    fails; the errors are reported in the feedback message.
+    fails; the errors are reported in the feedback message. While an e-stop
+    is engaged the arm cannot move (the iron's heat is cut by the e-stop
+    circuit): it waits for the release, up to ``timeout``, re-enables the
+    robot and then lifts.
 
-    - RUNNING while the iron is being lifted;
+    - RUNNING while waiting for an e-stop release or while the iron is being lifted;
     - SUCCESS when the iron is off the cloth (or there is no robot);
     - FAILURE if the iron could not be lifted (it stays where it is: the
       feedback message says why, e.g. an engaged e-stop).
@@ -128,8 +131,16 @@ class SafeStop(Skill):
                 self.lights.only(None)
             except Exception as e:
                 self._problems.append(f"lamps: {e}")
-        if self.robot is None:
-            return
+        if self.robot is not None and not self._estopped():
+            self._lift()
+
+    def _estopped(self) -> bool:
+        try:
+            return bool(self.robot.estopped())
+        except Exception:  # a robot that cannot say is treated as free to try
+            return False
+
+    def _lift(self) -> None:
         self._outcome = lift_iron(self.robot, self.controller, self.param("lift_height"))
         try:
             self.robot.set_gripper(self.controller.pull_arm, False)
@@ -137,6 +148,19 @@ class SafeStop(Skill):
             self._problems.append(f"gripper: {e}")
 
     def update(self) -> Status:
+        if self.robot is not None and self._outcome is None:
+            if self._estopped():
+                if self.clock.now() - self._start > self.param("timeout"):
+                    self._problems.append("iron: e-stop still engaged, the arm cannot lift it")
+                    return self._finish(Status.FAILURE)
+                self.feedback_message = "e-stop engaged: waiting for its release to lift the iron"
+                return Status.RUNNING
+            try:
+                self.robot.enable()
+            except Exception as e:
+                self._problems.append(f"enable: {e}")
+            self._lift()
+            return Status.RUNNING
         if self.robot is None or self._outcome == "clear":
             return self._finish(Status.SUCCESS)
         if self._outcome.startswith("failed"):

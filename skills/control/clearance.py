@@ -8,8 +8,11 @@ across the table into the iron arm, or the iron (a box the size of the
 soleplate and ``IRON_HEIGHT`` tall, on ``rig.iron.T_hand_sole()``) hitting the
 other arm. So the controller checks only the pairs (left-arm shape,
 right-arm shape) and (iron, other-arm shape), with coal through pinocchio,
-on the samples of every generated segment, and refuses a motion whose
-clearance drops below ``margin``.
+on every ``clearance_every``-th sample of every generated segment (at the
+transit speed cap of 0.4 m/s and 100 Hz, 10 samples are at most 4 cm of
+tool motion), and refuses a motion whose clearance drops below ``margin``
+(3 cm by default). A broad collision test with that margin as coal's
+security margin takes 0.12 ms per sample, an exact distance 0.46 ms.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ def _side(name: str) -> str | None:
 class ArmClearance:
     """Minimum distance between the arms (and the iron and the other arm) at a joint configuration."""
 
-    def __init__(self, rig: Rig, margin: float = 0.02):
+    def __init__(self, rig: Rig, margin: float = 0.03):
         import coal
 
         self.margin = margin
@@ -67,6 +70,8 @@ class ArmClearance:
                 geom.addCollisionPair(pin.CollisionPair(min(i, iron_id), max(i, iron_id)))
         self.geom = geom
         self.gdata = pin.GeometryData(geom)
+        for request in self.gdata.collisionRequests:
+            request.security_margin = margin  # "in collision" = closer than the margin
 
     def distance(self, q14: np.ndarray) -> tuple[float, str]:
         """(smallest distance in metres, "shape A / shape B") at the 14 arm joint positions."""
@@ -79,13 +84,20 @@ class ArmClearance:
         names = f"{self.geom.geometryObjects[pair.first].name} / {self.geom.geometryObjects[pair.second].name}"
         return float(d[k]), names
 
-    def first_violation(self, positions: np.ndarray, every: int = 5) -> tuple[int, float, str] | None:
-        """The first sample (checking every ``every``-th and the last) closer than the margin, or None."""
+    def clear(self, q14: np.ndarray) -> bool:
+        """True when no checked pair is closer than the margin (about 4x faster than :meth:`distance`)."""
+        q = pin.neutral(self.model)
+        q[self.q_index] = q14
+        return not pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q, True)
+
+    def first_violation(self, positions: np.ndarray, every: int = 10) -> tuple[int, float, str] | None:
+        """The first sample (checking every ``every``-th and the last) closer than the margin, as
+        (index, distance, pair), or None."""
         idx = list(range(0, len(positions), every))
         if idx[-1] != len(positions) - 1:
             idx.append(len(positions) - 1)
         for k in idx:
-            d, names = self.distance(positions[k])
-            if d < self.margin:
+            if not self.clear(positions[k]):
+                d, names = self.distance(positions[k])
                 return k, d, names
         return None

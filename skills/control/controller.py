@@ -47,6 +47,10 @@ JOINT_PATH_STEP = 0.02  # rad between the waypoints of a joint-space transit
 TRANSIT_CLEARANCE = 0.02  # m: a joint-space transit keeps the tool this far above the cloth
 SAFE_HEIGHT = 0.15  # m above the cloth: where joint-space transits go when lower ones would dip
 PARK_INSET = 0.05  # m: the iron's home is this far inside the work area's edge on the iron arm's side
+# Where the pulling gripper waits: (distance outside the work area's side edge, height), first reachable.
+# 20 cm out and 25 cm up keeps 5 cm between the arms while the iron works the near corner on that side
+# (measured: 10 cm out left 3.3 cm of overlap there).
+PULL_PARKS = ((0.20, 0.25), (0.10, 0.20))
 
 
 @dataclass(frozen=True)
@@ -68,8 +72,8 @@ class MotionConfig:
     release_time: float = 0.3
     path_step: float = 0.01
     angle_step: float = 0.05
-    arm_clearance: float = 0.02  # m: closer than this between the arms (or iron and other arm) is refused
-    clearance_every: int = 5  # check the clearance on every n-th 100 Hz sample (and the last)
+    arm_clearance: float = 0.03  # m: closer than this between the arms (or iron and other arm) is refused
+    clearance_every: int = 10  # check the clearance on every n-th 100 Hz sample (and the last)
 
 
 class BaxterController:
@@ -146,11 +150,17 @@ class BaxterController:
                 if res.reached:
                     q = res.q
                     break
-            side = rig.work_area_min[0] - 0.10 if self.pull_arm == "left" else rig.work_area_max[0] + 0.10
-            for yaw in (0.0, np.pi / 2, np.pi, -np.pi / 2):
-                res = self.grip_ik.solve(gripper_down_pose(side, cy, m.surface_z + 0.20, yaw), q, max_iterations=300)
-                if res.reached:
-                    q = res.q
+            sign = -1.0 if self.pull_arm == "left" else 1.0
+            edge = rig.work_area_min[0] if self.pull_arm == "left" else rig.work_area_max[0]
+            found = False
+            for out, height in PULL_PARKS:
+                for yaw in (0.0, np.pi / 2, np.pi, -np.pi / 2):
+                    res = self.grip_ik.solve(gripper_down_pose(edge + sign * out, cy, m.surface_z + height, yaw), q,
+                                             max_iterations=300)
+                    if res.reached:
+                        q, found = res.q, True
+                        break
+                if found:
                     break
             self._home = q
             self.iron_ik.set_nominal(q)

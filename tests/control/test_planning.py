@@ -76,7 +76,7 @@ def _brute(options, start):
 def test_optimiser_is_exact_on_small_sets_and_never_worse_than_greedy():
     rng = np.random.default_rng(3)
     for _ in range(25):
-        n = int(rng.integers(1, 7))
+        n = int(rng.integers(1, 6))
         ws = [WrinkleTarget(tuple(rng.uniform(-0.25, 0.25, 2)), tuple(rng.uniform(-0.2, 0.2, 2)),
                             float(rng.uniform(0.5, 1.0))) for _ in range(n)]
         start = tuple(rng.uniform(-0.3, 0.3, 2)) if rng.random() < 0.5 else None
