@@ -15,6 +15,8 @@ does not).
 
 from __future__ import annotations
 
+import functools
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -102,8 +104,19 @@ class _Axis:
         return self.segments[-1].end if self.segments else -np.inf
 
 
+def _locked(method):
+    """Run a MountMechanics method under its lock (simulated CAN nodes read it from bus threads)."""
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        with self._lock:
+            return method(self, *args, **kwargs)
+
+    return wrapper
+
+
 class MountMechanics:
-    """The two axes as the drives move them; positions in rad, evaluated from ``clock.now()``."""
+    """The two axes as the drives move them; positions in rad, evaluated from ``clock.now()``. Thread-safe."""
 
     def __init__(self, clock, faults=None, home: tuple[float, float] = (0.0, 0.0),
                  max_velocity: float = 2.0, max_acceleration: float = 8.0) -> None:
@@ -114,6 +127,7 @@ class MountMechanics:
         self.max_acceleration = max_acceleration
         self._axes = {name: _Axis(p) for name, p in zip(AXES, home)}
         self._stopped_for = None  # the fault the axes were last stopped for
+        self._lock = threading.RLock()
 
     def _axis(self, axis: str) -> _Axis:
         try:
@@ -133,6 +147,7 @@ class MountMechanics:
                 ax.segments, ax.hold, ax.target = [], p, p
         return True
 
+    @_locked
     def command(self, axis: str, target: float, velocity: float, acceleration: float) -> bool:
         """Start moving ``axis`` to ``target`` (rad) at up to ``velocity`` rad/s and ``acceleration`` rad/s^2.
 
@@ -153,6 +168,7 @@ class MountMechanics:
         ax.hold = float(target)
         return True
 
+    @_locked
     def stop(self, axis: str) -> None:
         """Decelerate ``axis`` to rest at the maximum acceleration."""
         ax = self._axis(axis)
@@ -167,21 +183,26 @@ class MountMechanics:
         ax.segments = [seg]
         ax.target = ax.hold = seg.at(seg.end)[0]
 
+    @_locked
     def position(self, axis: str) -> float:
         self._apply_fault()
         return float(self._axis(axis).state(self.clock.now())[0])
 
+    @_locked
     def velocity(self, axis: str) -> float:
         self._apply_fault()
         return float(self._axis(axis).state(self.clock.now())[1])
 
+    @_locked
     def at_target(self, axis: str) -> bool:
         self._apply_fault()
         return self.clock.now() >= self._axis(axis).end_time()
 
+    @_locked
     def target(self, axis: str) -> float:
         return self._axis(axis).target
 
+    @_locked
     def angles(self) -> tuple[float, float]:
         """True (pan, tilt) now."""
         return self.position("pan"), self.position("tilt")
