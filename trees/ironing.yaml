@@ -73,5 +73,7 @@ trees:
             iteration: "{@iteration}"
             iterations: "{@iterations}"
             records: "{@iterations}"
+            details: "{@iteration_details}"
+            details_out: "{@iteration_details}"
             finished: "{@finished}"
             outcome: "{@outcome}"

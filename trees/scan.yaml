@@ -12,6 +12,7 @@ trees:
       type: sequence
       memory: true
       children:
+        - {type: ResetMount, name: ready, ports: {timeout: 3.0}}
         - type: MountSweep
           name: sweep
           ports: {frames: 12, amplitude: 0.12, turns: 2.0, move_timeout: 5.0, depth_frames: "{depth_frames}"}

@@ -1,0 +1,3 @@
+exit_code: 1
+errors_mention: light 2
+truth: {iron_contacts: {max: 0}}

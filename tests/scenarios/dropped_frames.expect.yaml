@@ -1,0 +1,3 @@
+exit_code: 0
+outcome: clear
+truth: {wrinkles_left: {max: 0}}

@@ -1,0 +1,2 @@
+exit_code: 1
+errors_mention: e-stop
