@@ -9,7 +9,13 @@ in-process ``virtual`` interface. The EDS files the package ships are in
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
+
+# The library logs SDO aborts and timeouts itself; the drivers raise them as one-line errors
+# naming the device. Without this, Python's last-resort handler would print each a second time
+# to stderr when the application has not configured logging (an application that has still sees them).
+logging.getLogger("canopen").addHandler(logging.NullHandler())
 
 EDS_DIR = Path(__file__).resolve().parent / "eds"
 DRIVE_EDS = EDS_DIR / "cia402_servo.eds"

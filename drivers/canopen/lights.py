@@ -36,6 +36,14 @@ OUTPUTS = (0x6200, 1)
 
 
 class CiA401Lights(Lights):
+    """Lamps 1 and 2 on the outputs of a CiA 401 module.
+
+    Profile params: ``node_id`` (required), ``bits`` (the output bit of lamp 1
+    and of lamp 2, default ``[0, 1]``), the bus params of the mount
+    (``interface``, ``channel``, ``bitrate``, ``simulate``, ``eds``: default
+    ``cia401_io``) and ``sdo_timeout`` (0.3 s).
+    """
+
     PARAMS = {
         "type": "object",
         "additionalProperties": False,

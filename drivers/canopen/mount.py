@@ -120,7 +120,22 @@ class WorldFaults:
 
 
 class CiA402Mount(Mount):
-    """Pan and tilt as two CiA 402 drives on one CAN bus."""
+    """Pan and tilt as two CiA 402 drives on one CAN bus.
+
+    Profile params (``PARAMS``): ``interface`` / ``channel`` / ``bitrate``
+    (python-can; default ``virtual`` / ``ironing`` / 1 Mbit/s), ``simulate``
+    (start simulated drives on the virtual bus), ``eds`` (a shipped EDS by
+    name or a path; default ``cia402_servo``), ``axes.pan`` / ``axes.tilt``
+    with ``node_id``, ``counts_per_rad`` (encoder counts per radian of the
+    axis, sign = direction), ``min`` / ``max`` (soft limits, rad),
+    ``velocity`` (rad/s), ``acceleration`` (rad/s^2), ``homing_method``
+    (CiA 402 0x6098, default 35: current position), ``homing_speed`` (rad/s),
+    ``position_window`` (rad). Timing: ``heartbeat_period`` (written to the
+    drives, default 0.1 s), ``heartbeat_timeout`` (0.5 s), ``sdo_timeout``
+    (0.3 s), ``status_timeout`` (0.1 s per SYNC answer), ``state_timeout``
+    (1 s per state-machine step), ``ack_timeout`` (0.2 s), ``fault_reset``
+    (true), ``poll_period`` (0.01 s).
+    """
 
     PARAMS = {
         "type": "object",
