@@ -25,13 +25,15 @@ LIMIT_MARGIN = 0.95  # use at most 95% of each limit, for the sampled check's ro
 
 def _speed_profile(caps: np.ndarray, accel: float, ds: float) -> np.ndarray:
     """Largest ds/dt at each grid point (``ds`` apart): below ``caps``, rest at both ends, |d(sdot^2)/ds| <= 2 accel."""
-    v = caps.copy()
-    v[0] = v[-1] = 0.0
-    for i in range(1, len(v)):  # forward: accelerate no faster than allowed
-        v[i] = min(v[i], np.sqrt(v[i - 1] ** 2 + 2.0 * accel * ds))
-    for i in range(len(v) - 2, -1, -1):  # backward: be able to stop
-        v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + 2.0 * accel * ds))
-    return v
+    # In w = v^2 both passes are w[i] = min(cap[i], w[i -/+ 1] + c): running minima of cap[j] + c |i - j|.
+    w = np.asarray(caps, float) ** 2
+    w[0] = w[-1] = 0.0
+    c = 2.0 * accel * ds
+    i = np.arange(len(w))
+    w = np.minimum(w, c * i + np.minimum.accumulate(w - c * i))  # forward: accelerate no faster than allowed
+    r = i[::-1]
+    w = np.minimum(w, (c * r + np.minimum.accumulate((w - c * r)[::-1])[::-1]))  # backward: able to stop
+    return np.sqrt(w)
 
 
 def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray, rate: float, *,
