@@ -107,7 +107,7 @@ class _FileLoader:
             includes = [includes]
             data["include"] = includes
         if not isinstance(includes, list):
-            self.problems.append(where.problem(("include",), "include: a list of tree files (relative to this one)"))
+            self.problems.append(where.problem(("include",), "a list of tree files (relative to this one)"))
             includes = []
         for i, inc in enumerate(includes):
             at = ("include", i) if isinstance(data.get("include"), list) else ("include",)
@@ -316,6 +316,7 @@ class _FileLoader:
             return
         spec.tree = tree
         ports = data.get("ports") or {}
+        self.subtree_nodes.append((spec, where))
         if not isinstance(ports, dict):
             self.problems.append(where.problem(at + ("ports",), "ports: a mapping of port -> value or \"{key}\""))
             return
@@ -327,7 +328,6 @@ class _FileLoader:
                 continue
             spec.ports[str(pname)] = ref if ref is not None else value
             spec.port_marks[str(pname)] = at + ("ports", pname)
-        self.subtree_nodes.append((spec, where))
 
     def parse_action(self, spec, data, at, where, file) -> None:
         ports = data.get("ports") or {}
@@ -534,11 +534,15 @@ def load_document(path: str | Path) -> Document:
 
 
 def _dedupe(problems: list[Problem]) -> list[Problem]:
+    """Problems without repeats, in line order within each file (files in the order they were read)."""
     seen = set()
     out = []
     for p in problems:
         if p not in seen:
             seen.add(p)
             out.append(p)
-    return out
+    file_order = {}
+    for p in out:
+        file_order.setdefault(p.file, len(file_order))
+    return sorted(out, key=lambda p: (file_order[p.file], p.line, p.col))
 

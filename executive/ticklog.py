@@ -162,6 +162,25 @@ class TickLog:
         self._file = None
 
 
+def _record_problem(data: dict) -> str | None:
+    """What is wrong with a tick/halt record, or None."""
+    if not isinstance(data.get("tick"), int) or not isinstance(data.get("time"), (int, float)):
+        return "tick and time must be numbers"
+    if data.get("status") not in ("INVALID", "RUNNING", "SUCCESS", "FAILURE"):
+        return f"unknown status {data.get('status')!r}"
+    statuses = ("INVALID", "RUNNING", "SUCCESS", "FAILURE")
+    for c in data.get("changes", None) if isinstance(data.get("changes"), list) else [None]:
+        if not isinstance(c, dict) or not isinstance(c.get("path"), str) or c.get("to") not in statuses \
+                or c.get("from") not in statuses:
+            return "changes must be {path, from, to} objects"
+    for w in data.get("writes", None) if isinstance(data.get("writes"), list) else [None]:
+        if not isinstance(w, dict) or not isinstance(w.get("key"), str) or "new" not in w:
+            return "writes must be {key, old, new} objects"
+    if not isinstance(data.get("errors", []), list) or not isinstance(data.get("visited", []), list):
+        return "errors and visited must be lists"
+    return None
+
+
 @dataclasses.dataclass
 class LogData:
     header: dict
@@ -200,8 +219,16 @@ def read_log(path: str | Path) -> LogData:
             if kind != "header" or data.get("format") != FORMAT:
                 raise ConfigError([Problem(str(path), i, 1, "", f"not a tick log: the first line is not a "
                                                                 f"{FORMAT} header")])
+            nodes = data.get("nodes")
+            if not isinstance(nodes, list) or not nodes or not all(
+                    isinstance(n, dict) and {"path", "name", "class", "parent"} <= set(n) for n in nodes):
+                raise ConfigError([Problem(str(path), i, 1, "", "malformed header: nodes must list "
+                                                                "{path, name, class, parent} objects")])
             header = data
         elif kind in ("tick", "halt"):
+            problem = _record_problem(data)
+            if problem:
+                raise ConfigError([Problem(str(path), i, 1, "", f"malformed {kind} record: {problem}")])
             records.append(data)
         elif kind == "end":
             end = data

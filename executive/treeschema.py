@@ -2,8 +2,9 @@
 
 The schema checks the shape of a file; ``ironing validate`` remains the
 authority (it also knows each behaviour's ports, subtree references and
-include files). The shipped copy is ``executive/ironing-tree-1.schema.json``;
-``ironing nodes --schema`` prints one that also lists the behaviour types
+include files). The shipped copy is ``executive/ironing-tree-1.schema.json``
+(control node types only, so that adding a skill needs no regeneration);
+``ironing nodes --schema`` prints one that also offers the behaviour types
 registered on this machine. Point an editor at it, e.g. for VS Code's YAML
 extension: ``# yaml-language-server: $schema=<path>/ironing-tree-1.schema.json``.
 """
@@ -50,7 +51,8 @@ def tree_schema(behaviours: list[str]) -> dict:
     node = {
         "type": "object", "additionalProperties": False, "required": ["type"],
         "properties": {
-            "type": {"anyOf": [{"enum": types}, {"type": "string", "pattern": r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$"}],
+            "type": {"anyOf": [{"enum": types},
+                               {"type": "string", "pattern": r"^[A-Za-z_][\w.]*(:[A-Za-z_]\w*)?$"}],
                      "description": "a control node, a registered behaviour (ironing nodes) or module:Class"},
             "name": {**name, "description": "unique among siblings; the node's path is parent/name"},
             "doc": {"type": "string"},

@@ -138,7 +138,9 @@ trees:
 
 def test_json_schema_accepts_the_demo_and_rejects_mistakes():
     schema = json.loads(SCHEMA_PATH.read_text())
-    assert SCHEMA_PATH.read_text() == render(list(BUILTIN))  # the shipped file is up to date
+    assert SCHEMA_PATH.read_text() == render([])  # the shipped file is up to date (control types only)
+    full = json.loads(render(list(BUILTIN)))
+    assert "Wait" in full["$defs"]["node"]["properties"]["type"]["anyOf"][0]["enum"]
     jsonschema.Draft202012Validator.check_schema(schema)
     validator = jsonschema.Draft202012Validator(schema)
     demo = yaml.safe_load((ROOT / "trees" / "demo.yaml").read_text())
@@ -147,3 +149,20 @@ def test_json_schema_accepts_the_demo_and_rejects_mistakes():
         {"type": "Wait", "retry": 0}]}}}}
     messages = [e.message for e in validator.iter_errors(bad)]
     assert messages  # missing memory, retry below 1
+
+
+def test_replay_refuses_malformed_logs(tmp_path, capsys):
+    header = '{"type":"header","format":"ironing-ticklog/1","nodes":[{"path":"main","name":"main",' \
+             '"class":"behaviour","parent":null}]}'
+    cases = {
+        "bad_record": (header + '\n{"type":"tick","tick":1,"time":0,"status":"RUNNING","changes":[{"path":"x"}],'
+                       '"writes":[]}\n', ":2:1: malformed tick record: changes must be {path, from, to} objects"),
+        "bad_header": ('{"type":"header","format":"ironing-ticklog/1","nodes":[]}\n', ":1:1: malformed header"),
+        "not_a_log": ('{"type":"tick"}\n', ":1:1: not a tick log: the first line is not"),
+        "empty": ("", ": empty tick log"),
+    }
+    for name, (text, expected) in cases.items():
+        path = tmp_path / f"{name}.jsonl"
+        path.write_text(text)
+        assert main(["replay", str(path)]) == 2, name
+        assert capsys.readouterr().err.strip().startswith(f"{path}{expected}"), name
