@@ -15,7 +15,8 @@ Writes OUT_DIR/control.json and OUT_DIR/reachability.png. Figures:
   wrinkle, with the paper's 35 s for 3 as the baseline;
 - travel_m: greedy (the paper's rule, the baseline) vs optimised transit length;
 - reachability: fraction of the work area the iron arm reaches with the sole
-  flat at all four yaws, 2.5 cm grid.
+  flat at all four yaws, 2.5 cm grid; base_study: the same on a 5 cm grid for
+  a few robot base placements (the rig's default is the chosen one).
 """
 
 from __future__ import annotations
@@ -143,6 +144,22 @@ def reach_png(c: BaxterController, out: Path) -> dict:
             "png": str(out / "reachability.png")}
 
 
+BASE_CANDIDATES = [(0.0, -0.85, 0.20), (0.0, -0.65, 0.20), (-0.15, -0.60, 0.20), (-0.15, -0.55, 0.20),
+                   (-0.15, -0.50, 0.20), (-0.10, -0.45, 0.20)]
+
+
+def base_study() -> list[dict]:
+    """Reachable fraction of the work area (5 cm grid, 4 yaws) for a few robot base placements."""
+    from dataclasses import replace
+
+    rows = []
+    for xyz in BASE_CANDIDATES:
+        c = BaxterController(replace(Rig(), robot_base_xyz=xyz))
+        _, _, _, frac = reachability_map(c, step=0.05)
+        rows.append({"robot_base_xyz": list(xyz), "reachable_fraction": frac})
+    return rows
+
+
 def main(argv: list[str]) -> int:
     out = Path(argv[1] if len(argv) > 1 else "out")
     out.mkdir(parents=True, exist_ok=True)
@@ -166,6 +183,7 @@ def main(argv: list[str]) -> int:
     result["paper_baseline"] = {"seconds_for_3": PAPER_SECONDS_FOR_3, "per_wrinkle_s": PAPER_SECONDS_FOR_3 / 3}
     result["travel"] = bench_travel(rig)
     result["reachability"] = reach_png(c, out)
+    result["base_study"] = base_study()
     text = json.dumps(result, indent=2, default=float)
     (out / "control.json").write_text(text + "\n")
     print(text)

@@ -77,7 +77,8 @@ class IronTool:
 class Rig:
     # Base 0.50 m in front of the work area's centre and 0.15 m to its left puts the
     # right (iron) arm's workspace over the work area: 98.6% of it is reachable with
-    # the sole flat at any yaw (docs/control.md); at (0, -0.85) it was under 20%.
+    # the sole flat at four yaws (bench/control.py base_study, docs/control.md);
+    # at (0, -0.85) it was 33%.
     robot_base_xyz: tuple[float, float, float] = (-0.15, -0.50, 0.20)
     robot_base_yaw: float = float(np.pi / 2)
     iron: IronTool = field(default_factory=IronTool)
