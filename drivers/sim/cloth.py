@@ -145,6 +145,20 @@ class Cloth:
             return min(hx - x, hy - y)
         return float(np.hypot(max(x - hx, 0.0), max(y - hy, 0.0)))
 
+    def relief_boxes(self, margin: float = 0.0) -> list[tuple[float, float, float, float]]:
+        """(xmin, xmax, ymin, ymax) around every raised feature (bumps to 4 sigma), grown by ``margin``."""
+        boxes = []
+        for b in self.bumps:
+            if b.height > 0:
+                r = 4.0 * max(b.spec.sigma) + margin
+                boxes.append((b.spec.center[0] - r, b.spec.center[0] + r, b.spec.center[1] - r, b.spec.center[1] + r))
+        for w in self.wrinkles:
+            if w.amp.max(initial=0.0) > 0:
+                lo = np.minimum(w.p0, w.p1) - w.width - margin
+                hi = np.maximum(w.p0, w.p1) + w.width + margin
+                boxes.append((lo[0], hi[0], lo[1], hi[1]))
+        return boxes
+
     def bump_ratio(self, wrinkle: WrinkleState) -> float:
         if wrinkle.on_bump is None:
             return 1.0

@@ -127,11 +127,6 @@ def _inverse_ray_lengths(K: Intrinsics) -> np.ndarray:
     return _LEN_CACHE[K]
 
 
-def _points(c: dict, idx: np.ndarray) -> np.ndarray:
-    """Table-frame hit points of the flat pixel indices ``idx``."""
-    return c["origin"] + c["t"].ravel()[idx, None] * c["dirs"].reshape(-1, 3)[idx]
-
-
 def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, rng: np.random.Generator, *,
                  noise: bool = True, noise_scale: float = 1.0, smoothing_px: float = 1.5,
                  holes: float = 0.004, baseline: float = KINECT_BASELINE) -> np.ndarray:
@@ -145,13 +140,17 @@ def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, r
     theta = np.arccos(np.minimum(cos_inc, np.float32(1)))
     valid &= theta < np.float32(np.radians(80))
     if scene.cloth is not None and scene.has_relief:
-        # Projector shadows: only raised cloth can hide a point from the projector, so only points
-        # over the cloth (plus a margin for shadows cast just past its edge) need the test.
+        # Projector shadows: only raised features can hide a point from the projector, and their shadows
+        # are short (height x baseline / distance: ~2 mm for a 2 cm bump), so only points near a feature
+        # need the test.
         projector = (T_table_camera @ np.array([baseline, 0.0, 0.0, 1.0]))[:3].astype(np.float32)
-        idx = np.flatnonzero(valid)
-        pts = _points(c, idx)
-        near = scene.cloth.contains(pts[:, :2], margin=0.02)
-        idx, pts = idx[near], pts[near]
+        t, d, o = c["t"], c["dirs"], c["origin"]
+        x, y = o[0] + t * d[..., 0], o[1] + t * d[..., 1]
+        near = np.zeros_like(valid)
+        for x0, x1, y0, y1 in scene.cloth.relief_boxes(margin=0.01):
+            near |= (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+        idx = np.flatnonzero(valid & near)
+        pts = np.stack([x.ravel()[idx], y.ravel()[idx], (o[2] + t * d[..., 2]).ravel()[idx]], -1)
         shadow = scene.occluded_towards(pts, projector)
         valid.ravel()[idx[shadow]] = False
     if smoothing_px > 0:
@@ -177,7 +176,8 @@ def render_lights(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.nda
     empty = only ambient), from one ray cast; see the module docstring."""
     c = scene.cast(T_table_camera, K)
     idx = np.flatnonzero(c["hit"])
-    pts = _points(c, idx)
+    t, d, o = c["t"].ravel()[idx], c["dirs"].reshape(-1, 3), c["origin"]
+    pts = np.stack([o[k] + t * d[idx, k] for k in range(3)], -1)
     normals = c["normals"].reshape(-1, 3)[idx]
     albedo = (cloth.albedo_at(pts[:, :2]) if cloth is not None else np.full(len(idx), table_albedo)).astype(np.float32)
     shading: dict[tuple, np.ndarray] = {}
