@@ -19,7 +19,9 @@ KEY_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 REMAP_RE = re.compile(r"^\{(@)?([A-Za-z_][A-Za-z0-9_]*)\}$")
 
 COMPOSITES = ("sequence", "selector", "parallel")
-ALIASES = {"fallback": "selector"}  # BehaviorTree.CPP's name
+# BehaviorTree.CPP's names and capitalised spellings of the control types
+ALIASES = {"fallback": "selector", "Fallback": "selector", "Sequence": "sequence", "Selector": "selector",
+           "Parallel": "parallel", "SubTree": "subtree", "Subtree": "subtree", "Condition": "condition"}
 CONTROL_TYPES = COMPOSITES + ("subtree", "condition")
 DECORATOR_KEYS = ("inverter", "timeout", "retry", "repeat", "until", "while", "skip_if")
 HOOK_KEYS = ("on_success", "on_failure", "on_halted")

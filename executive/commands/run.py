@@ -13,11 +13,10 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
                         help="hardware profile: a file, or a name under trees/hardware "
                              "(default: the tree's hardware:, else sim)")
     parser.add_argument("--max-ticks", type=int, default=None, help="stop (exit 1) after N ticks")
-    pace = parser.add_mutually_exclusive_group()
-    pace.add_argument("--rate", type=float, default=None,
-                      help="tick rate in Hz, paced in real time (default 10)")
-    pace.add_argument("--fast", action="store_true",
-                      help="simulated clock advancing 1/rate per tick, as fast as the machine goes")
+    parser.add_argument("--rate", type=float, default=None,
+                        help="ticks per second (default 10); paced in real time unless --fast")
+    parser.add_argument("--fast", action="store_true",
+                        help="simulated clock advancing 1/rate s per tick, as fast as the machine goes")
     parser.add_argument("--report", metavar="DIR", help="write summary.json and the tick log there")
     parser.add_argument("--log", metavar="FILE", help="write the JSON Lines tick log there")
 

@@ -244,3 +244,24 @@ def test_wrong_format_and_missing_main(tree_file):
     msgs = [p.message for p in problems(path)]
     assert any("expected format: ironing-tree/1" in m for m in msgs)
     assert any("no tree named 'main'" in m for m in msgs)
+
+
+def test_behaviour_types_from_entry_points_and_module_strings(tree_file, monkeypatch):
+    from importlib.metadata import EntryPoint
+
+    from executive import registry
+    from skills.common import Log
+
+    monkeypatch.setattr(registry, "entry_points", lambda group: [
+        EntryPoint("Shout", "skills.common:Log", group), EntryPoint("Broken", "no_such_pkg.mod:X", group)])
+    assert registry.behaviour_class("Shout") is Log and "Shout" in registry.names()
+    path = tree_file(seq("""
+- {type: Shout, name: a, ports: {message: hi}}
+- {type: "skills.common:Log", name: b, ports: {message: hi}}
+- {type: Broken, name: c}
+- {type: "skills.common:Nope", name: d}
+- {type: Sequence, name: e, memory: true, children: [{type: Log, ports: {message: x}}]}
+"""))
+    msgs = {p.line: p.message for p in problems(path)}
+    assert set(msgs) == {10, 11}
+    assert "cannot be loaded: ModuleNotFoundError" in msgs[10] and "skills.common has no Nope" in msgs[11]
