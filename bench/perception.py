@@ -172,7 +172,7 @@ def literal_baseline(train_dirs, eval_dirs, cfg) -> dict:
         from perception.bumps import BumpParams, find_bumps
 
         bumps, _ = find_bumps(hm, BumpParams())
-        wr = A.score_segments(segs, S, bumps, hm)
+        wr = A.score_segments(segs, S, bumps, hm, cfg.q_mode, cfg.bump_reach)
         secs.append(time.perf_counter() - t0)
         js = {"threshold": cfg.threshold, "bumps": [b.to_json() for b in bumps], "wrinkles": [w.to_json() for w in wr]}
         rows.append(score(js, json.loads((d / "truth.json").read_text())))
@@ -189,7 +189,7 @@ def main(argv=None) -> int:
     ap.add_argument("--alt", type=int, default=30)
     ap.add_argument("--baseline", type=int, default=3, help="scenes per renderer for the literal pipeline (0: skip)")
     ap.add_argument("--data", default="/tmp/ironing-bench")
-    ap.add_argument("--stride", type=int, default=1)
+    ap.add_argument("--stride", type=int, default=AnalysisConfig().stride)
     args = ap.parse_args(argv)
     data = Path(args.data)
     cfg = AnalysisConfig(stride=args.stride)

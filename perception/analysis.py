@@ -123,7 +123,7 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
     segs = find_segments(S, cloth, hm.cell, cfg)
     t["segments"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    wrinkles = score_segments(segs, S, bumps, hm, cfg.q_mode)
+    wrinkles = score_segments(segs, S, bumps, hm, cfg.q_mode, cfg.bump_reach)
     t["probability"] = time.perf_counter() - t0
     t["total"] = sum(t.values())
     return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, t)
@@ -148,14 +148,14 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, cell: float, cfg: AnalysisCo
 
 
 def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: HeightMap,
-                   q_mode: str = "worst") -> list[Wrinkle]:
+                   q_mode: str = "worst", reach: float = 1.0) -> list[Wrinkle]:
     """R, Q for each segment, as table-frame wrinkles sorted by P = Q * R (highest first)."""
     out = []
     for s in segs:
         R = float(np.mean(sample_along(S, s)))
         p = s.samples(1.0)
         x, y = hm.to_xy(p[:, 0], p[:, 1])
-        q = bump_q(bumps, x, y)
+        q = bump_q(bumps, x, y, reach)
         Q = float(q.min() if q_mode == "worst" else q.mean())
         p0 = tuple(float(v) for v in hm.to_xy(s.c0, s.r0))
         p1 = tuple(float(v) for v in hm.to_xy(s.c1, s.r1))

@@ -6,7 +6,11 @@ height, z up, so a cap has positive curvatures), ``S = (2/pi) * atan2(k1 + k2, k
 to ridge: the ridge points of elongated bumps). The caps of round bumps have S near +1 and would be lost, so
 the window used here is ``[-1/8, 1]``: every convex-or-ridge-like point high enough above the table.
 
-A bump is then one connected region of such points, with
+A bump is then one connected region of such points whose highest point is a local maximum of the smoothed
+height within 2 scales (else it is the flank of a bigger bump or the saddle between two) and which is
+smooth: its peak on the coarse-scale map keeps at least ``min_smoothness`` (0.65) of its fine-scale peak. A
+Gaussian bump of sigma 1.5 cm keeps 0.78 at the default 8 mm scale; a wrinkle 1 cm wide keeps about 0.25,
+and a cluster of parallel wrinkles, which the coarse scale blurs into one hump, about 0.5. With
 - its *support*: the cells around the region above 10% of its peak (split between neighbouring regions by
   nearest region),
 - ``center`` and the principal axes from a height-weighted PCA of the support (the bump read as a 2-D
@@ -52,12 +56,12 @@ class Bump:
         R = np.array([[c, -s], [s, c]])
         return R @ np.diag([self.axes[0] ** 2, self.axes[1] ** 2]) @ R.T
 
-    def q(self, x, y) -> np.ndarray:
-        """Q(p | k): 1 at the centre, ``exp(-m^2/2)`` at Mahalanobis distance m (array in, array out)."""
+    def q(self, x, y, reach: float = 1.0) -> np.ndarray:
+        """Q(p | k): 1 at the centre, ``exp(-m^2/2)`` at Mahalanobis distance m in units of ``reach`` x axes."""
         c, s = math.cos(self.angle), math.sin(self.angle)
         dx, dy = np.asarray(x) - self.center[0], np.asarray(y) - self.center[1]
         u, v = c * dx + s * dy, -s * dx + c * dy
-        return np.exp(-0.5 * ((u / self.axes[0]) ** 2 + (v / self.axes[1]) ** 2))
+        return np.exp(-0.5 * ((u / (reach * self.axes[0])) ** 2 + (v / (reach * self.axes[1])) ** 2))
 
     def to_json(self) -> dict:
         return {"center": [float(self.center[0]), float(self.center[1])],
@@ -100,6 +104,7 @@ class BumpParams:
     min_height: float = 0.003  # a bump point stands this far above the table on the smoothed map
     min_curvedness: float = 2.0  # 1/m: flatter cells are not bump points (noise on a flat cloth)
     min_volume: float = 1.0e-5  # m^3: smaller regions are discarded
+    min_smoothness: float = 0.65  # coarse-scale peak / fine-scale peak: lower is a sharp ridge, not a bump
 
 
 def find_bumps(hm: HeightMap, params: BumpParams | None = None) -> tuple[list[Bump], Curvature]:
@@ -124,10 +129,19 @@ def find_bumps(hm: HeightMap, params: BumpParams | None = None) -> tuple[list[Bu
     h = np.where(hm.valid, hm.height, 0).astype(np.float64)
     # the support is cut on a lightly smoothed map (noise only), so the truncation level is the bump's own
     hl = cv2.GaussianBlur(hm.height.astype(np.float32), (0, 0), 1.5, borderType=cv2.BORDER_REPLICATE)
+    # a bump has a summit: a region whose highest point is not a local maximum of the smoothed height is
+    # the flank of a bigger bump, or the saddle between two (seen on the simulator's crowded scenes)
+    k = 2 * int(round(2 * p.scale / hm.cell)) + 1
+    local_max = hs >= cv2.dilate(hs, np.ones((k, k), np.uint8)) - 1e-6
     bumps = []
     for lab in range(1, n):
         region = labels == lab
+        top = np.unravel_index(np.argmax(np.where(region, hs, -np.inf)), hs.shape)
+        if not local_max[top]:
+            continue
         peak = float(hl[region].max())
+        if float(hs[region].max()) < p.min_smoothness * peak:
+            continue  # sharp: wrinkles (or a cluster of them) that the coarse scale blurs into a hump
         above = (hl >= SUPPORT_LEVEL * peak) & (owner == lab)
         nc, comps = cv2.connectedComponents(above.astype(np.uint8), connectivity=8)
         hit = np.bincount(comps[region], minlength=nc)
@@ -153,9 +167,9 @@ def find_bumps(hm: HeightMap, params: BumpParams | None = None) -> tuple[list[Bu
     return bumps, curv
 
 
-def bump_q(bumps: list[Bump], x, y) -> np.ndarray:
+def bump_q(bumps: list[Bump], x, y, reach: float = 1.0) -> np.ndarray:
     """Q at points (x, y): ``prod_j (1 - Q(p | k_j))`` over all bumps (1 when there is none)."""
     q = np.ones(np.broadcast(np.asarray(x), np.asarray(y)).shape)
     for b in bumps:
-        q = q * (1.0 - b.q(x, y))
+        q = q * (1.0 - b.q(x, y, reach))
     return q

@@ -4,8 +4,8 @@ Paper: ``S(I_uv) = sigmoid(sum_j a_j y_j k(x_j, x) + b)`` with a SIFT descriptor
 rectified table grid of :mod:`perception.discontinuity`:
 
 - features of a cell: the upright SIFT descriptor (OpenCV, fixed size ``sift_size`` cells) of the log of the
-  combined image, L2-normalised as SIFT is, plus ``N_SHADING`` scalar shading features (ridge strength and
-  gradient of each log-normalised image and of their log ratio at two scales). SIFT alone normalises the
+  combined image, L2-normalised as SIFT is, plus ``N_SHADING`` scalar shading features (ridge strength at
+  three scales and gradient of each log-normalised image and of their log ratio, local contrast). SIFT alone normalises the
   contrast away; the scalars keep it, and the ratio's are blind to printed albedo.
 - the kernel: an RBF kernel approximated by a Nystroem map (``n_components`` landmarks) followed by a linear
   SVM, so a decision costs one small matrix product instead of a sum over thousands of support vectors.
@@ -31,7 +31,7 @@ import numpy as np
 from .discontinuity import Discontinuity
 from .errors import ModelError
 
-N_SHADING = 11
+N_SHADING = 14
 DEFAULT_MODEL = Path(__file__).with_name("models") / "wrinkle_svm.npz"
 FORMAT = "ironing-wrinkle-svm/1"
 
@@ -84,8 +84,9 @@ def feature_maps(d: Discontinuity) -> FeatureMaps:
     LR = L1 - L2
     maps = []
     for L in (L1, L2, LR):
-        maps += [_hessian_strength(L, 1.0), _hessian_strength(L, 2.0), _gradient(L, 1.0)]
-    ridge = np.maximum(maps[0], maps[3])
+        maps += [_hessian_strength(L, 1.0), _hessian_strength(L, 2.0), _hessian_strength(L, 3.5), _gradient(L, 1.0)]
+    # candidate criterion: a ridge or valley at any scale in either normalised image (wide folds too)
+    ridge = np.maximum.reduce([maps[0], maps[1], maps[2], maps[4], maps[5], maps[6]])
     local = cv2.GaussianBlur(LC, (0, 0), 3.0)
     maps.append(np.abs(LC - local))
     maps.append(np.sqrt(np.maximum(cv2.GaussianBlur(LR * LR, (0, 0), 3.0) - cv2.GaussianBlur(LR, (0, 0), 3.0) ** 2, 0)))

@@ -31,6 +31,10 @@ class AnalysisConfig:
     - ``q_mode``: "worst" (Q is the minimum over the segment's points: a segment touching a bump is
       suppressed) or "mean" (Q averaged over its points). Worst case is the default: ironing a bump makes new
       wrinkles, so one end on a bump is enough to hold off.
+    - ``bump_reach``: Q(d | k) is the bump's Gaussian with its axes scaled by this factor. The fused bump's
+      axes are the standard deviations of its height profile; a fold riding on the bump's flank at 1-1.5
+      sigma must still be held off (1.0 let such folds through at P ~ 0.45 on the simulator's scenes), while
+      a permanent wrinkle 3 sigma away keeps Q > 0.86.
     - ``stride``: classify every stride-th candidate cell in each direction (1 = all candidates; 2, the
       default, measured in ``bench/perception.py``: same F1 within noise at about a third of the time);
       ``model``: classifier file
@@ -50,6 +54,7 @@ class AnalysisConfig:
     min_wrinkle_length: float = 0.03
     boundary_band: float = 0.012
     q_mode: str = "worst"
+    bump_reach: float = 1.5
     stride: int = 2
     model: str = ""
 
@@ -63,7 +68,7 @@ class AnalysisConfig:
         out = []
         if not 0.0 <= self.threshold <= 1.0:
             out.append(("threshold", f"must be in [0, 1], got {self.threshold}"))
-        for k in ("pull_height", "bump_scale", "bump_min_height", "min_wrinkle_length", "boundary_band"):
+        for k in ("pull_height", "bump_reach", "bump_scale", "bump_min_height", "min_wrinkle_length", "boundary_band"):
             if getattr(self, k) <= 0:
                 out.append((k, f"must be positive, got {getattr(self, k)}"))
         if not 0.0005 <= self.cell <= 0.005:

@@ -112,8 +112,8 @@ def train_from_samples(samples: list[Samples], recall: float = 0.99, **kw) -> Pi
 
 
 def _ridge_of(X: np.ndarray) -> np.ndarray:
-    """The candidate criterion recovered from the shading features (columns 128+0 and 128+3)."""
-    return np.maximum(X[:, 128 + 0], X[:, 128 + 3])
+    """The candidate criterion recovered from the shading features (see classifier.feature_maps)."""
+    return X[:, 128 + np.array([0, 1, 2, 4, 5, 6])].max(axis=1)
 
 
 def load_label_png(path: Path, shape) -> np.ndarray:

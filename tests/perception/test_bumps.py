@@ -50,7 +50,7 @@ def test_round_bump_is_found_despite_the_paper_window():
 
 
 def test_small_bump_is_discarded_by_volume_and_flat_noise_gives_none():
-    tiny = ((0.0, 0.0), (0.01, 0.01), 0.0, 0.006)  # 3.8 cm^3
+    tiny = ((0.0, 0.0), (0.013, 0.013), 0.0, 0.005)  # 5.3 cm^3
     assert find_bumps(_hm(tiny), BumpParams(min_volume=1e-5))[0] == []
     assert len(find_bumps(_hm(tiny), BumpParams(min_volume=1e-6))[0]) == 1
     assert find_bumps(_hm(noise=0.0005))[0] == []
@@ -62,3 +62,13 @@ def test_two_bumps_get_one_gaussian_each():
     assert bumps[0].center == pytest.approx((0.12, 0.05), abs=0.002)  # largest volume first
     q = bump_q(bumps, np.array([0.12, -0.15, 0.0]), np.array([0.05, 0.0, -0.2]))
     assert q[0] < 0.01 and q[1] < 0.01 and q[2] > 0.99
+
+
+def test_sharp_wrinkles_side_by_side_are_not_a_bump():
+    hm = _hm()
+    X, Y = hm.cell_centers()
+    for x in (0.0, 0.012, 0.024):  # three 6 mm high, 1 cm wide ridges, 12 mm apart
+        hm.height += (0.006 * np.clip(1 - np.abs(X - x) / 0.005, 0, None) * (np.abs(Y) < 0.06)).astype(np.float32)
+    assert find_bumps(hm)[0] == []
+    # a smooth bump of the same height is one
+    assert len(find_bumps(_hm(((0.0, 0.0), (0.02, 0.05), 0.0, 0.006)))[0]) == 1
