@@ -112,7 +112,11 @@ class Cloth:
     _albedo: np.ndarray | None = field(default=None, repr=False)
 
     @classmethod
-    def from_scenario(cls, sc: Scenario, resolution: float = 0.001) -> "Cloth":
+    def from_scenario(cls, sc: Scenario, resolution: float | None = None) -> "Cloth":
+        """The initial cloth of a scenario. ``resolution`` defaults to 1 mm, or 1.5 mm for cloths larger than
+        0.4 m^2 (keeps the mesh under ~0.8 M triangles so ray casting stays fast)."""
+        if resolution is None:
+            resolution = 0.001 if sc.cloth_size[0] * sc.cloth_size[1] <= 0.4 else 0.0015
         if not 0 < resolution <= 0.0015:
             raise ValueError(f"cloth grid resolution {resolution} m: must be in (0, 1.5 mm]")
         bumps = [BumpState(b, b.height, b.height) for b in sc.bumps]

@@ -134,3 +134,27 @@ def test_world_advances_only_with_the_clock(rig):
     assert np.array_equal(world.tip_pose, before)  # nothing moves without an advance
     clock.advance(0.5)
     assert d.robot.joint_state().positions[j] == pytest.approx(q[j] + 0.2)
+
+
+def test_a_slide_through_the_robot_lowers_the_wrinkle_by_the_pass_rule(rig):
+    clock, world, d = rig
+    w = world.cloth.wrinkles[0]  # (0.04, 0.10) - (0.20, 0.15), 16.8 cm
+    u = (w.p1 - w.p0) / w.length
+    yaw = float(np.arctan2(u[1], u[0])) + np.pi  # the iron's point leads backwards along the wrinkle
+    z = world.cloth.thickness - 0.005
+    q = d.robot.joint_state().positions
+    start = _ik(world, "right", _pose(*w.p0, 0.04, yaw), q, sole=True)
+    q = _move(d.robot, clock, q, start, "approach")
+    seed = _ik(world, "right", _pose(*w.p0, z, yaw), start, sole=True)
+    q = _move(d.robot, clock, q, seed, "down")
+    points = [seed]
+    for s in np.linspace(0.0, w.length, 9)[1:]:
+        points.append(_ik(world, "right", _pose(*(w.p0 + s * u), z, yaw), points[-1], sole=True))
+    times = np.arange(1, len(points)) * 1.0  # 2.1 cm/s
+    d.robot.execute(JointTrajectory(ARM_JOINTS, times, np.vstack(points[1:]), label="slide"))
+    assert d.robot.wait().state is TrajectoryState.SUCCEEDED
+    _move(d.robot, clock, points[-1], _ik(world, "right", _pose(*w.p1, 0.04, yaw), points[-1], sole=True), "lift")
+    left = world.cloth.wrinkle_heights(w) / w.height
+    # every sample was under the sliding sole for most of the 16.8 cm of travel: about 0.15 ** (0.168 / 0.24)
+    assert np.all(left < 0.4) and np.all(left > 0.1)
+    assert not world.truth()["scorch_marks"] and world.truth()["max_dwell"] < 3.0
