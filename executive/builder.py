@@ -17,6 +17,7 @@ scope before the first tick (:attr:`BuiltTree.initial_values`).
 
 from __future__ import annotations
 
+import typing
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -26,7 +27,7 @@ from py_trees.common import ParallelPolicy
 
 from drivers.yamlsource import ConfigError, Problem, format_path
 from skills.base import Skill
-from skills.ports import REQUIRED, Binding
+from skills.ports import REQUIRED, Binding, type_name
 
 from . import conditions
 from .decorators import BlackboardCondition, ClockTimeout, ConditionNode, Guard, Hooks, Loop, SkipIf
@@ -86,10 +87,14 @@ class _Builder:
         self.errors: list[dict] = []
         self.paths: dict[int, str] = {}
         self.used: set[str] = set()
+        self.key_uses: dict[str, list[tuple[Any, str, NodeSpec, str]]] = {}  # key -> (type, label, node, port)
 
     def build(self) -> BuiltTree:
         main = self.doc.trees[self.doc.main]
         root = self.node(main.root, main.name, _Scope("", {}), None)
+        conflicts = self.type_conflicts()
+        if conflicts:
+            raise ConfigError(conflicts)
         behaviours = list(root.iterate())
         self.nodes.sort(key=lambda n: n.path.count("/"))
         return BuiltTree(root, self.doc, self.nodes, {n.path: n for n in self.nodes}, behaviours,
@@ -134,12 +139,31 @@ class _Builder:
             value = spec.ports.get(decl.name, REQUIRED)
             if isinstance(value, KeyRef):
                 aliases[decl.name] = scope.resolve(value.name, value.root)
+                self.key_uses.setdefault(aliases[decl.name], []).append(
+                    (decl.type, f"{path} (subtree {spec.tree}.{decl.name})", spec, decl.name))
             elif value is not REQUIRED:
                 self.initial.append((f"{ns}/{decl.name}", value))
             elif decl.default is not REQUIRED:
                 self.initial.append((f"{ns}/{decl.name}", decl.default))
         # the tree's own root decorators sit inside the instance's
         return self.node(tree.root, path, inner_scope, parent, instance=spec, instance_scope=scope)
+
+    def type_conflicts(self) -> list[Problem]:
+        """Ports of incompatible declared types bound to one blackboard key (one problem per later use)."""
+        problems = []
+        for key, uses in self.key_uses.items():
+            typed = [u for u in uses if u[0] is not typing.Any and u[0] is not object]
+            if not typed:
+                continue
+            first = typed[0]  # the first typed use sets what the key holds
+            for tp, label, spec, port in typed[1:]:
+                if types_compatible(first[0], tp):
+                    continue
+                line, col = spec.port_lines.get(port, (spec.line, spec.col))
+                problems.append(Problem(spec.file, line, col, format_path(spec.yaml_path + ("ports", port)),
+                                        f"blackboard key {key} is a {type_name(tp)} here but a "
+                                        f"{type_name(first[0])} for {first[1]} ({first[2].file}:{first[2].line})"))
+        return problems
 
     def policy(self, spec: NodeSpec, children: list[Behaviour]) -> Any:
         if spec.policy == "one":
@@ -163,6 +187,9 @@ class _Builder:
                 values[port.name] = Binding.const(given)
             else:
                 values[port.name] = Binding(key=scope.resolve(port.name))
+            if values[port.name].key is not None:
+                self.key_uses.setdefault(values[port.name].key, []).append(
+                    (port.type, f"{path} ({spec.type}.{port.name})", spec, port.name))
         try:
             skill = spec.cls(name, **values)
         except Exception as e:  # a skill whose constructor rejects what validation let through
@@ -214,6 +241,23 @@ class _Builder:
                      for event, h in d.hooks.items()}
             wrap("hooks", lambda n, c: Hooks(n, c, hooks, f"{path}@hooks"))
         return node, wrappers
+
+
+def types_compatible(a: Any, b: Any) -> bool:
+    """True if a value of port type ``a`` may meet one of type ``b`` (numbers mix; subclasses fit)."""
+    left = a if isinstance(a, tuple) else (a,)
+    right = b if isinstance(b, tuple) else (b,)
+    for x in left:
+        for y in right:
+            if x is y or x is typing.Any or y is typing.Any or x is object or y is object:
+                return True
+            if {x, y} <= {int, float}:
+                return True
+            if isinstance(x, type) and isinstance(y, type) and (issubclass(x, y) or issubclass(y, x)):
+                return True
+            if not isinstance(x, type) or not isinstance(y, type):
+                return True  # a typing construct: not checked
+    return False
 
 
 def build_tree(document: Document) -> BuiltTree:

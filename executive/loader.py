@@ -328,6 +328,7 @@ class _FileLoader:
                 continue
             spec.ports[str(pname)] = ref if ref is not None else value
             spec.port_marks[str(pname)] = at + ("ports", pname)
+            spec.port_lines[str(pname)] = where.where(at + ("ports", pname))
 
     def parse_action(self, spec, data, at, where, file) -> None:
         ports = data.get("ports") or {}
@@ -365,6 +366,7 @@ class _FileLoader:
                 value = coerce_literal(port.type, value)
             spec.ports[pname] = ref if ref is not None else value
             spec.port_marks[pname] = pat
+            spec.port_lines[pname] = where.where(pat)
         for port in cls.PORTS:
             if port.direction == "param" and port.required and port.name not in spec.ports \
                     and port.name not in ports:

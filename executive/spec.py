@@ -80,6 +80,7 @@ class NodeSpec:
     tree: str = ""  # subtree: the tree definition's name
     ports: dict[str, Any] = field(default_factory=dict)  # port -> literal or KeyRef
     port_marks: dict[str, tuple] = field(default_factory=dict)  # port -> YAML path (for later problems)
+    port_lines: dict[str, tuple[int, int]] = field(default_factory=dict)  # port -> (line, col) in file
     yaml_path: tuple = ()
     check: Condition | None = None
     cls: type | None = None  # action: the Skill class

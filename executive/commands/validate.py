@@ -1,4 +1,8 @@
-"""``ironing validate TREE.yaml...``: check trees without running anything; every problem as file:line:col: path: message."""
+"""``ironing validate TREE.yaml...``: check trees without running anything; every problem as file:line:col: path: message.
+
+The tree is built (no setup, no drivers) so that ports of different types bound to one
+blackboard key are found too.
+"""
 
 from __future__ import annotations
 
@@ -9,12 +13,17 @@ from drivers.yamlsource import ConfigError
 
 
 def validate(args: argparse.Namespace) -> int:
+    import py_trees
+
+    from ..builder import build_tree
     from ..loader import load_document
 
     problems = 0
     for path in args.trees:
         try:
             document = load_document(path)
+            build_tree(document)  # also checks the types of ports that share a blackboard key
+            py_trees.blackboard.Blackboard.clear()
         except ConfigError as e:
             for p in e.problems:
                 print(str(p), file=sys.stderr)

@@ -265,3 +265,29 @@ def test_behaviour_types_from_entry_points_and_module_strings(tree_file, monkeyp
     msgs = {p.line: p.message for p in problems(path)}
     assert set(msgs) == {10, 11}
     assert "cannot be loaded: ModuleNotFoundError" in msgs[10] and "skills.common has no Nope" in msgs[11]
+
+
+def test_ports_of_different_types_on_one_key(tree_file):
+    from executive.builder import build_tree
+
+    path = tree_file("""
+trees:
+  main:
+    root:
+      type: sequence
+      memory: true
+      children:
+        - {type: Reader, name: a, ports: {source: "{n}", copy: "{m}"}}
+        - {type: Log, name: b, ports: {message: hi}}
+        - {type: subtree, name: s, tree: T, ports: {text: "{m}"}}
+        - {type: Increment, name: c, ports: {value: "{m}", result: "{m}"}}
+  T:
+    ports:
+      text: {direction: in, type: str}
+    root: {type: Log, ports: {message: x}}
+""")
+    with pytest.raises(ConfigError) as e:
+        build_tree(load_document(path))
+    (p,) = e.value.problems
+    assert p.line == 10 and p.path == "trees.main.root.children[2].ports.text"
+    assert p.message.startswith("blackboard key /m is a str here but a int for main/a (Reader.copy)")
