@@ -12,7 +12,8 @@ Writes OUT_DIR/control.json and OUT_DIR/reachability.png. Figures:
   slide (position to the line, angle to the target orientation);
 - robot_time_s: simulated robot time (sum of the 100 Hz trajectories) for the
   3-wrinkle layout and the 6-wrinkle layout from the home posture, per
-  wrinkle, with the paper's 35 s for 3 as the baseline;
+  wrinkle, with the paper's 35 s for 3 as the baseline (accel_x2: the same
+  with the joint acceleration limits doubled, a sensitivity figure);
 - travel_m: greedy (the paper's rule, the baseline) vs optimised transit length;
 - reachability: fraction of the work area the iron arm reaches with the sole
   flat at all four yaws, 2.5 cm grid; base_study: the same on a 5 cm grid for
@@ -179,6 +180,10 @@ def main(argv: list[str]) -> int:
             gen += r["generation_ms"]
             layouts[f"{name}_{order}"] = r
     result["layouts"] = layouts
+    # sensitivity: the acceleration limits are not published for Baxter (defaults 2 / 4 rad/s^2)
+    fast = BaxterController(rig, acceleration=c.model.acceleration * 2.0)
+    result["accel_x2"] = {name: run_layout(fast, ws, rig, "optimal")["per_wrinkle_s"]
+                          for name, ws in (("3_wrinkles_per_wrinkle_s", LAYOUT_3), ("6_wrinkles_per_wrinkle_s", LAYOUT_6))}
     result["trajectory_ms_per_action"] = stats(gen)
     result["paper_baseline"] = {"seconds_for_3": PAPER_SECONDS_FOR_3, "per_wrinkle_s": PAPER_SECONDS_FOR_3 / 3}
     result["travel"] = bench_travel(rig)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drivers.base import JointState, JointTrajectory
+from drivers.base import JointLimits, JointState, JointTrajectory
 from drivers.rig import Rig
 from skills.planning.actions import IronAction, PullAction
 
@@ -85,14 +85,22 @@ class BaxterController:
     """
 
     def __init__(self, rig: Rig | None = None, *, rate: float = 100.0, motion: MotionConfig | None = None,
-                 acceleration: np.ndarray | None = None):
+                 acceleration: np.ndarray | None = None, limits: JointLimits | None = None):
+        """``acceleration``: (14,) limits in :attr:`joint_names` order (default: ``DEFAULT_ACCELERATION``).
+        ``limits``: the robot driver's :class:`drivers.base.JointLimits`; for the joints it names, the
+        tighter of it and the URDF is used (position limits in the IK too)."""
         self.rig = rig or Rig()
         self.rate = float(rate)
         self.motion = motion or MotionConfig()
         self.model = BaxterModel(self.rig)
         self.joint_names: tuple[str, ...] = JOINT_NAMES
         if acceleration is not None:
-            self.model.acceleration = np.asarray(acceleration, float)
+            acceleration = np.asarray(acceleration, float)
+            if acceleration.shape != (14,) or not np.all(acceleration > 0):
+                raise ValueError(f"acceleration must be 14 positive values in order {JOINT_NAMES}")
+            self.model.acceleration = acceleration
+        if limits is not None:
+            self._apply_limits(limits)
         self.iron_arm = self.rig.iron.arm
         self.pull_arm = self.rig.pull_arm
         nominal = np.zeros(14)
@@ -105,6 +113,21 @@ class BaxterController:
         self._home: np.ndarray | None = None
         self._reach = None
         self._clearance = None
+
+    def _apply_limits(self, limits: JointLimits) -> None:
+        m = self.model
+        for k, name in enumerate(limits.names):
+            if name not in JOINT_NAMES:
+                continue
+            i = JOINT_NAMES.index(name)
+            m.lower[i] = max(m.lower[i], float(limits.lower[k]))
+            m.upper[i] = min(m.upper[i], float(limits.upper[k]))
+            m.velocity[i] = min(m.velocity[i], float(limits.velocity[k]))
+            if limits.acceleration is not None:
+                m.acceleration[i] = min(m.acceleration[i], float(limits.acceleration[k]))
+            if m.lower[i] >= m.upper[i]:
+                raise ValueError(f"joint limits of {name} leave no range: [{m.lower[i]}, {m.upper[i]}]")
+            m.robot.set_joint_limits(name, m.lower[i], m.upper[i])
 
     # ---------------------------------------------------------------- states and poses
     def as_q(self, q) -> np.ndarray:

@@ -181,3 +181,21 @@ def test_pull_planner_with_the_real_reach_avoids_the_iron_side(ctrl):
         assert a.direction[0] < 0
         assert ctrl.trajectory_for(a, ctrl.home_configuration()).ok
     assert len(plan.actions) + len(plan.rejected) == 1
+
+
+def test_driver_limits_tighten_the_controller_limits():
+    from drivers.base import JointLimits
+
+    names = ("right_e1", "right_s0")
+    limits = JointLimits(names, np.array([0.0, -1.7]), np.array([2.5, 1.7]), np.array([0.5, 0.8]),
+                         np.array([1.0, 1.0]))
+    c = BaxterController(RIG, limits=limits)
+    e1, s0 = JOINT_NAMES.index("right_e1"), JOINT_NAMES.index("right_s0")
+    assert (c.model.lower[e1], c.model.upper[e1], c.model.velocity[e1]) == (0.0, 2.5, 0.5)
+    assert c.model.velocity[s0] == 0.8 and c.model.acceleration[s0] == 1.0
+    m = c.trajectory_for(_slide((-0.1, 0.0), (0.1, 0.0)), c.home_configuration())
+    assert m.ok, m
+    for s in m.segments:
+        _check_limits(c, s.trajectory)
+    with pytest.raises(ValueError, match="acceleration"):
+        BaxterController(RIG, acceleration=np.zeros(14))
