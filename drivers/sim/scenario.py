@@ -168,7 +168,7 @@ class PhysicsParams:
     """Constants of the cloth rules (docs/simulation.md explains each)."""
 
     press_threshold: float = 0.003  # m the sole must be pressed below the cloth top to iron
-    press_tau_s: float = 1.5  # static press: amplitude *= exp(-t / tau)
+    press_tau_s: float = 0.6  # static press: amplitude *= exp(-t / tau) (a 1 s press leaves 19%)
     slide_pass_factor: float = 0.15  # slide: amplitude *= factor per pass (a travel of one iron length)
     scorch_time_s: float = 8.0  # a hot iron resting this long in one spot scorches
     dwell_radius: float = 0.02  # "one spot": the sole centre stays within this radius
