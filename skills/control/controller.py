@@ -31,6 +31,7 @@ import numpy as np
 from drivers.base import JointLimits, JointState, JointTrajectory
 from drivers.rig import Rig
 from skills.planning.actions import IronAction, PullAction
+from skills.planning.config import MAX_PRESS_DEPTH, MAX_PRESS_TIME, MAX_SLIDE_SPEED
 
 from .baxter_model import JOINT_NAMES, SOLE_FRAME, BaxterModel, gripper_frame
 from .ik import FrameIK, IKResult
@@ -74,6 +75,22 @@ class MotionConfig:
     angle_step: float = 0.05
     arm_clearance: float = 0.03  # m: closer than this between the arms (or iron and other arm) is refused
     clearance_every: int = 10  # check the clearance on every n-th 100 Hz sample (and the last)
+
+
+def _unsafe(a: IronAction) -> str:
+    """Why an iron action breaks the safe bounds (the planner's), or ''."""
+    values = (a.press_depth, a.press_time, a.speed, a.yaw, *a.start, *a.end)
+    if not all(np.isfinite(values)):
+        return "non-finite value in the action"
+    if a.kind not in ("static", "slide"):
+        return f"unknown kind {a.kind!r}"
+    if not 0.0 < a.press_depth <= MAX_PRESS_DEPTH:
+        return f"press depth {1000 * a.press_depth:.1f} mm is outside (0, {1000 * MAX_PRESS_DEPTH:.0f}] mm"
+    if not 0.0 <= a.press_time <= MAX_PRESS_TIME:
+        return f"press time {a.press_time:.1f} s is outside [0, {MAX_PRESS_TIME:.0f}] s"
+    if a.kind == "slide" and not 0.0 < a.speed <= MAX_SLIDE_SPEED:
+        return f"slide speed {a.speed:.3f} m/s is outside (0, {MAX_SLIDE_SPEED}] m/s"
+    return ""
 
 
 class BaxterController:
@@ -216,6 +233,9 @@ class BaxterController:
         if isinstance(action, PullAction):
             return self._pull_motion(action, q0)
         if isinstance(action, IronAction):
+            bad = _unsafe(action)
+            if bad:
+                return Unreachable(f"{action.label}: {bad}", segment="check")
             return self._iron_motion(action, q0)
         raise TypeError(f"trajectory_for takes an IronAction or a PullAction, not {type(action).__name__}")
 

@@ -199,3 +199,12 @@ def test_driver_limits_tighten_the_controller_limits():
         _check_limits(c, s.trajectory)
     with pytest.raises(ValueError, match="acceleration"):
         BaxterController(RIG, acceleration=np.zeros(14))
+
+
+@pytest.mark.parametrize("depth, time_s, speed, word", [(0.05, 1.0, 0.1, "press depth"), (0.01, 60.0, 0.1, "press time"),
+                                                        (0.01, 1.0, 0.0, "slide speed"),
+                                                        (float("nan"), 1.0, 0.1, "non-finite")])
+def test_actions_beyond_the_safe_bounds_are_refused(ctrl, depth, time_s, speed, word):
+    a = IronAction("slide", (-0.1, 0.0), (0.1, 0.0), 0.0, depth, time_s, speed)
+    result = ctrl.trajectory_for(a, ctrl.home_configuration())
+    assert not result.ok and word in result.reason

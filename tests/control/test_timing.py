@@ -1,0 +1,49 @@
+"""Time parameterisation: limits hold on the samples, ends at rest and exact, on random smooth paths."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skills.control.timing import time_parameterize
+
+VMAX = np.array([1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0])
+AMAX = np.array([2.0, 2.0, 2.0, 2.0, 4.0, 4.0, 4.0])
+
+
+def _check(times, q, waypoints, rate=100.0):
+    np.testing.assert_allclose(np.diff(times), 1.0 / rate, atol=1e-12)
+    np.testing.assert_allclose(q[0], waypoints[0], atol=1e-12)
+    np.testing.assert_allclose(q[-1], waypoints[-1], atol=1e-12)
+    v = np.diff(q, axis=0) * rate
+    assert np.all(np.abs(v) <= VMAX + 1e-9)
+    if len(q) > 2:
+        a = np.diff(q, 2, axis=0) * rate * rate
+        assert np.all(np.abs(a) <= AMAX + 1e-6)
+
+
+def test_random_paths_respect_velocity_and_acceleration_limits():
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        m = int(rng.integers(2, 40))
+        steps = rng.normal(0.0, 0.03, size=(m - 1, 7)).cumsum(axis=0) * 0.2 + rng.normal(0, 0.02, size=(m - 1, 7))
+        waypoints = np.vstack([np.zeros(7), np.cumsum(steps, axis=0)])
+        times, q, vel, s = time_parameterize(waypoints, VMAX, AMAX, 100.0)
+        _check(times, q, waypoints)
+        assert np.all(np.diff(s) >= -1e-12)  # never runs backwards along the path
+        assert np.all(vel[0] == 0) and np.all(vel[-1] == 0)
+
+
+def test_cartesian_speed_cap_sets_the_cruise_speed():
+    n = 21  # 20 cm in 1 cm steps, joints barely moving
+    waypoints = np.linspace(0.0, 0.01, n)[:, None] * np.ones((1, 7))
+    lengths = np.linspace(0.0, 0.2, n)
+    times, q, _, s = time_parameterize(waypoints, VMAX, AMAX, 100.0, cart_lengths=lengths, cart_speed=0.1,
+                                       cart_accel=1.0)
+    speed = np.diff(np.interp(s, np.arange(n), lengths)) * 100.0
+    assert speed.max() <= 0.1 + 1e-9
+    assert 2.0 <= times[-1] <= 2.3  # 2 s at 0.1 m/s plus the ramps at 1 m/s^2
+
+
+def test_a_single_waypoint_is_a_single_sample():
+    times, q, vel, _ = time_parameterize(np.ones((1, 7)), VMAX, AMAX, 100.0)
+    assert times.tolist() == [0.0] and q.shape == (1, 7) and not vel.any()
