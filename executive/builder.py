@@ -251,7 +251,7 @@ def types_compatible(a: Any, b: Any) -> bool:
         for y in right:
             if x is y or x is typing.Any or y is typing.Any or x is object or y is object:
                 return True
-            if {x, y} <= {int, float}:
+            if {x, y} <= {int, float} or {x, y} <= {list, tuple}:
                 return True
             if isinstance(x, type) and isinstance(y, type) and (issubclass(x, y) or issubclass(y, x)):
                 return True

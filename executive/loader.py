@@ -504,16 +504,23 @@ class _FileLoader:
             visit(name, (name,))
 
 
-def load_document(path: str | Path) -> Document:
-    """Read, include and validate a tree file; ConfigError with every problem found."""
+def load_document(path: str | Path, require_main: bool = True) -> Document:
+    """Read, include and validate a tree file; ConfigError with every problem found.
+
+    A file without ``main:`` and without a tree named ``main`` is a library of
+    subtrees: with ``require_main=False`` it validates (``Document.main`` is
+    None); running one needs a main tree.
+    """
     path = Path(path)
     loader = _FileLoader()
     data = loader.load_file(path, ())
-    main = "main"
+    main: str | None = "main"
     if isinstance(data, dict):
         where = loader.locators.get(str(path))
         main = data.get("main", "main")
-        if not isinstance(main, str):
+        if not require_main and "main" not in data and "main" not in loader.tree_names:
+            main = None  # a library of subtrees
+        elif not isinstance(main, str):
             loader.problems.append(where.problem(("main",), "main: the name of the tree to run"))
         elif main not in loader.tree_names and where is not None:
             loader.problems.append(where.problem(("main",) if "main" in data else ("trees",),

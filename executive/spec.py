@@ -110,7 +110,7 @@ class TreeDef:
 @dataclass
 class Document:
     path: str
-    main: str
+    main: str | None  # None: a library of subtrees (validated, not runnable)
     trees: dict[str, TreeDef]
     files: list[str] = field(default_factory=list)
     hardware: str | None = None  # the profile to use when none is given (a name, or a path made absolute)

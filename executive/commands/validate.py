@@ -21,16 +21,18 @@ def validate(args: argparse.Namespace) -> int:
     problems = 0
     for path in args.trees:
         try:
-            document = load_document(path)
-            build_tree(document)  # also checks the types of ports that share a blackboard key
-            py_trees.blackboard.Blackboard.clear()
+            document = load_document(path, require_main=False)
+            if document.main is not None:
+                build_tree(document)  # also checks the types of ports that share a blackboard key
+                py_trees.blackboard.Blackboard.clear()
         except ConfigError as e:
             for p in e.problems:
                 print(str(p), file=sys.stderr)
             problems += len(e.problems)
             continue
         trees = len(document.trees)
-        print(f"{path}: ok ({trees} tree{'s' if trees != 1 else ''}, main: {document.main})")
+        what = f"main: {document.main}" if document.main is not None else "a library: no main tree"
+        print(f"{path}: ok ({trees} tree{'s' if trees != 1 else ''}, {what})")
     if problems:
         print(f"{problems} problem{'s' if problems != 1 else ''}", file=sys.stderr)
         return 2

@@ -291,3 +291,13 @@ trees:
     (p,) = e.value.problems
     assert p.line == 10 and p.path == "trees.main.root.children[2].ports.text"
     assert p.message.startswith("blackboard key /m is a str here but a int for main/a (Reader.copy)")
+
+
+def test_a_file_of_subtrees_validates_as_a_library(tree_file, capsys):
+    from executive.cli import main
+
+    lib = tree_file("trees:\n  Greet:\n    root: {type: Log, ports: {message: hi}}\n", "lib.yaml")
+    assert main(["validate", str(lib)]) == 0
+    assert "ok (1 tree, a library: no main tree)" in capsys.readouterr().out
+    assert main(["run", str(lib), "--fast", "--hardware", "none"]) == 2
+    assert "no tree named 'main' to run; trees: Greet" in capsys.readouterr().err
