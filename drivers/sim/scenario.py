@@ -46,8 +46,10 @@ _POS = {"type": "number", "exclusiveMinimum": 0}
 _NONNEG = {"type": "number", "minimum": 0}
 
 
-def _obj(props: dict, required: tuple = ()) -> dict:
-    return {"type": "object", "additionalProperties": False, "properties": props, "required": list(required)}
+def _obj(props: dict, required: tuple = (), nullable: bool = False) -> dict:
+    """A closed mapping; ``nullable``: an optional section may be left empty (``sensors:`` with nothing)."""
+    return {"type": ["object", "null"] if nullable else "object", "additionalProperties": False,
+            "properties": props, "required": list(required)}
 
 
 SCHEMA = _obj({
@@ -60,16 +62,16 @@ SCHEMA = _obj({
             "base": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
             "texture": {"enum": list(TEXTURES)},
             "contrast": {"type": "number", "minimum": 0, "maximum": 0.5},
-        }),
+        }, nullable=True),
         "table_albedo": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
     }, required=("size",)),
-    "bumps": {"type": "array", "items": _obj({
+    "bumps": {"type": ["array", "null"], "items": _obj({
         "center": _XY,
         "sigma": {**_XY, "items": {"type": "number", "exclusiveMinimum": 0.003, "maximum": 0.5}},
         "angle_deg": _NUM,
         "height": {"type": "number", "exclusiveMinimum": 0, "maximum": 0.1},
     }, required=("center", "sigma", "height"))},
-    "wrinkles": {"type": "array", "items": _obj({
+    "wrinkles": {"type": ["array", "null"], "items": _obj({
         "p0": _XY,
         "p1": _XY,
         "height": {"type": "number", "exclusiveMinimum": 0, "maximum": 0.03},
@@ -81,26 +83,26 @@ SCHEMA = _obj({
         "smoothing_px": {"type": "number", "minimum": 0, "maximum": 10},
         "holes": {"type": "number", "minimum": 0, "maximum": 0.5},
         "image_noise": {"type": "number", "minimum": 0, "maximum": 0.5},
-    }),
+    }, nullable=True),
     "lights": _obj({
         "positions": {"type": "array", "items": _XYZ, "minItems": 2, "maxItems": 2},
         "power": {"type": "number", "exclusiveMinimum": 0},
         "ambient": {"type": "number", "minimum": 0, "maximum": 1},
-    }),
+    }, nullable=True),
     "mount": _obj({
         "pivot": _XYZ,
         "pivot_to_camera": _NONNEG,
         "camera_rpy": _XYZ,
         "depth_to_color": _XYZ,
-    }),
+    }, nullable=True),
     "physics": _obj({
         "press_threshold": _POS, "press_tau_s": _POS, "slide_pass_factor":
             {"type": "number", "minimum": 0, "maximum": 1},
         "scorch_time_s": _POS, "dwell_radius": _POS,
         "crease_ratio": {"type": "number", "minimum": 0, "maximum": 1},
         "grasp_height": _POS, "grasp_margin": _POS, "on_bump_mahalanobis": _POS,
-    }),
-    "faults": {"type": "array", "items": _obj({
+    }, nullable=True),
+    "faults": {"type": ["array", "null"], "items": _obj({
         "device": {"enum": list(FAULT_KINDS)},
         "kind": {"type": "string"},
         "at_s": _NONNEG,
@@ -247,9 +249,20 @@ def _segment_point_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> floa
     return float(np.linalg.norm(p - (a + t * ab)))
 
 
+def _non_finite(value: Any, path: tuple, where: Locator) -> list[Problem]:
+    """JSON Schema lets NaN and infinity pass every bound: name each one."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return [where.problem(path, f"{value} is not a finite number")]
+    if isinstance(value, dict):
+        return [p for k, v in value.items() for p in _non_finite(v, path + (k,), where)]
+    if isinstance(value, list):
+        return [p for i, v in enumerate(value) for p in _non_finite(v, path + (i,), where)]
+    return []
+
+
 def _semantic_problems(data: dict, where: Locator) -> list[Problem]:
-    """Checks the schema cannot express: everything inside the cloth, fault fields per kind."""
-    out: list[Problem] = []
+    """Checks the schema cannot express: finite numbers, everything inside the cloth, fault fields per kind."""
+    out: list[Problem] = _non_finite(data, (), where)
     try:
         size = data["cloth"]["size"]
         hx, hy = float(size[0]) / 2, float(size[1]) / 2

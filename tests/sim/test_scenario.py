@@ -102,3 +102,13 @@ def test_random_scenarios_are_valid_varied_and_reproducible():
     again = parse_scenario(yaml.safe_dump(a.to_dict()), a.source)
     assert again.wrinkles == a.wrinkles and again.lights == a.lights and again.cloth_size == a.cloth_size
     assert [b.angle for b in again.bumps] == pytest.approx([b.angle for b in a.bumps], abs=1e-12)
+
+
+def test_empty_sections_are_allowed_and_non_finite_numbers_are_not():
+    sc = parse_scenario("format: ironing-scenario/1\ncloth: {size: [0.5, 0.4], albedo:}\n"
+                        "bumps:\nwrinkles:\nsensors:\nlights:\nmount:\nphysics:\nfaults:\n")
+    assert sc.bumps == () and sc.sensors.depth_noise == "kinect"
+    problems = _problems("format: ironing-scenario/1\ncloth: {size: [0.5, .nan]}\n"
+                         "bumps: [{center: [0, 0], sigma: [0.02, 0.02], height: .inf}]\n")
+    assert any("cloth.size[1]: nan is not a finite number" in p for p in problems)
+    assert any(p.startswith("s.yaml:3:") and "bumps[0].height: inf is not a finite number" in p for p in problems)
