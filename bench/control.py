@@ -23,7 +23,6 @@ Writes OUT_DIR/control.json and OUT_DIR/reachability.png. Figures:
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from pathlib import Path

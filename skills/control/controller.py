@@ -36,7 +36,7 @@ from skills.planning.config import MAX_PRESS_DEPTH, MAX_PRESS_TIME, MAX_SLIDE_SP
 from .baxter_model import JOINT_NAMES, SOLE_FRAME, BaxterModel, gripper_frame
 from .ik import FrameIK, IKResult
 from .motions import Motion, MotionResult, MotionSegment, Unreachable
-from .poses import gripper_down_pose, line_path, pose_error, sole_pose
+from .poses import gripper_down_pose, line_path, sole_pose
 from .timing import time_parameterize
 
 # Nominal arm posture (s0 s1 e0 e1 w0 w1 w2) of the right arm reaching forward
@@ -452,8 +452,8 @@ class BaxterController:
         reach = self.reach
         xy, yaw = (T[0, 3], T[1, 3]), float(np.arctan2(T[1, 0], T[0, 0]))
         tool = "iron" if ik is self.iron_ik else "grip"
-        seeds = reach._nearest_seeds(tool, ik, xy, yaw)[:2] + [self.home_configuration()] + \
-            reach._turned_seeds(tool, ik, xy, yaw)
+        seeds = reach.nearest_seeds(tool, ik, xy, yaw)[:2] + [self.home_configuration()] + \
+            reach.turned_seeds(tool, ik, xy, yaw)
         out: list[np.ndarray] = []
         for seed in seeds:
             res = ik.solve(T, seed, max_iterations=80)

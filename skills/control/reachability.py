@@ -49,7 +49,7 @@ class BaxterReach:
     def _check(self, tool, ik, T, xy, yaw) -> ReachCheck:
         home = self.c.home_configuration()
         best = None
-        for seed in self._nearest_seeds(tool, ik, xy, yaw)[:2] + [home] + self._turned_seeds(tool, ik, xy, yaw):
+        for seed in self.nearest_seeds(tool, ik, xy, yaw)[:2] + [home] + self.turned_seeds(tool, ik, xy, yaw):
             res = ik.solve(T, seed, max_iterations=80)
             if best is None or res.position_error + math.radians(res.angle_error) * 0.1 < \
                     best.position_error + math.radians(best.angle_error) * 0.1:
@@ -112,16 +112,16 @@ class BaxterReach:
                 out.append(q2)
         return out
 
-    def _turned_seeds(self, tool, ik, xy, yaw) -> list[np.ndarray]:
+    def turned_seeds(self, tool, ik, xy, yaw) -> list[np.ndarray]:
         """Seeds at the two neighbouring grid yaws and the opposite one, w2 turned to ``yaw``."""
         out = []
         for dk in (2, -2, 4):
             kk_yaw = yaw + dk * (2 * math.pi / len(_YAWS))
-            for q in self._nearest_seeds(tool, ik, xy, kk_yaw)[:1]:
+            for q in self.nearest_seeds(tool, ik, xy, kk_yaw)[:1]:
                 out += self._w2_turned(ik, q, dk * (2 * math.pi / len(_YAWS)))
         return out
 
-    def _nearest_seeds(self, tool, ik, xy, yaw) -> list[np.ndarray]:
+    def nearest_seeds(self, tool, ik, xy, yaw) -> list[np.ndarray]:
         if tool not in self._seeds:
             self._build(tool, ik)
         table = self._seeds[tool]
