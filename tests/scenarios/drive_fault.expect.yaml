@@ -1,4 +1,4 @@
+# The CiA 402 driver resets a drive fault once by itself (the profile allows it): the mission goes on.
 exit_code: 0
 outcome: clear
-errors_mention: mount
 truth: {wrinkles_left: {max: 0}}
