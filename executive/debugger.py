@@ -155,6 +155,7 @@ class Debugger:
             self.say(f"unknown command {name!r}" + (f"; did you mean {close[0]}?" if close else "; try help"))
             return
         handler(self, args)
+        self.out.flush()
 
     def _stop(self, when: str, node) -> bool:
         for bp in self.breaks.values():

@@ -95,14 +95,18 @@ class Reporter:
 
     def record(self, record: TickRecord) -> None:
         where = f"tick {record.tick} t={record.time:.2f}" if record.event == "tick" else f"halt t={record.time:.2f}"
+        lines = []
         for c in record.changes:
             if c.trivial or c.node is None or not _shown(c):
                 continue
             note = " (halted)" if c.new is Status.INVALID else ""
             msg = f": {c.message}" if c.message and c.new is not Status.INVALID else ""
-            self.out.write(f"{where} {c.node}: {c.old.name} -> {c.new.name}{note}{msg}\n")
+            lines.append(f"{where} {c.node}: {c.old.name} -> {c.new.name}{note}{msg}\n")
         for e in record.errors:
-            self.out.write(f"{where} {e['path']}: error in {e.get('phase', 'tick')}: {e['error']}\n")
+            lines.append(f"{where} {e['path']}: error in {e.get('phase', 'tick')}: {e['error']}\n")
+        if lines:
+            self.out.write("".join(lines))
+            self.out.flush()  # a pipe (| tee) shows progress as it happens
 
     def summary(self, result: RunResult, root_name: str) -> None:
         clock = "sim" if result.summary.get("clock") == "sim" else "wall clock"

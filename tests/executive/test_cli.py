@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -107,7 +108,6 @@ def test_nodes_lists_types_with_their_ports(capsys):
 
 def test_sigterm_halts_a_real_time_run(tree_file, tmp_path):
     """A wall-clock run (no --fast) halts on SIGTERM: terminate(INVALID) runs and the exit code is 130."""
-    marker = tmp_path / "terminated"
     tree = tree_file(f"""
 trees:
   main:
@@ -118,9 +118,10 @@ trees:
         - {{type: Log, name: started, ports: {{message: started}}}}
         - {{type: Wait, name: forever, ports: {{seconds: 3600}}, on_halted: {{set: {{halted: true}}}}}}
 """)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # the runner flushes by itself
     proc = subprocess.Popen([sys.executable, "-m", "executive.cli", "run", str(tree), "--hardware", "none",
                              "--rate", "50", "--log", str(tmp_path / "log.jsonl")],
-                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     for line in proc.stdout:  # wait until the tree is running
         if "main/forever: INVALID -> RUNNING" in line:
             break
@@ -133,7 +134,6 @@ trees:
     assert {"key": "/halted", "by": "main/forever@hooks", "op": "INITIALISED", "old": None, "new": True} \
         in records[-2]["writes"]
     assert records[-1]["outcome"] == "INTERRUPTED"
-    assert not marker.exists()
 
 
 def test_json_schema_accepts_the_demo_and_rejects_mistakes():
@@ -166,3 +166,20 @@ def test_replay_refuses_malformed_logs(tmp_path, capsys):
         path.write_text(text)
         assert main(["replay", str(path)]) == 2, name
         assert capsys.readouterr().err.strip().startswith(f"{path}{expected}"), name
+
+
+def test_ctrl_c_at_the_debugger_prompt_halts_and_exits_130():
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    proc = subprocess.Popen([sys.executable, "-m", "executive.cli", "debug", "trees/demo.yaml", "--fast"],
+                            cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=env)
+    proc.stdin.write("step 2\ntree\n")
+    proc.stdin.flush()
+    for line in proc.stdout:  # after `tree` has answered, the debugger waits for the next command
+        if line.startswith("tick 2, t=0.20"):
+            break
+    proc.send_signal(signal.SIGINT)
+    rest, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert "main/iteration/scan/home/slow_home: RUNNING -> INVALID (halted)" in rest
+    assert "main: INTERRUPTED after 2 tick(s)" in rest and "Traceback" not in err
