@@ -304,27 +304,17 @@ class BaxterController:
             ("release", False, [("hold", m.release_time)], "open"),
             ("lift", False, [([pulled, pulled_above], m.vertical_speed)], None),
         ]
-        result = self._with_branches(a.label, self.grip_ik, self.grip_frame, plan, q0, above, zg)
-        if not result.ok:
-            return result
-        q_end = result.final_positions
         home = self.home_configuration()
-        goal = q_end.copy()
-        sl = self.model.arm_slice(self.pull_arm)
-        goal[sl] = home[sl]
-        retreat = self._timed(np.stack([q_end, goal]), f"{a.label}: retreat")
-        clash = self._clash(retreat, f"{a.label}: retreat", "retreat")
-        if clash is not None:
-            return clash
-        seg = MotionSegment("retreat", retreat, False, None, result.duration)
-        return Motion(result.label, result.segments + (seg,), result.tracking_error)
+        plan.append(("retreat", False, [("transit", self.model.arm_slice(self.pull_arm), home, m.transit_speed)], None))
+        return self._with_branches(a.label, self.grip_ik, self.grip_frame, plan, q0, above, zg)
 
     # ---------------------------------------------------------------- machinery
     def _run_plan(self, label, ik: FrameIK, frame: str, plan, q0, *, min_clear_z, approach_goal=None):
         """Solve and time every piece of every segment; the first failure aborts the whole motion.
 
         A piece is ``("hold", seconds)``, ``(corner poses, speed)`` for Cartesian lines through the
-        corners, or ``("approach", pose, speed)`` for a transit to ``pose`` (see :meth:`_approach`).
+        corners, ``("approach", pose, speed)`` for a transit to ``pose`` (see :meth:`_approach`), or
+        ``("transit", arm slice, configuration, speed)`` for a joint-space transit of that arm.
         """
         segments, q, t = [], q0, 0.0
         worst = (0.0, 0.0)
@@ -342,6 +332,10 @@ class BaxterController:
                 if piece[0] == "approach":
                     solved = self._approach(ik, frame, q, piece[1], piece[2], where, name, min_clear_z,
                                             approach_goal)
+                elif piece[0] == "transit":  # ("transit", arm slice, configuration, speed): that arm goes there
+                    goal = q.copy()
+                    goal[piece[1]] = piece[2][piece[1]]
+                    solved = self._transit_to(ik, frame, q, goal, piece[3], where, name, min_clear_z)
                 else:
                     solved = self._cartesian(ik, frame, piece[0], q, piece[1], where, name,
                                              None if contact else min_clear_z)
@@ -419,28 +413,34 @@ class BaxterController:
         else:
             direct = Unreachable(f"{where}: no collision-free transit to the chosen arm configuration",
                                  segment=name)
+        moved = self._transit_to(ik, frame, q, q_goal, speed, where, name, min_clear_z)
+        return direct if isinstance(moved, Unreachable) else moved
+
+    def _transit_to(self, ik, frame, q, q_goal, speed, where, name, min_clear_z):
+        """A joint-space transit from ``q`` to ``q_goal`` that keeps the tool ``TRANSIT_CLEARANCE`` above
+        the cloth: straight in joint space if that stays clear, else rising to ``SAFE_HEIGHT`` first,
+        crossing there and coming down to the goal's pose. Pieces, or Unreachable."""
         floor = (min_clear_z if min_clear_z is not None else self.motion.surface_z) + TRANSIT_CLEARANCE
         moved = self._joint_move(frame, q, q_goal, speed, floor)
         if moved is not None:
             return [moved]
-        # via the safe height
-        safe_z = self.motion.surface_z + SAFE_HEIGHT
+        current, goal = self.model.pose(frame, q), self.model.pose(frame, q_goal)
         up = current.copy()
-        up[2, 3] = max(safe_z, current[2, 3])
-        high = target.copy()
-        high[2, 3] = up[2, 3]
+        up[2, 3] = max(self.motion.surface_z + SAFE_HEIGHT, current[2, 3])
+        high = goal.copy()
+        high[2, 3] = max(up[2, 3], goal[2, 3])
+        fail = Unreachable(f"{where}: no transit clear of the cloth to the arm configuration", segment=name)
         rise = self._cartesian(ik, frame, [current, up], q, speed, where, name, min_clear_z)
         res_high = ik.solve(high, q_goal, max_iterations=80)
-        q_high = res_high.q if res_high.reached else None
-        if isinstance(rise, Unreachable) or q_high is None:
-            return direct
-        moved = self._joint_move(frame, rise[0][0][-1], q_high, speed, floor)
+        if isinstance(rise, Unreachable) or not res_high.reached:
+            return fail
+        moved = self._joint_move(frame, rise[0][0][-1], res_high.q, speed, floor)
         if moved is None:
-            return direct
-        down = self._cartesian(ik, frame, [high, target], moved[0][-1], speed, where, name, min_clear_z)
-        if isinstance(down, Unreachable):
-            return direct
-        return rise + [moved] + down
+            return fail
+        if high[2, 3] <= goal[2, 3] + 1e-6:
+            return rise + [moved]
+        down = self._cartesian(ik, frame, [high, goal], moved[0][-1], speed, where, name, min_clear_z)
+        return fail if isinstance(down, Unreachable) else rise + [moved] + down
 
     def _solve_anywhere(self, ik, T):
         """An IK solution of ``T`` from the reachability seeds (any branch), or None."""

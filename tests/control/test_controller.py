@@ -208,3 +208,22 @@ def test_actions_beyond_the_safe_bounds_are_refused(ctrl, depth, time_s, speed, 
     a = IronAction("slide", (-0.1, 0.0), (0.1, 0.0), 0.0, depth, time_s, speed)
     result = ctrl.trajectory_for(a, ctrl.home_configuration())
     assert not result.ok and word in result.reason
+
+
+def test_a_planned_sequence_keeps_the_iron_off_the_cloth_except_in_contact(ctrl):
+    ws = [WrinkleTarget((-0.20, -0.10), (-0.05, -0.12), 0.92), WrinkleTarget((0.05, 0.05), (0.22, 0.12), 0.85),
+          WrinkleTarget((-0.10, 0.12), (-0.04, 0.15), 0.74), WrinkleTarget((0.10, -0.18), (0.25, -0.15), 0.81)]
+    plan = plan_ironing(ws, PlannerConfig.for_rig(RIG), RIG, reach=ctrl.reach)
+    assert len(plan.actions) == 4 and not plan.rejected
+    q = ctrl.home_configuration()
+    for a in plan.actions:
+        m = ctrl.trajectory_for(a, q)
+        assert m.ok, m
+        np.testing.assert_allclose(m.segments[0].trajectory.positions[0], q)
+        for s in m.segments:
+            z = np.array([ctrl.soleplate_pose(p)[2, 3] for p in s.trajectory.positions[::5]])
+            if s.contact:
+                assert z.min() >= -a.press_depth - 0.002
+            else:
+                assert z.min() >= -1e-4, (a.label, s.label, z.min())
+        q = m.final_positions
