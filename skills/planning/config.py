@@ -18,8 +18,11 @@ class PlannerConfig:
     ``iron_length`` / ``iron_width`` default to the rig's iron (use
     :meth:`for_rig`). ``static_fraction`` (0.7) and ``split_factor`` (2.0) are
     the paper's rules. ``iron_threshold`` is the probability a wrinkle needs
-    to be ironed; a bump is pulled when both its height and its volume reach
-    ``pull_min_height`` / ``pull_min_volume``. ``reach_step`` is the spacing of
+    to be ironed; a bump is pulled when its height is above ``pull_min_height``
+    or, if ``pull_min_volume`` is set (> 0), its volume is above it -- the
+    same rule as the analysis' ``clear`` flag (``perception.AnalysisConfig``
+    ``pull_height`` / ``pull_volume``), so that a bump that keeps the cloth
+    from being clear is one the planner pulls. ``reach_step`` is the spacing of
     the reachability checks along a slide.
     """
 
@@ -33,7 +36,7 @@ class PlannerConfig:
     split_factor: float = 2.0
     iron_threshold: float = 0.5
     pull_min_height: float = 0.005
-    pull_min_volume: float = 1e-5
+    pull_min_volume: float = 0.0
     max_pull: float = 0.08
     grasp_inset: float = 0.02
     reach_step: float = 0.05
@@ -49,12 +52,31 @@ class PlannerConfig:
         for name in ("iron_length", "iron_width", "lift_height", "split_factor", "max_pull", "reach_step"):
             if not getattr(self, name) > 0:
                 problems.append(f"{name} must be positive, got {getattr(self, name)}")
+        if self.pull_min_volume < 0 or self.pull_min_height < 0:
+            problems.append("pull_min_height / pull_min_volume must not be negative")
+        if not 0.0 <= self.iron_threshold <= 1.0:
+            problems.append(f"iron_threshold {self.iron_threshold} is outside [0, 1]")
         if not 0.0 < self.static_fraction <= 1.0:
             problems.append(f"static_fraction {self.static_fraction} is outside (0, 1]")
         if problems:
             raise ValueError("planner config: " + "; ".join(problems))
 
+    def pulls(self, height: float, volume: float) -> bool:
+        """Whether a bump of this height (m) and volume (m^3) is above the pulling threshold."""
+        return height > self.pull_min_height or (self.pull_min_volume > 0 and volume > self.pull_min_volume)
+
     @classmethod
     def for_rig(cls, rig: Rig, **overrides) -> "PlannerConfig":
         """Defaults with the rig's iron dimensions, then ``overrides`` (validated)."""
         return replace(cls(iron_length=rig.iron.length, iron_width=rig.iron.width), **overrides)
+
+    @classmethod
+    def for_analysis(cls, analysis: dict, rig: Rig, **overrides) -> "PlannerConfig":
+        """:meth:`for_rig` with the analysis' ironing ``threshold`` and ``pull_height`` (when present)."""
+        found = {}
+        if isinstance(analysis.get("threshold"), (int, float)) and not isinstance(analysis["threshold"], bool):
+            found["iron_threshold"] = float(analysis["threshold"])
+        if isinstance(analysis.get("pull_height"), (int, float)) and not isinstance(analysis["pull_height"], bool):
+            found["pull_min_height"] = float(analysis["pull_height"])
+        found.update(overrides)
+        return cls.for_rig(rig, **found)

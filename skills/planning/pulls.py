@@ -79,10 +79,11 @@ def plan_pulls(bumps: list[BumpTarget], cloth_rect=None, config: PlannerConfig |
     rejected: list[Rejected] = []
     big = []
     for k, b in enumerate(bumps):
-        if b.height < config.pull_min_height or b.volume < config.pull_min_volume:
+        if not config.pulls(b.height, b.volume):
             rejected.append(Rejected(f"bump {k}", f"height {1000 * b.height:.1f} mm / volume {1e6 * b.volume:.1f} "
-                                     f"cm^3 is below the pulling threshold ({1000 * config.pull_min_height:.1f} mm, "
-                                     f"{1e6 * config.pull_min_volume:.1f} cm^3)"))
+                                     f"cm^3 is not above the pulling threshold ({1000 * config.pull_min_height:.1f} mm"
+                                     + (f" or {1e6 * config.pull_min_volume:.1f} cm^3)" if config.pull_min_volume > 0
+                                        else ")")))
         elif not cloth.contains(b.center):
             rejected.append(Rejected(f"bump {k}", f"centre ({b.center[0]:.3f}, {b.center[1]:.3f}) is outside the "
                                      f"cloth {list(cloth.min)}..{list(cloth.max)}"))

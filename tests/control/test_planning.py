@@ -154,6 +154,16 @@ def test_from_analysis_reads_the_spec_and_names_bad_keys():
         BumpTarget.from_analysis({"format": "other"})
 
 
+def test_config_follows_the_analysis_thresholds():
+    cfg = PlannerConfig.for_analysis({"format": "ironing-analysis/1", "threshold": 0.7, "pull_height": 0.008}, RIG)
+    assert cfg.iron_threshold == 0.7 and cfg.pull_min_height == 0.008 and cfg.iron_length == RIG.iron.length
+    assert not cfg.pulls(0.008, 1.0) and cfg.pulls(0.0081, 0.0)
+    vol = PlannerConfig(pull_min_volume=5e-5)
+    assert vol.pulls(0.001, 6e-5) and not vol.pulls(0.001, 4e-5)
+    with pytest.raises(ValueError, match="iron_threshold"):
+        PlannerConfig(iron_threshold=1.5)
+
+
 def test_excess_length_matches_the_small_slope_approximation():
     h, s = 0.004, 0.03
     approx = h * h * math.sqrt(math.pi) / (4 * s)  # integral of z'^2 / 2
