@@ -29,7 +29,7 @@ from ..errors import CommandRefused, DeviceFault, DeviceTimeout, DeviceUnavailab
 from . import IO_EDS, eds_path
 from .bus import acquire_bus
 from .mechanics import LampBank
-from .mount import BUS_PROPERTIES, WorldFaults
+from .mount import BUS_PROPERTIES, WorldFaults, bus_answer_timeouts
 from .sim_io import SimulatedOutputModule
 
 OUTPUTS = (0x6200, 1)
@@ -41,7 +41,7 @@ class CiA401Lights(Lights):
     Profile params: ``node_id`` (required), ``bits`` (the output bit of lamp 1
     and of lamp 2, default ``[0, 1]``), the bus params of the mount
     (``interface``, ``channel``, ``bitrate``, ``simulate``, ``eds``: default
-    ``cia401_io``) and ``sdo_timeout`` (0.3 s).
+    ``cia401_io``) and ``sdo_timeout`` (0.3 s; 1.0 s with ``simulate``).
     """
 
     PARAMS = {
@@ -58,9 +58,10 @@ class CiA401Lights(Lights):
     }
 
     def __init__(self, name: str, node_id: int, context, *, interface: str = "virtual", channel: str = "ironing",
-                 bitrate: int | None = 1000000, eds=IO_EDS, simulate: bool = False, sdo_timeout: float = 0.3,
+                 bitrate: int | None = 1000000, eds=IO_EDS, simulate: bool = False, sdo_timeout: float | None = None,
                  bits=(0, 1)) -> None:
         super().__init__(name, context.clock)
+        sdo_timeout, _ = bus_answer_timeouts(simulate, sdo_timeout, None)
         self.node_id = node_id
         self.device = f"{name} (node {node_id})"
         self.context = context

@@ -86,6 +86,19 @@ BUS_PROPERTIES = {
 }
 
 
+def bus_answer_timeouts(simulate: bool, sdo: float | None, status: float | None) -> tuple[float, float]:
+    """Real-time waits for an answer on the bus: (SDO, status PDO), unless the profile sets them.
+
+    A real bus answers within a millisecond, so 0.3 s / 0.1 s catch a dead node
+    quickly. Simulated nodes answer from a thread of this process, which a
+    loaded machine may not schedule for a while: 1.0 s / 0.5 s keep a busy
+    computer from looking like a dead drive (only a truly silent node waits that long).
+    """
+    if simulate:
+        return (1.0 if sdo is None else sdo), (0.5 if status is None else status)
+    return (0.3 if sdo is None else sdo), (0.1 if status is None else status)
+
+
 @dataclass
 class _Move:
     kind: str  # "move" or "home"
@@ -132,9 +145,11 @@ class CiA402Mount(Mount):
     (CiA 402 0x6098, default 35: current position), ``homing_speed`` (rad/s),
     ``position_window`` (rad). Timing: ``heartbeat_period`` (written to the
     drives, default 0.1 s), ``heartbeat_timeout`` (0.5 s), ``sdo_timeout``
-    (0.3 s), ``status_timeout`` (0.1 s per SYNC answer), ``state_timeout``
+    (0.3 s), ``status_timeout`` (0.1 s per SYNC answer, real time), ``state_timeout``
     (1 s per state-machine step), ``ack_timeout`` (0.2 s), ``fault_reset``
-    (true), ``poll_period`` (0.01 s).
+    (true), ``poll_period`` (0.01 s). With ``simulate`` the two real-time
+    answer waits default to 1.0 s (SDO) and 0.5 s (status): see
+    :func:`bus_answer_timeouts`.
     """
 
     PARAMS = {
@@ -157,10 +172,11 @@ class CiA402Mount(Mount):
 
     def __init__(self, name: str, axes: list[AxisConfig], context, *, interface: str = "virtual",
                  channel: str = "ironing", bitrate: int | None = 1000000, eds=DRIVE_EDS, simulate: bool = False,
-                 heartbeat_period: float = 0.1, heartbeat_timeout: float = 0.5, sdo_timeout: float = 0.3,
-                 status_timeout: float = 0.1, state_timeout: float = 1.0, ack_timeout: float = 0.2,
+                 heartbeat_period: float = 0.1, heartbeat_timeout: float = 0.5, sdo_timeout: float | None = None,
+                 status_timeout: float | None = None, state_timeout: float = 1.0, ack_timeout: float = 0.2,
                  fault_reset: bool = True, poll_period: float = 0.01) -> None:
         super().__init__(name, context.clock)
+        sdo_timeout, status_timeout = bus_answer_timeouts(simulate, sdo_timeout, status_timeout)
         ids = [a.node_id for a in axes]
         if len(set(ids)) != len(ids):
             raise ValueError(f"{name}: the pan and tilt drives need different node ids, got {ids}")

@@ -138,12 +138,13 @@ def test_estop_mid_trajectory_stops_streaming_and_is_a_fault(server, robot, sim_
     sim_clock.advance(0.01)
     with pytest.raises(DeviceFault, match=r"robot: e-stop engaged during trajectory 'slide'"):
         robot.poll_trajectory()
-    sent = len(_commands(server))
+    _barrier(server, robot)
+    assert len(_commands(server)) == 2  # at 0.00 s and 0.01 s, none once the e-stop was seen
     for _ in range(5):
         sim_clock.advance(0.01)
     assert robot.poll_trajectory().state is TrajectoryState.FAILED
     _barrier(server, robot)
-    assert len(_commands(server)) == sent == 2
+    assert len(_commands(server)) == 2
 
 
 def test_connection_loss_mid_trajectory_stops_streaming_and_is_a_timeout(server, robot, sim_clock):

@@ -71,10 +71,10 @@ def test_unknown_lamp_is_refused(make_lights):
 
 
 def test_a_silent_module_is_a_timeout(make_lights):
-    lights = make_lights(sdo_timeout=0.1)
+    lights = make_lights(sdo_timeout=0.5)
     lights.bring_up()
     lights.sim_module.mute()
-    with pytest.raises(DeviceTimeout, match=r"lights \(node 20\): no SDO answer switching light 1 on"):
+    with pytest.raises(DeviceTimeout, match=r"lights \(node 20\): no SDO answer switching light 1 on within 0.5 s"):
         lights.set(1, True)
 
 
