@@ -2,9 +2,20 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
+
+
+def _plain(value):
+    """JSON-ready copy: tuples to lists, numpy scalars to floats."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
 
 
 @dataclass(frozen=True)
@@ -37,6 +48,10 @@ class IronAction:
     def label(self) -> str:
         return f"iron wrinkle {self.wrinkle}" + (f".{self.piece}" if self.piece else "")
 
+    def as_dict(self) -> dict:
+        """JSON-ready mapping (for run reports)."""
+        return _plain({"type": "iron", **asdict(self)})
+
     def reversed(self) -> "IronAction":
         """The same action run the other way (a slide's V-point leads the other way; a press turns 180 deg)."""
         yaw = float(np.arctan2(np.sin(self.yaw + np.pi), np.cos(self.yaw + np.pi)))
@@ -68,6 +83,10 @@ class PullAction:
     def label(self) -> str:
         return f"pull bump {self.bump}"
 
+    def as_dict(self) -> dict:
+        """JSON-ready mapping (for run reports)."""
+        return _plain({"type": "pull", **asdict(self), "end": self.end})
+
 
 @dataclass(frozen=True)
 class Rejected:
@@ -76,3 +95,7 @@ class Rejected:
     what: str
     reason: str
     action: IronAction | PullAction | None = None
+
+    def as_dict(self) -> dict:
+        return {"what": self.what, "reason": self.reason,
+                "action": self.action.as_dict() if self.action is not None else None}

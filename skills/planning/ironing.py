@@ -22,7 +22,7 @@ Choices where the paper leaves one (each measured or argued in docs/control.md):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from drivers.rig import Rig
 
@@ -49,7 +49,6 @@ class IroningPlan:
     greedy_travel: float = 0.0
     optimal_travel: float | None = 0.0
     exact: bool = True
-    notes: tuple[str, ...] = field(default=())
 
     @property
     def ratio_to_optimal(self) -> float | None:
@@ -58,6 +57,13 @@ class IroningPlan:
         if self.optimal_travel <= 1e-12:
             return 1.0
         return self.travel / self.optimal_travel
+
+    def as_dict(self) -> dict:
+        """JSON-ready summary for run reports."""
+        return {"order": self.order, "actions": [a.as_dict() for a in self.actions],
+                "rejected": [r.as_dict() for r in self.rejected], "travel": self.travel,
+                "greedy_travel": self.greedy_travel, "optimal_travel": self.optimal_travel,
+                "ratio_to_optimal": self.ratio_to_optimal, "exact": self.exact}
 
     @property
     def greedy_ratio(self) -> float | None:

@@ -42,6 +42,10 @@ class PullPlan:
     actions: tuple[PullAction, ...]
     rejected: tuple[Rejected, ...] = ()
 
+    def as_dict(self) -> dict:
+        """JSON-ready summary for run reports."""
+        return {"actions": [a.as_dict() for a in self.actions], "rejected": [r.as_dict() for r in self.rejected]}
+
 
 def excess_length(height: float, sigma: float, span: float = 3.0, samples: int = 2001) -> float:
     """Arc length minus chord of z = h exp(-s^2 / 2 sigma^2) over s in [-span sigma, span sigma]."""

@@ -212,3 +212,33 @@ def test_pull_order_puts_the_pull_that_would_undo_another_first():
     plan2 = plan_pulls([a2, c2], {"min": [-0.3, -0.25], "max": [0.6, 0.25]}, CFG, RIG)
     d2 = {p.bump: p.direction for p in plan2.actions}
     assert d2[0] == pytest.approx((1.0, 0.0), abs=1e-12) and d2[1] == pytest.approx((-1.0, 0.0), abs=1e-12)
+
+
+def test_plans_serialise_to_json():
+    import json
+
+    plan = plan_ironing([WrinkleTarget((0.0, 0.0), (0.2, 0.0), 0.9), WrinkleTarget((0, 0), (0.1, 0), 0.1)], CFG, RIG)
+    back = json.loads(json.dumps(plan.as_dict()))
+    assert back["actions"][0]["kind"] == "slide" and back["actions"][0]["start"] == [0.0, 0.0]
+    assert back["rejected"][0]["what"] == "wrinkle 1"
+    pulls = plan_pulls([BumpTarget((0.1, 0.1), (0.05, 0.02), 0.0, 0.015, 1e-4)], None, CFG, RIG)
+    assert json.loads(json.dumps(pulls.as_dict()))["actions"][0]["type"] == "pull"
+
+
+def test_pull_order_respects_undo_constraints_and_breaks_cycles():
+    from skills.planning.actions import PullAction
+    from skills.planning.pulls import _order
+
+    # b1 lies in b0's corridor and the pulls are opposed: b0 must come first although b1 is larger.
+    bumps = [BumpTarget((0.0, 0.0), (0.05, 0.02), math.pi / 2, 0.01, 1e-5),
+             BumpTarget((0.1, 0.0), (0.05, 0.02), math.pi / 2, 0.01, 9e-5)]
+    chosen = {0: (PullAction("left", 0, (0.28, 0.0), (1.0, 0.0), 0.01, 0.01), np.array([1.0, 0.0]), 0.3),
+              1: (PullAction("left", 1, (-0.28, 0.0), (-1.0, 0.0), 0.01, 0.01), np.array([-1.0, 0.0]), 0.4)}
+    rejected = []
+    plan = _order(bumps, {0: chosen[0]}, rejected)
+    assert [a.bump for a in plan.actions] == [0]
+    one_way = {0: chosen[0], 1: (chosen[1][0], chosen[1][1], 0.05)}  # b1's short corridor misses b0
+    assert [a.bump for a in _order(bumps, one_way, []).actions] == [0, 1]
+    both = _order(bumps, chosen, rejected)  # each corridor holds the other: a cycle, the smaller bump goes
+    assert [a.bump for a in both.actions] == [1]
+    assert rejected and rejected[-1].what == "bump 0" and "undo" in rejected[-1].reason
