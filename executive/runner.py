@@ -172,6 +172,8 @@ class Session:
         if drivers is not None:
             self.drivers = drivers
             self.clock = drivers.clock or (SimClock() if fast else WallClock())
+            if fast and not getattr(self.clock, "simulated", False):
+                raise UsageError("fast=True needs a simulated clock, but the drivers given run on a wall clock")
             drivers.clock = self.clock
             self.world = drivers.world
         else:

@@ -28,6 +28,9 @@ def replay(args: argparse.Namespace) -> int:
             raise UsageError(f"{args.file}: no tick {args.tick} in the log (ticks 1..{r.last_tick()})")
         r.goto(index)
         r.do_tree([])
+    else:
+        print(f"at {r.where()} (ticks 1..{r.last_tick()}); commands: step [N], continue, break PATH [on=STATUS], "
+              "tick N, tree, bb [KEY], activity, changes, why, quit")
     interactive = sys.stdin.isatty()
     r.run(read_commands(sys.stdin, interactive), echo=not interactive)
     return 0

@@ -5,6 +5,20 @@ from __future__ import annotations
 import argparse
 
 
+def positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, not {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, not {text}")
+    return value
+
+
 def add_run_options(parser: argparse.ArgumentParser) -> None:
     """The options ``run`` and ``debug`` share."""
     parser.add_argument("tree", help="the tree file (format ironing-tree/1)")
@@ -12,8 +26,8 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--hardware", default=None,
                         help="hardware profile: a file, or a name under trees/hardware "
                              "(default: the tree's hardware:, else sim)")
-    parser.add_argument("--max-ticks", type=int, default=None, help="stop (exit 1) after N ticks")
-    parser.add_argument("--rate", type=float, default=None,
+    parser.add_argument("--max-ticks", type=positive_int, default=None, help="stop (exit 1) after N ticks")
+    parser.add_argument("--rate", type=positive_float, default=None,
                         help="ticks per second (default 10); paced in real time unless --fast")
     parser.add_argument("--fast", action="store_true",
                         help="simulated clock advancing 1/rate s per tick, as fast as the machine goes")
