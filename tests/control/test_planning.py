@@ -242,3 +242,26 @@ def test_pull_order_respects_undo_constraints_and_breaks_cycles():
     both = _order(bumps, chosen, rejected)  # each corridor holds the other: a cycle, the smaller bump goes
     assert [a.bump for a in both.actions] == [1]
     assert rejected and rejected[-1].what == "bump 0" and "undo" in rejected[-1].reason
+
+
+def test_every_wrinkle_is_either_planned_or_rejected_with_a_reason():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    coord = st.floats(-0.6, 0.6, allow_nan=False)
+    wrinkle = st.builds(WrinkleTarget, st.tuples(coord, coord), st.tuples(coord, coord), st.floats(0.0, 1.0))
+
+    @settings(max_examples=60, deadline=None, derandomize=True)
+    @given(st.lists(wrinkle, max_size=8), st.sampled_from(["optimal", "greedy"]))
+    def check(ws, order):
+        plan = plan_ironing(ws, CFG, RIG, order=order)
+        planned = {a.wrinkle for a in plan.actions}
+        dropped = {int(r.what.split()[1]) for r in plan.rejected}
+        assert planned | dropped == set(range(len(ws)))
+        assert all(r.reason for r in plan.rejected)
+        assert plan.travel <= plan.greedy_travel + 1e-9 or order == "greedy"
+        for a in plan.actions:
+            assert a.length <= 2 * L + 1e-9
+            assert (a.kind == "static") == (a.length == 0.0)
+
+    check()
