@@ -117,6 +117,15 @@ class _ExecuteActions(Skill):
         self._segment = -1
         self._done: list[str] = []
         self._skipped: list[dict] = []
+        self._resuming = False
+
+    def pause(self) -> None:
+        """Make the rig safe mid-action (as on a halt); the action starts again from its approach on resume."""
+        if getattr(self, "_actions", None) is None or self.status != Status.RUNNING:
+            return
+        self.make_safe()
+        self._segments, self._segment = [], -1
+        self._resuming = True
 
     @property
     def _current(self):
@@ -125,6 +134,10 @@ class _ExecuteActions(Skill):
     def update(self) -> Status:
         if self.robot.estopped():
             raise DeviceFault(self.robot.name, "e-stop engaged")
+        if self._resuming:  # after a pause: let the safety motion finish, then redo the action
+            if self.robot.poll_trajectory().state is TrajectoryState.RUNNING:
+                return Status.RUNNING
+            self._resuming = False
         segment = self._current
         if segment is not None:
             status = self.robot.poll_trajectory()
@@ -216,7 +229,9 @@ class ExecuteIron(_ExecuteActions):
 
     The dwell watchdog: while the sole is on the cloth, the time it stays
     within ``dwell_radius`` of one spot is measured on the executive's clock;
-    past ``dwell_limit`` the iron is lifted and the behaviour fails.
+    when it reaches ``dwell_limit`` less ``lift_margin`` (the time a lift
+    takes to clear the cloth) the iron is lifted and the behaviour fails, so
+    the rest never exceeds ``dwell_limit``.
 
     - RUNNING while an action runs (feedback: which wrinkle, which segment);
     - SUCCESS when all are done (``done``; ``skipped`` lists the actions the
@@ -226,8 +241,9 @@ class ExecuteIron(_ExecuteActions):
     """
 
     PORTS = (
-        Port("dwell_limit", "param", float, 3.0, "longest rest of the hot iron on one spot, s"),
+        Port("dwell_limit", "param", float, 6.0, "longest rest of the hot iron on one spot, s"),
         Port("dwell_radius", "param", float, 0.01, "m: moving less than this is resting"),
+        Port("lift_margin", "param", float, 1.0, "s kept for the lift within the dwell limit"),
         Port("lift_height", "param", float, 0.05, "lift on halt or failure, m"),
         Port("plan", "in", object, doc="an IroningPlan"),
         Port("done", "out", list, doc="the actions done: {action, robot_time}"),
@@ -248,7 +264,7 @@ class ExecuteIron(_ExecuteActions):
         now = self.clock.now()
         if self._anchor is None or np.hypot(*(xy - self._anchor)) > self.param("dwell_radius"):
             self._anchor, self._anchor_time = xy, now
-        elif now - self._anchor_time > self.param("dwell_limit"):
+        elif now - self._anchor_time >= self.param("dwell_limit") - self.param("lift_margin"):
             raise DeviceFault(self.robot.name, f"dwell watchdog: the iron rested {now - self._anchor_time:.1f} s on "
                                                f"one spot (limit {self.param('dwell_limit'):.1f} s)")
 

@@ -36,4 +36,4 @@ trees:
             - {type: PlanIroning, name: plan, ports: {order: optimal, press_depth: 0.010, press_time: 3.5}}
             - type: ExecuteIron
               name: execute
-              ports: {plan: "{iron_plan}", done: "{ironed}", skipped: "{iron_skipped}", dwell_limit: 5.0}
+              ports: {plan: "{iron_plan}", done: "{ironed}", skipped: "{iron_skipped}", dwell_limit: 6.0}
