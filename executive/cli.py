@@ -3,7 +3,9 @@
 Each module in :mod:`executive.commands` defines ``register(subparsers)``,
 adds its parser and sets ``func`` (``args -> exit code``). Errors a user can
 fix (bad files, missing devices) are printed as one line each on stderr with
-exit code 2; no traceback reaches the user unless ``IRONING_DEBUG=1``.
+exit code 2; any other exception is an internal error (one line, exit 1); no
+traceback reaches the user unless ``IRONING_DEBUG=1``. A command module that
+cannot be imported is skipped with a warning.
 """
 
 from __future__ import annotations
@@ -25,7 +27,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ironing", description="Robotic ironing executive")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        try:
+            module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        except Exception as e:  # one broken command must not take the others down
+            if os.environ.get("IRONING_DEBUG"):
+                raise
+            print(f"warning: command {info.name!r} is unavailable: {type(e).__name__}: {e}", file=sys.stderr)
+            continue
         register = getattr(module, "register", None)
         if register is not None:
             register(sub)
@@ -46,6 +54,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except BrokenPipeError:
         return 0
+    except Exception as e:  # a bug: one line, the traceback on request
+        if os.environ.get("IRONING_DEBUG"):
+            raise
+        print(f"internal error: {type(e).__name__}: {e} (set IRONING_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -47,6 +47,8 @@ import py_trees
 from py_trees.common import Access, Status
 
 from drivers.base import DriverSet
+from drivers.errors import DeviceError
+from drivers.yamlsource import ConfigError
 from drivers.clock import SimClock, WallClock
 from drivers.profile import build_drivers, load_profile, make_clock
 
@@ -184,7 +186,12 @@ class Session:
             self.clock = make_clock(self.profile)
             if self.profile.clock == "sim" and (self.profile.devices or scenario is not None):
                 self.world = self._make_world(scenario)
-            self.drivers = build_drivers(self.profile, self.clock, self.world)
+            try:
+                self.drivers = build_drivers(self.profile, self.clock, self.world)
+            except (ConfigError, DeviceError, UsageError):
+                raise
+            except Exception as e:  # a driver that rejects its params in its constructor
+                raise UsageError(f"{self.profile.path}: cannot build the drivers: {type(e).__name__}: {e}") from None
         self.scenario = scenario
         py_trees.blackboard.Blackboard.clear()  # nothing of a previous run leaks into this one
         self.built = build_tree(self.document)
@@ -202,7 +209,12 @@ class Session:
             from drivers.sim import make_world
         except ImportError as e:
             raise UsageError(f"the simulated world is not available (drivers.sim.make_world): {e}") from None
-        return make_world(path, self.clock, self.profile.rig)
+        try:
+            return make_world(path, self.clock, self.profile.rig)
+        except (ConfigError, DeviceError, UsageError):
+            raise
+        except Exception as e:  # a scenario the world cannot be built from
+            raise UsageError(f"{path}: cannot build the simulated world: {type(e).__name__}: {e}") from None
 
     # ------------------------------------------------------------ lifecycle
     def start(self) -> None:
