@@ -21,6 +21,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
 LIMIT_MARGIN = 0.95  # use at most 95% of each limit, for the sampled check's rounding
+TANGENTIAL_SHARE = 0.5  # of each acceleration limit for q' sddot; the rest for the path's bends, q'' sdot^2
 
 
 def _speed_profile(caps: np.ndarray, accel: float, ds: float) -> np.ndarray:
@@ -71,10 +72,10 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
     # Joint acceleration is q'' sdot^2 + q' sddot: half of each limit goes to each term. The first
     # caps sdot locally where the path bends in joint space (q'' ~ the waypoints' second difference),
     # so one sharp corner slows the path near it only; the second bounds sddot everywhere.
-    a_s = float(np.min(0.5 * LIMIT_MARGIN * amax / steps.max(axis=0)))
+    a_s = float(np.min(TANGENTIAL_SHARE * LIMIT_MARGIN * amax / steps.max(axis=0)))
     if m > 2:
         bend = np.maximum(np.abs(np.diff(waypoints, 2, axis=0)), 1e-12)  # (M-2, J) at inner knots
-        knot_cap = np.sqrt(np.min(0.5 * LIMIT_MARGIN * amax / bend, axis=1))
+        knot_cap = np.sqrt(np.min((1.0 - TANGENTIAL_SHARE) * LIMIT_MARGIN * amax / bend, axis=1))
         knot_cap = np.concatenate([[np.inf], knot_cap, [np.inf]])
         seg_cap = np.minimum(seg_cap, np.minimum(knot_cap[:-1], knot_cap[1:]))
     if cart_lengths is not None:
