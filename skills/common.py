@@ -80,6 +80,26 @@ class Log(Skill):
         return Status.SUCCESS
 
 
+class Succeed(Skill):
+    """SUCCESS at once, with ``message`` as feedback (a stand-in, e.g. to substitute a node in a test run)."""
+
+    PORTS = (Port("message", "param", str, "", "the feedback message"),)
+
+    def update(self) -> Status:
+        self.feedback_message = self.param("message")
+        return Status.SUCCESS
+
+
+class Running(Skill):
+    """RUNNING on every tick, until halted (a stand-in for a behaviour that never ends by itself)."""
+
+    PORTS = (Port("message", "param", str, "", "the feedback message"),)
+
+    def update(self) -> Status:
+        self.feedback_message = self.param("message")
+        return Status.RUNNING
+
+
 class Fail(Skill):
     """FAILURE at once, with ``message`` as feedback (a placeholder for a behaviour that is not written yet)."""
 

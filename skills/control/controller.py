@@ -397,6 +397,10 @@ class BaxterController:
         With ``q_goal`` (a solution of ``target``) only the joint-space moves are tried, to it.
         """
         current = self.model.pose(frame, q)
+        if min_clear_z is not None and current[2, 3] < min_clear_z - 1e-3:
+            return Unreachable(f"{where}: the tool starts {1000 * (min_clear_z - current[2, 3]):.0f} mm below the "
+                               "cloth surface; bring the arm above the table first (move_to home_configuration())",
+                               segment=name)
         corners = [current]
         if current[2, 3] < target[2, 3] - 1e-3:
             up = current.copy()

@@ -12,7 +12,8 @@ For each bump above the pulling threshold:
 - of the two sides, the one whose corridor (from the centre to the grasp
   point, +-2 long-axis std wide) holds no other bump to be pulled is
   preferred, then the nearer edge (less cloth dragged), then whichever the
-  free arm can reach (gripper down, x axis along the pull, or across it).
+  free arm can reach (gripper down, its x axis along the pull, across it or
+  reversed: the parallel gripper pinches the same way at yaw and yaw + 180 deg).
 
 Order: pull j would undo an earlier pull i when j's corridor holds bump i's
 centre and the two pulls are opposed (negative dot product): j then must
@@ -115,18 +116,20 @@ def plan_pulls(bumps: list[BumpTarget], cloth_rect=None, config: PlannerConfig |
         reasons = []
         for crossed, to_edge, _, u, grasp, grasp_t in sides:
             base_yaw = math.atan2(u[1], u[0])
-            for yaw in (base_yaw, base_yaw + math.pi / 2, base_yaw - math.pi / 2):
+            side_reason = None
+            for yaw in (base_yaw, base_yaw + math.pi / 2, base_yaw + math.pi, base_yaw - math.pi / 2):
                 yaw = math.atan2(math.sin(yaw), math.cos(yaw))
                 action = PullAction(arm, k, grasp, (float(u[0]), float(u[1])), excess, excess, yaw)
                 why = _reach_failure(action, config, reach)
                 if why is None:
                     chosen[k] = (action, u, to_edge)
                     break
-                reasons.append(why)
+                side_reason = side_reason or why
             if k in chosen:
                 break
+            reasons.append(f"towards ({u[0]:+.2f}, {u[1]:+.2f}): {side_reason}")
         if k not in chosen:
-            rejected.append(Rejected(f"bump {k}", reasons[0]))
+            rejected.append(Rejected(f"bump {k}", "no pull side is feasible; " + "; ".join(reasons)))
     return _order(bumps, chosen, rejected)
 
 
