@@ -207,6 +207,13 @@ class BaxterController:
             self.grip_ik.set_nominal(q)
         return self._home.copy()
 
+    def prepare(self) -> None:
+        """Do the one-off work now (home posture, clearance model, reachability seed grids: ~1 s)
+        instead of on the first query; call it from a behaviour's ``setup``."""
+        self.home_configuration()
+        self.clearance
+        self.reach.prepare()
+
     @property
     def clearance(self):
         """The arm-to-arm clearance model (:class:`skills.control.clearance.ArmClearance`)."""

@@ -32,6 +32,12 @@ class BaxterReach:
         self.margin = margin
         self._seeds = {}
 
+    def prepare(self) -> None:
+        """Build both seed grids now (about 0.4 s for the iron, 0.7 s for the gripper)."""
+        for tool, ik in (("iron", self.c.iron_ik), ("grip", self.c.grip_ik)):
+            if tool not in self._seeds:
+                self._build(tool, ik)
+
     def check_iron(self, xy, yaw: float, z: float = 0.0) -> ReachCheck:
         """Sole flat at (x, y, surface + z), V-point at ``yaw``."""
         T = sole_pose(xy[0], xy[1], self.c.motion.surface_z + z, yaw)
