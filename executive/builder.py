@@ -17,6 +17,7 @@ scope before the first tick (:attr:`BuiltTree.initial_values`).
 
 from __future__ import annotations
 
+import dataclasses
 import typing
 from dataclasses import dataclass, field
 from typing import Any
@@ -32,6 +33,7 @@ from skills.ports import REQUIRED, Binding, type_name
 from . import conditions
 from .decorators import BlackboardCondition, ClockTimeout, ConditionNode, Guard, Hooks, Loop, SkipIf
 from .spec import Document, KeyRef, NodeSpec
+from .substitution import unused_problems
 
 
 @dataclass
@@ -80,8 +82,9 @@ class _Scope:
 
 
 class _Builder:
-    def __init__(self, document: Document):
+    def __init__(self, document: Document, substitutions: list | None = None):
         self.doc = document
+        self.substitutions = list(substitutions or [])
         self.nodes: list[NodeInfo] = []
         self.initial: list[tuple[str, Any]] = []
         self.errors: list[dict] = []
@@ -92,9 +95,9 @@ class _Builder:
     def build(self) -> BuiltTree:
         main = self.doc.trees[self.doc.main]
         root = self.node(main.root, main.name, _Scope("", {}), None)
-        conflicts = self.type_conflicts()
-        if conflicts:
-            raise ConfigError(conflicts)
+        problems = unused_problems(self.substitutions, [n.path for n in self.nodes]) + self.type_conflicts()
+        if problems:
+            raise ConfigError(problems)
         behaviours = list(root.iterate())
         self.nodes.sort(key=lambda n: n.path.count("/"))
         return BuiltTree(root, self.doc, self.nodes, {n.path: n for n in self.nodes}, behaviours,
@@ -102,8 +105,13 @@ class _Builder:
 
     # ------------------------------------------------------------ nodes
     def node(self, spec: NodeSpec, path: str, scope: _Scope, parent: str | None,
-             instance: NodeSpec | None = None, instance_scope: _Scope | None = None) -> Behaviour:
+             instance: NodeSpec | None = None, instance_scope: _Scope | None = None,
+             substituted: bool = False) -> Behaviour:
         name = path.rsplit("/", 1)[-1]
+        if not substituted and instance is None:
+            rule = next((r for r in self.substitutions if r.matches(path)), None)
+            if rule is not None:
+                return self.substitute(rule, spec, path, scope, parent)
         if spec.kind == "subtree":
             return self.subtree(spec, path, scope, parent)
         if spec.kind in ("sequence", "selector", "parallel"):
@@ -128,6 +136,20 @@ class _Builder:
         self.nodes.append(NodeInfo(path, spec.kind if instance is None else "subtree", type_label, outer, inner,
                                    (instance or spec).file, (instance or spec).line, parent,
                                    trivial=spec.kind == "condition", wrappers=wrappers))
+        return outer
+
+    def substitute(self, rule, spec: NodeSpec, path: str, scope: _Scope, parent: str | None) -> Behaviour:
+        """Build ``rule``'s node in ``spec``'s place (its path and scope), inside ``spec``'s decorators."""
+        rule.used += 1
+        replacement = dataclasses.replace(rule.node, name=spec.name)
+        if replacement.kind == "subtree" and replacement.tree not in self.doc.trees:
+            raise ConfigError([Problem(replacement.file, replacement.line, replacement.col, "",
+                                       f"substitution {rule.pattern!r}: unknown subtree {replacement.tree!r}")])
+        outer = self.node(replacement, path, scope, parent, substituted=True)
+        info = next(n for n in reversed(self.nodes) if n.path == path)
+        outer, more = self.decorate(outer, spec, path, scope)
+        info.outer, info.wrappers = outer, info.wrappers + more
+        info.type = f"{info.type} (substituted for {spec.type if spec.kind != 'subtree' else 'subtree ' + spec.tree})"
         return outer
 
     def subtree(self, spec: NodeSpec, path: str, scope: _Scope, parent: str | None) -> Behaviour:
@@ -260,6 +282,13 @@ def types_compatible(a: Any, b: Any) -> bool:
     return False
 
 
-def build_tree(document: Document) -> BuiltTree:
-    """Build the document's main tree (fresh behaviours and blackboard clients each call)."""
-    return _Builder(document).build()
+def build_tree(document: Document, substitutions: list | None = None) -> BuiltTree:
+    """Build the document's main tree (fresh behaviours and blackboard clients each call).
+
+    ``substitutions``: :class:`~executive.substitution.Substitution` rules
+    (from :func:`~executive.substitution.load_substitutions`) replacing nodes by path.
+    ConfigError if a rule matches no node or ports of incompatible types share a key.
+    """
+    for rule in substitutions or []:
+        rule.used = 0
+    return _Builder(document, substitutions).build()

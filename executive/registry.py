@@ -29,6 +29,8 @@ BUILTIN: dict[str, str] = {
     "Increment": "skills.common:Increment",
     "Log": "skills.common:Log",
     "Fail": "skills.common:Fail",
+    "Succeed": "skills.common:Succeed",
+    "Running": "skills.common:Running",
     "FailTimes": "skills.common:FailTimes",
     # the ironing mission (issue 7)
     "MountSweep": "skills.scan:MountSweep",

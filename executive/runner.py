@@ -55,6 +55,7 @@ from drivers.profile import build_drivers, load_profile, make_clock
 from .builder import BuiltTree, build_tree
 from .errors import UsageError
 from .loader import load_document
+from .substitution import load_substitutions
 from .mission_report import mission_summary
 from .ticker import Change, Ticker, TickRecord, node_of_exception
 from .ticklog import TickLog, jsonable
@@ -156,7 +157,7 @@ class Session:
                  rate: float = 10.0, fast: bool = True, log_path: str | Path | None = None,
                  report_dir: str | Path | None = None, out: IO[str] | None = None,
                  drivers: DriverSet | None = None, activity: bool = False,
-                 report_contributors: list[ReportContributor] | None = None):
+                 report_contributors: list[ReportContributor] | None = None, substitutions: Any = None):
         if rate <= 0:
             raise UsageError(f"--rate must be > 0 Hz, not {rate}")
         self.out = out if out is not None else sys.stdout
@@ -169,6 +170,7 @@ class Session:
             self.report_dir / "ticks.jsonl" if self.report_dir is not None else None)
         self.contributors = list(REPORT_CONTRIBUTORS) + list(report_contributors or [])
         self.document = load_document(self.tree_path)
+        self.substitutions = load_substitutions(substitutions)
         self.world = None
         self.profile = None
         if drivers is not None:
@@ -194,7 +196,7 @@ class Session:
                 raise UsageError(f"{self.profile.path}: cannot build the drivers: {type(e).__name__}: {e}") from None
         self.scenario = scenario
         py_trees.blackboard.Blackboard.clear()  # nothing of a previous run leaks into this one
-        self.built = build_tree(self.document)
+        self.built = build_tree(self.document, self.substitutions)
         self.ticker = Ticker(self.built, self.clock, activity=activity or self.log_path is not None)
         self.reporter = Reporter(self.out)
         self.log: TickLog | None = None
@@ -353,9 +355,11 @@ def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardw
              max_ticks: int | None = None, rate: float = 10.0, fast: bool = True,
              report_dir: str | Path | None = None, log_path: str | Path | None = None,
              out: IO[str] | None = None, drivers: DriverSet | None = None,
-             report_contributors: list[ReportContributor] | None = None) -> RunResult:
+             report_contributors: list[ReportContributor] | None = None, substitutions: Any = None) -> RunResult:
     """Run a tree to its end (see the module doc); ConfigError / UsageError / DeviceError for bad input.
 
+    ``substitutions`` replaces nodes by path (a file, a ``{pattern: type or
+    node}`` mapping or ``PATTERN=TYPE`` strings: :mod:`executive.substitution`).
     ``hardware`` is a profile name or file; None takes the tree file's
     ``hardware:`` (or ``sim``). ``drivers`` replaces the profile (tests inject
     a DriverSet; its ``clock`` is used, or a new SimClock under ``fast``).
@@ -363,7 +367,8 @@ def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardw
     if max_ticks is not None and max_ticks < 1:
         raise UsageError(f"--max-ticks must be >= 1, not {max_ticks}")
     session = Session(tree_path, scenario=scenario, hardware=hardware, rate=rate, fast=fast, log_path=log_path,
-                      report_dir=report_dir, out=out, drivers=drivers, report_contributors=report_contributors)
+                      report_dir=report_dir, out=out, drivers=drivers, report_contributors=report_contributors,
+                      substitutions=substitutions)
     signals = _Signals()
     try:
         with signals.installed():

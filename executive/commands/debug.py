@@ -6,7 +6,7 @@ import argparse
 import signal
 import sys
 
-from .run import add_run_options
+from .run import add_run_options, substitutions_of
 
 
 def debug(args: argparse.Namespace) -> int:
@@ -17,7 +17,8 @@ def debug(args: argparse.Namespace) -> int:
     from ..runner import Session
 
     session = Session(args.tree, scenario=args.scenario, hardware=args.hardware, rate=args.rate or 10.0,
-                      fast=args.fast, log_path=args.log, report_dir=args.report, out=sys.stdout, activity=True)
+                      fast=args.fast, log_path=args.log, report_dir=args.report, out=sys.stdout, activity=True,
+                      substitutions=substitutions_of(args))
     interactive = sys.stdin.isatty()
 
     def on_term(signum, frame):

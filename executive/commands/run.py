@@ -33,13 +33,27 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
                         help="simulated clock advancing 1/rate s per tick, as fast as the machine goes")
     parser.add_argument("--report", metavar="DIR", help="write summary.json and the tick log there")
     parser.add_argument("--log", metavar="FILE", help="write the JSON Lines tick log there")
+    parser.add_argument("--substitute", metavar="PATTERN=TYPE", action="append", default=[],
+                        help="replace the nodes whose path matches PATTERN (wildcards allowed) by a TYPE node "
+                             "(repeatable)")
+    parser.add_argument("--substitutions", metavar="FILE",
+                        help="replace nodes as a substitutions file says (format ironing-substitutions/1)")
+
+
+def substitutions_of(args: argparse.Namespace):
+    """The substitution rules the options ask for (a file's first, then --substitute's)."""
+    from ..substitution import load_substitutions
+
+    rules = load_substitutions(args.substitutions) if args.substitutions else []
+    return rules + (load_substitutions(list(args.substitute)) if args.substitute else [])
 
 
 def run(args: argparse.Namespace) -> int:
     from ..runner import run_tree
 
     result = run_tree(args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
-                      rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log)
+                      rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
+                      substitutions=substitutions_of(args))
     return result.exit_code
 
 

@@ -275,3 +275,42 @@ trees:
 """)
     assert r.outcome == "SUCCESS"
     assert r.tree.by_path["main/inner/local"].outer.status is Status.FAILURE
+
+
+# ------------------------------------------------------------------ substitutions
+def test_substitution_replaces_nodes_by_path_and_keeps_their_decorators(run):
+    tree = main("""
+- {type: Recorder, name: slow, ports: {ticks: -1}, timeout: 0.3}
+- type: sequence
+  name: grip
+  memory: true
+  children:
+    - {type: Fail, name: close}
+    - {type: Log, name: never, ports: {message: x}}
+""")
+    r = run(tree, substitutions={"main/grip/*": "Succeed", "main/slow": {"type": "Wait", "ports": {"seconds": 1.0}}})
+    assert r.outcome == "FAILURE" and r.sim_time == pytest.approx(0.3)  # the timeout still applies
+    assert "main/slow: RUNNING -> FAILURE: timed out after 0.3 s" in r.text
+    assert r.tree.by_path["main/slow"].type == "Wait (substituted for Recorder)"
+    r = run(tree, substitutions=["main/slow=Succeed", "main/grip/close=Succeed"])
+    assert r.outcome == "SUCCESS" and r.ticks == 1
+
+
+def test_substitution_errors(run, tree_file):
+    from drivers.yamlsource import ConfigError
+
+    tree = main("- {type: Log, name: hello, ports: {message: x}}")
+    with pytest.raises(ConfigError, match="substitution 'main/helo' matches no node; did you mean main/hello"):
+        run(tree, substitutions=["main/helo=Succeed"])
+    rules = tree_file("""
+format: ironing-substitutions/1
+substitute:
+  main/hello: Sucseed
+  main/x: {type: Wait, ports: {secs: 1}}
+""", "subs.yaml")
+    with pytest.raises(ConfigError) as e:
+        run(tree, substitutions=str(rules))
+    assert [(p.line, p.message.split(";")[0]) for p in e.value.problems] == [
+        (3, "unknown node type 'Sucseed'"), (4, "Wait has no port 'secs'")]
+    with pytest.raises(ConfigError, match="expected PATTERN=TYPE"):
+        run(tree, substitutions=["main/hello"])
