@@ -246,6 +246,47 @@ class BaxterController:
             return self._iron_motion(action, q0)
         raise TypeError(f"trajectory_for takes an IronAction or a PullAction, not {type(action).__name__}")
 
+    def lift_off(self, q_current, height: float | None = None) -> MotionResult:
+        """Get the iron off the cloth from wherever it is (for halts, faults and cancelled presses).
+
+        One segment, ``lift``: the sole rises straight up, keeping its
+        orientation, to ``height`` (default ``lift_height``) above the cloth
+        surface; ``contact`` is True because it starts on the cloth. If the
+        sole is already that high, the segment is a single sample. If the
+        straight line is out of reach, a joint-space move of the iron arm to
+        its home posture is returned instead if the sole never comes lower
+        than where it starts; otherwise Unreachable.
+        """
+        m = self.motion
+        q0 = self.as_q(q_current)
+        target_z = m.surface_z + (m.lift_height if height is None else height)
+        current = self.model.pose(SOLE_FRAME, q0)
+        label = "lift off"
+        if current[2, 3] >= target_z - 1e-4:
+            traj = JointTrajectory(self.joint_names, np.array([0.0]), q0[None].copy(), np.zeros((1, 14)),
+                                   f"{label}: lift")
+            return Motion(label, (MotionSegment("lift", traj, False),))
+        up = current.copy()
+        up[2, 3] = target_z
+        plan = [("lift", True, [([current, up], m.vertical_speed)])]
+        result = self._run_plan(label, self.iron_ik, SOLE_FRAME, plan, q0, min_clear_z=None)
+        if result.ok:
+            return result
+        home = self.home_configuration()
+        goal = q0.copy()
+        sl = self.model.arm_slice(self.iron_arm)
+        goal[sl] = home[sl]
+        moved = self._joint_move(SOLE_FRAME, q0, goal, m.vertical_speed, current[2, 3] - 1e-4)
+        if moved is None:
+            return result
+        waypoints, lengths, speed, _ = moved
+        times, pos, vel, _ = time_parameterize(waypoints, self.model.velocity, self.model.acceleration, self.rate,
+                                               cart_lengths=lengths, cart_speed=speed,
+                                               cart_accel=m.cartesian_accel, lower=self.model.lower,
+                                               upper=self.model.upper)
+        traj = JointTrajectory(self.joint_names, times, pos, vel, f"{label}: lift")
+        return Motion(label, (MotionSegment("lift", traj, True),))
+
     def move_to(self, q_goal, q_start, label: str = "move") -> JointTrajectory:
         """A joint-space, rest-to-rest trajectory from ``q_start`` to ``q_goal`` within the limits.
 

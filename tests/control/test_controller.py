@@ -227,3 +227,20 @@ def test_a_planned_sequence_keeps_the_iron_off_the_cloth_except_in_contact(ctrl)
             else:
                 assert z.min() >= -1e-4, (a.label, s.label, z.min())
         q = m.final_positions
+
+
+def test_lift_off_from_the_middle_of_a_press(ctrl):
+    a = IronAction("static", (0.0, 0.0), (0.0, 0.0), math.pi / 2, 0.01, 1.0, 0.1)
+    m = ctrl.trajectory_for(a, ctrl.home_configuration())
+    press = m.segment("press").trajectory
+    q_mid = press.positions[len(press.times) // 2]  # at depth: a halt arrives here
+    assert ctrl.soleplate_pose(q_mid)[2, 3] == pytest.approx(-0.01, abs=1e-3)
+    up = ctrl.lift_off(q_mid)
+    assert up.ok and [s.label for s in up.segments] == ["lift"] and up.segments[0].contact
+    _check_limits(ctrl, up.segments[0].trajectory)
+    T0, T1 = ctrl.soleplate_pose(q_mid), ctrl.soleplate_pose(up.final_positions)
+    assert T1[2, 3] == pytest.approx(ctrl.motion.lift_height, abs=1e-3)
+    assert np.linalg.norm(T1[:2, 3] - T0[:2, 3]) < 0.002  # straight up, not dragged across the cloth
+    z = [ctrl.soleplate_pose(q)[2, 3] for q in up.segments[0].trajectory.positions]
+    assert np.all(np.diff(z) > -1e-4)
+    assert ctrl.lift_off(up.final_positions).duration == 0.0  # already clear: nothing to do
