@@ -171,6 +171,8 @@ class Session:
         self.contributors = list(REPORT_CONTRIBUTORS) + list(report_contributors or [])
         self.document = load_document(self.tree_path)
         self.substitutions = load_substitutions(substitutions)
+        py_trees.blackboard.Blackboard.clear()  # nothing of a previous run leaks into this one
+        self.built = build_tree(self.document, self.substitutions)  # before any driver or world exists
         self.world = None
         self.profile = None
         if drivers is not None:
@@ -195,8 +197,6 @@ class Session:
             except Exception as e:  # a driver that rejects its params in its constructor
                 raise UsageError(f"{self.profile.path}: cannot build the drivers: {type(e).__name__}: {e}") from None
         self.scenario = scenario
-        py_trees.blackboard.Blackboard.clear()  # nothing of a previous run leaks into this one
-        self.built = build_tree(self.document, self.substitutions)
         self.ticker = Ticker(self.built, self.clock, activity=activity or self.log_path is not None)
         self.reporter = Reporter(self.out)
         self.log: TickLog | None = None
@@ -236,10 +236,13 @@ class Session:
                 client.register_key(key, Access.WRITE)
                 client.set(key, value)
         if self.log_path is not None:
-            self.log = TickLog(self.log_path, self.built, meta={
-                "rate": self.rate, "fast": self.fast, "clock": self.clock_kind,
-                "hardware": str(self.profile.path) if self.profile else None,
-                "scenario": str(self.scenario) if self.scenario else None})
+            try:
+                self.log = TickLog(self.log_path, self.built, meta={
+                    "rate": self.rate, "fast": self.fast, "clock": self.clock_kind,
+                    "hardware": str(self.profile.path) if self.profile else None,
+                    "scenario": str(self.scenario) if self.scenario else None})
+            except OSError as e:
+                raise UsageError(f"{self.log_path}: cannot write the tick log: {e.strerror or e}") from None
         self.wall_start = time.perf_counter()
         self._next_deadline = self.wall_start
 
@@ -329,7 +332,10 @@ class Session:
             self.log.close({"outcome": outcome, "exit_code": exit_code, "ticks": result.ticks,
                             "time": result.sim_time})
         if self.report_dir is not None:
-            self._write_report(result)
+            try:
+                self._write_report(result)
+            except OSError as e:  # the run happened; say why its report is missing
+                self.out.write(f"warning: cannot write the report to {self.report_dir}: {e.strerror or e}\n")
         if show_summary:
             self.reporter.summary(result, self.built.path_of(self.built.root))
         return result
