@@ -399,7 +399,9 @@ class _FileLoader:
                 self.problems.append(where.problem(at + ("repeat",), f"repeat is a count >= 1 (or -1: forever), not {r!r}"))
             else:
                 d.repeat = r
-        for key, attr in (("until", "until"), ("while", "while_"), ("skip_if", "skip_if")):
+        if "while" in data and "guard" in data:
+            self.problems.append(where.problem(at + ("guard",), "guard is another name for while: give one"))
+        for key, attr in (("until", "until"), ("while", "while_"), ("guard", "while_"), ("skip_if", "skip_if")):
             if key in data:
                 setattr(d, attr, conditions.parse(data[key], at + (key,), where, self.problems))
         for key in HOOK_KEYS:

@@ -23,7 +23,7 @@ COMPOSITES = ("sequence", "selector", "parallel")
 ALIASES = {"fallback": "selector", "Fallback": "selector", "Sequence": "sequence", "Selector": "selector",
            "Parallel": "parallel", "SubTree": "subtree", "Subtree": "subtree", "Condition": "condition"}
 CONTROL_TYPES = COMPOSITES + ("subtree", "condition")
-DECORATOR_KEYS = ("inverter", "timeout", "retry", "repeat", "until", "while", "skip_if")
+DECORATOR_KEYS = ("inverter", "timeout", "retry", "repeat", "until", "while", "guard", "skip_if")  # guard = while
 HOOK_KEYS = ("on_success", "on_failure", "on_halted")
 PARALLEL_POLICIES = ("all", "one", "selected")
 

@@ -71,6 +71,7 @@ def tree_schema(behaviours: list[str]) -> dict:
             "repeat": {"anyOf": [{"type": "integer", "minimum": 1}, {"const": -1}]},
             "until": {"$ref": "#/$defs/condition"},
             "while": {"$ref": "#/$defs/condition"},
+            "guard": {"$ref": "#/$defs/condition", "description": "another name for while"},
             "skip_if": {"$ref": "#/$defs/condition"},
             "on_success": {"$ref": "#/$defs/hook"},
             "on_failure": {"$ref": "#/$defs/hook"},

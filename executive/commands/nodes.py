@@ -29,7 +29,7 @@ DECORATOR_DOCS = [
     "retry: ATTEMPTS           run again after a FAILURE, up to ATTEMPTS runs in all",
     "repeat: N                 run again after a SUCCESS, N runs in all (-1: forever; with until: the limit)",
     "until: CONDITION          after each SUCCESS, stop with SUCCESS once CONDITION holds",
-    "while: CONDITION          checked every tick; false halts the child and FAILS",
+    "while: CONDITION          checked every tick; false halts the child and FAILS (alias: guard)",
     "skip_if: CONDITION        checked when the node starts; true SUCCEEDS without running it",
     "on_success|on_failure|on_halted: {set: {key: value}, unset: [key], log: text}",
 ]

@@ -78,7 +78,7 @@ def test_while_guard_halts_the_child_when_false(run):
   name: both
   policy: all
   children:
-    - {type: Recorder, name: worker, while: {key: go, op: "==", value: true}}
+    - {type: Recorder, name: worker, guard: {key: go, op: "==", value: true}}
     - type: sequence
       name: stopper
       memory: true
