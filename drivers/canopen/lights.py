@@ -82,7 +82,7 @@ class CiA401Lights(Lights):
     def from_params(cls, name: str, params: dict, context) -> "CiA401Lights":
         p = dict(params)
         eds = eds_path(p.pop("eds", None), IO_EDS)
-        if not eds.is_absolute() and not eds.exists():
+        if not eds.is_absolute():  # a path in the profile is relative to the profile
             eds = context.resolve(eds)
         return cls(name, int(p.pop("node_id")), context, eds=str(eds), **p)
 

@@ -12,7 +12,8 @@ Lifecycle:
   homing method and speeds.
 - ``activate``: NMT OPERATIONAL, mode profile position, CiA 402 state
   machine up to OPERATION ENABLED (each step waited for on the driver's
-  clock, DeviceTimeout after ``state_timeout``).
+  clock, DeviceTimeout after ``state_timeout``); a drive found in FAULT gets
+  one fault reset first when ``fault_reset`` allows it.
 - ``deactivate``: halt, back to READY TO SWITCH ON (power stage off), NMT
   PRE-OPERATIONAL. ``shutdown`` also leaves the bus.
 
@@ -211,7 +212,7 @@ class CiA402Mount(Mount):
                 position_window=float(a.get("position_window", 0.002))))
         del p["axes"]
         eds = eds_path(p.pop("eds", None), DRIVE_EDS)
-        if not eds.is_absolute() and not eds.exists():
+        if not eds.is_absolute():  # a path in the profile is relative to the profile
             eds = context.resolve(eds)
         return cls(name, axes, context, eds=str(eds), **p)
 
@@ -256,7 +257,10 @@ class CiA402Mount(Mount):
         self._read_status()
         for axis in self.axes:
             if axis.faulted():
-                raise DeviceFault(axis.device, f"drive in FAULT ({axis.fault_message()}) at activation")
+                message = axis.fault_message()
+                if not (self.fault_reset and self._try_reset(axis)):
+                    tried = "; one fault reset tried, still in FAULT" if self.fault_reset else ""
+                    raise DeviceFault(axis.device, f"drive in FAULT ({message}) at activation{tried}")
             self._enable(axis)
             axis.target = axis.status.position
         self._move = None

@@ -175,3 +175,21 @@ def test_bad_axis_parameters_are_one_line_errors(context, channel):
     axes = {"pan": AXES["pan"], "tilt": dict(AXES["tilt"], node_id=11)}
     with pytest.raises(ValueError, match="different node ids"):
         CiA402Mount.from_params("mount", dict(mount_params(channel), axes=axes), context)
+
+
+def test_a_drive_in_fault_at_power_up_is_reset_once_at_activation(make_mount):
+    mount = make_mount()
+    mount.configure()
+    mount.sim_drives["pan"].inject_fault(0x3210)
+    mount.activate()  # the fault's cause is gone: one reset brings the drive up
+    assert mount.move_to(0.1, 0.0, timeout=5.0).pan == pytest.approx(0.1, abs=1e-4)
+
+
+def test_a_drive_stuck_in_fault_fails_activation_naming_it(make_mount):
+    mount = make_mount()
+    mount.configure()
+    mount.sim_drives["tilt"].inject_lasting_fault(0x3210)
+    with pytest.raises(DeviceFault, match=r"mount/tilt \(node 12\): drive in FAULT \(error code 0x3210 \(DC link "
+                                          r"overvoltage\)\) at activation; one fault reset tried"):
+        mount.activate()
+    assert mount.state is State.ERROR
