@@ -56,22 +56,30 @@ def logged_view(yaml_nodes: list[dict], statuses: dict[str, str], messages: dict
     return root
 
 
+def _started(view: View) -> bool:
+    """True if the node or one of its descendants has a status: it is ticking for the first time."""
+    return view.status is not Status.INVALID or any(_started(c) for c in view.children)
+
+
 def why(root: View) -> list[str]:
     """The chain of nodes that made the root fail or run, one line each, root first."""
     if root.status is Status.SUCCESS:
         return [f"{root.path} succeeded"]
-    if root.status is Status.INVALID:
+    if root.status is Status.INVALID and all(c.status is Status.INVALID for c in root.children):
         return [f"{root.path} has not run yet (or was halted)"]
     lines = []
     node: Any = root
     depth = 0
     while node is not None:
         msg = f": {node.message}" if node.message else ""
-        lines.append(f"{'  ' * depth}{node.path} [{node.type}] {node.status.name}{msg}")
-        if node.status is Status.RUNNING:
-            # in the middle of a tick a running parent may already have a child that just failed
+        status = node.status.name if node.status is not Status.INVALID else "starting (first tick in progress)"
+        lines.append(f"{'  ' * depth}{node.path} [{node.type}] {status}{msg}")
+        if node.status in (Status.RUNNING, Status.INVALID):
+            # in the middle of a tick a parent (INVALID during its first tick) may already have a child
+            # that just failed or started
             nxt = [c for c in node.children if c.status is Status.RUNNING] or \
-                [c for c in node.children if c.status is Status.FAILURE]
+                [c for c in node.children if c.status is Status.FAILURE] or \
+                [c for c in node.children if c.status is Status.INVALID and _started(c)][:1]
         elif node.status is Status.FAILURE:
             nxt = [c for c in node.children if c.status is Status.FAILURE]
         else:

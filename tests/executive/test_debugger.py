@@ -192,3 +192,18 @@ continue
     assert "main/init: INVALID -> SUCCESS" in text
     assert "no tick 99 in the log (ticks 1..4)" in text
     assert "end of the log: FAILURE after 4 tick(s)" in text
+
+
+def test_why_in_the_middle_of_the_first_tick(session):
+    s, out = session()
+    _, text = script((s, out), """
+why
+break main/work/settle post
+step
+why
+""")
+    assert "(ironing) why\nmain has not run yet (or was halted)\n" in text
+    last_why = text.rsplit("(ironing) why\n", 1)[1].splitlines()[:3]
+    assert last_why == ["main [sequence] starting (first tick in progress)",
+                        "  main/work [subtree Work: sequence] starting (first tick in progress)",
+                        "    main/work/settle [Wait] RUNNING: 0.20 s left"]
