@@ -126,8 +126,11 @@ def acquire_bus(context, device: str, interface: str, channel: str, bitrate: int
         except (can.CanError, OSError, ValueError, ImportError, NotImplementedError) as e:
             if sim is not None:
                 sim.close()
+            reason = str(e).splitlines()[0] if str(e) else type(e).__name__
+            hint = (f"; is {channel} up (ip link set {channel} up type can bitrate {bitrate or 1000000})?"
+                    if interface == "socketcan" else "")
             raise DeviceUnavailable(device, f"cannot open CAN interface {interface!r} channel {channel!r}: "
-                                            f"{str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+                                            f"{reason}{hint}") from None
         bus = CanBus(key, str(channel), network, context.shared, sim)
         context.shared[key] = bus
     elif simulate and bus.sim is None:
