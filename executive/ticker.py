@@ -140,7 +140,7 @@ class Ticker:
     def _changes(self, visited: list[Behaviour] | None) -> list[Change]:
         prev = self._prev
         now = [b.status for b in self._behaviours]
-        changed = [i for i, (s, p) in enumerate(zip(now, prev)) if s is not p]
+        changed = [] if now == prev else [i for i, (s, p) in enumerate(zip(now, prev)) if s is not p]
         if visited:
             index = self._index
             for b in visited:  # a node that ran again and ended the same way also changed (INVALID -> it)
