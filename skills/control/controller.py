@@ -44,6 +44,8 @@ from .timing import time_parameterize
 _NOMINAL_RIGHT = np.array([0.6, -0.5, 0.0, 1.6, 0.0, 0.5, 0.0])
 _MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 MAX_JOINT_STEP = 0.35  # rad between consecutive 1 cm waypoints: more means the IK changed branch
+PATH_POSITION_TOL = 1e-4  # m: IK convergence at path waypoints (the refusal tolerance is 2 mm)
+PATH_ANGLE_TOL = 0.05  # deg
 JOINT_PATH_STEP = 0.02  # rad between the waypoints of a joint-space transit
 TRANSIT_CLEARANCE = 0.02  # m: a joint-space transit keeps the tool this far above the cloth
 SAFE_HEIGHT = 0.15  # m above the cloth: where joint-space transits go when lower ones would dip
@@ -531,7 +533,8 @@ class BaxterController:
         qs = [q]
         worst = (0.0, 0.0)
         for T in poses[1:]:
-            res: IKResult = ik.solve(T, qs[-1], max_iterations=40, stay_near_seed=True)
+            res: IKResult = ik.solve(T, qs[-1], max_iterations=40, position_tol=PATH_POSITION_TOL,
+                                     angle_tol=PATH_ANGLE_TOL, stay_near_seed=True)
             if not res.reached:
                 x, y, z = T[:3, 3]
                 return Unreachable(f"{where}: pose ({x:.3f}, {y:.3f}, {z:.3f}) unreachable by the {ik.arm} arm "
