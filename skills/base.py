@@ -183,16 +183,28 @@ class Skill(py_trees.behaviour.Behaviour):
             self.errors.append({"path": self.path, "phase": phase, "error": f"{type(error).__name__}: {error}"})
 
     def tick(self):
-        """Behaviour.tick, except that an exception in initialise/update makes the skill FAILURE (see module doc)."""
+        """Behaviour.tick, except that an exception in initialise/update makes the skill FAILURE (see module doc).
+
+        Interrupted (KeyboardInterrupt, SystemExit) after ``initialise`` ran or
+        while RUNNING, the skill is stopped (``terminate(INVALID)``) before the
+        interrupt goes on, so whatever it started is undone even though the
+        tick never finished.
+        """
+        started = False
         try:
             if self.status != Status.RUNNING:
                 self.initialise()
+                started = True
             new_status = self.update()
             if new_status not in _STATUSES:
                 raise TypeError(f"update() returned {new_status!r}, not a py_trees Status")
         except Exception as e:  # a skill's failure must not take the tree down
             self.record_error(e, "update")
             new_status = Status.FAILURE
+        except BaseException:
+            if started or self.status == Status.RUNNING:
+                self.stop(Status.INVALID)
+            raise
         if new_status != Status.RUNNING:
             self.stop(new_status)
         self.status = new_status

@@ -56,6 +56,13 @@ class LampWhileRunning(Skill):
         self.lights.set(1, False)
 
 
+class LampThenInterrupt(LampWhileRunning):
+    """Switch the lamp on, then be interrupted in the middle of the tick (a second Ctrl-C)."""
+
+    def update(self):
+        raise KeyboardInterrupt
+
+
 class Crasher(Skill):
     """Take the process down, as a fatal error would."""
 
@@ -67,7 +74,9 @@ class Crasher(Skill):
 def runner_skills():
     registry.register("LampWhileRunning", LampWhileRunning)
     registry.register("Crasher", Crasher)
+    registry.register("LampThenInterrupt", LampThenInterrupt)
     yield
+    registry.unregister("LampThenInterrupt")
     registry.unregister("LampWhileRunning")
     registry.unregister("Crasher")
 
@@ -130,6 +139,14 @@ def test_a_signal_halts_every_running_behaviour_then_exits_130(run_tree_text, si
     assert result.tree.by_path["main/rec"].inner.calls == ["initialise", "terminate(INVALID)"]
     assert drivers.lights.on == [False, False] and drivers.lights.state is State.FINALIZED
     assert all(b.status is Status.INVALID for b in result.tree.behaviours)
+
+
+def test_an_interrupt_inside_a_tick_still_terminates_what_started(run_tree_text):
+    drivers = drivers_with_lamps()
+    text = "trees:\n  main:\n    root: {type: LampThenInterrupt}\n"
+    result = run_tree_text(text, drivers=drivers)
+    assert (result.outcome, result.exit_code, result.ticks) == ("INTERRUPTED", 130, 0)
+    assert drivers.lights.on == [False, False] and drivers.lights.state is State.FINALIZED
 
 
 def test_a_skill_missing_its_driver_is_a_usage_error(run_tree_text, none_profile):
