@@ -26,7 +26,9 @@ points within the velocity limits, and a first point within
 
 Failures: a lost connection stops streaming and the next
 ``poll_trajectory`` raises DeviceTimeout (the iron skill then treats the iron
-as not lifted); an engaged e-stop stops streaming and raises DeviceFault.
+as not lifted) and puts the device in ERROR (``recover()`` then
+``bring_up()`` reconnect); an engaged e-stop stops streaming and raises
+DeviceFault (the device stays ACTIVE: ``enable()`` once it is released).
 Without a rosbridge server, ``configure`` fails with DeviceUnavailable within
 ``connect_timeout`` (< 5 s).
 """
@@ -138,6 +140,8 @@ class BaxterRosbridge(Robot):
         import roslibpy
 
         self._link_lost = False
+        with self._lock:  # nothing from an earlier connection counts
+            self._assembly, self._joints, self._joints_stamp = None, None, None
         try:
             self.ros = roslibpy.Ros(self.host, self.port, transport=self.transport)
             self.ros.run(timeout=self.connect_timeout)
@@ -235,7 +239,7 @@ class BaxterRosbridge(Robot):
         import roslibpy
 
         if self._link_lost or self.ros is None or not self.ros.is_connected:
-            raise DeviceTimeout(self.name, f"{self.endpoint} is not connected")
+            raise self.enter_error(DeviceTimeout(self.name, f"{self.endpoint} is not connected"))
         self._topics[key].publish(roslibpy.Message(msg))
 
     # -- Robot interface -----------------------------------------------
@@ -408,6 +412,8 @@ class BaxterRosbridge(Robot):
                 self._status = TrajectoryStatus(TrajectoryState.FAILED, self.clock.now() - self._t0,
                                                 self._status.duration, failure.message)
                 self._failure = None
+                if isinstance(failure, DeviceTimeout):  # the link is gone: recover() + bring_up() reconnect
+                    self.enter_error(failure)
                 raise failure
             if self._status.state is TrajectoryState.RUNNING:
                 return TrajectoryStatus(TrajectoryState.RUNNING, self.clock.now() - self._t0,

@@ -112,6 +112,10 @@ class RosbridgeServer:
         """Cut every connection now and refuse new ones."""
         asyncio.run_coroutine_threadsafe(self._drop_all(), self._loop).result(2.0)
 
+    def allow(self) -> None:
+        """Accept connections again (the cable is back)."""
+        self._refuse = False
+
     def messages(self, op: str | None = None, topic: str | None = None) -> list[dict]:
         with self._cond:
             return [m for m in self.received if (op is None or m.get("op") == op)

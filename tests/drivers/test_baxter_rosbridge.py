@@ -10,6 +10,7 @@ import pytest
 from drivers.base import JointTrajectory, TrajectoryState
 from drivers.baxter.rosbridge import JOINT_NAMES, BaxterRosbridge, baxter_arm_limits
 from drivers.errors import CommandRefused, DeviceFault, DeviceTimeout, DeviceUnavailable
+from drivers.lifecycle import State
 from drivers.registry import DriverContext
 
 from .rosbridge_server import RosbridgeServer
@@ -157,9 +158,15 @@ def test_connection_loss_mid_trajectory_stops_streaming_and_is_a_timeout(server,
     with pytest.raises(DeviceTimeout, match=r"robot: rosbridge ws://127.0.0.1:\d+ connection lost during trajectory "
                                             r"'press': streaming stopped"):
         robot.poll_trajectory()
-    assert robot.poll_trajectory().state is TrajectoryState.FAILED
-    with pytest.raises(DeviceTimeout, match="not connected"):
+    assert robot.state is State.ERROR
+    with pytest.raises(CommandRefused, match="error"):
         robot.set_gripper("left", True)
+    server.allow()
+    assert robot.recover()
+    robot.bring_up()  # a fresh connection, enabled again
+    assert server.wait_for(lambda rec: len([m for m in rec if m.get("topic") == "/robot/set_super_enable"
+                                            and m["op"] == "publish"]) == 2)
+    assert [m["msg"] for m in server.messages("publish", "/robot/set_super_enable")] == [{"data": True}] * 2
 
 
 def test_cancel_holds_the_measured_position(server, robot, sim_clock):
