@@ -153,7 +153,7 @@ class Session:
     """A tree ready to tick with its clock, drivers and outputs; shared by ``run`` and ``debug``."""
 
     def __init__(self, tree_path: str | Path, *, scenario: str | Path | None = None,
-                 hardware: str | Path | None = "sim",
+                 hardware: str | Path | None = None,
                  rate: float = 10.0, fast: bool = True, log_path: str | Path | None = None,
                  report_dir: str | Path | None = None, out: IO[str] | None = None,
                  drivers: DriverSet | None = None, activity: bool = False,
@@ -357,7 +357,7 @@ class Session:
         (d / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
 
 
-def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardware: str | Path | None = "sim",
+def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardware: str | Path | None = None,
              max_ticks: int | None = None, rate: float = 10.0, fast: bool = True,
              report_dir: str | Path | None = None, log_path: str | Path | None = None,
              out: IO[str] | None = None, drivers: DriverSet | None = None,
@@ -366,8 +366,8 @@ def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardw
 
     ``substitutions`` replaces nodes by path (a file, a ``{pattern: type or
     node}`` mapping or ``PATTERN=TYPE`` strings: :mod:`executive.substitution`).
-    ``hardware`` is a profile name or file; None takes the tree file's
-    ``hardware:`` (or ``sim``). ``drivers`` replaces the profile (tests inject
+    ``hardware`` is a profile name or file; None (the default) takes the
+    tree file's ``hardware:``, else ``sim``. ``drivers`` replaces the profile (tests inject
     a DriverSet; its ``clock`` is used, or a new SimClock under ``fast``).
     """
     if max_ticks is not None and max_ticks < 1:
