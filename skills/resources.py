@@ -24,5 +24,6 @@ def controller_of(drivers):
         from .control import BaxterController
 
         controller = BaxterController(rig_of(drivers))
+        controller.prepare()  # the one-off work (home posture, reach grids) at setup, not mid-mission
         extra["controller"] = controller
     return controller

@@ -26,37 +26,29 @@ def sole_height(controller, robot) -> float:
 
 
 def lift_iron(robot, controller, lift_height: float = 0.05) -> str:
-    """Cancel the current motion and raise the iron to ``lift_height`` above the cloth.
+    """Cancel the current motion and raise the iron straight up to ``lift_height`` above the cloth.
 
     Returns ``"clear"`` (already high enough), ``"lifting"`` (a lift was sent),
     or ``"failed: <reason>"``. Never raises: it runs inside ``terminate``.
     """
+    problems = []
     try:
         robot.cancel()
     except Exception as e:  # keep going: the lift itself may still be possible
-        cancel_error = f"cancel failed: {e}; "
-    else:
-        cancel_error = ""
+        problems.append(f"cancel failed: {e}")
     try:
-        state = robot.joint_state()
-        q = controller.as_q(state)
-        T = controller.soleplate_pose(q)
-        if T[2, 3] - controller.motion.surface_z >= lift_height - 1e-3:
+        q = controller.as_q(robot.joint_state())
+        if float(controller.soleplate_pose(q)[2, 3]) - controller.motion.surface_z >= lift_height - 1e-3:
             return "clear"
-        goal = T.copy()
-        goal[2, 3] = controller.motion.surface_z + lift_height
-        result = controller.iron_ik.solve(goal, q, max_iterations=120)
-        if not result.reached:
-            return f"failed: {cancel_error}no IK solution straight above the iron (residual {1000 * result.position_error:.1f} mm)"
-        names = controller.joint_names
-        arm = [i for i, n in enumerate(names) if n.startswith(controller.iron_arm + "_")]
-        target = q.copy()
-        target[arm] = result.q[arm]
-        trajectory = controller.move_to(target, q, label="lift iron")
-        robot.execute(trajectory)
+        motion = controller.lift_off(q, lift_height)
+        if not motion.ok:
+            problems.append(motion.reason)
+            return "failed: " + "; ".join(problems)
+        robot.execute(motion.joined())
         return "lifting"
     except Exception as e:
-        return f"failed: {cancel_error}{type(e).__name__}: {e}"
+        problems.append(f"{type(e).__name__}: {e}")
+        return "failed: " + "; ".join(problems)
 
 
 class LiftIron(Skill):
