@@ -19,7 +19,8 @@ and a cluster of parallel wrinkles, which the coarse scale blurs into one hump, 
 Truncating a Gaussian at 10% of its peak keeps 90% of its volume and 74.4% of its variance along each axis;
 both are corrected for, so an exact Gaussian bump gets its own sigma and volume back (tested).
 
-The GMM has one component per bump: mean ``center``, covariance ``R diag(axes^2) R^T``. ``Q(p | k)`` is that
+A hump made of overlapping bumps (one summit, two or three Gaussians) is split into its components by
+:mod:`perception.bumpsplit`. The GMM has one component per bump: mean ``center``, covariance ``R diag(axes^2) R^T``. ``Q(p | k)`` is that
 Gaussian scaled to 1 at the centre, ``exp(-m^2 / 2)`` with m the Mahalanobis distance (paper section III-C).
 """
 
@@ -31,6 +32,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from .bumpsplit import split_hump
 from .fusion import HeightMap
 
 # moments of a 2-D Gaussian truncated at the level c * peak (c = SUPPORT_LEVEL), see the module docstring
@@ -105,6 +107,8 @@ class BumpParams:
     min_curvedness: float = 2.0  # 1/m: flatter cells are not bump points (noise on a flat cloth)
     min_volume: float = 1.0e-5  # m^3: smaller regions are discarded
     min_smoothness: float = 0.65  # coarse-scale peak / fine-scale peak: lower is a sharp ridge, not a bump
+    split: bool = True  # split a hump made of overlapping bumps (perception.bumpsplit)
+    min_split_sigma: float = 0.012  # m: a split component thinner than this is a fold, not a bump
 
 
 def find_bumps(hm: HeightMap, params: BumpParams | None = None) -> tuple[list[Bump], Curvature]:
@@ -152,19 +156,33 @@ def find_bumps(hm: HeightMap, params: BumpParams | None = None) -> tuple[list[Bu
         if vol < p.min_volume or w.sum() <= 0:
             continue
         xs, ys = X[support].astype(np.float64), Y[support].astype(np.float64)
+        parts = split_hump(np.stack([xs, ys], 1), h[support], _VARIANCE_KEPT, p.min_height, p.min_split_sigma) \
+            if p.split else None
+        if parts:
+            for c in parts:
+                region_c = np.zeros_like(support)
+                region_c[np.nonzero(support)[0][c.members], np.nonzero(support)[1][c.members]] = True
+                vol_c = c.amplitude * 2 * math.pi * math.sqrt(max(np.linalg.det(c.cov), 0.0))
+                if vol_c >= p.min_volume:
+                    bumps.append(_bump_from_cov(c.center, c.cov, float(h[region_c].max()), vol_c, region_c))
+            continue
         mx, my = float((w * xs).sum() / w.sum()), float((w * ys).sum() / w.sum())
         dx, dy = xs - mx, ys - my
         cov = np.array([[(w * dx * dx).sum(), (w * dx * dy).sum()], [(w * dx * dy).sum(), (w * dy * dy).sum()]])
         cov /= w.sum() * _VARIANCE_KEPT
-        evals, evecs = np.linalg.eigh(cov)
-        order = np.argsort(evals)[::-1]
-        evals, evecs = evals[order], evecs[:, order]
-        angle = math.atan2(evecs[1, 0], evecs[0, 0])
-        angle = (angle + math.pi / 2) % math.pi - math.pi / 2  # an axis, not a direction: in [-pi/2, pi/2)
-        bumps.append(Bump((mx, my), (math.sqrt(max(evals[0], 1e-12)), math.sqrt(max(evals[1], 1e-12))), angle,
-                          float(h[support].max()), vol, support))
+        bumps.append(_bump_from_cov((mx, my), cov, float(h[support].max()), vol, support))
     bumps.sort(key=lambda b: -b.volume)
     return bumps, curv
+
+
+def _bump_from_cov(center, cov, height, volume, region) -> Bump:
+    evals, evecs = np.linalg.eigh(cov)
+    order = np.argsort(evals)[::-1]
+    evals, evecs = evals[order], evecs[:, order]
+    angle = math.atan2(evecs[1, 0], evecs[0, 0])
+    angle = (angle + math.pi / 2) % math.pi - math.pi / 2  # an axis, not a direction: in [-pi/2, pi/2)
+    return Bump((float(center[0]), float(center[1])), (math.sqrt(max(evals[0], 1e-12)), math.sqrt(max(evals[1], 1e-12))),
+                angle, height, volume, region)
 
 
 def bump_q(bumps: list[Bump], x, y, reach: float = 1.0) -> np.ndarray:

@@ -95,17 +95,23 @@ def feature_maps(d: Discontinuity) -> FeatureMaps:
     return FeatureMaps(sift_image, shading, ridge.astype(np.float32))
 
 
-def sift_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: float) -> np.ndarray:
-    """Upright SIFT descriptors (N, 128), L2-normalised, at the given cells."""
+def sift_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: float, octave: int = 0) -> np.ndarray:
+    """Upright SIFT descriptors (N, 128), L2-normalised, at the given cells.
+
+    ``octave`` is the pyramid octave OpenCV reads the descriptor from (0 = full resolution). OpenCV takes a
+    hand-made keypoint's octave as given; left at 0, a size-12 descriptor is computed from a 64-pixel-wide
+    full-resolution window, 9x slower than from octave 1 or 2 where its scale belongs.
+    """
     if len(rows) == 0:
         return np.zeros((0, 128), np.float32)
-    kps = [cv2.KeyPoint(float(c), float(r), size, 0.0) for r, c in zip(rows.tolist(), cols.tolist())]
+    kps = [cv2.KeyPoint(float(c), float(r), size, 0.0, 0.0, octave) for r, c in zip(rows.tolist(), cols.tolist())]
     kps2, desc = _sift().compute(img, kps)
     if desc is None or len(kps2) != len(kps):
         # OpenCV drops keypoints too close to the border: pad the image so none is dropped
         pad = int(size * 2) + 2
         big = cv2.copyMakeBorder(img, pad, pad, pad, pad, cv2.BORDER_REFLECT)
-        kps = [cv2.KeyPoint(float(c + pad), float(r + pad), size, 0.0) for r, c in zip(rows.tolist(), cols.tolist())]
+        kps = [cv2.KeyPoint(float(c + pad), float(r + pad), size, 0.0, 0.0, octave)
+               for r, c in zip(rows.tolist(), cols.tolist())]
         kps2, desc = _sift().compute(big, kps)
         if desc is None or len(kps2) != len(kps):
             raise RuntimeError("SIFT dropped keypoints")
@@ -115,10 +121,10 @@ def sift_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: float) ->
 
 
 def features_at(fm: FeatureMaps, rows: np.ndarray, cols: np.ndarray, sift_size: float,
-                use_sift: bool = True, use_shading: bool = True) -> np.ndarray:
+                use_sift: bool = True, use_shading: bool = True, sift_octave: int = 0) -> np.ndarray:
     parts = []
     if use_sift:
-        parts.append(sift_at(fm.sift_image, rows, cols, sift_size))
+        parts.append(sift_at(fm.sift_image, rows, cols, sift_size, sift_octave))
     if use_shading:
         parts.append(fm.shading[:, rows, cols].T)
     return np.concatenate(parts, axis=1).astype(np.float32)
@@ -142,6 +148,7 @@ class PixelClassifier:
     use_sift: bool = True
     use_shading: bool = True
     stride: int = 1
+    sift_octave: int = 0
     info: dict = field(default_factory=dict)
 
     # -------------------------------------------------------------------------- inference
@@ -175,7 +182,7 @@ class PixelClassifier:
         S = np.zeros(d.valid.shape, np.float32)
         if len(rows):
             S[rows, cols] = self.probability(features_at(fm, rows, cols, self.sift_size, self.use_sift,
-                                                         self.use_shading))
+                                                         self.use_shading, self.sift_octave))
         s = self.stride if stride is None else stride
         if s > 1:
             S = cv2.dilate(S, np.ones((s, s), np.uint8)) * mask
@@ -188,7 +195,7 @@ class PixelClassifier:
                             coef=self.coef, scalars=np.array([self.gamma, self.intercept, self.platt_a, self.platt_b,
                                                               self.candidate_threshold, self.sift_size,
                                                               float(self.use_sift), float(self.use_shading),
-                                                              float(self.stride)]),
+                                                              float(self.stride), float(self.sift_octave)]),
                             info=np.array(repr(self.info)))
 
     @classmethod
@@ -202,7 +209,7 @@ class PixelClassifier:
             sc = z["scalars"]
             return cls(z["mean"], z["scale"], z["landmarks"], z["normalization"], float(sc[0]), z["coef"],
                        float(sc[1]), float(sc[2]), float(sc[3]), float(sc[4]), float(sc[5]), bool(sc[6]),
-                       bool(sc[7]), int(sc[8]), {"source": str(p)})
+                       bool(sc[7]), int(sc[8]), int(sc[9]) if len(sc) > 9 else 0, {"source": str(p)})
         except FileNotFoundError:
             raise ModelError(p, "classifier model file missing") from None
         except ModelError:
@@ -222,7 +229,7 @@ def fit_platt(f: np.ndarray, y: np.ndarray) -> tuple[float, float]:
 
 def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, sift_size: float = 12.0,
                      use_sift: bool = True, use_shading: bool = True, n_components: int = 300, C: float = 1.0,
-                     stride: int = 1, seed: int = 0) -> PixelClassifier:
+                     stride: int = 1, seed: int = 0, sift_octave: int = 0) -> PixelClassifier:
     """Fit scaler, Nystroem RBF map, linear SVM on 80% of (X, y) and Platt's sigmoid on the other 20%."""
     from sklearn.kernel_approximation import Nystroem
     from sklearn.svm import LinearSVC
@@ -242,7 +249,7 @@ def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, s
     model = PixelClassifier(mean.astype(np.float32), scale.astype(np.float32),
                             ny.components_.astype(np.float32), ny.normalization_.astype(np.float32), gamma,
                             svm.coef_[0].astype(np.float32), float(svm.intercept_[0]), -1.0, 0.0,
-                            candidate_threshold, sift_size, use_sift, use_shading, stride)
+                            candidate_threshold, sift_size, use_sift, use_shading, stride, sift_octave)
     a, b = fit_platt(model.decision(X[va]), y[va])
     model.platt_a, model.platt_b = a, b
     return model

@@ -26,6 +26,12 @@ from .errors import TrainingError
 from .fusion import HeightMap, fuse_height_map
 from .scan import Scan
 
+# descriptor size 12 cells (1.8 cm) read at full resolution. Reading it from a coarser octave is 3-9x faster
+# but generalised worse across renderers (measured: alt_render F1 0.58 at octave 2, 0.17 for size 8 at
+# octave 1, against 0.96 here, with the simulator's F1 unchanged).
+SIFT_SIZE = 12.0
+SIFT_OCTAVE = 0
+
 
 @dataclass
 class Samples:
@@ -69,7 +75,7 @@ def prepare(scan: Scan, cfg: AnalysisConfig | None = None):
 
 def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, rng: np.random.Generator,
                       n_pos: int = 600, n_random: int = 600, n_hard: int = 900, exclusion: float = 0.006,
-                      sift_size: float = 12.0) -> Samples:
+                      sift_size: float = SIFT_SIZE, sift_octave: int = SIFT_OCTAVE) -> Samples:
     valid = disc.valid & cloth
     pos = label_cells & valid
     k = int(round(2 * exclusion / hm.cell)) | 1
@@ -92,11 +98,12 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
     r, c = np.concatenate(rows), np.concatenate(cols)
     y = np.zeros(len(r), np.int32)
     y[:len(pr)] = 1
-    X = features_at(fm, r, c, sift_size)
+    X = features_at(fm, r, c, sift_size, sift_octave=sift_octave)
     return Samples(X, y, fm.ridge[pr, pc])
 
 
-def train_from_samples(samples: list[Samples], recall: float = 0.99, **kw) -> PixelClassifier:
+def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: float = SIFT_SIZE,
+                       sift_octave: int = SIFT_OCTAVE, **kw) -> PixelClassifier:
     """Fit the classifier on pooled samples; the candidate threshold keeps ``recall`` of the positives."""
     X = np.concatenate([s.X for s in samples])
     y = np.concatenate([s.y for s in samples])
@@ -108,7 +115,7 @@ def train_from_samples(samples: list[Samples], recall: float = 0.99, **kw) -> Pi
     thr = float(np.quantile(ridge, 1.0 - recall))
     # the classifier only ever sees candidates: train it on candidates
     neg_keep = (y == 1) | (_ridge_of(X) >= thr)
-    return train_classifier(X[neg_keep], y[neg_keep], thr, **kw)
+    return train_classifier(X[neg_keep], y[neg_keep], thr, sift_size=sift_size, sift_octave=sift_octave, **kw)
 
 
 def _ridge_of(X: np.ndarray) -> np.ndarray:

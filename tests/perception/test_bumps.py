@@ -72,3 +72,18 @@ def test_sharp_wrinkles_side_by_side_are_not_a_bump():
     assert find_bumps(hm)[0] == []
     # a smooth bump of the same height is one
     assert len(find_bumps(_hm(((0.0, 0.0), (0.02, 0.05), 0.0, 0.006)))[0]) == 1
+
+
+def test_overlapping_bumps_with_one_summit_are_split_into_two_components():
+    g1 = ((-0.03, 0.0), (0.03, 0.025), 0.0, 0.02)
+    g2 = ((0.035, 0.01), (0.035, 0.03), 0.5, 0.018)
+    bumps, _ = find_bumps(_hm(g1, g2, noise=0.0003))
+    assert len(bumps) == 2
+    centres = sorted(b.center for b in bumps)
+    assert centres[0] == pytest.approx((-0.03, 0.0), abs=0.008)
+    assert centres[1] == pytest.approx((0.035, 0.01), abs=0.008)
+    # a fold riding on a single bump does not split it
+    hm = _hm(((0.0, 0.0), (0.04, 0.03), 0.0, 0.02))
+    X, Y = hm.cell_centers()
+    hm.height += (0.004 * np.clip(1 - np.abs(X - 0.01) / 0.004, 0, None)).astype(np.float32) * (np.abs(Y) < 0.05)
+    assert len(find_bumps(hm)[0]) == 1
