@@ -32,7 +32,7 @@ from skills.ports import REQUIRED, Binding, type_name
 
 from . import conditions
 from .decorators import BlackboardCondition, ClockTimeout, ConditionNode, Guard, Hooks, Loop, SkipIf
-from .spec import Document, KeyRef, NodeSpec
+from .spec import DECORATOR_NODES, Document, KeyRef, NodeSpec
 from .substitution import unused_problems
 
 
@@ -122,6 +122,16 @@ class _Builder:
                 inner = py_trees.composites.Selector(name, memory=spec.memory, children=children)
             else:
                 inner = py_trees.composites.Parallel(name, policy=self.policy(spec, children), children=children)
+        elif spec.kind in DECORATOR_NODES:
+            child = self.node(spec.children[0], f"{path}/{spec.children[0].name}", scope, path)
+            if spec.kind == "retry":
+                inner = py_trees.decorators.Retry(name, child, spec.value)
+            elif spec.kind == "timeout":
+                inner = ClockTimeout(name, child, spec.value)
+            elif spec.kind == "inverter":
+                inner = py_trees.decorators.Inverter(name, child)
+            else:
+                inner = Loop(name, child, spec.value, None)
         elif spec.kind == "condition":
             inner = ConditionNode(name, self.condition(spec.check, path, scope))
         else:

@@ -20,7 +20,7 @@ from drivers.yamlsource import ConfigError, Locator, Problem, load
 from skills.ports import REQUIRED, TYPE_NAMES, coerce_literal, literal_matches, type_name
 
 from . import conditions, registry
-from .spec import (ALIASES, CONTROL_TYPES, DECORATOR_KEYS, FORMAT, HOOK_KEYS, KEY_NAME_RE, NAME_RE,
+from .spec import (ALIASES, CONTROL_TYPES, DECORATOR_KEYS, DECORATOR_NODES, FORMAT, HOOK_KEYS, KEY_NAME_RE, NAME_RE,
                    PARALLEL_POLICIES, REMAP_RE, Decorations, Document, Hook, KeyRef, NodeSpec, PortDecl, TreeDef)
 
 TOP_KEYS = ("format", "main", "hardware", "include", "trees", "doc")
@@ -32,6 +32,10 @@ KIND_KEYS = {
     "subtree": ("tree", "ports"),
     "condition": ("check",),
     "action": ("ports",),
+    "retry": ("child", "attempts", "children"),  # children: reported as "has one child"
+    "timeout": ("child", "seconds", "children"),
+    "inverter": ("child", "children"),
+    "repeat": ("child", "count", "children"),
 }
 
 
@@ -272,6 +276,39 @@ class _FileLoader:
         self.parse_children(spec, data, at, where, file)
 
     parse_selector = parse_sequence
+
+    def parse_decorator_node(self, spec, data, at, where, file) -> None:
+        """``{type: retry, attempts: 3, child: NODE}`` and the like: one child, wrapped."""
+        if "children" in data and "child" not in data:
+            self.problems.append(where.problem(at + ("children",), f"a {spec.type} node has one child: child: NODE"))
+            return
+        if "child" not in data:
+            self.problems.append(where.problem(at, f"a {spec.type} node needs child: NODE"))
+        else:
+            child = self.parse_node(data["child"], at + ("child",), where, file, "")
+            if child is not None:
+                spec.children.append(child)
+        param = DECORATOR_NODES[spec.kind]
+        if param is None:
+            return
+        value = data.get(param)
+        pat = at + ((param,) if param in data else ())
+        if spec.kind == "timeout":
+            ok = _is_number(value) and value > 0
+            need = "a number of seconds > 0"
+        elif spec.kind == "retry":
+            ok = isinstance(value, int) and not isinstance(value, bool) and value >= 1
+            need = "a number of attempts >= 1"
+        else:
+            ok = isinstance(value, int) and not isinstance(value, bool) and (value >= 1 or value == -1)
+            need = "a count >= 1 (or -1: forever)"
+        if not ok:
+            got = f", not {value!r}" if param in data else ""
+            self.problems.append(where.problem(pat, f"a {spec.type} node needs {param}: {need}{got}"))
+        else:
+            spec.value = float(value) if spec.kind == "timeout" else value
+
+    parse_retry = parse_timeout = parse_inverter = parse_repeat = parse_decorator_node
 
     def parse_parallel(self, spec, data, at, where, file) -> None:
         policy = data.get("policy")

@@ -21,8 +21,12 @@ REMAP_RE = re.compile(r"^\{(@)?([A-Za-z_][A-Za-z0-9_]*)\}$")
 COMPOSITES = ("sequence", "selector", "parallel")
 # BehaviorTree.CPP's names and capitalised spellings of the control types
 ALIASES = {"fallback": "selector", "Fallback": "selector", "Sequence": "sequence", "Selector": "selector",
-           "Parallel": "parallel", "SubTree": "subtree", "Subtree": "subtree", "Condition": "condition"}
-CONTROL_TYPES = COMPOSITES + ("subtree", "condition")
+           "Parallel": "parallel", "SubTree": "subtree", "Subtree": "subtree", "Condition": "condition",
+           "Retry": "retry", "RetryUntilSuccessful": "retry", "Timeout": "timeout", "Inverter": "inverter",
+           "Repeat": "repeat"}
+# decorator nodes (BehaviorTree.CPP's Retry, Timeout, Inverter, Repeat): one child, one parameter
+DECORATOR_NODES = {"retry": "attempts", "timeout": "seconds", "inverter": None, "repeat": "count"}
+CONTROL_TYPES = COMPOSITES + ("subtree", "condition") + tuple(DECORATOR_NODES)
 DECORATOR_KEYS = ("inverter", "timeout", "retry", "repeat", "until", "while", "guard", "skip_if")  # guard = while
 HOOK_KEYS = ("on_success", "on_failure", "on_halted")
 PARALLEL_POLICIES = ("all", "one", "selected")
@@ -64,7 +68,7 @@ class Decorations:
 
 @dataclass
 class NodeSpec:
-    kind: str  # sequence | selector | parallel | subtree | condition | action
+    kind: str  # sequence | selector | parallel | subtree | condition | action | retry | timeout | inverter | repeat
     type: str  # as written (after aliases): "sequence", "Wait", "pkg.mod:Class", "subtree"
     name: str
     file: str
@@ -83,6 +87,7 @@ class NodeSpec:
     port_lines: dict[str, tuple[int, int]] = field(default_factory=dict)  # port -> (line, col) in file
     yaml_path: tuple = ()
     check: Condition | None = None
+    value: Any = None  # decorator nodes: attempts / seconds / count
     cls: type | None = None  # action: the Skill class
 
 

@@ -22,6 +22,13 @@ CONTROL_DOCS = {
                  "ports: port -> value, \"{key}\" or \"{@key}\""]),
     "condition": ("SUCCESS if a blackboard condition holds, else FAILURE.",
                   ["check (required): {key, op, value} or {all|any: [...]} or {not: ...}"]),
+    "retry": ("Run the child again after a FAILURE, up to `attempts` runs in all (alias: Retry).",
+              ["attempts (required, int >= 1)", "child (required): a node"]),
+    "timeout": ("FAILURE, halting the child, after `seconds` on the executive's clock (alias: Timeout).",
+                ["seconds (required, number > 0)", "child (required): a node"]),
+    "inverter": ("Swap the child's SUCCESS and FAILURE (alias: Inverter).", ["child (required): a node"]),
+    "repeat": ("Run the child again after each SUCCESS, `count` runs in all; -1: forever (alias: Repeat).",
+               ["count (required, int >= 1 or -1)", "child (required): a node"]),
 }
 DECORATOR_DOCS = [
     "inverter: true            swap SUCCESS and FAILURE",

@@ -147,7 +147,12 @@ def test_json_schema_accepts_the_demo_and_rejects_mistakes():
     bad = {"format": "ironing-tree/1", "trees": {"main": {"root": {"type": "sequence", "children": [
         {"type": "Wait", "retry": 0}]}}}}
     messages = [e.message for e in validator.iter_errors(bad)]
-    assert messages  # missing memory, retry below 1
+    assert "'memory' is a required property" in messages and "0 is less than the minimum of 1" in messages
+    nodes = {"format": "ironing-tree/1", "trees": {"main": {"root": {"type": "Retry", "attempts": 2, "child": {
+        "type": "timeout", "seconds": 1.5, "child": {"type": "Wait"}}}}}}
+    assert list(validator.iter_errors(nodes)) == []
+    nodes["trees"]["main"]["root"].pop("attempts")
+    assert [e.message for e in validator.iter_errors(nodes)] == ["'attempts' is a required property"]
 
 
 def test_replay_refuses_malformed_logs(tmp_path, capsys):

@@ -314,3 +314,40 @@ substitute:
         (3, "unknown node type 'Sucseed'"), (4, "Wait has no port 'secs'")]
     with pytest.raises(ConfigError, match="expected PATTERN=TYPE"):
         run(tree, substitutions=["main/hello"])
+
+
+def test_decorator_nodes(run):
+    r = run(main("""
+- type: retry
+  name: again
+  attempts: 3
+  child:
+    type: Timeout
+    seconds: 0.2
+    child: {type: Recorder, name: slow}
+"""))
+    assert r.outcome == "FAILURE" and r.sim_time == pytest.approx(0.8)  # 3 attempts of 0.2 s, a tick between
+    assert node(r, "main/again/timeout/slow").calls.count("terminate(INVALID)") == 3
+    assert "main/again/timeout: RUNNING -> FAILURE: timed out after 0.2 s" in r.text
+    count = '{type: Increment, ports: {value: "{n}", result: "{n}"}}'
+    r = run(main(f"- {{type: repeat, count: 4, child: {count}}}\n- {{type: inverter, child: {{type: Fail}}}}"))
+    assert r.outcome == "SUCCESS" and r.blackboard["/n"] == 4
+
+
+def test_decorator_node_errors(tree_file):
+    from drivers.yamlsource import ConfigError
+    from executive.loader import load_document
+
+    path = tree_file(main("""
+- {type: retry, name: a, child: {type: Fail}}
+- {type: timeout, name: b, seconds: 0, child: {type: Fail}}
+- {type: inverter, name: c, children: [{type: Fail}]}
+- {type: repeat, name: d, count: 2}
+"""))
+    with pytest.raises(ConfigError) as e:
+        load_document(path)
+    assert [(p.line, p.message) for p in e.value.problems] == [
+        (8, "a retry node needs attempts: a number of attempts >= 1"),
+        (9, "a timeout node needs seconds: a number of seconds > 0, not 0"),
+        (10, "a inverter node has one child: child: NODE"),
+        (11, "a repeat node needs child: NODE")]
