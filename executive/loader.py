@@ -279,11 +279,12 @@ class _FileLoader:
 
     def parse_decorator_node(self, spec, data, at, where, file) -> None:
         """``{type: retry, attempts: 3, child: NODE}`` and the like: one child, wrapped."""
+        a = "an" if spec.kind == "inverter" else "a"
         if "children" in data and "child" not in data:
-            self.problems.append(where.problem(at + ("children",), f"a {spec.type} node has one child: child: NODE"))
+            self.problems.append(where.problem(at + ("children",), f"{a} {spec.kind} node has one child: child: NODE"))
             return
         if "child" not in data:
-            self.problems.append(where.problem(at, f"a {spec.type} node needs child: NODE"))
+            self.problems.append(where.problem(at, f"{a} {spec.kind} node needs child: NODE"))
         else:
             child = self.parse_node(data["child"], at + ("child",), where, file, "")
             if child is not None:

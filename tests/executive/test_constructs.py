@@ -349,5 +349,5 @@ def test_decorator_node_errors(tree_file):
     assert [(p.line, p.message) for p in e.value.problems] == [
         (8, "a retry node needs attempts: a number of attempts >= 1"),
         (9, "a timeout node needs seconds: a number of seconds > 0, not 0"),
-        (10, "a inverter node has one child: child: NODE"),
+        (10, "an inverter node has one child: child: NODE"),
         (11, "a repeat node needs child: NODE")]
