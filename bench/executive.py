@@ -76,7 +76,7 @@ def hand_built() -> tuple[py_trees.behaviour.Behaviour, list]:
         home, capture_all, SetValue("mark_done", value=True, key=key(f"{scan_ns}/done"))])
     iron_one = Sequence("iron_one", memory=True, children=[
         ConditionNode("has_wrinkles", cond("c1", "wrinkles", ">", 0, "/wrinkles")),
-        Inverter("estop_clear@inverter", ConditionNode("estop_clear", cond("c2", "estop", "==", True, "/estop"))),
+        Inverter("estop_clear", ConditionNode("estopped", cond("c2", "estop", "==", True, "/estop"))),
         ClockTimeout("press@timeout", Wait("press", seconds=0.5), 2.0),
         Increment("ironed", step=-1, value=key("/wrinkles"), result=key("/wrinkles"))])
     act = Selector("act", memory=True, children=[iron_one, Log("nothing_to_do", message="no wrinkle left")])

@@ -6,7 +6,7 @@
 # It shows the constructs of ironing-tree/1 (docs/trees.md): subtrees with their own blackboard
 # scope and remapped ports, a loop with repeat/until, a while guard, retry, a timeout on the
 # executive's clock (a slow homing gives up after 1 s and a fallback takes over), a parallel,
-# skip_if, hooks, an inverter and conditions.
+# skip_if, hooks, an inverter node and conditions.
 format: ironing-tree/1
 doc: Dry run of scan -> act -> re-scan until no wrinkle is left (stand-in behaviours).
 main: main
@@ -58,10 +58,9 @@ trees:
               memory: true
               children:
                 - {type: condition, name: has_wrinkles, check: {key: wrinkles, op: ">", value: 0}}
-                - type: condition
+                - type: inverter            # a decorator node (the attribute form: inverter: true)
                   name: estop_clear
-                  check: {key: "@estop", op: "==", value: true}
-                  inverter: true
+                  child: {type: condition, name: estopped, check: {key: "@estop", op: "==", value: true}}
                 - {type: Wait, name: press, ports: {seconds: 0.5}, timeout: 2.0}
                 - type: Increment
                   name: ironed
