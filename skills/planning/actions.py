@@ -27,6 +27,11 @@ class IronAction:
     the iron's long axis, V-point first: for a slide it points from ``start``
     to ``end`` so the point leads. ``wrinkle`` is the index of the wrinkle in
     the planner's input list and ``piece`` which piece of it when it was split.
+
+    ``covers`` is the piece of the wrinkle the action irons, (p0, p1) in the
+    direction of motion: a slide starts and ends beyond it (the planner's
+    overrun, so that its ends get a full pass), a press covers it from its
+    midpoint. None means the contact path itself.
     """
 
     kind: str  # "static" | "slide"
@@ -39,10 +44,23 @@ class IronAction:
     wrinkle: int = 0
     piece: int = 0
     probability: float = 1.0
+    covers: tuple[tuple[float, float], tuple[float, float]] | None = None
 
     @property
     def length(self) -> float:
+        """Length of the sole centre's contact path (m; 0 for a press)."""
         return float(np.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1]))
+
+    @property
+    def target(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The wrinkle piece ironed, (p0, p1) in the direction of motion (``covers``, else start/end)."""
+        return self.covers if self.covers is not None else (tuple(self.start), tuple(self.end))
+
+    @property
+    def target_length(self) -> float:
+        """Length of the wrinkle piece ironed (m)."""
+        (x0, y0), (x1, y1) = self.target
+        return float(np.hypot(x1 - x0, y1 - y0))
 
     @property
     def label(self) -> str:
@@ -55,8 +73,9 @@ class IronAction:
     def reversed(self) -> "IronAction":
         """The same action run the other way (a slide's V-point leads the other way; a press turns 180 deg)."""
         yaw = float(np.arctan2(np.sin(self.yaw + np.pi), np.cos(self.yaw + np.pi)))
+        covers = None if self.covers is None else (self.covers[1], self.covers[0])
         return IronAction(self.kind, self.end, self.start, yaw, self.press_depth, self.press_time,
-                          self.speed, self.wrinkle, self.piece, self.probability)
+                          self.speed, self.wrinkle, self.piece, self.probability, covers)
 
 
 @dataclass(frozen=True)

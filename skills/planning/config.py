@@ -40,6 +40,9 @@ class PlannerConfig:
     max_pull: float = 0.08
     grasp_inset: float = 0.02
     reach_step: float = 0.05
+    slide_overrun: float | None = None
+    pull_overshoot: float = 1.25
+    pull_extra: float = 0.002
 
     def __post_init__(self):
         problems = []
@@ -58,8 +61,23 @@ class PlannerConfig:
             problems.append(f"iron_threshold {self.iron_threshold} is outside [0, 1]")
         if not 0.0 < self.static_fraction <= 1.0:
             problems.append(f"static_fraction {self.static_fraction} is outside (0, 1]")
+        if self.slide_overrun is not None and not 0.0 <= self.slide_overrun <= self.iron_length:
+            problems.append(f"slide_overrun {self.slide_overrun} m is outside [0, iron_length {self.iron_length}]")
+        if not 1.0 <= self.pull_overshoot <= 3.0:
+            problems.append(f"pull_overshoot {self.pull_overshoot} is outside [1, 3]")
+        if not 0.0 <= self.pull_extra <= 0.03:
+            problems.append(f"pull_extra {self.pull_extra} m is outside [0, 0.03]")
         if problems:
             raise ValueError("planner config: " + "; ".join(problems))
+
+    @property
+    def overrun(self) -> float:
+        """How far a slide runs past each end of its wrinkle (m): ``slide_overrun`` or half the iron."""
+        return 0.5 * self.iron_length if self.slide_overrun is None else float(self.slide_overrun)
+
+    def pull_distance(self, excess: float) -> float:
+        """How far to pull a bump of this excess length (m): with the overshoot, at most ``max_pull``."""
+        return float(min(self.max_pull, max(self.pull_overshoot * excess, excess + self.pull_extra)))
 
     def pulls(self, height: float, volume: float) -> bool:
         """Whether a bump of this height (m) and volume (m^3) is above the pulling threshold."""

@@ -5,8 +5,20 @@ Choices where the paper leaves one (each measured or argued in docs/control.md):
 - A wrinkle longer than ``split_factor`` (2) x the iron's length is cut into
   the fewest equal pieces no longer than that.
 - A piece shorter than ``static_fraction`` (70%) of the iron's length is a
-  static press at its midpoint, otherwise a slide of the sole's centre from
-  one end to the other.
+  static press at its midpoint, its long axis on the piece: with the
+  fraction at most 1 the whole piece lies on the sole's axis within half
+  its length of the centre, i.e. under the sole (the V narrows only
+  across the axis), so one press covers all of it.
+- Otherwise a slide of the sole's centre along the piece that starts and
+  ends ``PlannerConfig.overrun`` (half the iron's length) beyond its ends.
+  Why: a point stays under the sole while the centre is within half the
+  iron's length of it, so a slide from end to end gives the ends only half
+  a pass (measured: a 50 cm wrinkle ironed end to end kept ~13 cm at each
+  of its two pieces' ends for another iteration). With the overrun every
+  point of the piece gets one full pass. The overrun is shortened, never
+  the piece, where it would leave the work area or the reach (the sole
+  flat at press depth along it, at lift height over the new end); the
+  action's ``covers`` keeps the piece itself.
 - The iron's long axis lies along the piece. On a slide its V-point leads
   (yaw = direction of motion), so the direction is part of the plan: the
   optimiser picks it among the directions that are reachable. On a press
@@ -22,7 +34,7 @@ Choices where the paper leaves one (each measured or argued in docs/control.md):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from drivers.rig import Rig
 
@@ -93,13 +105,52 @@ def make_action(p0, p1, config: PlannerConfig, *, wrinkle: int = 0, piece: int =
     """
     length = math.hypot(p1[0] - p0[0], p1[1] - p0[1])
     axis = math.atan2(p1[1] - p0[1], p1[0] - p0[0]) if length > 0 else forward_yaw
+    p0, p1 = (float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1]))
     if length < config.static_fraction * config.iron_length:
         mid = ((p0[0] + p1[0]) / 2, (p0[1] + p1[1]) / 2)
-        yaw = axis if math.cos(axis - forward_yaw) >= 0 else axis + math.pi
+        ahead = math.cos(axis - forward_yaw) >= 0
+        yaw = axis if ahead else axis + math.pi
+        covers = (p0, p1) if ahead else (p1, p0)
         return IronAction("static", mid, mid, _wrap(yaw), config.press_depth, config.press_time,
-                          config.slide_speed, wrinkle, piece, probability)
-    return IronAction("slide", tuple(p0), tuple(p1), _wrap(axis), config.press_depth, config.press_time,
-                      config.slide_speed, wrinkle, piece, probability)
+                          config.slide_speed, wrinkle, piece, probability, covers)
+    return IronAction("slide", p0, p1, _wrap(axis), config.press_depth, config.press_time,
+                      config.slide_speed, wrinkle, piece, probability, (p0, p1))
+
+
+def _run_out(p, d, yaw: float, limit: float, config: PlannerConfig, reach: Reach | None) -> float:
+    """How far (m, at most ``limit``) the sole centre can run from ``p`` along unit ``d`` in reach:
+    flat at press depth all along, at lift height over the far point (from which it lifts)."""
+    if reach is None or limit <= 1e-9:
+        return max(0.0, limit)
+    n = max(1, math.ceil(limit / min(config.reach_step, 0.03) - 1e-9))
+    best = 0.0
+    for k in range(1, n + 1):
+        t = limit * k / n
+        q = (p[0] + t * d[0], p[1] + t * d[1])
+        if not reach.check_iron(q, yaw, -config.press_depth).ok:
+            break
+        if reach.check_iron(q, yaw, config.lift_height).ok:
+            best = t
+    return best
+
+
+def extend_slide(a: IronAction, config: PlannerConfig, area: Rect, reach: Reach | None = None) -> IronAction:
+    """``a`` (a slide whose start/end are its piece's ends) run ``config.overrun`` past both ends.
+
+    Each overrun is shortened to stay in ``area`` and, with ``reach``, reachable (see the module doc);
+    the piece itself is kept in ``covers``. A press is returned unchanged.
+    """
+    if a.kind != "slide":
+        return a
+    p0, p1 = a.target
+    length = math.hypot(p1[0] - p0[0], p1[1] - p0[1])
+    u = ((p1[0] - p0[0]) / length, (p1[1] - p0[1]) / length)
+    back_dir = (-u[0], -u[1])
+    back = _run_out(p0, back_dir, a.yaw, min(config.overrun, area.exit_distance(p0, back_dir)), config, reach)
+    ahead = _run_out(p1, u, a.yaw, min(config.overrun, area.exit_distance(p1, u)), config, reach)
+    start = (p0[0] - back * u[0], p0[1] - back * u[1])
+    end = (p1[0] + ahead * u[0], p1[1] + ahead * u[1])
+    return replace(a, start=start, end=end, covers=(p0, p1))
 
 
 def _reach_failure(a: IronAction, config: PlannerConfig, reach: Reach) -> str | None:
@@ -163,6 +214,7 @@ def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = N
                     rejected.append(Rejected(name, reasons[0], a))
                     continue
                 variants = kept
+            variants = [extend_slide(v, config, area, reach) for v in variants]
             if a.kind == "static":
                 variants = variants[:1]  # a press's direction does not change the travel
             accepted.append(variants)

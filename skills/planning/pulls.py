@@ -6,9 +6,12 @@ For each bump above the pulling threshold:
   its long axis), outward: the grasp point is where the line through the
   centre along +u or -u meets the cloth boundary, moved ``grasp_inset``
   back onto the cloth so the gripper pinches cloth, not air;
-- the distance is the bump's excess length: the arc length of its Gaussian
-  cross-section along u (std = the short axis) over +-3 std, minus that
-  chord. An excess above ``max_pull`` is rejected, not clipped;
+- the distance is the bump's excess length (the arc length of its Gaussian
+  cross-section along u, std = the short axis, over +-3 std, minus that
+  chord) plus an overshoot (``PlannerConfig.pull_distance``: x1.25, at least
+  2 mm more, at most ``max_pull``), because a pull of exactly the estimate
+  left part of the bump (the gripper slips, perception smooths the bump).
+  An excess itself above ``max_pull`` is rejected, not clipped;
 - of the two sides, the one whose corridor (from the centre to the grasp
   point, +-2 long-axis std wide) holds no other bump to be pulled is
   preferred, then the nearer edge (less cloth dragged), then whichever the
@@ -119,7 +122,8 @@ def plan_pulls(bumps: list[BumpTarget], cloth_rect=None, config: PlannerConfig |
             side_reason = None
             for yaw in (base_yaw, base_yaw + math.pi / 2, base_yaw + math.pi, base_yaw - math.pi / 2):
                 yaw = math.atan2(math.sin(yaw), math.cos(yaw))
-                action = PullAction(arm, k, grasp, (float(u[0]), float(u[1])), excess, excess, yaw)
+                action = PullAction(arm, k, grasp, (float(u[0]), float(u[1])), config.pull_distance(excess),
+                                    excess, yaw)
                 why = _reach_failure(action, config, reach)
                 if why is None:
                     chosen[k] = (action, u, to_edge)

@@ -62,8 +62,8 @@ def test_greedy_follows_the_papers_rule():
           WrinkleTarget((-0.20, -0.20), (0.0, -0.20), 0.8)]
     plan = plan_ironing(ws, CFG, RIG, order="greedy")
     assert [a.wrinkle for a in plan.actions] == [1, 2, 0, 3]
-    assert plan.actions[0].start == (-0.25, 0.0)  # no start point: the first runs p0 -> p1
-    assert plan.actions[2].start == (0.20, 0.20)  # entered at its nearer end
+    assert plan.actions[0].target[0] == (-0.25, 0.0)  # no start point: the first runs p0 -> p1
+    assert plan.actions[2].target[0] == (0.20, 0.20)  # entered at its nearer end
 
 
 def _brute(options, start):
@@ -128,7 +128,9 @@ def test_reach_decides_direction_and_rejects_with_reason():
     plan = plan_ironing(ws, CFG, RIG, reach=_HalfTable())
     assert len(plan.actions) == 1
     a = plan.actions[0]
-    assert a.start == (0.0, 0.0) and a.end == (-0.2, 0.0) and math.cos(a.yaw) == pytest.approx(-1.0)
+    assert a.target == ((0.0, 0.0), (-0.2, 0.0)) and math.cos(a.yaw) == pytest.approx(-1.0)
+    # the overrun is shortened where the reach (x <= 0.1) and the work area end, the piece is kept
+    assert a.start == pytest.approx((0.09, 0.0)) and a.end == pytest.approx((RIG.work_area_min[0], 0.0))
     assert plan.rejected[0].what == "wrinkle 1" and "cannot reach" in plan.rejected[0].reason
 
 
@@ -178,7 +180,8 @@ def test_pull_grasps_the_edge_across_the_long_axis_and_pulls_outward():
     a = plan.actions[0]
     assert a.direction == pytest.approx((0.0, 1.0))
     assert a.grasp == pytest.approx((0.1, 0.25 - CFG.grasp_inset))
-    assert a.distance == pytest.approx(excess_length(0.015, 0.02))
+    assert a.excess == pytest.approx(excess_length(0.015, 0.02))
+    assert a.distance == pytest.approx(a.excess + CFG.pull_extra)  # 4.8 mm excess: the 2 mm minimum wins
     assert a.arm == RIG.pull_arm
     # Rotated 90 deg (long axis along y): pull along x towards +x (nearer edge).
     b2 = BumpTarget((0.2, 0.0), (0.05, 0.02), math.pi / 2, 0.015, 1e-4)
@@ -219,7 +222,7 @@ def test_plans_serialise_to_json():
 
     plan = plan_ironing([WrinkleTarget((0.0, 0.0), (0.2, 0.0), 0.9), WrinkleTarget((0, 0), (0.1, 0), 0.1)], CFG, RIG)
     back = json.loads(json.dumps(plan.as_dict()))
-    assert back["actions"][0]["kind"] == "slide" and back["actions"][0]["start"] == [0.0, 0.0]
+    assert back["actions"][0]["kind"] == "slide" and back["actions"][0]["covers"] == [[0.0, 0.0], [0.2, 0.0]]
     assert back["rejected"][0]["what"] == "wrinkle 1"
     pulls = plan_pulls([BumpTarget((0.1, 0.1), (0.05, 0.02), 0.0, 0.015, 1e-4)], None, CFG, RIG)
     assert json.loads(json.dumps(pulls.as_dict()))["actions"][0]["type"] == "pull"
@@ -261,7 +264,76 @@ def test_every_wrinkle_is_either_planned_or_rejected_with_a_reason():
         assert all(r.reason for r in plan.rejected)
         assert plan.travel <= plan.greedy_travel + 1e-9 or order == "greedy"
         for a in plan.actions:
-            assert a.length <= 2 * L + 1e-9
+            assert a.target_length <= 2 * L + 1e-9
             assert (a.kind == "static") == (a.length == 0.0)
+            assert a.length <= a.target_length + 2 * CFG.overrun + 1e-9
 
     check()
+
+
+def test_pull_overshoots_the_excess_within_max_pull():
+    cfg = PlannerConfig.for_rig(RIG, pull_overshoot=1.25, pull_extra=0.002, max_pull=0.03)
+    assert cfg.pull_distance(0.004) == pytest.approx(0.006)  # the minimum extra
+    assert cfg.pull_distance(0.016) == pytest.approx(0.020)  # the factor
+    assert cfg.pull_distance(0.028) == pytest.approx(0.030)  # bounded by max_pull
+    # the default scenario's bump: 12 mm high, 20 mm across; its small-slope excess (the simulator's) is taken up
+    b = BumpTarget((-0.06, -0.13), (0.045, 0.02), 0.0, 0.012, 5e-5)
+    a = plan_pulls([b], None, CFG, RIG).actions[0]
+    assert a.distance >= 1.2 * 0.012 ** 2 * math.sqrt(math.pi) / (4 * 0.02)
+    # an excess beyond max_pull is still rejected, not clipped
+    tall = BumpTarget((0.0, 0.0), (0.05, 0.02), 0.0, 0.08, 1e-3)
+    assert "more than one pull" in plan_pulls([tall], None, CFG, RIG).rejected[0].reason
+    with pytest.raises(ValueError, match="pull_overshoot"):
+        PlannerConfig(pull_overshoot=0.9)
+
+
+def _passes(action, points):
+    """Iron lengths of sole travel each point spends under the sole (the simulator's pentagon) along ``action``."""
+    from drivers.sim.physics import footprint, inside_convex
+
+    poly = footprint(L, RIG.iron.width)
+    s0, s1 = np.asarray(action.start), np.asarray(action.end)
+    n = max(2, int(np.ceil(np.linalg.norm(s1 - s0) / 0.001)) + 1)
+    centres = s0 + (s1 - s0) * np.linspace(0, 1, n)[:, None]
+    c, s = math.cos(action.yaw), math.sin(action.yaw)
+    step = np.linalg.norm(s1 - s0) / (n - 1)
+    out = []
+    for p in points:
+        local = (np.asarray(p) - centres) @ np.array([[c, -s], [s, c]])
+        out.append(inside_convex(poly, local).sum() * step / L)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("p0,p1", [((-0.24, -0.05), (0.24, 0.07)), ((-0.10, 0.0), (0.10, 0.05)),
+                                   ((0.05, -0.2), (0.05, 0.2))])
+def test_every_point_of_a_slid_wrinkle_gets_a_full_pass(p0, p1):
+    plan = plan_ironing([WrinkleTarget(p0, p1, 0.9)], CFG, RIG, work_area={"min": [-1, -1], "max": [1, 1]})
+    pts = np.asarray(p0) + (np.asarray(p1) - np.asarray(p0)) * np.linspace(0, 1, 41)[:, None]
+    best = np.zeros(len(pts))
+    for a in plan.actions:
+        assert a.kind == "slide" and a.length == pytest.approx(a.target_length + 2 * CFG.overrun)
+        best = np.maximum(best, _passes(a, pts))
+    assert best.min() >= 1.0 - 0.01  # ends included
+
+
+def test_the_overrun_stops_at_the_work_area_never_the_wrinkle():
+    plan = plan_ironing([WrinkleTarget((0.0, 0.0), (0.29, 0.0), 0.9)], CFG, RIG)
+    a = plan.actions[0]
+    assert a.target == ((0.0, 0.0), (0.29, 0.0)) or a.target == ((0.29, 0.0), (0.0, 0.0))
+    xs = sorted((a.start[0], a.end[0]))
+    assert xs == pytest.approx([-CFG.overrun, RIG.work_area_max[0]])
+
+
+def test_a_static_press_covers_the_whole_short_wrinkle():
+    for angle in (0.0, 0.8, 2.2):
+        d = 0.7 * L - 1e-3
+        p0 = (0.0, 0.0)
+        p1 = (d * math.cos(angle), d * math.sin(angle))
+        a = plan_ironing([WrinkleTarget(p0, p1, 0.9)], CFG, RIG, work_area={"min": [-1, -1], "max": [1, 1]}).actions[0]
+        assert a.kind == "static"
+        from drivers.sim.physics import footprint, inside_convex
+
+        c, s = math.cos(a.yaw), math.sin(a.yaw)
+        pts = np.asarray(p0) + (np.asarray(p1) - np.asarray(p0)) * np.linspace(0, 1, 41)[:, None]
+        local = (pts - np.asarray(a.start)) @ np.array([[c, -s], [s, c]])
+        assert inside_convex(footprint(L, RIG.iron.width), local).all()
