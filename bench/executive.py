@@ -33,12 +33,13 @@ sys.path.insert(0, str(ROOT))
 import py_trees  # noqa: E402
 from py_trees.common import ParallelPolicy  # noqa: E402
 from py_trees.composites import Parallel, Selector, Sequence  # noqa: E402
-from py_trees.decorators import Inverter, Retry  # noqa: E402
+from py_trees.decorators import Inverter  # noqa: E402
 
 from drivers.clock import SimClock  # noqa: E402
 from executive import conditions  # noqa: E402
 from executive.builder import build_tree  # noqa: E402
-from executive.decorators import BlackboardCondition, ClockTimeout, ConditionNode, Hooks, Loop, Guard, SkipIf  # noqa
+from executive.decorators import (BlackboardCondition, ClockTimeout, ConditionNode, Guard, Hooks, Loop,  # noqa: E402
+                                  Retry, SkipIf)
 from executive.loader import load_document  # noqa: E402
 from executive.ticker import Ticker  # noqa: E402
 from executive.ticklog import TickLog  # noqa: E402

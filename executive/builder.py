@@ -31,7 +31,7 @@ from skills.base import Skill
 from skills.ports import REQUIRED, Binding, type_name
 
 from . import conditions
-from .decorators import BlackboardCondition, ClockTimeout, ConditionNode, Guard, Hooks, Loop, SkipIf
+from .decorators import BlackboardCondition, ClockTimeout, ConditionNode, Guard, Hooks, Loop, Retry, SkipIf
 from .spec import DECORATOR_NODES, Document, KeyRef, NodeSpec
 from .substitution import unused_problems
 
@@ -125,7 +125,7 @@ class _Builder:
         elif spec.kind in DECORATOR_NODES:
             child = self.node(spec.children[0], f"{path}/{spec.children[0].name}", scope, path)
             if spec.kind == "retry":
-                inner = py_trees.decorators.Retry(name, child, spec.value)
+                inner = Retry(name, child, spec.value)
             elif spec.kind == "timeout":
                 inner = ClockTimeout(name, child, spec.value)
             elif spec.kind == "inverter":
@@ -259,7 +259,7 @@ class _Builder:
         if d.timeout is not None:
             wrap("timeout", lambda n, c: ClockTimeout(n, c, d.timeout))
         if d.retry is not None:
-            wrap("retry", lambda n, c: py_trees.decorators.Retry(n, c, d.retry))
+            wrap("retry", lambda n, c: Retry(n, c, d.retry))
         if d.repeat is not None or d.until is not None:
             until = self.condition(d.until, f"{path}@until", scope) if d.until is not None else None
             wrap("loop", lambda n, c: Loop(n, c, d.repeat, until))

@@ -131,6 +131,34 @@ class ClockTimeout(_Wrapper):
         return child_status
 
 
+class Retry(_Wrapper):
+    """``retry``: after a FAILURE the child runs again (from the next tick), up to ``attempts`` runs in all.
+
+    RUNNING while attempts are left, FAILURE after the last one fails;
+    SUCCESS / RUNNING of the child pass through. (py_trees' own Retry does the
+    same; this one words its feedback for the status lines.)
+    """
+
+    def __init__(self, name: str, child: Behaviour, attempts: int):
+        super().__init__(name, child)
+        self.attempts = int(attempts)
+        self.failures = 0
+
+    def initialise(self) -> None:
+        self.failures = 0
+
+    def decide(self, child_status: Status) -> Status:
+        if child_status == FAILURE:
+            self.failures += 1
+            if self.failures < self.attempts:
+                self.feedback_message = f"attempt {self.failures} of {self.attempts} failed, trying again"
+                return RUNNING
+            self.feedback_message = f"all {self.attempts} attempt(s) failed"
+            return FAILURE
+        self.feedback_message = f"attempt {self.failures + 1} of {self.attempts}" if self.failures else ""
+        return child_status
+
+
 class Guard(_Wrapper):
     """``while``: the condition is checked on every tick; when it is false the child is halted and this FAILS."""
 
