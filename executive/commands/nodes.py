@@ -66,10 +66,29 @@ def _describe(name: str, out) -> bool:
     return True
 
 
+def _trees(path: str, out) -> int:
+    """The trees a file defines or includes, with their ports: what a subtree instance can name."""
+    from ..loader import load_document
+    from skills.ports import REQUIRED, type_name
+
+    document = load_document(path, require_main=False)
+    for name, tree in sorted(document.trees.items()):
+        main = " (main)" if name == document.main else ""
+        doc = f"  {tree.doc}" if tree.doc else ""
+        out.write(f"{name}{main}{doc}  [{tree.file}:{tree.line}]\n")
+        for port in tree.ports.values():
+            default = "" if port.default is REQUIRED else f", default {port.default!r}"
+            doc = f": {port.doc}" if port.doc else ""
+            out.write(f"    {port.name} ({port.direction}, {type_name(port.type)}{default}){doc}\n")
+    return 0
+
+
 def nodes(args: argparse.Namespace) -> int:
     from ..registry import names
 
     out = sys.stdout
+    if args.tree:
+        return _trees(args.tree, out)
     if args.schema:
         from ..treeschema import render
         out.write(render(names()))
@@ -92,6 +111,7 @@ def nodes(args: argparse.Namespace) -> int:
 def register(subparsers) -> None:
     parser = subparsers.add_parser("nodes", help="list the node types trees can use", description=__doc__)
     parser.add_argument("names", nargs="*", help="describe only these types")
+    parser.add_argument("--tree", metavar="FILE", help="list the trees FILE defines or includes, with their ports")
     parser.add_argument("--schema", action="store_true",
                         help="print the tree files' JSON Schema (for editors), with the types registered here")
     parser.set_defaults(func=nodes)

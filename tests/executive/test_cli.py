@@ -103,6 +103,10 @@ def test_nodes_lists_types_with_their_ports(capsys):
     assert "    seconds (param, float, default 1.0): how long to wait, s (>= 0)" in out
     assert "sequence  Tick children in order" in out and "timeout: SECONDS" in out
     assert main(["nodes", "Nope"]) == 2
+    capsys.readouterr()
+    assert main(["nodes", "--tree", "trees/demo.yaml"]) == 0
+    assert "Scan  Home the mount (once per instance), then capture and light in parallel.  [trees/demo.yaml:73]\n" \
+           "    frames (in, int, default 3): frames to fuse\n" in capsys.readouterr().out
 
 
 def test_sigterm_halts_a_real_time_run(tree_file, tmp_path):
