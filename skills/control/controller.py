@@ -48,6 +48,7 @@ PATH_POSITION_TOL = 1e-4  # m: IK convergence at path waypoints (the refusal tol
 PATH_ANGLE_TOL = 0.05  # deg
 JOINT_PATH_STEP = 0.02  # rad between the waypoints of a joint-space transit
 TRANSIT_CLEARANCE = 0.02  # m: a joint-space transit keeps the tool this far above the cloth
+JOINT_TRANSIT_MIN = 0.03  # m: approaches longer than this in xy go straight in joint space
 SAFE_HEIGHT = 0.15  # m above the cloth: where joint-space transits go when lower ones would dip
 PARK_INSET = 0.05  # m: the iron's home is this far inside the work area's edge on the iron arm's side
 # Where the pulling gripper waits: (distance outside the work area's side edge, height), first reachable.
@@ -458,6 +459,9 @@ class BaxterController:
             corners.append(up)
         corners.append(target)
         if q_goal is None:
+            joint = self._joint_approach(ik, frame, q, current, target, speed, min_clear_z)
+            if joint is not None:
+                return joint
             direct = self._cartesian(ik, frame, corners, q, speed, where, name, min_clear_z)
             if not isinstance(direct, Unreachable):
                 return direct
@@ -469,6 +473,30 @@ class BaxterController:
                                  segment=name)
         moved = self._transit_to(ik, frame, q, q_goal, speed, where, name, min_clear_z)
         return direct if isinstance(moved, Unreachable) else moved
+
+    def _joint_approach(self, ik, frame, q, current, target, speed, min_clear_z):
+        """A straight joint-space move from ``q`` to the IK solution of ``target`` nearest ``q``, as
+        pieces, or None when the tool would come within ``TRANSIT_CLEARANCE`` of the cloth, the arms
+        would come too close, or the move is short (a Cartesian line is then as fast and stays on
+        the line).
+
+        Why: between actions the tool is ``lift_height`` above the cloth, where the path need not be
+        straight; a straight line in joint space has no bends, so the time parameterisation can use
+        the joints' full acceleration, where a Cartesian line with a yaw turn bends in joint space
+        and slows down at every bend (measured: 0.3-1.5 s less per transit).
+        """
+        if np.linalg.norm(target[:2, 3] - current[:2, 3]) < JOINT_TRANSIT_MIN:
+            return None
+        res = ik.solve(target, q, max_iterations=80)
+        if not res.reached:
+            return None
+        floor = (min_clear_z if min_clear_z is not None else self.motion.surface_z) + TRANSIT_CLEARANCE
+        moved = self._joint_move(frame, q, res.q, speed, floor)
+        if moved is None:
+            return None
+        if self.clearance.first_violation(moved[0], 3) is not None:
+            return None
+        return [moved]
 
     def _transit_to(self, ik, frame, q, q_goal, speed, where, name, min_clear_z):
         """A joint-space transit from ``q`` to ``q_goal`` that keeps the tool ``TRANSIT_CLEARANCE`` above

@@ -21,7 +21,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
 LIMIT_MARGIN = 0.95  # use at most 95% of each limit, for the sampled check's rounding
-TANGENTIAL_SHARE = 0.5  # of each acceleration limit for q' sddot; the rest for the path's bends, q'' sdot^2
+TANGENTIAL_SHARE = 0.8  # of each acceleration limit for q' sddot; the rest for the path's bends, q'' sdot^2
+LOCAL_ATTEMPTS = 4  # sampled-check failures fixed by slowing down near them before slowing the whole path
 
 
 def _speed_profile(caps: np.ndarray, accel: float, ds: float) -> np.ndarray:
@@ -62,7 +63,7 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
     if m == 1:
         return np.array([0.0]), waypoints.copy(), np.zeros_like(waypoints), np.array([0.0])
     knots = np.arange(m, dtype=float)
-    spline = CubicSpline(knots, waypoints, axis=0, bc_type="clamped")
+    spline = CubicSpline(knots, waypoints, axis=0, bc_type="not-a-knot")
     if lower is not None and upper is not None:
         dense = spline(np.linspace(0.0, m - 1.0, 8 * (m - 1) + 1))
         if np.any(dense < lower) or np.any(dense > upper):
@@ -86,7 +87,7 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
             a_s = min(a_s, cart_accel / float(dc.max()))
     seg_cap = seg_cap / slowdown
     a_s /= slowdown * slowdown
-    for _ in range(30):
+    for attempt in range(30):
         sub = 16  # profile grid points per waypoint interval
         grid = np.linspace(0.0, float(m - 1), sub * (m - 1) + 1)
         cell_cap = np.repeat(seg_cap, sub)  # cap of each grid interval
@@ -112,10 +113,27 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
         vel[0] = vel[-1] = 0.0
         step_vel = np.diff(q, axis=0) / dt  # what a driver checking successive samples sees
         acc = np.diff(q, 2, axis=0) / (dt * dt)
-        over_v = np.max(np.abs(step_vel) / vmax)
-        over_a = np.max(np.abs(acc) / amax) if len(acc) else 0.0
+        ratio_v = np.max(np.abs(step_vel) / vmax, axis=1)  # per step between samples k and k+1
+        ratio_a = np.max(np.abs(acc) / amax, axis=1) if len(acc) else np.zeros(0)  # at samples 1..n-1
+        over_v = float(ratio_v.max()) if len(ratio_v) else 0.0
+        over_a = float(ratio_a.max()) if len(ratio_a) else 0.0
         if over_v <= 1.0 and over_a <= 1.0:
             return times, q, vel, s
+        if attempt < LOCAL_ATTEMPTS:
+            # slow down only around the samples over a limit (a bend of the path, mostly): the
+            # waypoint intervals each side of them, by the factor that sample needs
+            need = np.ones(m - 1)
+            for ks, ratios, power in ((s[:-1], ratio_v, 1.0), (s[1:-1], ratio_a, 0.5)):
+                over = ratios > 1.0
+                if over.any():
+                    cell = np.clip(ks[over].astype(int), 0, m - 2)
+                    f = np.maximum(ratios[over] ** power, 1.05)
+                    for off in (-1, 0, 1):
+                        np.maximum.at(need, np.clip(cell + off, 0, m - 2), f)
+            seg_cap = seg_cap / need
+            if attempt == LOCAL_ATTEMPTS - 1:
+                a_s /= 1.1  # the violations may be in the speed-up / slow-down ramps: lower those too
+            continue
         factor = max(over_v, np.sqrt(over_a), 1.05)
         seg_cap = seg_cap / factor
         a_s /= factor * factor

@@ -244,3 +244,25 @@ def test_lift_off_from_the_middle_of_a_press(ctrl):
     z = [ctrl.soleplate_pose(q)[2, 3] for q in up.segments[0].trajectory.positions]
     assert np.all(np.diff(z) > -1e-4)
     assert ctrl.lift_off(up.final_positions).duration == 0.0  # already clear: nothing to do
+
+
+def test_a_planned_pull_moves_the_gripper_tip_by_the_planned_distance(ctrl):
+    from skills.planning import BumpTarget, plan_pulls
+
+    # the default scenario's second bump: 12 mm high, 20 mm across, long axis along x (pulled along -y)
+    bump = BumpTarget((-0.06, -0.13), (0.045, 0.02), 0.0, 0.012, 5e-5)
+    plan = plan_pulls([bump], {"min": [-0.30, -0.25], "max": [0.30, 0.25]}, PlannerConfig.for_rig(RIG), RIG,
+                      reach=ctrl.reach)
+    assert plan.actions, plan.rejected
+    a = plan.actions[0]
+    assert a.distance > a.excess  # the overshoot
+    m = ctrl.trajectory_for(a, ctrl.home_configuration())
+    assert m.ok, m
+    held = [s for s in m.segments if s.label in ("grasp", "pull")]  # the gripper is closed during these
+    assert [s.gripper for s in held] == ["closed", None] and m.segment("release").gripper == "open"
+    tips = np.concatenate([[ctrl.gripper_pose(q)[:3, 3] for q in s.trajectory.positions] for s in held])
+    moved = tips[-1, :2] - tips[0, :2]
+    assert np.linalg.norm(moved) == pytest.approx(a.distance, abs=5e-4)
+    assert moved / np.linalg.norm(moved) == pytest.approx(a.direction, abs=0.01)
+    assert tips[:, 2].max() < ctrl.motion.grasp_height + 0.002  # it keeps the cloth pinched all along
+    assert tips[0, :2] == pytest.approx(a.grasp, abs=1e-3)
