@@ -2,9 +2,17 @@
 
 The drivers talk to the bus through the ``canopen`` library (SDO, PDO, NMT,
 heartbeat, SYNC); the same code drives real nodes on a real interface and
-simulated nodes (:mod:`.sim_drive`, :mod:`.sim_io`) on python-can's
-in-process ``virtual`` interface. The EDS files the package ships are in
-``eds/`` (:func:`eds_path`).
+simulated nodes on python-can's in-process ``virtual`` interface. The EDS
+files the package ships are in ``eds/`` (:func:`eds_path`).
+
+- :mod:`.mount`: ``CiA402Mount`` (driver type ``cia402_mount``);
+  :mod:`.axis`: the master side of one drive (``Axis402``);
+- :mod:`.lights`: ``CiA401Lights`` (driver type ``cia401_lights``);
+- :mod:`.bus`: one bus shared by the drivers of a rig, and the simulated bus;
+- :mod:`.sim_node`, :mod:`.sim_drive`, :mod:`.sim_io`: simulated nodes
+  (``SimulatedDrive402``, ``SimulatedOutputModule``) built from the same EDS;
+- :mod:`.mechanics`: the axis/lamp protocols the simulated nodes act on
+  (the world's ``mount`` and ``lamps``) and stand-ins for use without a world.
 """
 
 from __future__ import annotations
