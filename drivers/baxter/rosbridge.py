@@ -176,10 +176,19 @@ class BaxterRosbridge(Robot):
             self._stream_thread.start()
 
     def on_deactivate(self) -> None:
+        """Stop streaming and hold the arms where they are; the robot stays enabled.
+
+        Disabling Baxter unpowers its arms, which then sag: an arm holding the
+        iron would come down onto the cloth. Disabling is left to an explicit
+        :meth:`disable`, once the arms are somewhere safe.
+        """
+        if not self._link_lost:
+            try:
+                self.cancel()
+            except DeviceTimeout:
+                pass  # the link went down meanwhile: nothing can be sent
         self._end_trajectory(TrajectoryState.CANCELLED, "deactivated")
         self._stop_streaming_clock()
-        if not self._link_lost:
-            self._publish("enable", {"data": False})
 
     def on_shutdown(self) -> None:
         self._stop_streaming_clock()

@@ -206,3 +206,18 @@ def test_limits_come_from_the_urdf():
     i = limits.names.index("right_s1")
     assert (limits.lower[i], limits.upper[i]) == pytest.approx((-2.147, 1.047), abs=1e-3)
     assert limits.velocity[limits.names.index("left_w2")] == pytest.approx(4.0)
+
+
+def test_shutdown_mid_trajectory_holds_the_arms_and_leaves_the_robot_enabled(server, robot, sim_clock):
+    robot.execute(JointTrajectory(("right_s0",), np.array([0.0, 1.0]), np.array([[0.0], [0.5]])))
+    sim_clock.advance(0.01)
+    robot.shutdown()  # an arm unpowered by a disable would sag onto the cloth with the iron
+    assert server.wait_for(lambda rec: len([m for m in rec if m.get("topic") == RIGHT and m["op"] == "publish"]) == 3)
+    assert np.allclose([m["command"] for m in _commands(server)], [[0.0], [0.005], [0.0]])
+    assert [m["msg"] for m in server.messages("publish", "/robot/set_super_enable")] == [{"data": True}]
+
+
+def test_disable_is_explicit(server, robot):
+    robot.disable()
+    assert server.wait_for(lambda rec: [m["msg"] for m in rec if m.get("topic") == "/robot/set_super_enable"
+                                        and m["op"] == "publish"] == [{"data": True}, {"data": False}])
