@@ -32,13 +32,13 @@ class BlackboardCondition:
 
     def __init__(self, owner: str, cond: conditions.Condition, resolve: Callable[[conditions.Compare], str]):
         self.cond = cond
-        self.keys = {c: resolve(c) for c in conditions.keys(cond)}
+        self.keys = {id(c): resolve(c) for c in conditions.keys(cond)}  # by identity: values may be lists
         self.client = py_trees.blackboard.Client(name=owner)
         for key in set(self.keys.values()):
             self.client.register_key(key, Access.READ)
 
     def __call__(self) -> tuple[bool, str]:
-        return conditions.evaluate(self.cond, lambda c: self.client.get(self.keys[c]))
+        return conditions.evaluate(self.cond, lambda c: self.client.get(self.keys[id(c)]))
 
     def text(self) -> str:
         return _cond_text(self.cond)

@@ -181,7 +181,7 @@ class _FileLoader:
                                                    "direction is in or out"))
                 continue
             tname = decl.get("type", "any")
-            if tname not in TYPE_NAMES:
+            if not isinstance(tname, str) or tname not in TYPE_NAMES:
                 self.problems.append(where.problem(pat + ("type",), f"unknown type {tname!r}; types: {', '.join(TYPE_NAMES)}"))
                 continue
             tp = TYPE_NAMES[tname]

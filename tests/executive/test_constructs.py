@@ -351,3 +351,12 @@ def test_decorator_node_errors(tree_file):
         (9, "a timeout node needs seconds: a number of seconds > 0, not 0"),
         (10, "an inverter node has one child: child: NODE"),
         (11, "a repeat node needs child: NODE")]
+
+
+def test_conditions_with_list_values_in_a_tree(run):
+    r = run(main("""
+- {type: SetValue, ports: {value: 2, key: "{n}"}}
+- {type: condition, name: listed, check: {key: n, op: in, value: [1, 2]}}
+- {type: Log, ports: {message: ok}, skip_if: {key: n, op: not_in, value: [1, 2]}}
+"""))
+    assert r.outcome == "SUCCESS"

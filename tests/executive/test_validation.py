@@ -301,3 +301,21 @@ def test_a_file_of_subtrees_validates_as_a_library(tree_file, capsys):
     assert "ok (1 tree, a library: no main tree)" in capsys.readouterr().out
     assert main(["run", str(lib), "--fast", "--hardware", "none"]) == 2
     assert "no tree named 'main' to run; trees: Greet" in capsys.readouterr().err
+
+
+def test_port_declarations_of_odd_shapes(tree_file):
+    path = tree_file("""
+trees:
+  main:
+    root: {type: subtree, tree: T, ports: {a: 1}}
+  T:
+    ports:
+      a: {direction: in, type: {int: 1}}
+      b: {direction: sideways}
+      c: 5
+    root: {type: Wait}
+""")
+    msgs = {p.line: p.message for p in problems(path)}
+    assert "unknown type {'int': 1}" in msgs[7]
+    assert "direction is in or out" in msgs[8]
+    assert "a port is {direction: in|out" in msgs[9]
