@@ -38,12 +38,12 @@ Pull
   ``exp(-l^2 / 2 (e + 3 cm)^2)`` for a bump whose centre lies ``l`` off the
   pull's line (``e``: the bump's sigma across that line: a pull drags a band
   of cloth, not the whole sheet), and it takes up
-  the bump's excess length across its long axis,
-  ``E = h^2 sqrt(pi) / (4 sigma_short)`` (arc length minus chord of the
-  Gaussian cross-section, small-slope form), by
+  the bump's excess length across its long axis, ``E`` (arc length minus
+  chord of its Gaussian cross-section over +-4 sigma_short; about
+  ``h^2 sqrt(pi) / (4 sigma_short)`` for gentle bumps), by
   ``w * sqrt((d . n_short)^2 + ((sigma_short / sigma_long)^2 d . n_long)^2)``:
   a pull across the bump works fully, a pull along it by the square of the
-  aspect ratio. The new height is ``sqrt(E' 4 sigma_short / sqrt(pi))``.
+  aspect ratio. The new height is the one whose excess is what is left.
   Folds riding on a bump scale with its height; permanent wrinkles never
   change by pulling. The cloth itself is not translated (friction with the
   table is taken as holding the rest of it).
@@ -65,6 +65,32 @@ PULL_BAND = 0.03  # m: half-width of the cloth band a pull drags, beyond the bum
 MOVING = 0.02  # m/s: a sole faster than this is not resting anywhere (its dwell restarts where it stops)
 CREASE_MAX = 0.005
 BUMP_SAMPLES = np.array([(a, b) for a in (-1.0, 0.0, 1.0) for b in (-1.0, 0.0, 1.0)])
+
+
+def _excess_table(span: float = 4.0, n: int = 4001) -> tuple[np.ndarray, np.ndarray]:
+    """Excess length of z = a exp(-u^2 / 2) over u in [-span, span] (arc minus chord), for a in [0, 20]."""
+    a = np.linspace(0.0, 20.0, 2001)
+    u = np.linspace(-span, span, n)
+    dz = np.diff(np.exp(-0.5 * u ** 2))
+    du = np.diff(u)
+    f = np.array([np.sum(np.hypot(du, ai * dz)) for ai in a]) - 2 * span
+    return a, f
+
+
+_EXCESS_A, _EXCESS_F = _excess_table()
+
+
+def excess_length(height: float, sigma: float) -> float:
+    """Arc length minus chord of a Gaussian cross-section of this height and sigma (+-4 sigma).
+
+    Scale-invariant: excess = sigma f(height / sigma), with f tabulated once.
+    """
+    return float(sigma * np.interp(height / sigma, _EXCESS_A, _EXCESS_F))
+
+
+def height_for_excess(excess: float, sigma: float) -> float:
+    """The inverse of :func:`excess_length` in the height (0 for no excess)."""
+    return float(sigma * np.interp(excess / sigma, _EXCESS_F, _EXCESS_A)) if excess > 0 else 0.0
 
 
 @dataclass(frozen=True)
@@ -314,9 +340,7 @@ class ClothPhysics:
             (s_long, n_long), (s_short, n_short) = sorted(((b.spec.sigma[0], a1), (b.spec.sigma[1], a2)),
                                                           key=lambda s: -s[0])
             take = w * np.hypot(np.dot(d, n_short), (s_short / s_long) ** 2 * np.dot(d, n_long))
-            excess = b.height ** 2 * np.sqrt(np.pi) / (4 * s_short)
-            left = max(0.0, excess - take)
-            b.height = float(np.sqrt(left * 4 * s_short / np.sqrt(np.pi)))
+            b.height = height_for_excess(max(0.0, excess_length(b.height, s_short) - take), s_short)
             changed = True
         return changed
 
