@@ -162,6 +162,37 @@ class TickLog:
         self._file = None
 
 
+def _tree_problem(entries, fields: dict[str, type], what: str) -> str | None:
+    """Entries with ``fields``, unique paths, parents listed before their children, one root first."""
+    if not isinstance(entries, list) or not entries:
+        return f"{what} must be a non-empty list"
+    seen: set = set()
+    for n, entry in enumerate(entries):
+        if not isinstance(entry, dict) or not all(isinstance(entry.get(k), t) for k, t in fields.items()):
+            return f"{what} must be objects with {', '.join(fields)} and parent"
+        parent = entry.get("parent")
+        if parent is not None and not isinstance(parent, str):
+            return f"{what}: a parent is a path or null"
+        if (n == 0) != (parent is None) or (parent is not None and parent not in seen):
+            return f"{what}: the root comes first, and every parent before its children"
+        if entry["path"] in seen:
+            return f"{what}: path {entry['path']!r} twice"
+        seen.add(entry["path"])
+    return None
+
+
+def _header_problem(data: dict) -> str | None:
+    problem = _tree_problem(data.get("nodes"), {"path": str, "name": str, "class": str}, "nodes")
+    if problem or "yaml" not in data:
+        return problem
+    problem = _tree_problem(data["yaml"], {"path": str, "type": str, "outer": str, "parts": list}, "yaml")
+    if problem:
+        return problem
+    if not all(isinstance(p, str) for e in data["yaml"] for p in e["parts"]):
+        return "yaml: parts must be lists of paths"
+    return None
+
+
 def _record_problem(data: dict) -> str | None:
     """What is wrong with a tick/halt record, or None."""
     if not isinstance(data.get("tick"), int) or not isinstance(data.get("time"), (int, float)):
@@ -171,13 +202,17 @@ def _record_problem(data: dict) -> str | None:
     statuses = ("INVALID", "RUNNING", "SUCCESS", "FAILURE")
     for c in data.get("changes", None) if isinstance(data.get("changes"), list) else [None]:
         if not isinstance(c, dict) or not isinstance(c.get("path"), str) or c.get("to") not in statuses \
-                or c.get("from") not in statuses:
-            return "changes must be {path, from, to} objects"
+                or c.get("from") not in statuses or not isinstance(c.get("msg", ""), str):
+            return "changes must be {path, from, to, msg} objects"
     for w in data.get("writes", None) if isinstance(data.get("writes"), list) else [None]:
-        if not isinstance(w, dict) or not isinstance(w.get("key"), str) or "new" not in w:
-            return "writes must be {key, old, new} objects"
+        if not isinstance(w, dict) or not isinstance(w.get("key"), str) or "new" not in w \
+                or not isinstance(w.get("by", ""), str):
+            return "writes must be {key, by, old, new} objects"
     if not isinstance(data.get("errors", []), list) or not isinstance(data.get("visited", []), list):
         return "errors and visited must be lists"
+    if not all(isinstance(e, dict) and isinstance(e.get("path"), str) and isinstance(e.get("error"), str)
+               for e in data.get("errors", [])):
+        return "errors must be {path, error} objects"
     return None
 
 
@@ -219,11 +254,9 @@ def read_log(path: str | Path) -> LogData:
             if kind != "header" or data.get("format") != FORMAT:
                 raise ConfigError([Problem(str(path), i, 1, "", f"not a tick log: the first line is not a "
                                                                 f"{FORMAT} header")])
-            nodes = data.get("nodes")
-            if not isinstance(nodes, list) or not nodes or not all(
-                    isinstance(n, dict) and {"path", "name", "class", "parent"} <= set(n) for n in nodes):
-                raise ConfigError([Problem(str(path), i, 1, "", "malformed header: nodes must list "
-                                                                "{path, name, class, parent} objects")])
+            problem = _header_problem(data)
+            if problem:
+                raise ConfigError([Problem(str(path), i, 1, "", f"malformed header: {problem}")])
             header = data
         elif kind in ("tick", "halt"):
             problem = _record_problem(data)
@@ -231,6 +264,8 @@ def read_log(path: str | Path) -> LogData:
                 raise ConfigError([Problem(str(path), i, 1, "", f"malformed {kind} record: {problem}")])
             records.append(data)
         elif kind == "end":
+            if not isinstance(data.get("outcome"), str) or not isinstance(data.get("ticks"), int):
+                raise ConfigError([Problem(str(path), i, 1, "", "malformed end record: needs outcome and ticks")])
             end = data
         else:
             raise ConfigError([Problem(str(path), i, 1, "", f"unknown record type {kind!r}")])

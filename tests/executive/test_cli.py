@@ -164,8 +164,9 @@ def test_replay_refuses_malformed_logs(tmp_path, capsys):
              '"class":"behaviour","parent":null}]}'
     cases = {
         "bad_record": (header + '\n{"type":"tick","tick":1,"time":0,"status":"RUNNING","changes":[{"path":"x"}],'
-                       '"writes":[]}\n', ":2:1: malformed tick record: changes must be {path, from, to} objects"),
+                       '"writes":[]}\n', ":2:1: malformed tick record: changes must be {path, from, to, msg} objects"),
         "bad_header": ('{"type":"header","format":"ironing-ticklog/1","nodes":[]}\n', ":1:1: malformed header"),
+        "cyclic_header": (header.replace("null", "\"main\""), ":1:1: malformed header: nodes: the root comes first"),
         "not_a_log": ('{"type":"tick"}\n', ":1:1: not a tick log: the first line is not"),
         "empty": ("", ": empty tick log"),
     }
