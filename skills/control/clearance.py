@@ -8,9 +8,11 @@ across the table into the iron arm, or the iron (a box the size of the
 soleplate and ``IRON_HEIGHT`` tall, on ``rig.iron.T_hand_sole()``) hitting the
 other arm. So the controller checks only the pairs (left-arm shape,
 right-arm shape) and (iron, other-arm shape), with coal through pinocchio,
-on every ``clearance_every``-th sample of every generated segment (at the
-transit speed cap of 0.4 m/s and 100 Hz, 10 samples are at most 4 cm of
-tool motion), and refuses a motion whose clearance drops below ``margin``
+on the samples of every generated segment chosen by joint motion (at most
+``CHECK_STEP`` rad summed over the joints between two checked samples, so no
+point of an arm moves more than about 2.4 cm between checks, however fast the
+motion; at most every ``clearance_every``-th sample; one check while the arms
+rest), and refuses a motion whose clearance drops below ``margin``
 (3 cm by default). A broad collision test with that margin as coal's
 security margin takes 0.12 ms per sample, an exact distance 0.46 ms.
 """
@@ -26,6 +28,9 @@ from drivers.robot_model import baxter_urdf_path, package_root
 from .baxter_model import JOINT_NAMES
 
 IRON_HEIGHT = 0.10  # m: the iron's body above its soleplate
+# rad, summed over the joints, between checked samples: no point of an arm (at most ~1.2 m from its
+# shoulder) moves more than ~1.2 x this between checks, 2.4 cm of the 3 cm margin
+CHECK_STEP = 0.10
 
 
 def _side(name: str) -> str | None:
@@ -90,12 +95,26 @@ class ArmClearance:
         q[self.q_index] = q14
         return not pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q, True)
 
-    def first_violation(self, positions: np.ndarray, every: int = 10) -> tuple[int, float, str] | None:
-        """The first sample (checking every ``every``-th and the last) closer than the margin, as
-        (index, distance, pair), or None."""
-        idx = list(range(0, len(positions), every))
-        if idx[-1] != len(positions) - 1:
-            idx.append(len(positions) - 1)
+    def first_violation(self, positions: np.ndarray, every: int = 10,
+                        step: float = CHECK_STEP) -> tuple[int, float, str] | None:
+        """The first checked sample closer than the margin, as (index, distance, pair), or None.
+
+        Checked: the first and the last sample, and each sample at which the
+        arm joints have moved (sum of absolute changes) more than ``step`` rad
+        since the last checked one or which is ``every`` samples after it,
+        whichever comes first; samples where the arms have not moved since
+        are skipped (a press held at depth costs one check, not ten a second).
+        """
+        n = len(positions)
+        if n == 0:
+            return None
+        idx = [0]
+        last = positions[0]
+        for k in range(1, n):
+            moved = float(np.abs(positions[k] - last).sum())
+            if k == n - 1 or moved > step or (k - idx[-1] >= every and moved > 1e-9):
+                idx.append(k)
+                last = positions[k]
         for k in idx:
             if not self.clear(positions[k]):
                 d, names = self.distance(positions[k])

@@ -43,7 +43,7 @@ from .timing import time_parameterize
 # and down over the table; the left arm mirrors it (s0, e0, w0, w2 negated).
 _NOMINAL_RIGHT = np.array([0.6, -0.5, 0.0, 1.6, 0.0, 0.5, 0.0])
 _MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
-MAX_JOINT_STEP = 0.35  # rad between consecutive 1 cm waypoints: more means the IK changed branch
+MAX_JOINT_STEP = 0.35  # rad between consecutive path waypoints (2 cm, 0.05 rad): more means the IK changed branch
 PATH_POSITION_TOL = 1e-4  # m: IK convergence at path waypoints (the refusal tolerance is 2 mm)
 PATH_ANGLE_TOL = 0.05  # deg
 JOINT_PATH_STEP = 0.02  # rad between the waypoints of a joint-space transit
@@ -74,10 +74,10 @@ class MotionConfig:
     grasp_height: float = 0.01
     grasp_time: float = 0.5
     release_time: float = 0.3
-    path_step: float = 0.01
+    path_step: float = 0.02  # m between IK waypoints of a Cartesian line (tracking error unchanged from 1 cm: 0.035 mm)
     angle_step: float = 0.05
     arm_clearance: float = 0.03  # m: closer than this between the arms (or iron and other arm) is refused
-    clearance_every: int = 10  # check the clearance on every n-th 100 Hz sample (and the last)
+    clearance_every: int = 20  # check the clearance at least every n-th moving 100 Hz sample (see clearance.py)
 
 
 def _unsafe(a: IronAction) -> str:
@@ -366,48 +366,72 @@ class BaxterController:
         A piece is ``("hold", seconds)``, ``(corner poses, speed)`` for Cartesian lines through the
         corners, ``("approach", pose, speed)`` for a transit to ``pose`` (see :meth:`_approach`), or
         ``("transit", arm slice, configuration, speed)`` for a joint-space transit of that arm.
+        An approach whose joint-space route brings the arms too close is rebuilt without it.
         """
         segments, q, t = [], q0, 0.0
         worst = (0.0, 0.0)
         for entry in plan:
-            name, contact, pieces = entry[0], entry[1], entry[2]
+            name, contact = entry[0], entry[1]
             gripper = entry[3] if len(entry) > 3 else None
-            parts = []
-            for piece in pieces:
-                if piece[0] == "hold":
-                    n = max(1, int(round(piece[1] * self.rate)))
-                    times = np.arange(n + 1) / self.rate
-                    parts.append((times, np.repeat(q[None], n + 1, axis=0)))
-                    continue
-                where = f"{label}: {name}"
-                if piece[0] == "approach":
-                    solved = self._approach(ik, frame, q, piece[1], piece[2], where, name, min_clear_z,
-                                            approach_goal)
-                elif piece[0] == "transit":  # ("transit", arm slice, configuration, speed): that arm goes there
-                    goal = q.copy()
-                    goal[piece[1]] = piece[2][piece[1]]
-                    solved = self._transit_to(ik, frame, q, goal, piece[3], where, name, min_clear_z)
-                else:
-                    solved = self._cartesian(ik, frame, piece[0], q, piece[1], where, name,
-                                             None if contact else min_clear_z)
-                if isinstance(solved, Unreachable):
-                    return solved
-                for waypoints, lengths, speed, errs in solved:
-                    worst = (max(worst[0], errs[0]), max(worst[1], errs[1]))
-                    times, pos, _, _ = time_parameterize(waypoints, self.model.velocity, self.model.acceleration,
-                                                         self.rate, cart_lengths=lengths, cart_speed=speed,
-                                                         cart_accel=self.motion.cartesian_accel,
-                                                         lower=self.model.lower, upper=self.model.upper)
-                    parts.append((times, pos))
-                    q = pos[-1]
-            traj = self._concat(parts, f"{label}: {name}")
+            built = self._segment(label, ik, frame, entry, q, min_clear_z, approach_goal, allow_joint=True)
+            if isinstance(built, Unreachable):
+                return built
+            traj, errs, joint_route = built
             clash = self._clash(traj, f"{label}: {name}", name)
+            if clash is not None and joint_route:
+                built = self._segment(label, ik, frame, entry, q, min_clear_z, approach_goal, allow_joint=False)
+                if isinstance(built, Unreachable):
+                    return built
+                traj, errs, _ = built
+                clash = self._clash(traj, f"{label}: {name}", name)
             if clash is not None:
                 return clash
+            worst = (max(worst[0], errs[0]), max(worst[1], errs[1]))
             segments.append(MotionSegment(name, traj, contact, gripper, t))
             t += traj.duration
             q = traj.positions[-1]
         return Motion(label, tuple(segments), worst)
+
+    def _segment(self, label, ik, frame, entry, q, min_clear_z, approach_goal, *, allow_joint: bool):
+        """One segment of a plan from ``q``: (trajectory, worst IK error, used a joint-space approach)
+        or Unreachable."""
+        name, contact, pieces = entry[0], entry[1], entry[2]
+        parts = []
+        worst = (0.0, 0.0)
+        joint_route = False
+        for piece in pieces:
+            if piece[0] == "hold":
+                n = max(1, int(round(piece[1] * self.rate)))
+                times = np.arange(n + 1) / self.rate
+                parts.append((times, np.repeat(q[None], n + 1, axis=0)))
+                continue
+            where = f"{label}: {name}"
+            if piece[0] == "approach":
+                solved = None
+                if allow_joint and approach_goal is None:
+                    solved = self._joint_approach(ik, frame, q, piece[1], piece[2], min_clear_z)
+                    joint_route = solved is not None
+                if solved is None:
+                    solved = self._approach(ik, frame, q, piece[1], piece[2], where, name, min_clear_z,
+                                            approach_goal)
+            elif piece[0] == "transit":  # ("transit", arm slice, configuration, speed): that arm goes there
+                goal = q.copy()
+                goal[piece[1]] = piece[2][piece[1]]
+                solved = self._transit_to(ik, frame, q, goal, piece[3], where, name, min_clear_z)
+            else:
+                solved = self._cartesian(ik, frame, piece[0], q, piece[1], where, name,
+                                         None if contact else min_clear_z)
+            if isinstance(solved, Unreachable):
+                return solved
+            for waypoints, lengths, speed, errs in solved:
+                worst = (max(worst[0], errs[0]), max(worst[1], errs[1]))
+                times, pos, _, _ = time_parameterize(waypoints, self.model.velocity, self.model.acceleration,
+                                                     self.rate, cart_lengths=lengths, cart_speed=speed,
+                                                     cart_accel=self.motion.cartesian_accel,
+                                                     lower=self.model.lower, upper=self.model.upper)
+                parts.append((times, pos))
+                q = pos[-1]
+        return self._concat(parts, f"{label}: {name}"), worst, joint_route
 
     def _clash(self, traj: JointTrajectory, where: str, name: str) -> Unreachable | None:
         """Unreachable if the arms (or the iron and the other arm) come closer than the margin."""
@@ -459,9 +483,6 @@ class BaxterController:
             corners.append(up)
         corners.append(target)
         if q_goal is None:
-            joint = self._joint_approach(ik, frame, q, current, target, speed, min_clear_z)
-            if joint is not None:
-                return joint
             direct = self._cartesian(ik, frame, corners, q, speed, where, name, min_clear_z)
             if not isinstance(direct, Unreachable):
                 return direct
@@ -474,18 +495,19 @@ class BaxterController:
         moved = self._transit_to(ik, frame, q, q_goal, speed, where, name, min_clear_z)
         return direct if isinstance(moved, Unreachable) else moved
 
-    def _joint_approach(self, ik, frame, q, current, target, speed, min_clear_z):
+    def _joint_approach(self, ik, frame, q, target, speed, min_clear_z):
         """A straight joint-space move from ``q`` to the IK solution of ``target`` nearest ``q``, as
-        pieces, or None when the tool would come within ``TRANSIT_CLEARANCE`` of the cloth, the arms
-        would come too close, or the move is short (a Cartesian line is then as fast and stays on
-        the line).
+        pieces, or None when the tool would come within ``TRANSIT_CLEARANCE`` of the cloth, start
+        below ``target``, or the move is short (a Cartesian line is then as fast and stays on the
+        line). The arms' clearance is checked on the timed segment (:meth:`_run_plan`).
 
         Why: between actions the tool is ``lift_height`` above the cloth, where the path need not be
         straight; a straight line in joint space has no bends, so the time parameterisation can use
         the joints' full acceleration, where a Cartesian line with a yaw turn bends in joint space
         and slows down at every bend (measured: 0.3-1.5 s less per transit).
         """
-        if np.linalg.norm(target[:2, 3] - current[:2, 3]) < JOINT_TRANSIT_MIN:
+        current = self.model.pose(frame, q)
+        if np.linalg.norm(target[:2, 3] - current[:2, 3]) < JOINT_TRANSIT_MIN or current[2, 3] < target[2, 3] - 1e-3:
             return None
         res = ik.solve(target, q, max_iterations=80)
         if not res.reached:
@@ -493,8 +515,6 @@ class BaxterController:
         floor = (min_clear_z if min_clear_z is not None else self.motion.surface_z) + TRANSIT_CLEARANCE
         moved = self._joint_move(frame, q, res.q, speed, floor)
         if moved is None:
-            return None
-        if self.clearance.first_violation(moved[0], 3) is not None:
             return None
         return [moved]
 

@@ -49,15 +49,20 @@ def line_path(T0: np.ndarray, T1: np.ndarray, *, step: float = 0.01, angle_step:
     ``step`` metres or turns more than ``angle_step`` radians.
     """
     dp = np.linalg.norm(T1[:3, 3] - T0[:3, 3])
-    rots = Rotation.from_matrix(np.stack([T0[:3, :3], T1[:3, :3]]))
-    dang = (rots[0].inv() * rots[1]).magnitude()
+    R_rel = T0[:3, :3].T @ T1[:3, :3]
+    dang = float(np.arccos(np.clip((np.trace(R_rel) - 1.0) / 2.0, -1.0, 1.0)))
     n = max(1, int(np.ceil(max(dp / step, dang / angle_step))))
     s = np.linspace(0.0, 1.0, n + 1)
-    R = Slerp([0.0, 1.0], rots)(s).as_matrix()
+    if dang < 1e-9:  # same orientation all along (slides, vertical moves): no slerp needed
+        R = np.repeat(T0[None, :3, :3], n + 1, axis=0)
+    else:
+        rots = Rotation.from_matrix(np.stack([T0[:3, :3], T1[:3, :3]]))
+        R = Slerp([0.0, 1.0], rots)(s).as_matrix()
+    P = (1 - s)[:, None] * T0[:3, 3][None] + s[:, None] * T1[:3, 3][None]
     out = []
-    for k, sk in enumerate(s):
+    for k in range(n + 1):
         T = np.eye(4)
         T[:3, :3] = R[k]
-        T[:3, 3] = (1 - sk) * T0[:3, 3] + sk * T1[:3, 3]
+        T[:3, 3] = P[k]
         out.append(T)
     return out
