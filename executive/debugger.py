@@ -219,6 +219,14 @@ class Debugger:
                 return
             if self._one_tick():
                 return
+        self._where()
+
+    def _where(self) -> None:
+        """Where the run stands after a step that ended normally (the tree may have printed nothing)."""
+        if self.finished is None:
+            root = self.s.built.root
+            self.say(f"after tick {self.s.ticker.count}: {self.s.built.path_of(root)} {root.status.name} "
+                     f"(the clock is at {self.s.clock.now():.2f} s)")
 
     def do_continue(self, args: list[str]) -> None:
         self._activity = []
