@@ -70,7 +70,7 @@ quit
     # stopped before rec's first tick: the remapped key is at the root, the instance has nothing yet
     bb_first = text.split("(ironing) bb\n", 1)[1].split("(ironing)", 1)[0]
     assert bb_first.strip().splitlines() == ["/n = 2"]
-    assert "tick 3 t=0.20 main/work/rec: INVALID -> RUNNING" in text
+    assert "tick 3 t=0.20 main/work/rec: INVALID -> RUNNING\nafter tick 3: main RUNNING (the clock is at 0.30 s)\n" in text
     assert "(ironing) bb /main/work\n/main/work/seen = 1\n" in text
     assert "--> rec [*]" in text and "{-} work [*]" in text  # py_trees' unicode tree with statuses
     assert "halt t=0.30 main/work/rec: RUNNING -> INVALID (halted)" in text
