@@ -171,9 +171,11 @@ def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, r
 
 def render_lights(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.ndarray, K: Intrinsics,
                   light_sets: list, *, power: float, ambient: float, table_albedo: float,
-                  rng: np.random.Generator | None, image_noise: float = 0.0) -> list[np.ndarray]:
+                  rng: np.random.Generator | None, image_noise: float = 0.0,
+                  exposure: float = 1.0) -> list[np.ndarray]:
     """One (H, W) float32 image in [0, 1] per entry of ``light_sets`` (each a list of light positions,
-    empty = only ambient), from one ray cast; see the module docstring."""
+    empty = only ambient), from one ray cast; ``exposure`` scales the signal before noise and
+    saturation; see the module docstring."""
     c = scene.cast(T_table_camera, K)
     idx = np.flatnonzero(c["hit"])
     t, d, o = c["t"].ravel()[idx], c["dirs"].reshape(-1, 3), c["origin"]
@@ -197,7 +199,7 @@ def render_lights(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.nda
                 shading[key] = irr
             radiance = radiance + shading[key]
         img = np.zeros(K.height * K.width, np.float32)
-        img[idx] = albedo * radiance
+        img[idx] = np.float32(exposure) * albedo * radiance
         img = img.reshape(K.height, K.width)
         if rng is not None and image_noise > 0:
             img = img + rng.standard_normal(img.shape, dtype=np.float32) * np.float32(image_noise) * (img + np.float32(0.005))

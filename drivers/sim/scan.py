@@ -52,6 +52,7 @@ class SceneRenderer:
         self.scenario = scenario
         self._scene: ClothScene | None = None
         self._bare = ClothScene(None)
+        self._exposure: dict = {}
 
     @property
     def scene(self) -> ClothScene:
@@ -77,7 +78,27 @@ class SceneRenderer:
         scene, cloth = (self._bare, None) if reference else (self.scene, self.cloth)
         return render_lights(scene, cloth, T_table_color, K, [[L.positions[k - 1] for k in on] for on in lamp_sets],
                              power=L.power, ambient=L.ambient, table_albedo=self.cloth.table_albedo, rng=rng,
-                             image_noise=self.scenario.sensors.image_noise)
+                             image_noise=self.scenario.sensors.image_noise, exposure=self.exposure(K))
+
+    def exposure(self, K: Intrinsics, T_home: np.ndarray | None = None) -> float:
+        """The colour camera's fixed exposure, set as at calibration: a white card on the table under the
+        brighter lamp, seen from the mount's home pose, peaks at 0.9 of full scale (never above 1: no gain).
+        Only cloth slopes facing a lamp can still saturate, as on a real camera."""
+        if K not in self._exposure:
+            T = T_home if T_home is not None else MountModel.from_params(self.scenario.mount).T_table_color()
+            L = self.scenario.lights
+            refs = render_lights(self._bare, None, T, K, [[L.positions[0]], [L.positions[1]]], power=L.power,
+                                 ambient=L.ambient, table_albedo=self.cloth.table_albedo, rng=None)
+            peak = max(float(r.max()) for r in refs)
+            # render_lights saturates at 1: a clipped peak means the true peak is higher; find it unclipped
+            if peak >= 1.0:
+                raw = render_lights(self._bare, None, T, K, [[L.positions[0]], [L.positions[1]]], power=L.power,
+                                    ambient=L.ambient, table_albedo=self.cloth.table_albedo, rng=None,
+                                    exposure=1e-3)
+                peak = max(float(r.max()) for r in raw) * 1e3
+            peak /= self.cloth.table_albedo  # as a white (albedo 1) card on the table would see it
+            self._exposure[K] = min(1.0, 0.9 / max(peak, 1e-6))
+        return self._exposure[K]
 
 
 def render_scan(scenario: Scenario | str | Path, out_dir: str | Path, *, n_frames: int = 12,
