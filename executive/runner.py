@@ -281,7 +281,12 @@ class Session:
         return None
 
     def abort(self) -> None:
-        """After an error: shut the drivers down and close the log, raising nothing."""
+        """After an error: halt what runs, shut the drivers down and close the log, raising nothing."""
+        if self.up:
+            try:
+                self.halt_if_running()  # lift the iron before the drivers go
+            except Exception:
+                pass
         try:
             self.drivers.shutdown()
         except Exception:

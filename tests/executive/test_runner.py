@@ -242,6 +242,14 @@ trees:
     assert data.end == {"type": "end", "outcome": "SUCCESS", "exit_code": 0, "ticks": 2, "time": pytest.approx(0.1)}
 
 
+def test_a_fatal_error_still_halts_the_tree_before_the_drivers_go(run_tree_text):
+    drivers = drivers_with_lamps()
+    with pytest.raises(SystemExit):
+        run_tree_text(lamp_tree("- {type: sequence, name: s, memory: true, children: "
+                                "[{type: Wait, ports: {seconds: 0.1}}, {type: Crasher}]}"), drivers=drivers)
+    assert drivers.lights.on == [False, False] and drivers.lights.state is State.FINALIZED
+
+
 def test_a_crash_leaves_a_readable_log(run_tree_text, none_profile, tmp_path):
     log = tmp_path / "t.jsonl"
     with pytest.raises(SystemExit):
@@ -259,8 +267,9 @@ trees:
     with open(log, "a") as f:
         f.write('{"type": "tick", "tick": 9')  # a line torn by the crash
     data = read_log(log)
-    assert [r["tick"] for r in data.records] == [1] and data.end is None and data.torn
-    assert text.count("\n") == 2  # the header and tick 1, each flushed when written
+    assert [(r["type"], r["tick"]) for r in data.records] == [("tick", 1), ("halt", 0)]
+    assert data.end is None and data.torn
+    assert text.count("\n") == 3  # the header, tick 1 and the halt, each flushed when written
 
 
 def test_blackboard_client_names_are_node_paths(run_tree_text, none_profile):
