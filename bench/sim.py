@@ -22,7 +22,6 @@ from pathlib import Path
 import numpy as np
 import open3d as o3d
 
-from drivers.base import JointTrajectory
 from drivers.clock import SimClock
 from drivers.rig import Rig
 from drivers.sim import load_scenario, make_world
