@@ -12,8 +12,10 @@ Writes OUT_DIR/control.json and OUT_DIR/reachability.png. Figures:
   slide (position to the line, angle to the target orientation);
 - robot_time_s: simulated robot time (sum of the 100 Hz trajectories) for the
   3-wrinkle layout and the 6-wrinkle layout from the home posture, per
-  wrinkle, with the paper's 35 s for 3 as the baseline (accel_x2: the same
-  with the joint acceleration limits doubled, a sensitivity figure);
+  wrinkle, with the paper's 35 s for 3 as the baseline, at 1.0 s presses
+  and at the mission's 3.5 s (trees/act.yaml); segment_s: the time per
+  segment kind summed over the layout (accel_x2: the same with the joint
+  acceleration limits doubled, a sensitivity figure);
 - travel_m: greedy (the paper's rule, the baseline) vs optimised transit length;
 - reachability: fraction of the work area the iron arm reaches with the sole
   flat at all four yaws, 2.5 cm grid; base_study: the same on a 5 cm grid for
@@ -23,6 +25,7 @@ Writes OUT_DIR/control.json and OUT_DIR/reachability.png. Figures:
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -72,10 +75,11 @@ def bench_ik(c: BaxterController) -> dict:
     return {"ik_step_ms": stats(np.array(steps) * 1e3), "ik_solve_ms": stats(np.array(solves) * 1e3)}
 
 
-def run_layout(c: BaxterController, wrinkles, rig, order) -> dict:
-    plan = plan_ironing(wrinkles, PlannerConfig.for_rig(rig), rig, order=order, reach=c.reach)
+def run_layout(c: BaxterController, wrinkles, rig, order, press_time: float = 1.0) -> dict:
+    plan = plan_ironing(wrinkles, PlannerConfig.for_rig(rig, press_time=press_time), rig, order=order, reach=c.reach)
     q = c.home_configuration()
     total, gen, failed = 0.0, [], []
+    segments: dict[str, float] = {}
     for a in plan.actions:
         t0 = time.perf_counter()
         m = c.trajectory_for(a, q)
@@ -84,9 +88,11 @@ def run_layout(c: BaxterController, wrinkles, rig, order) -> dict:
             failed.append(m.reason)
             continue
         total += m.duration
+        for seg in m.segments:
+            segments[seg.label] = round(segments.get(seg.label, 0.0) + seg.duration, 3)
         q = m.final_positions
     n = len(wrinkles)
-    return {"order": order, "actions": len(plan.actions), "rejected": [r.reason for r in plan.rejected],
+    return {"order": order, "press_time_s": press_time, "actions": len(plan.actions), "segment_s": segments, "rejected": [r.reason for r in plan.rejected],
             "unreachable": failed, "robot_time_s": total, "per_wrinkle_s": total / n,
             "travel_m": plan.travel, "greedy_travel_m": plan.greedy_travel,
             "optimal_travel_m": plan.optimal_travel, "generation_ms": [g * 1e3 for g in gen]}
@@ -175,9 +181,10 @@ def main(argv: list[str]) -> int:
     gen = []
     for name, ws in (("3_wrinkles", LAYOUT_3), ("6_wrinkles", LAYOUT_6)):
         for order in ("greedy", "optimal"):
-            r = run_layout(c, ws, rig, order)
-            gen += r["generation_ms"]
-            layouts[f"{name}_{order}"] = r
+            for press in (1.0, 3.5):
+                r = run_layout(c, ws, rig, order, press)
+                gen += r["generation_ms"]
+                layouts[f"{name}_{order}" + ("" if press == 1.0 else f"_press{press}s")] = r
     result["layouts"] = layouts
     # sensitivity: the acceleration limits are not published for Baxter (defaults 2 / 4 rad/s^2)
     fast = BaxterController(rig, acceleration=c.model.acceleration * 2.0)
@@ -185,6 +192,7 @@ def main(argv: list[str]) -> int:
                           for name, ws in (("3_wrinkles_per_wrinkle_s", LAYOUT_3), ("6_wrinkles_per_wrinkle_s", LAYOUT_6))}
     result["trajectory_ms_per_action"] = stats(gen)
     result["paper_baseline"] = {"seconds_for_3": PAPER_SECONDS_FOR_3, "per_wrinkle_s": PAPER_SECONDS_FOR_3 / 3}
+    result["load_average_1min"] = os.getloadavg()[0]  # the machine is shared: generation times scale with it
     result["travel"] = bench_travel(rig)
     result["reachability"] = reach_png(c, out)
     result["base_study"] = base_study()

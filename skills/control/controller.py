@@ -4,7 +4,11 @@ An iron action becomes (all Cartesian straight lines of the soleplate,
 solved by PlaCo IK every ``path_step`` and timed within the joint limits):
 
 1. ``approach``: from where the iron is to ``lift_height`` above the action's
-   start, yaw already on the wrinkle axis (rising first if it is lower);
+   start, yaw already on the wrinkle axis: a straight joint-space move to the
+   IK solution nearest the current posture when the transit is longer than
+   ``JOINT_TRANSIT_MIN`` and the tool stays ``TRANSIT_CLEARANCE`` above the
+   cloth (and clear of the other arm), else a Cartesian line (rising first if
+   it is lower); see :meth:`BaxterController._joint_approach` for why;
 2. ``descend``: down ``lift_height`` to the cloth surface;
 3. ``press`` (static) or ``slide``: press to ``press_depth`` at
    ``press_speed``, hold ``press_time`` / slide to the end at the action's

@@ -2,17 +2,29 @@
 
 A path is a list of joint waypoints (IK solutions along a Cartesian line).
 It is interpolated in the path parameter s (one unit per waypoint interval)
-by a cubic spline (C2: no acceleration spikes at the waypoints); where that
-would overshoot a joint limit given in ``lower``/``upper``, by a monotone
-cubic (PCHIP) instead, which never leaves its waypoints' range. It is then timed along s: at each waypoint interval ds/dt is the largest that keeps
-every joint within its velocity limit (and the tool within a Cartesian
-speed cap, if given), and a forward/backward pass limits how fast ds/dt may
-change so that every joint stays within its acceleration limit (the
-classic phase-plane profile, with s piecewise linear in time between knots). The curvature
-term of the acceleration (d2q/ds2 * sdot^2) is not in that bound, so the
-sampled trajectory is checked by finite differences and slowed down until it
-passes: limits hold on the samples the robot receives, not just on paper.
-Every segment starts and ends at rest.
+by a cubic spline (C2: no acceleration spikes at the waypoints) with
+not-a-knot ends; where that would overshoot a joint limit given in
+``lower``/``upper``, by a monotone cubic (PCHIP) instead, which never leaves
+its waypoints' range. It is then timed along s: at each waypoint interval
+ds/dt is the largest that keeps every joint within its velocity limit (and
+the tool within a Cartesian speed cap, if given), and a forward/backward
+pass limits how fast ds/dt may change so that every joint stays within its
+acceleration limit (the classic phase-plane profile, with s piecewise
+linear in time between knots). Of each acceleration limit,
+``TANGENTIAL_SHARE`` goes to the speed changes (q' sddot) and the rest to
+the path's bends (q'' sdot^2, capping the speed where the path bends in
+joint space). The sampled trajectory is then checked by finite
+differences; where a sample is over a limit the path is slowed down around
+it (``LOCAL_ATTEMPTS`` times), then as a whole, until it passes: limits hold
+on the samples the robot receives, not just on paper. Every segment starts
+and ends at rest (ds/dt = 0).
+
+Choices, measured on the 6-wrinkle benchmark layout (robot time, 1 s
+presses): "clamped" spline ends (dq/ds = 0 at both ends) put large q'' where
+the motion starts, which the profile does not see, and every short segment
+then failed the sampled check and was slowed down as a whole; not-a-knot
+ends and a tangential share of 0.8 took the layout from 44.2 s to 36.7 s
+(0.5: 40.1 s, 0.9: 40.4 s: too little left for the bends).
 """
 
 from __future__ import annotations
