@@ -5,6 +5,7 @@ from __future__ import annotations
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from drivers.sim import load_scenario, parse_scenario, random_scenario
@@ -112,3 +113,32 @@ def test_empty_sections_are_allowed_and_non_finite_numbers_are_not():
                          "bumps: [{center: [0, 0], sigma: [0.02, 0.02], height: .inf}]\n")
     assert any("cloth.size[1]: nan is not a finite number" in p for p in problems)
     assert any(p.startswith("s.yaml:3:") and "bumps[0].height: inf is not a finite number" in p for p in problems)
+
+
+SPEC_EXAMPLE = """\
+format: ironing-scenario/1
+seed: 7                          # all randomness (noise, texture) derives from it
+cloth:
+  size: [0.60, 0.50]             # xy extent, centred on the table origin
+  albedo: {base: 0.7, texture: weave, contrast: 0.08}   # texture: none | weave | stripes | print
+bumps:                           # smooth height bumps: removable by pulling
+  - {center: [0.12, 0.05], sigma: [0.04, 0.025], angle_deg: 30, height: 0.018}
+wrinkles:                        # permanent wrinkles: sharp ridges, removable by ironing
+  - {p0: [-0.20, -0.10], p1: [-0.05, -0.12], height: 0.003, width: 0.006}
+sensors:                         # optional; defaults model a Kinect-class sensor
+  depth_noise: kinect            # kinect | none
+  image_noise: 0.01              # std of additive noise on light images, relative
+faults:                          # optional
+  - {device: mount, kind: timeout, at_s: 2.0, for_s: 1.5}
+  - {device: lights, kind: dead, light: 2, at_s: 0.0}
+  - {device: robot, kind: estop, at_s: 30.0}
+  - {device: camera, kind: drop_frames, at_s: 0.0, count: 3}
+"""
+
+
+def test_the_spec_example_loads_as_written():
+    """The example of ../shared/spec/scenario.md, verbatim."""
+    sc = parse_scenario(SPEC_EXAMPLE, "scenario.md")
+    assert sc.seed == 7 and sc.texture == "weave" and len(sc.faults) == 4
+    assert [f.kind for f in sc.faults] == ["timeout", "dead", "estop", "drop_frames"]
+    assert sc.bumps[0].angle == pytest.approx(np.radians(30))
