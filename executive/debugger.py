@@ -133,9 +133,18 @@ class Debugger:
             self.execute(line)
             if self.quit:
                 break
+            self._pause_while_waiting()
         if not self.quit:
             self.do_quit([])
         return self.exit_code()
+
+    def _pause_while_waiting(self) -> None:
+        """On a real-time clock the rig keeps moving while the prompt waits: pause the skills (lift the iron).
+
+        Under a simulated clock no time passes at the prompt, so nothing is paused.
+        """
+        if not getattr(self.s.clock, "simulated", False) and self.finished is None and not self.s.ticker.mid_tick:
+            self.s.pause()
 
     def exit_code(self) -> int:
         if self.finished is Status.SUCCESS:
@@ -196,6 +205,7 @@ class Debugger:
             self.s.pace()
 
     def _can_tick(self) -> bool:
+        self.s.resume()
         if self.finished is not None:
             self.say(f"the tree has finished ({self.finished.name}); quit to exit")
             return False

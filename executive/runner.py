@@ -124,16 +124,23 @@ def _shown(c: Change) -> bool:
 
 
 class _Signals:
-    """SIGINT/SIGTERM: the first asks the loop to halt after this tick, a second interrupts at once."""
+    """SIGINT/SIGTERM: the first asks the loop to halt after this tick, a second interrupts at once.
+
+    SIGUSR1 toggles a pause: the tree is not ticked (time goes on) until the next SIGUSR1.
+    """
 
     def __init__(self) -> None:
         self.requested: str | None = None
+        self.paused = False
         self._old: dict = {}
 
     def _handler(self, signum, frame) -> None:
         if self.requested is not None:
             raise KeyboardInterrupt
         self.requested = signal.Signals(signum).name
+
+    def _toggle_pause(self, signum, frame) -> None:
+        self.paused = not self.paused
 
     @contextmanager
     def installed(self) -> Iterator["_Signals"]:
@@ -142,6 +149,7 @@ class _Signals:
             return
         for sig in (signal.SIGINT, signal.SIGTERM):
             self._old[sig] = signal.signal(sig, self._handler)
+        self._old[signal.SIGUSR1] = signal.signal(signal.SIGUSR1, self._toggle_pause)
         try:
             yield self
         finally:
@@ -202,6 +210,7 @@ class Session:
         self.log: TickLog | None = None
         self.errors: list[dict] = []
         self.up = False
+        self.paused = False
         self.wall_start = time.perf_counter()
         self._next_deadline = 0.0
 
@@ -306,6 +315,29 @@ class Session:
             else:
                 self._next_deadline = time.perf_counter()  # overran: do not try to catch up
 
+    def pause(self) -> None:
+        """Stop ticking: every RUNNING skill that can (``pause()``) makes the rig safe; the iron is lifted.
+
+        The paused skills carry on where they left off when ticking resumes
+        (an interrupted ironing action starts again from its approach).
+        """
+        if self.paused:
+            return
+        self.paused = True
+        for b in self.built.behaviours:
+            if b.status is Status.RUNNING and callable(getattr(b, "pause", None)):
+                try:
+                    b.pause()
+                except Exception as e:  # pausing one skill must not stop the others from pausing
+                    self.errors.append({"path": self.built.path_of(b), "phase": "pause",
+                                        "error": f"{type(e).__name__}: {e}"})
+        self.out.write(f"paused at t={self.clock.now():.2f} (running skills made safe)\n")
+
+    def resume(self) -> None:
+        if self.paused:
+            self.paused = False
+            self.out.write(f"resumed at t={self.clock.now():.2f}\n")
+
     def halt(self) -> TickRecord:
         record = self.ticker.halt()
         self.emit(record)
@@ -402,6 +434,13 @@ def _loop(session: Session, signals: _Signals, max_ticks: int | None) -> str:
     while True:
         if signals.requested:
             return "INTERRUPTED"
+        if signals.paused:
+            session.pause()
+            session.pace()  # time goes on (the lift runs) while the tree is not ticked
+            if session.fast:
+                time.sleep(0.02)  # do not spin while waiting for the resume signal
+            continue
+        session.resume()
         if max_ticks is not None and session.ticker.count >= max_ticks:
             return "MAX_TICKS"
         record = session.tick()

@@ -175,6 +175,14 @@ class Skill(py_trees.behaviour.Behaviour):
                              f"the hardware profile has none")
         return driver
 
+    # ------------------------------------------------------------ pausing
+    def pause(self) -> None:
+        """The executive pauses (debugger prompt on a real-time clock, SIGUSR1) while this skill is RUNNING.
+
+        Make the rig safe (lift the iron); the next ``update`` after the pause
+        must carry on from there. The default does nothing.
+        """
+
     # ------------------------------------------------------------ errors
     def record_error(self, error: BaseException, phase: str) -> None:
         """Make ``error`` this node's feedback and record it (with the path) for the tick log."""
