@@ -128,3 +128,17 @@ def test_corrupt_scan_names_file_and_line(tmp_path):
     assert all(line.startswith(str(y) + ":") for line in text.splitlines())
     with pytest.raises(ConfigError, match="no such file"):
         read_scan(tmp_path / "nothing")
+
+
+def test_projector_shadow_holes_fall_on_the_side_away_from_the_projector():
+    sc = parse_scenario("format: ironing-scenario/1\ncloth: {size: [0.4, 0.4]}\n"
+                        "bumps: [{center: [0.0, 0.0], sigma: [0.005, 0.005], height: 0.08}]\n")  # flanks steeper than 80 deg
+    scene = ClothScene(Cloth.from_scenario(sc))
+    T = _looking_down(0.8)
+    K = Intrinsics(320, 240, 575.8, 575.8, 159.5, 119.5)
+    d = render_depth(scene, T, K, np.random.default_rng(0), smoothing_px=0.0, holes=0.0)
+    u0, v0 = 160, 120  # the bump's centre (the camera is right above it)
+    window = d[v0 - 20:v0 + 21, u0 - 40:u0 + 41] == 0
+    away, towards = window[:, :40].sum(), window[:, 41:].sum()  # the projector sits at the camera's +x
+    # the projector ray is 6 deg off vertical: only flanks steeper than that (a needle of cloth) shadow
+    assert away > towards + 15  # grazing flanks (> 80 deg) are lost on both sides, shadows only on one
