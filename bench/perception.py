@@ -168,10 +168,10 @@ def literal_baseline(train_dirs, eval_dirs, cfg) -> dict:
         for i in range(0, len(rr), 20000):
             f = svc.decision_function(sift_at(fm.sift_image, rr[i:i + 20000], cc[i:i + 20000], 12.0))
             S[rr[i:i + 20000], cc[i:i + 20000]] = 1 / (1 + np.exp(-f))
-        segs = A.find_segments(S, cloth, hm.cell, cfg)
         from perception.bumps import BumpParams, find_bumps
 
         bumps, _ = find_bumps(hm, BumpParams())
+        segs = A.find_segments(S, cloth, hm, cfg, bumps)
         wr = A.score_segments(segs, S, bumps, hm, cfg.q_mode, cfg.bump_reach)
         secs.append(time.perf_counter() - t0)
         js = {"threshold": cfg.threshold, "bumps": [b.to_json() for b in bumps], "wrinkles": [w.to_json() for w in wr]}

@@ -6,7 +6,8 @@
 2. ``bumps``: shape index, regions, volume, PCA, one Gaussian per bump (:mod:`perception.bumps`);
 3. ``discontinuity``: normalised light images on the height-map grid, cloth mask
    (:mod:`perception.discontinuity`);
-4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
+4. ``classifier``: S per candidate cell (:mod:`perception.classifier`), closed across ``band_close``
+   (:func:`close_bands`);
 5. ``segments``: Hough, collinear merge, NMS, boundary exclusion (:mod:`perception.segments`);
 6. ``probability``: R = mean S along each segment (max over +-1 cell across it, so a one-cell offset of the
    Hough line from the ridge does not lower R), Q from the bump Gaussians (worst case over the segment's points
@@ -19,6 +20,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from .bumps import Bump, BumpParams, Curvature, bump_q, find_bumps
@@ -117,10 +119,10 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
     cloth = cloth_mask(disc, hm)
     t["discontinuity"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    S = clf.score_map(disc, mask=cloth, stride=cfg.stride)
+    S = close_bands(clf.score_map(disc, mask=cloth, stride=cfg.stride), hm.cell, cfg.band_close) * cloth
     t["classifier"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    segs = find_segments(S, cloth, hm.cell, cfg)
+    segs = find_segments(S, cloth, hm, cfg, bumps)
     t["segments"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     wrinkles = score_segments(segs, S, bumps, hm, cfg.q_mode, cfg.bump_reach)
@@ -129,14 +131,37 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
     return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, t)
 
 
-def find_segments(S: np.ndarray, cloth: np.ndarray, cell: float, cfg: AnalysisConfig) -> list[Segment]:
+def close_bands(S: np.ndarray, cell: float, width: float) -> np.ndarray:
+    """Grey-level closing of the score map across ``width`` metres.
+
+    A wide fold shades as two flat bands (one lit, one dark flank) whose edges the classifier scores, not
+    their uniform insides; closing fills the band so the Hough transform sees one thick line along the fold
+    (not two edges and two end caps) and R is read along the fold's centre.
+    """
+    k = int(round(width / cell)) | 1
+    if k < 3:
+        return S
+    return cv2.morphologyEx(S, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+
+
+def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig,
+                  bumps: list[Bump] = ()) -> list[Segment]:
     """Line segments of the wrinkle cells (S > ``wrinkle_pixel``), merged, suppressed, off the cloth's edge."""
+    cell = hm.cell
+
+    def across_bump(a, b) -> bool:
+        t = np.linspace(0, 1, 9)[:, None]
+        p = a * (1 - t) + b * t
+        x, y = hm.to_xy(p[:, 0], p[:, 1])
+        return bool(bumps) and float(bump_q(bumps, x, y, cfg.bump_reach).min()) < 0.5
+
     mask = S > cfg.wrinkle_pixel
     min_len = cfg.min_wrinkle_length / cell
     raw = hough_segments(mask, min_length=min_len * 0.5, max_gap=0.006 / cell)
-    # generous merging: a fold across a bump breaks into collinear pieces that must become one segment,
-    # or the pieces off the bump escape its Q
-    merged = merge_collinear(raw, max_offset=0.006 / cell, max_gap=0.04 / cell)
+    # a fold across a bump breaks into collinear pieces that must become one segment, or the pieces off the
+    # bump escape its Q: long gaps are bridged there only
+    merged = merge_collinear(raw, max_offset=0.006 / cell, max_gap=0.012 / cell, long_gap=0.06 / cell,
+                             bridge_ok=across_bump)
     band = boundary_band(cloth, cfg.boundary_band / cell)
     out = []
     for s in merged:
@@ -144,21 +169,49 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, cell: float, cfg: AnalysisCo
             continue
         s.score = float(np.mean(sample_along(S, s)))
         out.append(s)
-    return suppress(out, tol=0.01 / cell)
+    return suppress(out, tol=0.012 / cell)
 
 
 def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: HeightMap,
                    q_mode: str = "worst", reach: float = 1.0) -> list[Wrinkle]:
-    """R, Q for each segment, as table-frame wrinkles sorted by P = Q * R (highest first)."""
-    out = []
+    """R, Q for each segment, as table-frame wrinkles sorted by P = Q * R (highest first).
+
+    A segment that continues a fold held off by a bump (within 15 degrees of its direction, within 2 cm of
+    its line, at most 6 cm beyond its end) takes that fold's Q: the pieces of a fold that crosses a bump are
+    one deformation with it (scenario spec), even when the Hough pieces did not merge into one segment.
+    """
+    Rs, Qs = [], []
     for s in segs:
-        R = float(np.mean(sample_along(S, s)))
+        Rs.append(float(np.mean(sample_along(S, s))))
         p = s.samples(1.0)
         x, y = hm.to_xy(p[:, 0], p[:, 1])
         q = bump_q(bumps, x, y, reach)
-        Q = float(q.min() if q_mode == "worst" else q.mean())
+        Qs.append(float(q.min() if q_mode == "worst" else q.mean()))
+    Qs = _inherit_fold_q(segs, Qs, offset=0.02 / hm.cell, gap=0.06 / hm.cell)
+    out = []
+    for s, R, Q in zip(segs, Rs, Qs):
         p0 = tuple(float(v) for v in hm.to_xy(s.c0, s.r0))
         p1 = tuple(float(v) for v in hm.to_xy(s.c1, s.r1))
         out.append(Wrinkle(p0, p1, R, Q))
     out.sort(key=lambda w: -w.probability)
+    return out
+
+
+def _inherit_fold_q(segs: list[Segment], Qs: list[float], offset: float, gap: float,
+                    held: float = 0.5, max_angle: float = math.radians(15)) -> list[float]:
+    out = list(Qs)
+    for i, a in enumerate(segs):
+        for j, b in enumerate(segs):
+            if i == j or Qs[j] >= held or out[i] <= Qs[j]:
+                continue
+            if math.acos(min(1.0, abs(float(a.direction @ b.direction)))) > max_angle:
+                continue
+            pa = np.array([[a.c0, a.r0], [a.c1, a.r1]])
+            d, o = b.direction, np.array([b.c0, b.r0])
+            q = pa - o
+            if np.abs(q[:, 0] * d[1] - q[:, 1] * d[0]).max() > offset:
+                continue
+            ta, tb = q @ d, np.array([0.0, b.length])
+            if max(ta.min() - tb.max(), tb.min() - ta.max()) <= gap:
+                out[i] = Qs[j]
     return out

@@ -70,6 +70,21 @@ def _gradient(L: np.ndarray, sigma: float) -> np.ndarray:
     return sigma * np.hypot(cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)) / 8
 
 
+CANDIDATE_RIDGES = (0, 1, 2, 4, 5, 6)  # Hessian strengths of log I'_1 and log I'_2 at three scales
+CANDIDATE_EDGES = (3, 7, 11)  # gradients of log I'_1, log I'_2 and of their log ratio
+EDGE_WEIGHT = 2.0
+
+
+def candidate_strength(shading: np.ndarray) -> np.ndarray:
+    """The candidate criterion from the shading features (first axis = feature; maps or sample columns).
+
+    A ridge or valley at any scale in either normalised image, or a shading edge: the apex of a sharp
+    (triangular) fold is a step between a lit and an unlit flank, which a Hessian does not see at its centre.
+    """
+    return np.maximum(np.max(shading[list(CANDIDATE_RIDGES)], axis=0),
+                      EDGE_WEIGHT * np.max(shading[list(CANDIDATE_EDGES)], axis=0))
+
+
 @dataclass
 class FeatureMaps:
     """Dense per-cell maps the features are cut from; ``ridge`` is the candidate criterion."""
@@ -85,8 +100,7 @@ def feature_maps(d: Discontinuity) -> FeatureMaps:
     maps = []
     for L in (L1, L2, LR):
         maps += [_hessian_strength(L, 1.0), _hessian_strength(L, 2.0), _hessian_strength(L, 3.5), _gradient(L, 1.0)]
-    # candidate criterion: a ridge or valley at any scale in either normalised image (wide folds too)
-    ridge = np.maximum.reduce([maps[0], maps[1], maps[2], maps[4], maps[5], maps[6]])
+    ridge = candidate_strength(np.stack(maps[:12]))
     local = cv2.GaussianBlur(LC, (0, 0), 3.0)
     maps.append(np.abs(LC - local))
     maps.append(np.sqrt(np.maximum(cv2.GaussianBlur(LR * LR, (0, 0), 3.0) - cv2.GaussianBlur(LR, (0, 0), 3.0) ** 2, 0)))

@@ -28,6 +28,8 @@ class AnalysisConfig:
     - ``wrinkle_pixel``: S above which a cell is a wrinkle pixel for the Hough transform;
       ``min_wrinkle_length`` (m) shorter segments are dropped; ``boundary_band`` (m): segments mostly this
       close to the cloth's edge against the table are the edge, not wrinkles.
+    - ``band_close`` (m): the score map is closed across this width before the Hough transform (both edges
+      of a wide fold become one band; see :func:`perception.analysis.close_bands`).
     - ``q_mode``: "worst" (Q is the minimum over the segment's points: a segment touching a bump is
       suppressed) or "mean" (Q averaged over its points). Worst case is the default: ironing a bump makes new
       wrinkles, so one end on a bump is enough to hold off.
@@ -53,6 +55,7 @@ class AnalysisConfig:
     wrinkle_pixel: float = 0.5
     min_wrinkle_length: float = 0.03
     boundary_band: float = 0.012
+    band_close: float = 0.012
     q_mode: str = "worst"
     bump_reach: float = 1.5
     stride: int = 2
@@ -68,6 +71,8 @@ class AnalysisConfig:
         out = []
         if not 0.0 <= self.threshold <= 1.0:
             out.append(("threshold", f"must be in [0, 1], got {self.threshold}"))
+        if self.band_close < 0:
+            out.append(("band_close", f"must not be negative, got {self.band_close}"))
         for k in ("pull_height", "bump_reach", "bump_scale", "bump_min_height", "min_wrinkle_length", "boundary_band"):
             if getattr(self, k) <= 0:
                 out.append((k, f"must be positive, got {getattr(self, k)}"))

@@ -192,22 +192,25 @@ class _Doc:
         return ScanError(where, f"{key}: {message}" if key else message)
 
     def get(self, path: tuple, kind=None, required=True) -> Any:
+        """The value at ``path``; ScanError (with the line) when missing or not of ``kind``.
+
+        With ``required=False`` a missing value is None instead of an error.
+        """
         cur = self.data
         for i, part in enumerate(path):
-            if isinstance(part, int):
-                ok = isinstance(cur, list) and part < len(cur)
-            else:
-                ok = isinstance(cur, dict) and part in cur
-            if not ok:
+            container_ok = isinstance(cur, list) if isinstance(part, int) else isinstance(cur, dict)
+            if not container_ok:
+                raise self.error(path[:i], "expected a list" if isinstance(part, int) else "expected a mapping")
+            present = part < len(cur) if isinstance(part, int) else part in cur
+            if not present:
                 if not required:
                     return None
-                if isinstance(cur, (dict, list)) or i == 0:
-                    raise self.error(path[:i + 1] if isinstance(part, int) else path[:i], f"missing key '{part}'"
-                                     if not isinstance(part, int) else "missing entry")
-                raise self.error(path[:i], "expected a mapping")
+                raise self.error(path[:i], "missing entry" if isinstance(part, int) else f"missing key '{part}'")
             cur = cur[part]
-        if kind is not None and not isinstance(cur, kind) or (kind in (float, (int, float)) and isinstance(cur, bool)):
-            raise self.error(path, f"expected {_kind_name(kind)}, got {type(cur).__name__}")
+        if kind is not None:
+            numeric = kind in (float, (int, float))
+            if not isinstance(cur, kind) or (numeric and isinstance(cur, bool)):
+                raise self.error(path, f"expected {_kind_name(kind)}, got {type(cur).__name__}")
         return cur
 
 

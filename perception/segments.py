@@ -7,6 +7,8 @@ the table frame. Steps, each a small function:
 2. ``merge_collinear``: pieces with directions within ``max_angle`` whose end points lie within
    ``max_offset`` of each other's line and whose spans overlap or leave a gap below ``max_gap`` become one
    segment spanning them all (repeated until nothing merges). A wrinkle broken by noise is one segment.
+   Longer gaps (up to ``long_gap``) are bridged only where the caller allows it: the analysis allows it
+   across a bump, where a fold's shading breaks up, so the whole fold meets the bump's Q.
 3. ``suppress``: non-maximum suppression: a segment with more than half its length within ``max_offset``
    of a better one (higher score, then longer) is dropped: one segment per wrinkle.
 4. ``near_boundary``: the fraction of a segment's length within ``band`` of the cloth's own boundary
@@ -68,7 +70,8 @@ def _angle_between(a: Segment, b: Segment) -> float:
     return math.acos(min(1.0, c))
 
 
-def _can_merge(a: Segment, b: Segment, max_angle: float, max_offset: float, max_gap: float) -> bool:
+def _can_merge(a: Segment, b: Segment, max_angle: float, max_offset: float, max_gap: float,
+               long_gap: float = 0.0, bridge_ok=None) -> bool:
     if _angle_between(a, b) > max_angle:
         return False
     pa = np.array([[a.c0, a.r0], [a.c1, a.r1]])
@@ -77,10 +80,15 @@ def _can_merge(a: Segment, b: Segment, max_angle: float, max_offset: float, max_
         return False
     d = a.direction
     o = np.array([a.c0, a.r0])
-    ta = sorted(((pa - o) @ d).tolist())
-    tb = sorted(((pb - o) @ d).tolist())
-    gap = max(tb[0] - ta[1], ta[0] - tb[1])
-    return gap <= max_gap
+    ta = ((pa - o) @ d)
+    tb = ((pb - o) @ d)
+    if tb.min() - ta.max() >= ta.min() - tb.max():  # b after a
+        gap, ea, eb = tb.min() - ta.max(), pa[int(np.argmax(ta))], pb[int(np.argmin(tb))]
+    else:
+        gap, ea, eb = ta.min() - tb.max(), pa[int(np.argmin(ta))], pb[int(np.argmax(tb))]
+    if gap <= max_gap:
+        return True
+    return bool(bridge_ok is not None and gap <= long_gap and bridge_ok(ea, eb))
 
 
 def _union(segs: list[Segment]) -> Segment:
@@ -98,7 +106,8 @@ def _union(segs: list[Segment]) -> Segment:
 
 
 def merge_collinear(segs: list[Segment], max_angle: float = math.radians(12), max_offset: float = 4.0,
-                    max_gap: float = 12.0) -> list[Segment]:
+                    max_gap: float = 12.0, long_gap: float = 0.0, bridge_ok=None) -> list[Segment]:
+    """Merge collinear pieces; gaps up to ``long_gap`` are bridged only where ``bridge_ok(end_a, end_b)``."""
     segs = list(segs)
     changed = True
     while changed:
@@ -113,7 +122,7 @@ def merge_collinear(segs: list[Segment], max_angle: float = math.radians(12), ma
             used[i] = True
             cur = s
             for j in range(i + 1, len(segs)):
-                if not used[j] and _can_merge(cur, segs[j], max_angle, max_offset, max_gap):
+                if not used[j] and _can_merge(cur, segs[j], max_angle, max_offset, max_gap, long_gap, bridge_ok):
                     group.append(segs[j])
                     used[j] = True
                     cur = _union(group)

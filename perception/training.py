@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 
 from .bumps import BumpParams
-from .classifier import PixelClassifier, feature_maps, features_at, train_classifier
+from .classifier import PixelClassifier, candidate_strength, feature_maps, features_at, train_classifier
 from .config import AnalysisConfig
 from .discontinuity import cloth_mask, discontinuity_scan, projection_maps
 from .errors import TrainingError
@@ -120,7 +120,7 @@ def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: 
 
 def _ridge_of(X: np.ndarray) -> np.ndarray:
     """The candidate criterion recovered from the shading features (see classifier.feature_maps)."""
-    return X[:, 128 + np.array([0, 1, 2, 4, 5, 6])].max(axis=1)
+    return candidate_strength(X[:, 128:].T)
 
 
 def load_label_png(path: Path, shape) -> np.ndarray:

@@ -8,6 +8,7 @@ a bad config or a bad model file gives one line on stderr naming the file, and e
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 
@@ -47,4 +48,10 @@ def run(args) -> int:
                 raise UsageError(f"{args.figure}: cannot write: {e.strerror}") from None
     except PerceptionError as e:
         raise UsageError(str(e)) from None
+    except (UsageError, KeyboardInterrupt, BrokenPipeError):
+        raise
+    except Exception as e:  # a scan no check foresaw must still give one line, not a traceback
+        if os.environ.get("IRONING_DEBUG"):
+            raise
+        raise UsageError(f"{args.scan_dir}: cannot analyse: {type(e).__name__}: {e}".splitlines()[0]) from None
     return 0

@@ -124,3 +124,16 @@ def test_cli_config_errors_name_file_and_line(scan_master, tmp_path, capsys):
     cfg.write_text("threshold: 0.7\npull_height: 0.01\n")
     c = AnalysisConfig.from_file(cfg)
     assert c.threshold == 0.7 and c.pull_height == 0.01
+
+
+def test_the_continuation_of_a_fold_on_a_bump_is_held_off_too():
+    hm = HeightMap(np.zeros((200, 200), np.float32), np.ones((200, 200), bool), (0.0, 0.0), 0.002)
+    S = np.full(hm.shape, 0.9, np.float32)
+    bump = Bump((0.1, 0.1), (0.02, 0.02), 0.0, 0.02, 1e-4)
+    on_bump = Segment(40, 50, 60, 50)  # across the centre (x 0.08-0.12, y 0.1)
+    beyond = Segment(75, 50, 110, 50)  # the same fold 3 cm further on, 3 sigma from the centre
+    aside = Segment(75, 80, 110, 80)  # parallel, 6 cm aside: another wrinkle
+    w = score_segments([on_bump, beyond, aside], S, [bump], hm, reach=1.0)
+    by_y = {(round(x.p0[0], 3), round(x.p0[1], 3)): x for x in w}
+    assert by_y[(0.151, 0.101)].Q == pytest.approx(by_y[(0.081, 0.101)].Q) and by_y[(0.151, 0.101)].Q < 0.01
+    assert by_y[(0.151, 0.161)].Q > 0.9

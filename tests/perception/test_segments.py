@@ -28,3 +28,13 @@ def test_non_maximum_suppression_keeps_the_best_of_overlapping_segments():
     a, b, c = Segment(0, 0, 100, 0, 0.9), Segment(10, 2, 90, 2, 0.7), Segment(0, 30, 100, 30, 0.5)
     kept = suppress([b, a, c], tol=4)
     assert kept == [a, c]
+
+
+def test_long_gaps_are_bridged_only_where_allowed():
+    a, b = Segment(0, 0, 100, 0), Segment(140, 1, 240, 1)  # a 40-cell gap
+    assert len(merge_collinear([a, b], max_gap=12)) == 2
+    assert len(merge_collinear([a, b], max_gap=12, long_gap=50, bridge_ok=lambda p, q: False)) == 2
+    seen = []
+    merged = merge_collinear([a, b], max_gap=12, long_gap=50, bridge_ok=lambda p, q: seen.append((p, q)) or True)
+    assert len(merged) == 1 and abs(merged[0].length - 240) < 1
+    assert np.allclose(sorted([seen[0][0][0], seen[0][1][0]]), [100, 140])  # the facing ends were asked
