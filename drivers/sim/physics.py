@@ -95,8 +95,8 @@ def height_for_excess(excess: float, sigma: float) -> float:
 
 @dataclass(frozen=True)
 class IronContact:
-    """The sole against the cloth now: ``touching`` (any part on the cloth surface), ``pressed`` (some cloth
-    point pressed past the threshold), ``depth`` (m, deepest point of the sole below the flat cloth top)."""
+    """The sole against the cloth now: ``touching`` (any part on the cloth surface), ``pressed`` (its deepest
+    point at least the press threshold below the flat cloth top), ``depth`` (m, that deepest point)."""
 
     touching: bool
     pressed: bool
@@ -197,7 +197,7 @@ class ClothPhysics:
         reach = self.rig.iron.length / 2 + 0.01
         near = o[2] < self.cloth.thickness + 0.06 + reach * np.linalg.norm(T[:2, 2]) and \
             self.cloth.contains(o[:2], margin=reach)
-        touching, pressed, depth = False, False, 0.0
+        touching, depth = False, 0.0
         changed = False
         if near:
             S = o + self.sole_samples @ T[:3, :2].T  # sole points in the table frame
@@ -211,7 +211,6 @@ class ClothPhysics:
             for w in self.cloth.wrinkles:
                 m = self._pressed_mask(T, w.samples())
                 if m.any():
-                    pressed = True
                     w.amp[m] *= k
                     changed = True
             for i, b in enumerate(self.cloth.bumps):
@@ -220,7 +219,6 @@ class ClothPhysics:
                     + BUMP_SAMPLES[:, 1:] * b.spec.sigma[1] * a2
                 frac = float(self._pressed_mask(T, pts).mean())
                 if frac > 0 and b.height > 0:
-                    pressed = True
                     if i not in self._bump_engaged:
                         self._bump_engaged[i] = 0.0
                         if b.height > 0.001:
@@ -230,6 +228,7 @@ class ClothPhysics:
                     b.height = new
                     changed = True
         self._finish_bump_contacts(T, touching and hot)
+        pressed = touching and depth >= self.params.press_threshold
         self.contact = IronContact(touching, pressed, depth, (float(o[0]), float(o[1])), speed)
         self._track_episode(t1, touching, depth, path, o)
         self._track_dwell(t0, t1, touching and hot, o)
