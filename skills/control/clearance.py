@@ -8,11 +8,9 @@ across the table into the iron arm, or the iron (a box the size of the
 soleplate and ``IRON_HEIGHT`` tall, on ``rig.iron.T_hand_sole()``) hitting the
 other arm. So the controller checks only the pairs (left-arm shape,
 right-arm shape) and (iron, other-arm shape), with coal through pinocchio,
-on the samples of every generated segment chosen by joint motion (at most
-``CHECK_STEP`` rad summed over the joints between two checked samples, so no
-point of an arm moves more than about 2.4 cm between checks, however fast the
-motion; at most every ``clearance_every``-th sample; one check while the arms
-rest), and refuses a motion whose clearance drops below ``margin``
+on the samples of every generated segment by conservative advancement
+(:meth:`ArmClearance.first_violation`: exact distances at a few samples, a
+lever-arm bound of how far any point can move in between), and refuses a motion whose clearance drops below ``margin``
 (3 cm by default). A broad collision test with that margin as coal's
 security margin takes 0.12 ms per sample, an exact distance 0.46 ms.
 """
@@ -28,9 +26,12 @@ from drivers.robot_model import baxter_urdf_path, package_root
 from .baxter_model import JOINT_NAMES
 
 IRON_HEIGHT = 0.10  # m: the iron's body above its soleplate
-# rad, summed over the joints, between checked samples: no point of an arm (at most ~1.2 m from its
-# shoulder) moves more than ~1.2 x this between checks, 2.4 cm of the 3 cm margin
-CHECK_STEP = 0.10
+# Upper bounds of how far (m) a point of an arm, iron included, can be from each joint's axis
+# (s0 s1 e0 e1 w0 w1 w2 per arm): a joint change dq moves no point more than LEVER * |dq|.
+LEVER = np.array([1.35, 1.35, 1.0, 1.0, 0.6, 0.6, 0.45] * 2)
+# m: broad tests "all pairs farther than this" (each as fast as the margin test), tried in turn before
+# an exact distance (4x slower); measured on the 6-wrinkle layout: 2-3 ms an action (every 10th sample: ~6 ms)
+FAR_LEVELS = (0.20, 0.10)
 
 
 def _side(name: str) -> str | None:
@@ -77,6 +78,13 @@ class ArmClearance:
         self.gdata = pin.GeometryData(geom)
         for request in self.gdata.collisionRequests:
             request.security_margin = margin  # "in collision" = closer than the margin
+        self.levels = []
+        for far in FAR_LEVELS:
+            if far > 2 * margin:
+                gdata = pin.GeometryData(geom)
+                for request in gdata.collisionRequests:
+                    request.security_margin = far
+                self.levels.append((far, gdata))
 
     def distance(self, q14: np.ndarray) -> tuple[float, str]:
         """(smallest distance in metres, "shape A / shape B") at the 14 arm joint positions."""
@@ -89,34 +97,49 @@ class ArmClearance:
         names = f"{self.geom.geometryObjects[pair.first].name} / {self.geom.geometryObjects[pair.second].name}"
         return float(d[k]), names
 
+    def clear_by(self, q14: np.ndarray) -> float:
+        """A distance every checked pair is known to exceed: the first of ``FAR_LEVELS`` that a broad
+        test confirms, else the exact minimum distance (which may be below the margin)."""
+        q = pin.neutral(self.model)
+        q[self.q_index] = q14
+        for far, gdata in self.levels:
+            if not pin.computeCollisions(self.model, self.data, self.geom, gdata, q, True):
+                return far
+        return self.distance(q14)[0]
+
     def clear(self, q14: np.ndarray) -> bool:
         """True when no checked pair is closer than the margin (about 4x faster than :meth:`distance`)."""
         q = pin.neutral(self.model)
         q[self.q_index] = q14
         return not pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q, True)
 
-    def first_violation(self, positions: np.ndarray, every: int = 10,
-                        step: float = CHECK_STEP) -> tuple[int, float, str] | None:
-        """The first checked sample closer than the margin, as (index, distance, pair), or None.
+    def first_violation(self, positions: np.ndarray, every: int = 0) -> tuple[int, float, str] | None:
+        """The first sample closer than the margin, as (index, distance, pair), or None.
 
-        Checked: the first and the last sample, and each sample at which the
-        arm joints have moved (sum of absolute changes) more than ``step`` rad
-        since the last checked one or which is ``every`` samples after it,
-        whichever comes first; samples where the arms have not moved since
-        are skipped (a press held at depth costs one check, not ten a second).
+        Conservative advancement: at a checked sample a distance d all pairs
+        exceed is found (:meth:`clear_by`: one of ``FAR_LEVELS`` by broad tests,
+        else the exact distance); no point of the arms (iron included) can move more than the
+        ``LEVER``-weighted sum of the joint changes, so the next sample that
+        can be closer than the margin is the last one before that bound
+        accumulates d - margin. Far apart arms cost a few checks per segment,
+        close ones more, and a violation between checked samples cannot be
+        missed (up to the 100 Hz sampling itself). ``every`` (> 0) also checks
+        at least every ``every``-th sample.
         """
         n = len(positions)
         if n == 0:
             return None
-        idx = [0]
-        last = positions[0]
-        for k in range(1, n):
-            moved = float(np.abs(positions[k] - last).sum())
-            if k == n - 1 or moved > step or (k - idx[-1] >= every and moved > 1e-9):
-                idx.append(k)
-                last = positions[k]
-        for k in idx:
-            if not self.clear(positions[k]):
+        step_moved = (np.abs(np.diff(positions, axis=0)) * LEVER).sum(axis=1)  # bound of any point's motion
+        path = np.concatenate([[0.0], np.cumsum(step_moved)])
+        k = 0
+        while True:
+            d = self.clear_by(positions[k])
+            if d < self.margin:
                 d, names = self.distance(positions[k])
                 return k, d, names
-        return None
+            if k == n - 1:
+                return None
+            nxt = int(np.searchsorted(path, path[k] + (d - self.margin), side="right")) - 1
+            if every > 0:
+                nxt = min(nxt, k + every)
+            k = min(n - 1, max(nxt, k + 1))

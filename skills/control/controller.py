@@ -81,7 +81,7 @@ class MotionConfig:
     path_step: float = 0.02  # m between IK waypoints of a Cartesian line (tracking error unchanged from 1 cm: 0.035 mm)
     angle_step: float = 0.05
     arm_clearance: float = 0.03  # m: closer than this between the arms (or iron and other arm) is refused
-    clearance_every: int = 20  # check the clearance at least every n-th moving 100 Hz sample (see clearance.py)
+    clearance_every: int = 0  # > 0: also check the clearance at least every n-th 100 Hz sample (see clearance.py)
 
 
 def _unsafe(a: IronAction) -> str:

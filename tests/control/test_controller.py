@@ -266,3 +266,20 @@ def test_a_planned_pull_moves_the_gripper_tip_by_the_planned_distance(ctrl):
     assert moved / np.linalg.norm(moved) == pytest.approx(a.direction, abs=0.01)
     assert tips[:, 2].max() < ctrl.motion.grasp_height + 0.002  # it keeps the cloth pinched all along
     assert tips[0, :2] == pytest.approx(a.grasp, abs=1e-3)
+
+
+def test_clearance_check_finds_the_first_sample_inside_the_margin(ctrl):
+    # The pull arm moves in joint space from home to a posture with its gripper under the parked iron:
+    # conservative advancement checks few samples but must report exactly the first one too close.
+    q0 = ctrl.home_configuration()
+    park = ctrl.soleplate_pose(q0)[:3, 3]
+    from skills.control.poses import gripper_down_pose
+
+    res = ctrl.grip_ik.solve(gripper_down_pose(park[0], park[1], park[2] - 0.02, 0.0), q0, max_iterations=300)
+    assert res.reached
+    path = q0[None] + (res.q - q0)[None] * np.linspace(0.0, 1.0, 400)[:, None]
+    exact = np.array([ctrl.clearance.distance(q)[0] for q in path])
+    first = int(np.flatnonzero(exact < ctrl.clearance.margin)[0])
+    hit = ctrl.clearance.first_violation(path)
+    assert hit is not None and hit[0] == first and hit[1] == pytest.approx(exact[first], abs=1e-5)
+    assert ctrl.clearance.first_violation(path[: first]) is None
