@@ -2,7 +2,8 @@
 
 Prints one JSON document: the pulls (bumps above the pulling threshold) and
 the ironing actions (wrinkles at or above the ironing threshold) in order,
-every rejected item with its reason, and the travel figures (the chosen
+every rejected item with its reason (slides do not overrun onto the analysis'
+bumps), and the travel figures (the chosen
 order's lifted travel, the paper's greedy order's, the exact optimum where it
 is computable and the ratios). The mission pulls first and re-scans before
 ironing; both plans are shown here so that one analysis can be inspected.
@@ -75,7 +76,7 @@ def plan_document(analysis: dict, rig, *, order: str = "optimal", reach=None, ov
     bumps = BumpTarget.from_analysis(analysis)
     area = Rect(rig.work_area_min, rig.work_area_max)
     pulls = plan_pulls(bumps, area, config, rig, reach=reach)
-    iron = plan_ironing(wrinkles, config, rig, order=order, reach=reach)
+    iron = plan_ironing(wrinkles, config, rig, order=order, reach=reach, avoid=bumps)
     doc = {
         "format": "ironing-plan/1",
         "analysis": source,

@@ -17,7 +17,9 @@ Choices where the paper leaves one (each measured or argued in docs/control.md):
   of its two pieces' ends for another iteration). With the overrun every
   point of the piece gets one full pass. The overrun is shortened, never
   the piece, where it would leave the work area or the reach (the sole
-  flat at press depth along it, at lift height over the new end); the
+  flat at press depth along it, at lift height over the new end) or, given
+  the analysis' bumps (``avoid``), run the sole onto a bump (ironing a bump
+  creases it) that it does not already reach at the wrinkle's end; the
   action's ``covers`` keeps the piece itself.
 - The iron's long axis lies along the piece. On a slide its V-point leads
   (yaw = direction of motion), so the direction is part of the plan: the
@@ -117,16 +119,37 @@ def make_action(p0, p1, config: PlannerConfig, *, wrinkle: int = 0, piece: int =
                       config.slide_speed, wrinkle, piece, probability, (p0, p1))
 
 
-def _run_out(p, d, yaw: float, limit: float, config: PlannerConfig, reach: Reach | None) -> float:
-    """How far (m, at most ``limit``) the sole centre can run from ``p`` along unit ``d`` in reach:
-    flat at press depth all along, at lift height over the far point (from which it lifts)."""
-    if reach is None or limit <= 1e-9:
-        return max(0.0, limit)
+BUMP_CLEARANCE_SIGMAS = 2.0  # an overrun keeps the sole this many long-axis sigmas away from a bump's centre
+
+
+def _sole_distance(centre, yaw: float, config: PlannerConfig, point) -> float:
+    """Distance (m) from ``point`` to the sole's rectangle (length x width) centred at ``centre``."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = point[0] - centre[0], point[1] - centre[1]
+    u, v = abs(c * dx + s * dy), abs(-s * dx + c * dy)
+    return math.hypot(max(0.0, u - config.iron_length / 2), max(0.0, v - config.iron_width / 2))
+
+
+def _run_out(p, d, yaw: float, limit: float, config: PlannerConfig, reach: Reach | None, avoid=()) -> float:
+    """How far (m, at most ``limit``) the sole centre can run from ``p`` along unit ``d``: in reach
+    (flat at press depth all along, at lift height over the far point, from which it lifts) and
+    not onto a bump of ``avoid`` that the sole at ``p`` does not already touch."""
+    if limit <= 1e-9:
+        return 0.0
+    near = [b for b in avoid
+            if _sole_distance(p, yaw, config, b.center) >= BUMP_CLEARANCE_SIGMAS * b.sigma_long]
+    if reach is None and not near:
+        return limit
     n = max(1, math.ceil(limit / min(config.reach_step, 0.03) - 1e-9))
     best = 0.0
     for k in range(1, n + 1):
         t = limit * k / n
         q = (p[0] + t * d[0], p[1] + t * d[1])
+        if any(_sole_distance(q, yaw, config, b.center) < BUMP_CLEARANCE_SIGMAS * b.sigma_long for b in near):
+            break
+        if reach is None:
+            best = t
+            continue
         if not reach.check_iron(q, yaw, -config.press_depth).ok:
             break
         if reach.check_iron(q, yaw, config.lift_height).ok:
@@ -134,10 +157,13 @@ def _run_out(p, d, yaw: float, limit: float, config: PlannerConfig, reach: Reach
     return best
 
 
-def extend_slide(a: IronAction, config: PlannerConfig, area: Rect, reach: Reach | None = None) -> IronAction:
+def extend_slide(a: IronAction, config: PlannerConfig, area: Rect, reach: Reach | None = None,
+                 avoid=()) -> IronAction:
     """``a`` (a slide whose start/end are its piece's ends) run ``config.overrun`` past both ends.
 
-    Each overrun is shortened to stay in ``area`` and, with ``reach``, reachable (see the module doc);
+    Each overrun is shortened to stay in ``area``, with ``reach`` reachable, and off the bumps of
+    ``avoid`` (``BumpTarget`` s: the sole's rectangle keeps ``BUMP_CLEARANCE_SIGMAS`` long-axis sigmas
+    from their centres, unless it already reaches one at the piece's end) -- see the module doc;
     the piece itself is kept in ``covers``. A press is returned unchanged.
     """
     if a.kind != "slide":
@@ -146,8 +172,10 @@ def extend_slide(a: IronAction, config: PlannerConfig, area: Rect, reach: Reach 
     length = math.hypot(p1[0] - p0[0], p1[1] - p0[1])
     u = ((p1[0] - p0[0]) / length, (p1[1] - p0[1]) / length)
     back_dir = (-u[0], -u[1])
-    back = _run_out(p0, back_dir, a.yaw, min(config.overrun, area.exit_distance(p0, back_dir)), config, reach)
-    ahead = _run_out(p1, u, a.yaw, min(config.overrun, area.exit_distance(p1, u)), config, reach)
+    avoid = list(avoid or ())
+    back = _run_out(p0, back_dir, a.yaw, min(config.overrun, area.exit_distance(p0, back_dir)), config, reach,
+                    avoid)
+    ahead = _run_out(p1, u, a.yaw, min(config.overrun, area.exit_distance(p1, u)), config, reach, avoid)
     start = (p0[0] - back * u[0], p0[1] - back * u[1])
     end = (p1[0] + ahead * u[0], p1[1] + ahead * u[1])
     return replace(a, start=start, end=end, covers=(p0, p1))
@@ -167,7 +195,7 @@ def _reach_failure(a: IronAction, config: PlannerConfig, reach: Reach) -> str | 
 
 def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = None, rig: Rig | None = None, *,
                  order: str = "optimal", reach: Reach | None = None, work_area=None,
-                 start=None) -> IroningPlan:
+                 start=None, avoid=None) -> IroningPlan:
     """Plan the ironing of ``wrinkles`` (table frame).
 
     Args:
@@ -179,6 +207,8 @@ def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = N
         reach: a reachability model (``BaxterController.reach``); None checks the work area only.
         work_area: a :class:`Rect` or ``{min, max}``; default the rig's.
         start: the iron's xy before the first action, counted in the travel if given.
+        avoid: bumps (``BumpTarget.from_analysis``, any height) that a slide's overrun must not run
+            onto (the wrinkle itself is ironed where it is); None: no such check.
 
     Returns:
         An :class:`IroningPlan`. Raises ValueError for an unknown ``order``.
@@ -214,7 +244,7 @@ def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = N
                     rejected.append(Rejected(name, reasons[0], a))
                     continue
                 variants = kept
-            variants = [extend_slide(v, config, area, reach) for v in variants]
+            variants = [extend_slide(v, config, area, reach, avoid) for v in variants]
             if a.kind == "static":
                 variants = variants[:1]  # a press's direction does not change the travel
             accepted.append(variants)

@@ -337,3 +337,20 @@ def test_a_static_press_covers_the_whole_short_wrinkle():
         pts = np.asarray(p0) + (np.asarray(p1) - np.asarray(p0)) * np.linspace(0, 1, 41)[:, None]
         local = (pts - np.asarray(a.start)) @ np.array([[c, -s], [s, c]])
         assert inside_convex(footprint(L, RIG.iron.width), local).all()
+
+
+def test_the_overrun_stops_short_of_a_bump_it_would_run_onto():
+    w = WrinkleTarget((-0.15, 0.0), (0.05, 0.0), 0.9)
+    bump = BumpTarget((0.22, 0.0), (0.02, 0.015), 0.0, 0.003, 1e-6)  # 17 cm past the wrinkle's end, on its axis
+    free = plan_ironing([w], CFG, RIG).actions[0]
+    kept = plan_ironing([w], CFG, RIG, avoid=[bump]).actions[0]
+    assert free.target == kept.target  # the wrinkle is ironed all the same
+    near_end = max((kept.start, kept.end), key=lambda p: p[0])
+    assert near_end[0] < max(free.start[0], free.end[0]) - 0.01  # the overrun towards the bump is shorter
+    front = near_end[0] + L / 2
+    assert front <= 0.22 - 2 * 0.02 + 1e-9  # the sole's front keeps 2 sigma from the bump's centre
+    far_end = min((kept.start, kept.end), key=lambda p: p[0])
+    assert far_end[0] == pytest.approx(-0.15 - CFG.overrun)  # the other side is untouched
+    # a bump the sole already reaches at the wrinkle's end does not shorten the overrun
+    close = BumpTarget((0.10, 0.0), (0.02, 0.015), 0.0, 0.003, 1e-6)
+    assert plan_ironing([w], CFG, RIG, avoid=[close]).actions[0].length == pytest.approx(free.length)
