@@ -79,9 +79,13 @@ class ClothScene:
         self.cloth = cloth
         self.version = cloth.version if cloth is not None else -1
         self.scene = o3d.t.geometry.RaycastingScene()
+        self.max_slope, self.top = 0.0, 0.0  # steepest gradient and highest point of the cloth
         if cloth is not None and with_cloth:
-            v, t = _grid_mesh(*cloth.height_map())
+            x, y, Z = cloth.height_map()
+            v, t = _grid_mesh(x, y, Z)
             self.scene.add_triangles(o3d.core.Tensor(v), o3d.core.Tensor(t))
+            gy, gx = np.gradient(Z, cloth.resolution)
+            self.max_slope, self.top = float(np.hypot(gx, gy).max()), float(Z.max())
         h = TABLE_HALF
         tv = np.array([[-h, -h, 0], [h, -h, 0], [h, h, 0], [-h, h, 0]], np.float32)
         tt = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
@@ -127,6 +131,32 @@ def _inverse_ray_lengths(K: Intrinsics) -> np.ndarray:
     return _LEN_CACHE[K]
 
 
+def _projector_shadows(scene: ClothScene, c: dict, valid: np.ndarray, projector: np.ndarray) -> np.ndarray:
+    """Pixels whose surface point the IR projector cannot see.
+
+    Only a raised feature can hide a point, and only if the surface rises faster than the line from the
+    point to the projector, whose slope is at least (projector height - cloth top) / (farthest
+    horizontal distance to the cloth). Typical folds are far gentler (that line is within ~30 deg of
+    vertical), so the ray test usually runs on no pixel at all; otherwise it runs on the points near
+    raised features.
+    """
+    shadow = np.zeros_like(valid)
+    hx, hy = scene.cloth.half
+    far = max(np.hypot(cx - projector[0], cy - projector[1]) for cx in (-hx, hx) for cy in (-hy, hy))
+    if scene.max_slope * far < projector[2] - scene.top:
+        return shadow
+    t, d, o = c["t"], c["dirs"], c["origin"]
+    x, y = o[0] + t * d[..., 0], o[1] + t * d[..., 1]
+    near = np.zeros_like(valid)
+    for x0, x1, y0, y1 in scene.cloth.relief_boxes(margin=0.01):
+        near |= (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+    idx = np.flatnonzero(valid & near)
+    if len(idx):
+        pts = np.stack([x.ravel()[idx], y.ravel()[idx], (o[2] + t * d[..., 2]).ravel()[idx]], -1)
+        shadow.ravel()[idx[scene.occluded_towards(pts, projector)]] = True
+    return shadow
+
+
 def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, rng: np.random.Generator, *,
                  noise: bool = True, noise_scale: float = 1.0, smoothing_px: float = 1.5,
                  holes: float = 0.004, baseline: float = KINECT_BASELINE) -> np.ndarray:
@@ -140,19 +170,8 @@ def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, r
     theta = np.arccos(np.minimum(cos_inc, np.float32(1)))
     valid &= theta < np.float32(np.radians(80))
     if scene.cloth is not None and scene.has_relief:
-        # Projector shadows: only raised features can hide a point from the projector, and their shadows
-        # are short (height x baseline / distance: ~2 mm for a 2 cm bump), so only points near a feature
-        # need the test.
         projector = (T_table_camera @ np.array([baseline, 0.0, 0.0, 1.0]))[:3].astype(np.float32)
-        t, d, o = c["t"], c["dirs"], c["origin"]
-        x, y = o[0] + t * d[..., 0], o[1] + t * d[..., 1]
-        near = np.zeros_like(valid)
-        for x0, x1, y0, y1 in scene.cloth.relief_boxes(margin=0.01):
-            near |= (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
-        idx = np.flatnonzero(valid & near)
-        pts = np.stack([x.ravel()[idx], y.ravel()[idx], (o[2] + t * d[..., 2]).ravel()[idx]], -1)
-        shadow = scene.occluded_towards(pts, projector)
-        valid.ravel()[idx[shadow]] = False
+        valid &= ~_projector_shadows(scene, c, valid, projector)
     if smoothing_px > 0:
         w = valid.astype(np.float32)
         num = cv2.GaussianBlur(z * w, (0, 0), smoothing_px)
