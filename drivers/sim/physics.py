@@ -145,6 +145,7 @@ class ClothPhysics:
     episodes: list = field(default_factory=list)
     contacts_on_bumps: list = field(default_factory=list)
     pulls: list = field(default_factory=list)
+    events: list = field(default_factory=list)  # what happened when, for debugging: {"t", "event", ...}
     max_dwell: float = 0.0
     dwell: float = 0.0  # seconds the hot sole has rested on its current spot (0 when not touching)
     contact: IronContact = IronContact(False, False, 0.0, (0.0, 0.0), 0.0)
@@ -223,18 +224,19 @@ class ClothPhysics:
                         self._bump_engaged[i] = 0.0
                         if b.height > 0.001:
                             self.contacts_on_bumps.append({"bump": i, "at_s": t1, "height": b.height})
+                            self.events.append({"t": t1, "event": "iron on bump", "bump": i, "height": b.height})
                     new = b.height * k ** frac
                     self._bump_engaged[i] += b.height - new
                     b.height = new
                     changed = True
-        self._finish_bump_contacts(T, touching and hot)
+        self._finish_bump_contacts(t1, T, touching and hot)
         pressed = touching and depth >= self.params.press_threshold
         self.contact = IronContact(touching, pressed, depth, (float(o[0]), float(o[1])), speed)
         self._track_episode(t1, touching, depth, path, o)
         self._track_dwell(t0, t1, touching and hot, o)
         return changed
 
-    def _finish_bump_contacts(self, T: np.ndarray, can_continue: bool) -> None:
+    def _finish_bump_contacts(self, t: float, T: np.ndarray, can_continue: bool) -> None:
         """When the iron has left a bump it flattened, the flattened material leaves a crease along it."""
         for i in list(self._bump_engaged):
             b = self.cloth.bumps[i]
@@ -257,6 +259,8 @@ class ClothPhysics:
                 continue
             self.cloth.wrinkles.append(new_wrinkle(Wrinkle(tuple(p0), tuple(p1), height, CREASE_WIDTH),
                                                    None, origin="crease"))
+            self.events.append({"t": t, "event": "crease", "bump": i, "wrinkle": len(self.cloth.wrinkles) - 1,
+                                "height": height})
             self.cloth.changed()
 
     def _track_episode(self, t: float, touching: bool, depth: float, path: float, o: np.ndarray) -> None:
@@ -265,11 +269,14 @@ class ClothPhysics:
             if self._episode is None:
                 self._episode = Episode(t, xy)
                 self.episodes.append(self._episode)
+                self.events.append({"t": t, "event": "iron down", "position": list(xy)})
             else:
                 self._episode.path += path
             self._episode.max_depth = max(self._episode.max_depth, depth)
             self._episode.end, self._episode.end_xy = t, xy
         elif self._episode is not None:
+            self.events.append({"t": t, "event": "iron up", "position": list(xy),
+                                "max_depth": self._episode.max_depth})
             self._episode = None
 
     def _track_dwell(self, t0: float, t1: float, resting: bool, o: np.ndarray) -> None:
@@ -292,6 +299,8 @@ class ClothPhysics:
             self._dwell_scorched = True
             self.scorch_marks.append({"position": self._dwell_anchor.tolist(),
                                       "at_s": self._dwell_start + p.scorch_time_s, "dwell_s": dwell})
+            self.events.append({"t": self._dwell_start + p.scorch_time_s, "event": "scorch",
+                                "position": self._dwell_anchor.tolist()})
 
 
     # ---------------------------------------------------------------- pull
@@ -299,11 +308,20 @@ class ClothPhysics:
         p = self.params
         changed = False
         if closed and not self._grip_closed:
+            edge = self.cloth.edge_distance(tip[:2])
             if tip[2] < p.grasp_height and self.cloth.contains(tip[:2], margin=p.grasp_margin) \
-                    and self.cloth.edge_distance(tip[:2]) <= p.grasp_margin:
+                    and edge <= p.grasp_margin:
                 self._grasp = {"start": t, "grasp": tip[:2].tolist(), "displacement": [0.0, 0.0]}
                 self.pulls.append(self._grasp)
+                self.events.append({"t": t, "event": "grasp", "position": tip[:2].tolist()})
+            else:  # says why, so a pull that did nothing can be debugged
+                self.events.append({"t": t, "event": "grasp missed", "position": tip[:3].tolist(),
+                                    "why": f"tip {tip[2]:.3f} m above the table (grasp below {p.grasp_height})"
+                                    if tip[2] >= p.grasp_height else
+                                    f"{edge:.3f} m from the cloth edge (grasp within {p.grasp_margin})"})
         elif not closed:
+            if self._grasp is not None:
+                self.events.append({"t": t, "event": "release", "displacement": list(self._grasp["displacement"])})
             self._grasp = None
         self._grip_closed = closed
         if self._grasp is not None and self._prev_tip is not None:

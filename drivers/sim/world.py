@@ -86,9 +86,11 @@ class World:
             self.iron_hot = False
             self.arms.halt(max(t0, fault.at_s), TrajectoryState.FAILED, "e-stop engaged")
             self.arms.enabled = False
+            self.physics.events.append({"t": max(t0, fault.at_s), "event": "e-stop", "iron_hot": False})
         elif fault is None and self.estop:
             self.estop = False
             self.iron_hot = True
+            self.physics.events.append({"t": t1, "event": "e-stop released"})
         if self.arms.running():
             self.arms.advance(t1)
             self._update_poses()
@@ -180,6 +182,7 @@ class World:
                     "episodes": episodes[-100:],
                 },
                 "pulls": [dict(p) for p in ph.pulls],
+                "events": list(ph.events[-500:]),
                 "faults": self.faults.fired(),
                 "estop": self.estop,
                 "iron_hot": self.iron_hot,

@@ -99,6 +99,11 @@ def test_resting_the_hot_iron_scorches_and_truth_records_it(rig):
     clock.advance(world.scenario.physics.scorch_time_s + 0.5)
     marks = world.truth()["scorch_marks"]
     assert len(marks) == 1 and marks[0]["position"] == pytest.approx([0.05, -0.05], abs=0.002)
+    events = [e["event"] for e in world.truth()["events"]]
+    assert events[0] == "iron down" and events[-1] == "scorch"  # (the sole's corner also reaches bump 1)
+    d.robot.set_gripper("left", True)  # far above the cloth: nothing to grasp, and the events say why
+    missed = world.truth()["events"][-1]
+    assert missed["event"] == "grasp missed" and "above the table" in missed["why"]
 
 
 def test_the_gripper_pulls_a_bump_flat_through_the_robot(rig):
@@ -117,8 +122,10 @@ def test_the_gripper_pulls_a_bump_flat_through_the_robot(rig):
     d.robot.set_gripper("left", False)
     assert bump.height < 0.3 * h0
     assert world.cloth.bumps[0].height == pytest.approx(world.scenario.bumps[0].height, rel=0.1)  # 11 cm off the line
-    pulls = world.truth()["pulls"]
+    truth = world.truth()
+    pulls = truth["pulls"]
     assert len(pulls) == 1 and pulls[0]["displacement"][1] == pytest.approx(-0.02, abs=0.002)
+    assert [e["event"] for e in truth["events"]] == ["grasp", "release"]
     # the fold riding on bump 0 is untouched, permanent wrinkles never change by pulling
     assert all(w.amp.min() == 1.0 for w in world.cloth.wrinkles)
 
