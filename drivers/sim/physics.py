@@ -11,9 +11,10 @@ Iron
   at least ``press_threshold`` below the flat cloth top (the foam gives way).
   While the iron is hot, every pressed wrinkle sample loses amplitude:
   static (sole centre slower than 5 mm/s): ``a *= exp(-dt / press_tau_s)``;
-  sliding: ``a *= slide_pass_factor ** (distance / iron length)``, i.e. the
-  factor once per pass of one iron length. Samples beside the sole keep
-  their amplitude, so a wrinkle partly under the iron is partly removed.
+  sliding: ``a *= slide_pass_factor`` once per pass, a pass being counted
+  when a sample the sole slid over (by at least 1 cm) stops being covered
+  (the sole moved past it, or lifted). Samples beside the sole keep their
+  amplitude, so a wrinkle partly under the iron is partly removed.
 
 Ironing a bump
   A bump is sampled at 9 points (its centre and +-1 sigma on each axis); the
@@ -60,6 +61,7 @@ from .cloth import Cloth, new_wrinkle
 from .scenario import PhysicsParams, Wrinkle
 
 SLOW = 0.005  # m/s: below this the sole is resting (static press), above it slides
+PASS_MIN = 0.01  # m: a sample the sole slid over at least this far has had a pass
 CREASE_WIDTH = 0.006
 PULL_BAND = 0.03  # m: half-width of the cloth band a pull drags, beyond the bump's own extent
 MOVING = 0.02  # m/s: a sole faster than this is not resting anywhere (its dwell restarts where it stops)
@@ -166,6 +168,7 @@ class ClothPhysics:
         self._grip_closed = False
         self._grasp: dict | None = None
         self._prev_tip: np.ndarray | None = None
+        self._slid: dict[int, np.ndarray] = {}  # wrinkle -> distance the sole slid over each sample, this coverage
 
     # ---------------------------------------------------------------- iron
     def _decay(self, dt: float, speed: float) -> float:
@@ -207,13 +210,10 @@ class ClothPhysics:
                 gap = S[on, 2] - self.cloth.surface_at(S[on, :2])
                 touching = bool(gap.min() <= 0.0)
                 depth = float(max(0.0, (self.cloth.thickness - S[on, 2]).max()))
-        if touching and hot and dt > 0:
+        ironing = touching and hot and dt > 0
+        changed |= self._iron_wrinkles(T, dt, speed, ironing)
+        if ironing:
             k = self._decay(dt, speed)
-            for w in self.cloth.wrinkles:
-                m = self._pressed_mask(T, w.samples())
-                if m.any():
-                    w.amp[m] *= k
-                    changed = True
             for i, b in enumerate(self.cloth.bumps):
                 a1, a2 = b.axes
                 pts = np.asarray(b.spec.center) + BUMP_SAMPLES[:, :1] * b.spec.sigma[0] * a1 \
@@ -234,6 +234,28 @@ class ClothPhysics:
         self.contact = IronContact(touching, pressed, depth, (float(o[0]), float(o[1])), speed)
         self._track_episode(t1, touching, depth, path, o)
         self._track_dwell(t0, t1, touching and hot, o)
+        return changed
+
+    def _iron_wrinkles(self, T: np.ndarray, dt: float, speed: float, ironing: bool) -> bool:
+        """Static press: time decay while covered. Slide: one ``slide_pass_factor`` per pass, i.e. when a
+        sample the sole slid over (at least ``PASS_MIN``) stops being covered (the sole moved on or lifted)."""
+        changed = False
+        for i, w in enumerate(self.cloth.wrinkles):
+            slid = self._slid.get(i)
+            if slid is None or len(slid) != len(w.amp):
+                slid = self._slid[i] = np.zeros(len(w.amp))
+            m = self._pressed_mask(T, w.samples()) if ironing else np.zeros(len(w.amp), bool)
+            if m.any():
+                if speed < SLOW:
+                    w.amp[m] *= np.exp(-dt / self.params.press_tau_s)
+                else:
+                    slid[m] += speed * dt
+                changed = True
+            passed = ~m & (slid >= PASS_MIN)
+            if passed.any():
+                w.amp[passed] *= self.params.slide_pass_factor
+                changed = True
+            slid[~m] = 0.0
         return changed
 
     def _finish_bump_contacts(self, t: float, T: np.ndarray, can_continue: bool) -> None:

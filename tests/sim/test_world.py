@@ -162,6 +162,6 @@ def test_a_slide_through_the_robot_lowers_the_wrinkle_by_the_pass_rule(rig):
     assert d.robot.wait().state is TrajectoryState.SUCCEEDED
     _move(d.robot, clock, points[-1], _ik(world, "right", _pose(*w.p1, 0.04, yaw), points[-1], sole=True), "lift")
     left = world.cloth.wrinkle_heights(w) / w.height
-    # every sample was under the sliding sole for most of the 16.8 cm of travel: about 0.15 ** (0.168 / 0.24)
-    assert np.all(left < 0.4) and np.all(left > 0.1)
+    # one slide, one pass over every sample (counted when the sole lifts off it): slide_pass_factor left
+    assert left == pytest.approx(np.full(len(left), world.scenario.physics.slide_pass_factor), abs=0.03)
     assert not world.truth()["scorch_marks"] and world.truth()["max_dwell"] < 3.0
