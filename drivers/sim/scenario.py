@@ -171,7 +171,7 @@ class PhysicsParams:
 
     press_threshold: float = 0.003  # m the sole must be pressed below the cloth top to iron
     press_tau_s: float = 0.6  # static press: amplitude *= exp(-t / tau) (a 1 s press leaves 19%)
-    slide_pass_factor: float = 0.15  # slide: amplitude *= factor per pass (a travel of one iron length)
+    slide_pass_factor: float = 0.08  # slide: amplitude *= factor per pass of the sole over a point
     scorch_time_s: float = 8.0  # a hot iron resting this long in one spot scorches
     dwell_radius: float = 0.02  # "one spot": the sole centre stays within this radius
     crease_ratio: float = 0.3  # ironing a bump leaves a crease this fraction of the height removed (capped 5 mm)
