@@ -283,3 +283,21 @@ def test_clearance_check_finds_the_first_sample_inside_the_margin(ctrl):
     hit = ctrl.clearance.first_violation(path)
     assert hit is not None and hit[0] == first and hit[1] == pytest.approx(exact[first], abs=1e-5)
     assert ctrl.clearance.first_violation(path[: first]) is None
+
+
+def test_robot_time_of_the_six_wrinkle_layout_is_within_six_seconds_a_wrinkle(ctrl):
+    # bench/control.py's 6-wrinkle layout, 1 s presses, optimal order (simulated robot time, deterministic)
+    ws = [WrinkleTarget((-0.20, -0.10), (-0.05, -0.12), 0.92), WrinkleTarget((0.05, 0.05), (0.22, 0.12), 0.85),
+          WrinkleTarget((-0.10, 0.12), (-0.04, 0.15), 0.74), WrinkleTarget((0.10, -0.18), (0.25, -0.15), 0.81),
+          WrinkleTarget((-0.25, 0.02), (-0.22, 0.20), 0.66), WrinkleTarget((0.00, -0.05), (0.06, -0.02), 0.58)]
+    plan = plan_ironing(ws, PlannerConfig.for_rig(RIG, press_time=1.0), RIG, reach=ctrl.reach)
+    assert len(plan.actions) == 6 and not plan.rejected
+    q, total = ctrl.home_configuration(), 0.0
+    for a in plan.actions:
+        m = ctrl.trajectory_for(a, q)
+        assert m.ok, m
+        for s in m.segments:
+            _check_limits(ctrl, s.trajectory)
+        total += m.duration
+        q = m.final_positions
+    assert total / len(ws) <= 6.0, total
