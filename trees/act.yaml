@@ -33,7 +33,7 @@ trees:
           memory: true
           children:
             - {type: condition, name: has_wrinkles, check: {key: iron_count, op: ">", value: 0}}
-            - {type: PlanIroning, name: plan, ports: {order: optimal, press_depth: 0.010, press_time: 3.5}}
+            - {type: PlanIroning, name: plan, ports: {order: optimal, press_depth: 0.010, press_time: 2.0}}
             - type: ExecuteIron
               name: execute
               ports: {plan: "{iron_plan}", done: "{ironed}", skipped: "{iron_skipped}", dwell_limit: 6.0}
