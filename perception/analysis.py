@@ -88,7 +88,7 @@ class Analysis:
 
     def to_json(self) -> dict:
         return {"format": FORMAT, "clear": bool(self.clear), "threshold": float(self.threshold),
-                "pull_height": float(self.config.pull_height),
+                "pull_height": float(self.config.pull_height), "pull_volume": float(self.config.pull_volume),
                 "bumps": [b.to_json() for b in self.bumps], "wrinkles": [w.to_json() for w in self.wrinkles],
                 "timings": {k: round(v, 4) for k, v in self.timings.items()}}
 

@@ -21,7 +21,8 @@ import numpy as np
 
 from .fusion import HeightMap
 
-MIN_REFERENCE = 0.01  # reference pixels darker than this (1% of full scale) carry no information
+MIN_REFERENCE = 0.03  # reference pixels darker than this fraction of the reference's 99th percentile are unusable
+MIN_REFERENCE_ABS = 1e-4  # ... and never below this (a 16-bit count of about 6)
 
 
 @dataclass
@@ -40,8 +41,11 @@ class Discontinuity:
 
 
 def normalise(image: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``image / reference`` and the mask of pixels with a usable reference."""
-    ok = reference > MIN_REFERENCE
+    """``image / reference`` and the mask of pixels with a usable reference.
+
+    "Usable" is relative to the reference's own brightness (a dim 16-bit exposure is still good data).
+    """
+    ok = reference > max(MIN_REFERENCE_ABS, MIN_REFERENCE * float(np.percentile(reference, 99)))
     out = np.where(ok, image / np.where(ok, reference, 1.0), 0.0).astype(np.float32)
     return out, ok
 
@@ -82,18 +86,24 @@ def discontinuity_scan(lights, hm: HeightMap, color_K: np.ndarray, T_table_color
     return Discontinuity(n1, n2, np.sqrt(n1 * n1 + n2 * n2), valid)
 
 
-def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06) -> np.ndarray:
+def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thickness: float = 0.0006,
+               min_solidity: float = 0.85) -> np.ndarray:
     """Where the cloth is: the normalised images differ from 1 (bare table) or the surface stands up.
 
-    Returns the filled largest region; when the cloth's albedo matches the table's and nothing stands up,
-    the whole valid area (nothing to exclude is better than a wrong boundary).
+    Evidence per cell: either normalised image differs from 1 by more than ``contrast`` or the (smoothed)
+    height exceeds ``thickness``. The largest closed-and-opened region of evidence, holes filled, is the cloth
+    if it is solid (area / convex hull area >= ``min_solidity``, a cloth lying flat is). Otherwise — a cloth
+    whose albedo matches the table's, seen only through its texture — the whole valid area is returned:
+    no boundary to exclude is better than a wrong one, and such a boundary hardly shows in the images.
     """
     dev = np.maximum(np.abs(d.norm1 - 1.0), np.abs(d.norm2 - 1.0))
     dev = cv2.GaussianBlur(dev, (0, 0), 2.0)
-    raised = cv2.GaussianBlur(hm.height, (0, 0), 2.0) > 0.004
+    raised = cv2.GaussianBlur(hm.height, (0, 0), 3.0) > thickness
     m = ((dev > contrast) | raised) & d.valid
     k = max(3, int(round(0.01 / hm.cell)) | 1)
-    m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((k, k), np.uint8))
+    ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+    m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, ker)
+    m = cv2.morphologyEx(m, cv2.MORPH_OPEN, ker)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
     if n <= 1:
         return d.valid.copy()
@@ -105,5 +115,9 @@ def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06) -> np.nd
     inv = 1 - m
     n2, lab2 = cv2.connectedComponents(inv, connectivity=4)
     border = set(np.unique(np.concatenate([lab2[0], lab2[-1], lab2[:, 0], lab2[:, -1]]))) - {0} if n2 > 1 else set()
-    holes = (inv > 0) & ~np.isin(lab2, list(border))
-    return (m > 0) | holes
+    filled = (m > 0) | ((inv > 0) & ~np.isin(lab2, list(border)))
+    contours, _ = cv2.findContours(filled.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    hull = cv2.contourArea(cv2.convexHull(np.concatenate(contours))) if contours else 0.0
+    if hull <= 0 or filled.sum() / hull < min_solidity:
+        return d.valid.copy()
+    return filled
