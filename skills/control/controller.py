@@ -28,7 +28,7 @@ no partial trajectory is returned.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -53,6 +53,7 @@ PATH_ANGLE_TOL = 0.05  # deg
 JOINT_PATH_STEP = 0.02  # rad between the waypoints of a joint-space transit
 TRANSIT_CLEARANCE = 0.02  # m: a joint-space transit keeps the tool this far above the cloth
 JOINT_TRANSIT_MIN = 0.03  # m: approaches longer than this in xy go straight in joint space
+OVERRUN_RETRIES = (0.5, 0.0)  # fractions of a slide's overrun tried when the planned one cannot be done
 SAFE_HEIGHT = 0.15  # m above the cloth: where joint-space transits go when lower ones would dip
 PARK_INSET = 0.05  # m: the iron's home is this far inside the work area's edge on the iron arm's side
 # Where the pulling gripper waits: (distance outside the work area's side edge, height), first reachable.
@@ -250,7 +251,7 @@ class BaxterController:
             bad = _unsafe(action)
             if bad:
                 return Unreachable(f"{action.label}: {bad}", segment="check")
-            return self._iron_motion(action, q0)
+            return self._iron_with_overrun(action, q0)
         raise TypeError(f"trajectory_for takes an IronAction or a PullAction, not {type(action).__name__}")
 
     def lift_off(self, q_current, height: float | None = None) -> MotionResult:
@@ -304,6 +305,26 @@ class BaxterController:
             if not self.model.within_limits(q, tol=1e-6):
                 raise ValueError(f"{label}: {name} configuration is outside the joint limits")
         return self._timed(np.stack([q0, q1]), label)
+
+    def _iron_with_overrun(self, a: IronAction, q0: np.ndarray) -> MotionResult:
+        """The motion of ``a``; if a slide that runs past its wrinkle (``a.covers``) cannot be done, the
+        same slide with the overrun halved, then with none (the wrinkle itself is never shortened),
+        with the reason in ``Motion.note``. The planner checks the reach only every few cm, so the
+        path between can still fail (measured: 1 in 100 random actions, at the work area's corners)."""
+        first = self._iron_motion(a, q0)
+        if first.ok or a.kind != "slide" or a.covers is None:
+            return first
+        (c0, c1) = a.covers
+        for fraction in OVERRUN_RETRIES:
+            start = (c0[0] + fraction * (a.start[0] - c0[0]), c0[1] + fraction * (a.start[1] - c0[1]))
+            end = (c1[0] + fraction * (a.end[0] - c1[0]), c1[1] + fraction * (a.end[1] - c1[1]))
+            if np.hypot(start[0] - a.start[0], start[1] - a.start[1]) + np.hypot(end[0] - a.end[0],
+                                                                                 end[1] - a.end[1]) < 1e-6:
+                continue
+            retry = self._iron_motion(replace(a, start=start, end=end), q0)
+            if retry.ok:
+                return replace(retry, note=f"overrun shortened to {100 * fraction:.0f}% ({first.reason})")
+        return first
 
     def _iron_motion(self, a: IronAction, q0: np.ndarray) -> MotionResult:
         m = self.motion

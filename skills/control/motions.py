@@ -44,6 +44,7 @@ class Motion:
     label: str
     segments: tuple[MotionSegment, ...]
     tracking_error: tuple[float, float] = (0.0, 0.0)  # worst (m, deg) over all samples vs the Cartesian path
+    note: str = ""  # what differs from the planned action, and why (e.g. a slide's overrun shortened)
     ok: bool = field(default=True, init=False)
 
     @property

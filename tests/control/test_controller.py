@@ -301,3 +301,19 @@ def test_robot_time_of_the_six_wrinkle_layout_is_within_six_seconds_a_wrinkle(ct
         total += m.duration
         q = m.final_positions
     assert total / len(ws) <= 6.0, total
+
+
+def test_a_slide_whose_overrun_cannot_be_done_is_done_with_a_shorter_one(ctrl):
+    w = WrinkleTarget((-0.147, -0.193), (0.204, -0.25), 0.9)  # along the near edge: the start's overrun fails
+    a = plan_ironing([w], PlannerConfig.for_rig(RIG), RIG, reach=ctrl.reach).actions[0]
+    assert a.kind == "slide" and a.length > a.target_length + 0.05
+    q0 = ctrl.home_configuration()
+    assert not ctrl._iron_motion(a, q0).ok  # as planned: refused on the way down
+    m = ctrl.trajectory_for(a, q0)
+    assert m.ok and "overrun shortened" in m.note
+    slide = m.segment("slide").trajectory.positions
+    xy = np.array([ctrl.soleplate_pose(q)[:2, 3] for q in (slide[0], slide[-1])])
+    (c0, c1) = np.asarray(a.covers)
+    u = (c1 - c0) / np.linalg.norm(c1 - c0)
+    s_start, s_end = (xy - c0) @ u
+    assert s_start <= 1e-3 and s_end >= np.linalg.norm(c1 - c0) - 1e-3  # the whole wrinkle is still slid over
