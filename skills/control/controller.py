@@ -85,6 +85,20 @@ class MotionConfig:
     clearance_every: int = 0  # > 0: also check the clearance at least every n-th 100 Hz sample (see clearance.py)
 
 
+def _with_overrun(a: IronAction, fraction: float) -> IronAction | None:
+    """``a`` with ``fraction`` of its overrun past ``a.covers`` (None when that is ``a`` itself, or there is
+    no overrun to change and ``fraction`` < 1)."""
+    if a.covers is None:
+        return a if fraction == 1.0 else None
+    (c0, c1) = a.covers
+    start = (c0[0] + fraction * (a.start[0] - c0[0]), c0[1] + fraction * (a.start[1] - c0[1]))
+    end = (c1[0] + fraction * (a.end[0] - c1[0]), c1[1] + fraction * (a.end[1] - c1[1]))
+    if fraction < 1.0 and np.hypot(start[0] - a.start[0], start[1] - a.start[1]) + \
+            np.hypot(end[0] - a.end[0], end[1] - a.end[1]) < 1e-6:
+        return None
+    return replace(a, start=start, end=end)
+
+
 def _unsafe(a: IronAction) -> str:
     """Why an iron action breaks the safe bounds (the planner's), or ''."""
     values = (a.press_depth, a.press_time, a.speed, a.yaw, *a.start, *a.end)
@@ -251,7 +265,7 @@ class BaxterController:
             bad = _unsafe(action)
             if bad:
                 return Unreachable(f"{action.label}: {bad}", segment="check")
-            return self._iron_with_overrun(action, q0)
+            return self._iron_with_fallbacks(action, q0)
         raise TypeError(f"trajectory_for takes an IronAction or a PullAction, not {type(action).__name__}")
 
     def lift_off(self, q_current, height: float | None = None) -> MotionResult:
@@ -306,24 +320,26 @@ class BaxterController:
                 raise ValueError(f"{label}: {name} configuration is outside the joint limits")
         return self._timed(np.stack([q0, q1]), label)
 
-    def _iron_with_overrun(self, a: IronAction, q0: np.ndarray) -> MotionResult:
-        """The motion of ``a``; if a slide that runs past its wrinkle (``a.covers``) cannot be done, the
-        same slide with the overrun halved, then with none (the wrinkle itself is never shortened),
-        with the reason in ``Motion.note``. The planner checks the reach only every few cm, so the
-        path between can still fail (measured: 1 in 100 random actions, at the work area's corners)."""
+    def _iron_with_fallbacks(self, a: IronAction, q0: np.ndarray) -> MotionResult:
+        """The motion of ``a``; for a slide that cannot be done as planned, in turn: the overrun past
+        its wrinkle (``a.covers``) halved, then none; then the same slide run the other way (V-point
+        leading the other way), with the same overruns. The wrinkle itself is never shortened, and
+        ``Motion.note`` says what changed and why. Why: the planner checks the reach at points a few
+        cm apart, so the path between them can still fail -- measured on 217 random single slides
+        from home (bench-like sweep, seed 5): 7 failed as planned (at the near corners, or where the
+        wrist would have to change IK branch mid-slide), 2 after these fallbacks."""
         first = self._iron_motion(a, q0)
-        if first.ok or a.kind != "slide" or a.covers is None:
+        if first.ok or a.kind != "slide":
             return first
-        (c0, c1) = a.covers
-        for fraction in OVERRUN_RETRIES:
-            start = (c0[0] + fraction * (a.start[0] - c0[0]), c0[1] + fraction * (a.start[1] - c0[1]))
-            end = (c1[0] + fraction * (a.end[0] - c1[0]), c1[1] + fraction * (a.end[1] - c1[1]))
-            if np.hypot(start[0] - a.start[0], start[1] - a.start[1]) + np.hypot(end[0] - a.end[0],
-                                                                                 end[1] - a.end[1]) < 1e-6:
-                continue
-            retry = self._iron_motion(replace(a, start=start, end=end), q0)
-            if retry.ok:
-                return replace(retry, note=f"overrun shortened to {100 * fraction:.0f}% ({first.reason})")
+        for variant, how in ((a, ""), (a.reversed(), "run the other way, ")):
+            for fraction in ((1.0,) if variant is not a else ()) + OVERRUN_RETRIES:
+                shorter = _with_overrun(variant, fraction)
+                if shorter is None:
+                    continue
+                retry = self._iron_motion(shorter, q0)
+                if retry.ok:
+                    overrun = "" if fraction == 1.0 else f"overrun shortened to {100 * fraction:.0f}%, "
+                    return replace(retry, note=f"{how}{overrun}as planned it failed: {first.reason}")
         return first
 
     def _iron_motion(self, a: IronAction, q0: np.ndarray) -> MotionResult:

@@ -317,3 +317,19 @@ def test_a_slide_whose_overrun_cannot_be_done_is_done_with_a_shorter_one(ctrl):
     u = (c1 - c0) / np.linalg.norm(c1 - c0)
     s_start, s_end = (xy - c0) @ u
     assert s_start <= 1e-3 and s_end >= np.linalg.norm(c1 - c0) - 1e-3  # the whole wrinkle is still slid over
+
+
+def test_a_slide_the_wrist_cannot_follow_is_run_the_other_way(ctrl):
+    w = WrinkleTarget((-0.088, -0.022), (-0.258, -0.205), 0.9)
+    a = plan_ironing([w], PlannerConfig.for_rig(RIG), RIG, reach=ctrl.reach).actions[0]
+    q0 = ctrl.home_configuration()
+    assert not ctrl._iron_motion(a, q0).ok  # as planned the wrist would change IK branch mid-slide
+    m = ctrl.trajectory_for(a, q0)
+    assert m.ok and "other way" in m.note
+    slide = m.segment("slide").trajectory.positions
+    T0, T1 = ctrl.soleplate_pose(slide[0]), ctrl.soleplate_pose(slide[-1])
+    (c0, c1) = np.asarray(a.covers)
+    u = (c1 - c0) / np.linalg.norm(c1 - c0)
+    s_start, s_end = (T0[:2, 3] - c0) @ u, (T1[:2, 3] - c0) @ u
+    assert s_start >= np.linalg.norm(c1 - c0) - 1e-3 and s_end <= 1e-3  # from the plan's far end, over it all
+    assert math.cos(yaw_of(T0) - a.yaw) < -0.99  # with its V-point leading the other way
