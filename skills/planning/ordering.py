@@ -105,37 +105,70 @@ def exact(options: list[list[Option]], start=None) -> Tour:
 
 
 def improve(tour: Tour, options: list[list[Option]], start=None, max_passes: int = 50) -> Tour:
-    """Local search (direction flips, Or-opt moves, 2-opt reversals) from ``tour``."""
+    """Local search (direction flips, Or-opt moves, 2-opt reversals) from ``tour``: first improvement,
+    each move's change of travel computed from the few transits it changes (O(1)), so that one pass
+    over all O(n^2) moves stays fast for large sets (150 wrinkles: well under a second)."""
     best = list(tour)
-    best_len = travel(best, options, start)
     for _ in range(max_passes):
-        improved = False
-        for cand in _neighbours(best, options):
-            length = travel(cand, options, start)
-            if length < best_len - 1e-12:
-                best, best_len, improved = cand, length, True
-                break
-        if not improved:
+        move = _first_improving_move(best, options, start)
+        if move is None:
             break
+        best = move
     return best
 
 
-def _neighbours(tour: Tour, options: list[list[Option]]):
+def _first_improving_move(tour: Tour, options: list[list[Option]], start) -> Tour | None:
+    """The first neighbour of ``tour`` (in the order: flips, Or-opt moves, 2-opt reversals) that is
+    shorter by more than 1e-12 m, or None."""
     n = len(tour)
+    entry = [options[i][b][0] for i, b in tour]
+    exit_ = [options[i][b][1] for i, b in tour]
+
+    def c(a, b) -> float:
+        return 0.0 if a is None or b is None else _d(a, b)
+
+    def before(p):  # where the iron is before tour[p]
+        return exit_[p - 1] if p > 0 else start
+
+    def after(p):  # where it goes after tour[p]
+        return entry[p + 1] if p + 1 < n else None
+
     for p in range(n):  # flip one action
         i, b = tour[p]
         for b2 in range(len(options[i])):
-            if b2 != b:
-                yield tour[:p] + [(i, b2)] + tour[p + 1:]
+            if b2 == b:
+                continue
+            e2, x2 = options[i][b2]
+            delta = c(before(p), e2) + c(x2, after(p)) - c(before(p), entry[p]) - c(exit_[p], after(p))
+            if delta < -1e-12:
+                return tour[:p] + [(i, b2)] + tour[p + 1:]
     for p in range(n):  # Or-opt: move one action, in either direction
         i = tour[p][0]
+        removed = c(before(p), after(p)) - c(before(p), entry[p]) - c(exit_[p], after(p))
         rest = tour[:p] + tour[p + 1:]
+        r_entry = entry[:p] + entry[p + 1:]
+        r_exit = exit_[:p] + exit_[p + 1:]
         for q in range(n):
-            if q != p:
-                for b2 in range(len(options[i])):
-                    yield rest[:q] + [(i, b2)] + rest[q:]
-    for p in range(n - 1):  # 2-opt: reverse a stretch, each action reversed
+            if q == p:
+                continue
+            left = r_exit[q - 1] if q > 0 else start
+            right = r_entry[q] if q < n - 1 else None
+            for b2 in range(len(options[i])):
+                e2, x2 = options[i][b2]
+                delta = removed + c(left, e2) + c(x2, right) - c(left, right)
+                if delta < -1e-12:
+                    return rest[:q] + [(i, b2)] + rest[q:]
+    two_way = [len(options[i]) == 2 for i, _ in tour]
+    for p in range(n - 1):  # 2-opt: reverse a stretch, each action reversed (its inner transits keep their lengths)
+        if not two_way[p]:
+            continue
         for q in range(p + 2, n + 1):
-            seg = tour[p:q]
-            if all(len(options[i]) == 2 for i, _ in seg):
-                yield tour[:p] + [(i, 1 - b) for i, b in reversed(seg)] + tour[q:]
+            if not two_way[q - 2] or not two_way[q - 1]:
+                break  # this and every longer stretch from p hold a one-way action
+            last_after = entry[q] if q < n else None
+            delta = c(before(p), exit_[q - 1]) + c(entry[p], last_after) - c(before(p), entry[p]) \
+                - c(exit_[q - 1], last_after)
+            if delta < -1e-12:
+                seg = tour[p:q]
+                return tour[:p] + [(i, 1 - b) for i, b in reversed(seg)] + tour[q:]
+    return None

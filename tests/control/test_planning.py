@@ -354,3 +354,41 @@ def test_the_overrun_stops_short_of_a_bump_it_would_run_onto():
     # a bump the sole already reaches at the wrinkle's end does not shorten the overrun
     close = BumpTarget((0.10, 0.0), (0.02, 0.015), 0.0, 0.003, 1e-6)
     assert plan_ironing([w], CFG, RIG, avoid=[close]).actions[0].length == pytest.approx(free.length)
+
+
+def _naive_neighbours(tour, options):
+    n = len(tour)
+    for p in range(n):
+        i, b = tour[p]
+        for b2 in range(len(options[i])):
+            if b2 != b:
+                yield tour[:p] + [(i, b2)] + tour[p + 1:]
+    for p in range(n):
+        i = tour[p][0]
+        rest = tour[:p] + tour[p + 1:]
+        for q in range(n):
+            if q != p:
+                for b2 in range(len(options[i])):
+                    yield rest[:q] + [(i, b2)] + rest[q:]
+    for p in range(n - 1):
+        for q in range(p + 2, n + 1):
+            seg = tour[p:q]
+            if all(len(options[i]) == 2 for i, _ in seg):
+                yield tour[:p] + [(i, 1 - b) for i, b in reversed(seg)] + tour[q:]
+
+
+def test_local_search_ends_in_a_local_optimum_of_all_its_moves():
+    rng = np.random.default_rng(9)
+    for trial in range(6):
+        n = 14
+        options = []
+        for _ in range(n):
+            a, b = tuple(rng.uniform(-0.3, 0.3, 2)), tuple(rng.uniform(-0.3, 0.3, 2))
+            options.append([(a, b), (b, a)] if rng.random() < 0.7 else [(a, a)])
+        start = tuple(rng.uniform(-0.3, 0.3, 2)) if trial % 2 else None
+        g = ordering.greedy(options, 0, start)
+        best = ordering.improve(g, options, start, max_passes=10_000)
+        length = ordering.travel(best, options, start)
+        assert length <= ordering.travel(g, options, start) + 1e-12
+        assert sorted(i for i, _ in best) == list(range(n))
+        assert min(ordering.travel(c, options, start) for c in _naive_neighbours(best, options)) >= length - 1e-9
