@@ -13,7 +13,7 @@ Writes OUT_DIR/control.json and OUT_DIR/reachability.png. Figures:
 - robot_time_s: simulated robot time (sum of the 100 Hz trajectories) for the
   3-wrinkle layout and the 6-wrinkle layout from the home posture, per
   wrinkle, with the paper's 35 s for 3 as the baseline, at 1.0 s presses
-  and at the mission's 3.5 s (trees/act.yaml); segment_s: the time per
+  and at the mission's press time (read from trees/act.yaml); segment_s: the time per
   segment kind summed over the layout (accel_x2: the same with the joint
   acceleration limits doubled, a sensitivity figure);
 - travel_m: greedy (the paper's rule, the baseline) vs optimised transit length;
@@ -166,8 +166,30 @@ def base_study() -> list[dict]:
     return rows
 
 
+def mission_press_time(path: Path = Path(__file__).resolve().parents[1] / "trees" / "act.yaml") -> float:
+    """The press time the mission tree gives PlanIroning (trees/act.yaml), else the planner's default."""
+    import yaml
+
+    def find(node):
+        if isinstance(node, dict):
+            if node.get("type") == "PlanIroning" and isinstance(node.get("ports"), dict) \
+                    and isinstance(node["ports"].get("press_time"), (int, float)):
+                return float(node["ports"]["press_time"])
+            return next((v for v in map(find, node.values()) if v is not None), None)
+        if isinstance(node, list):
+            return next((v for v in map(find, node) if v is not None), None)
+        return None
+
+    try:
+        found = find(yaml.safe_load(path.read_text()))
+    except (OSError, yaml.YAMLError):
+        found = None
+    return found if found is not None else PlannerConfig().press_time
+
+
 def main(argv: list[str]) -> int:
     out = Path(argv[1] if len(argv) > 1 else "out")
+    mission_press = mission_press_time()
     out.mkdir(parents=True, exist_ok=True)
     rig = Rig()
     t0 = time.perf_counter()
@@ -181,16 +203,17 @@ def main(argv: list[str]) -> int:
     gen = []
     for name, ws in (("3_wrinkles", LAYOUT_3), ("6_wrinkles", LAYOUT_6)):
         for order in ("greedy", "optimal"):
-            for press in (1.0, 3.5):
+            for press in (1.0, mission_press):
                 r = run_layout(c, ws, rig, order, press)
                 gen += r["generation_ms"]
-                layouts[f"{name}_{order}" + ("" if press == 1.0 else f"_press{press}s")] = r
+                layouts[f"{name}_{order}" + ("" if press == 1.0 else "_mission_press")] = r
     result["layouts"] = layouts
     # sensitivity: the acceleration limits are not published for Baxter (defaults 2 / 4 rad/s^2)
     fast = BaxterController(rig, acceleration=c.model.acceleration * 2.0)
     result["accel_x2"] = {name: run_layout(fast, ws, rig, "optimal")["per_wrinkle_s"]
                           for name, ws in (("3_wrinkles_per_wrinkle_s", LAYOUT_3), ("6_wrinkles_per_wrinkle_s", LAYOUT_6))}
     result["trajectory_ms_per_action"] = stats(gen)
+    result["mission_press_time_s"] = mission_press
     result["paper_baseline"] = {"seconds_for_3": PAPER_SECONDS_FOR_3, "per_wrinkle_s": PAPER_SECONDS_FOR_3 / 3}
     result["load_average_1min"] = os.getloadavg()[0]  # the machine is shared: generation times scale with it
     result["travel"] = bench_travel(rig)
