@@ -9,8 +9,11 @@ is computable and the ratios). The mission pulls first and re-scans before
 ironing; both plans are shown here so that one analysis can be inspected.
 
 Reachability is checked with the PlaCo Baxter model on the hardware
-profile's rig (``--hardware``, default ``sim``; about 2 s to prepare),
-``--no-reach`` checks the work area only. A missing or malformed analysis,
+profile's rig (``--hardware``, default ``sim``; about 2 s to prepare), and
+each planned action is turned into its joint trajectories from the home
+posture (``motions``: robot time per action, what the controller changed or
+refused and why; pulls and ironing each from home, as the mission re-scans
+between them). ``--no-reach`` checks the work area only, without motions. A missing or malformed analysis,
 a bad profile or option gives one line on stderr naming the file, and exit
 code 2.
 """
@@ -95,6 +98,28 @@ def plan_document(analysis: dict, rig, *, order: str = "optimal", reach=None, ov
     return doc, (wrinkles, bumps, iron, pulls, area)
 
 
+def motions_document(controller, pull_plan, iron_plan) -> dict:
+    """Robot time of each planned action from the home posture (pulls, then ironing, each from home)."""
+    rows, totals = [], {"pulls": 0.0, "ironing": 0.0}
+    for kind, plan in (("pulls", pull_plan), ("ironing", iron_plan)):
+        q = controller.home_configuration()
+        for action in plan.actions:
+            motion = controller.trajectory_for(action, q)
+            row = {"action": action.label, "ok": motion.ok}
+            if motion.ok:
+                row["robot_time_s"] = round(motion.duration, 3)
+                row["segments"] = {s.label: round(s.duration, 3) for s in motion.segments}
+                if motion.note:
+                    row["note"] = motion.note
+                totals[kind] += motion.duration
+                q = motion.final_positions
+            else:
+                row["reason"] = motion.reason
+            rows.append(row)
+    return {"actions": rows, "robot_time_s": {k: round(v, 3) for k, v in totals.items()},
+            "refused": sum(not r["ok"] for r in rows)}
+
+
 def run(args) -> int:
     from drivers.profile import load_profile
     from executive.cli import UsageError
@@ -104,7 +129,7 @@ def run(args) -> int:
     overrides = {k: v for k, v in (("press_time", args.press_time), ("press_depth", args.press_depth),
                                    ("slide_speed", args.slide_speed)) if v is not None}
     rig = load_profile(args.hardware).rig  # ConfigError names the profile file and line
-    reach = None
+    reach = controller = None
     if not args.no_reach:
         from skills.control import BaxterController
 
@@ -114,6 +139,8 @@ def run(args) -> int:
     try:
         doc, (wrinkles, bumps, iron, pulls, area) = plan_document(analysis, rig, order=args.order, reach=reach,
                                                                   overrides=overrides, source=args.analysis)
+        if controller is not None:
+            doc["motions"] = motions_document(controller, pulls, iron)
     except AnalysisError as e:
         raise UsageError(f"{args.analysis}: {e}") from None
     except ValueError as e:  # a planner setting out of its safe bounds

@@ -69,3 +69,19 @@ def test_bad_settings_and_unwritable_figure_exit_2(tmp_path, capsys):
     assert main(["plan", path, "--no-reach", "--figure", str(tmp_path / "no" / "such" / "dir.png")]) == 2
     assert "cannot write" in capsys.readouterr().err
     assert main(["plan", path, "--no-reach", "--hardware", str(tmp_path / "none.yaml")]) == 2
+
+
+def test_with_reach_each_action_gets_its_motion_and_robot_time(tmp_path, capsys):
+    path = _write(tmp_path, ANALYSIS)
+    assert main(["plan", path, "--press-time", "2.0"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["reach_checked"] and doc["config"]["press_time"] == 2.0
+    motions = doc["motions"]
+    planned = [a for a in doc["pulls"]["actions"]] + [a for a in doc["ironing"]["actions"]]
+    assert len(motions["actions"]) == len(planned) and motions["refused"] == 0
+    for row in motions["actions"]:
+        assert row["ok"] and row["robot_time_s"] == pytest.approx(sum(row["segments"].values()), abs=1e-2)
+    presses = [r for r in motions["actions"] if "press" in r["segments"]]
+    assert presses and all(r["segments"]["press"] >= 2.0 for r in presses)
+    assert motions["robot_time_s"]["ironing"] == pytest.approx(
+        sum(r["robot_time_s"] for r in motions["actions"] if r["action"].startswith("iron")), abs=1e-2)
