@@ -172,7 +172,7 @@ def literal_baseline(train_dirs, eval_dirs, cfg) -> dict:
 
         bumps, _ = find_bumps(hm, BumpParams())
         segs = A.find_segments(S, cloth, hm, cfg, bumps)
-        wr = A.score_segments(segs, S, bumps, hm, cfg.q_mode, cfg.bump_reach)
+        wr = A.score_segments(segs, S, bumps, hm, cfg.q_mode, cfg.bump_reach, A.band_halfwidth(hm.cell, cfg.band_close))
         secs.append(time.perf_counter() - t0)
         js = {"threshold": cfg.threshold, "bumps": [b.to_json() for b in bumps], "wrinkles": [w.to_json() for w in wr]}
         rows.append(score(js, json.loads((d / "truth.json").read_text())))

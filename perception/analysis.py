@@ -6,11 +6,11 @@
 2. ``bumps``: shape index, regions, volume, PCA, one Gaussian per bump (:mod:`perception.bumps`);
 3. ``discontinuity``: normalised light images on the height-map grid, cloth mask
    (:mod:`perception.discontinuity`);
-4. ``classifier``: S per candidate cell (:mod:`perception.classifier`), closed across ``band_close``
-   (:func:`close_bands`);
-5. ``segments``: Hough, collinear merge, NMS, boundary exclusion (:mod:`perception.segments`);
-6. ``probability``: R = mean S along each segment (max over +-1 cell across it, so a one-cell offset of the
-   Hough line from the ridge does not lower R), Q from the bump Gaussians (worst case over the segment's points
+4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
+5. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
+   merge, NMS, boundary exclusion (:mod:`perception.segments`);
+6. ``probability``: R = mean S along each segment (each sample the best S within half ``band_close`` across
+   it, so a segment along a fold's centre reads the scores of its edges), Q from the bump Gaussians (worst case over the segment's points
    by default, see :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
 """
 
@@ -119,35 +119,49 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
     cloth = cloth_mask(disc, hm)
     t["discontinuity"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    S = close_bands(clf.score_map(disc, mask=cloth, stride=cfg.stride), hm.cell, cfg.band_close) * cloth
+    S = clf.score_map(disc, mask=cloth, stride=cfg.stride) * cloth
     t["classifier"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    segs = find_segments(S, cloth, hm, cfg, bumps)
+    segs = find_segments(S, cloth, hm, cfg, bumps, disc)
     t["segments"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    wrinkles = score_segments(segs, S, bumps, hm, cfg.q_mode, cfg.bump_reach)
+    wrinkles = score_segments(segs, S, bumps, hm, cfg.q_mode, cfg.bump_reach,
+                              band_halfwidth(hm.cell, cfg.band_close))
     t["probability"] = time.perf_counter() - t0
     t["total"] = sum(t.values())
     return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, t)
 
 
-def close_bands(S: np.ndarray, cell: float, width: float) -> np.ndarray:
-    """Grey-level closing of the score map across ``width`` metres.
+def close_bands(mask: np.ndarray, cell: float, width: float) -> np.ndarray:
+    """Binary closing of the wrinkle-pixel mask across ``width`` metres.
 
     A wide fold shades as two flat bands (one lit, one dark flank) whose edges the classifier scores, not
-    their uniform insides; closing fills the band so the Hough transform sees one thick line along the fold
-    (not two edges and two end caps) and R is read along the fold's centre.
+    their uniform insides; closing fills the band so the Hough transform sees one thick line along the fold,
+    not two edges and two end caps. (Closing the grey-level score map instead lifted whole finely striped
+    cloths above 0.5: the binary mask is closed, and R is read from the raw scores.)
     """
     k = int(round(width / cell)) | 1
     if k < 3:
-        return S
-    return cv2.morphologyEx(S, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+        return mask
+    ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+    return cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, ker) > 0
+
+
+def band_halfwidth(cell: float, width: float) -> int:
+    """Cells on each side of a segment over which R takes the best score (half the band width, >= 1)."""
+    return max(1, int(round(width / cell / 2)))
 
 
 def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig,
-                  bumps: list[Bump] = ()) -> list[Segment]:
-    """Line segments of the wrinkle cells (S > ``wrinkle_pixel``), merged, suppressed, off the cloth's edge."""
+                  bumps: list[Bump] = (), disc: Discontinuity | None = None) -> list[Segment]:
+    """Line segments of the wrinkle cells (S > ``wrinkle_pixel``), merged, suppressed, off the cloth's edge.
+
+    With ``disc``, a segment that separates two sides of different shading *ratio* (:func:`shadow_step`)
+    over a surface that does not stand up (:func:`ridge_height` below ``min_ridge_height``) is the edge of a
+    cast shadow, not a wrinkle, and is dropped.
+    """
     cell = hm.cell
+    log_ratio = disc.log_ratio if disc is not None else None
 
     def across_bump(a, b) -> bool:
         t = np.linspace(0, 1, 9)[:, None]
@@ -155,7 +169,7 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
         x, y = hm.to_xy(p[:, 0], p[:, 1])
         return bool(bumps) and float(bump_q(bumps, x, y, cfg.bump_reach).min()) < 0.5
 
-    mask = S > cfg.wrinkle_pixel
+    mask = close_bands(S > cfg.wrinkle_pixel, cell, cfg.band_close)
     min_len = cfg.min_wrinkle_length / cell
     raw = hough_segments(mask, min_length=min_len * 0.5, max_gap=0.006 / cell)
     # a fold across a bump breaks into collinear pieces that must become one segment, or the pieces off the
@@ -167,13 +181,56 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     for s in merged:
         if s.length < min_len or near_boundary(s, band) > 0.5 or near_boundary(s, ~cloth) > 0.5:
             continue
-        s.score = float(np.mean(sample_along(S, s)))
+        if log_ratio is not None and shadow_step(log_ratio, disc.valid, s, cell) > cfg.max_shadow_step \
+                and ridge_height(hm, s) < cfg.min_ridge_height:
+            continue  # the edge of a cast shadow on flat cloth
+        s.score = float(np.mean(sample_along(S, s, band_halfwidth(cell, cfg.band_close))))
         out.append(s)
     return suppress(out, tol=0.012 / cell)
 
 
+def _side_medians(img: np.ndarray, valid: np.ndarray, s: Segment, cell: float, near: float, far: float):
+    """Medians of ``img`` over the strips ``near``..``far`` metres off each side of the segment (None if unseen)."""
+    p = s.samples(2.0)
+    n = np.array([-s.direction[1], s.direction[0]])
+    h, w = img.shape
+    out = []
+    for sign in (-1, 1):
+        vals = []
+        for off in np.arange(near, far + 1e-9, 0.004) / cell:
+            q = np.round(p + sign * off * n).astype(int)
+            q = q[(q[:, 0] >= 0) & (q[:, 0] < w) & (q[:, 1] >= 0) & (q[:, 1] < h)]
+            q = q[valid[q[:, 1], q[:, 0]]]
+            vals.append(img[q[:, 1], q[:, 0]])
+        v = np.concatenate(vals)
+        out.append(float(np.median(v)) if len(v) >= 5 else None)
+    return out
+
+
+def shadow_step(log_ratio: np.ndarray, valid: np.ndarray, s: Segment, cell: float,
+                near: float = 0.008, far: float = 0.016) -> float:
+    """|difference| of the median ``log I'_1 - log I'_2`` between the two sides of a segment.
+
+    Sides are strips from ``near`` to ``far`` metres off the segment. Albedo cancels in the log ratio, so a
+    wrinkle (flat cloth on both sides) and the cloth's edge (cloth one side, table the other) give about 0;
+    the edge of a cast shadow, dark under one light only, gives the log of the shadow's contrast. (So does a
+    wrinkle that casts its own shadow under a grazing light: :func:`ridge_height` tells them apart.)
+    """
+    a, b = _side_medians(log_ratio, valid, s, cell, near, far)
+    return 0.0 if a is None or b is None else abs(a - b)
+
+
+def ridge_height(hm: HeightMap, s: Segment, near: float = 0.008, far: float = 0.016) -> float:
+    """How far the fused surface along the segment stands above both of its sides (m; noise about 0.05 mm)."""
+    along = float(np.median(sample_along(hm.height, s, 1)))
+    a, b = _side_medians(hm.height, hm.valid, s, hm.cell, near, far)
+    if a is None or b is None:
+        return 0.0
+    return along - max(a, b)
+
+
 def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: HeightMap,
-                   q_mode: str = "worst", reach: float = 1.0) -> list[Wrinkle]:
+                   q_mode: str = "worst", reach: float = 1.0, halfwidth: int = 1) -> list[Wrinkle]:
     """R, Q for each segment, as table-frame wrinkles sorted by P = Q * R (highest first).
 
     A segment that continues a fold held off by a bump (within 15 degrees of its direction, within 2 cm of
@@ -182,7 +239,7 @@ def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: He
     """
     Rs, Qs = [], []
     for s in segs:
-        Rs.append(float(np.mean(sample_along(S, s))))
+        Rs.append(float(np.mean(sample_along(S, s, halfwidth))))
         p = s.samples(1.0)
         x, y = hm.to_xy(p[:, 0], p[:, 1])
         q = bump_q(bumps, x, y, reach)

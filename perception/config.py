@@ -27,9 +27,14 @@ class AnalysisConfig:
       :class:`perception.bumps.BumpParams`.
     - ``wrinkle_pixel``: S above which a cell is a wrinkle pixel for the Hough transform;
       ``min_wrinkle_length`` (m) shorter segments are dropped; ``boundary_band`` (m): segments mostly this
-      close to the cloth's edge against the table are the edge, not wrinkles.
+      close to the cloth's edge against the table are the edge, not wrinkles (2 cm: under a grazing light
+      the cloth's own edge casts a shadow about a centimetre wide on the table, which the mask includes).
     - ``band_close`` (m): the score map is closed across this width before the Hough transform (both edges
       of a wide fold become one band; see :func:`perception.analysis.close_bands`).
+    - ``max_shadow_step``: a segment whose two sides differ by more than this in the median of
+      ``log I'_1 - log I'_2`` is the edge of a cast shadow (0.5: one side 40% darker under one light only);
+      see :func:`perception.analysis.shadow_step`, unless the fused surface along it stands
+      ``min_ridge_height`` (m) above both sides: then it is a wrinkle casting its own shadow.
     - ``q_mode``: "worst" (Q is the minimum over the segment's points: a segment touching a bump is
       suppressed) or "mean" (Q averaged over its points). Worst case is the default: ironing a bump makes new
       wrinkles, so one end on a bump is enough to hold off.
@@ -54,8 +59,10 @@ class AnalysisConfig:
     bump_min_volume: float = 1.0e-5
     wrinkle_pixel: float = 0.5
     min_wrinkle_length: float = 0.03
-    boundary_band: float = 0.012
+    boundary_band: float = 0.02
     band_close: float = 0.012
+    max_shadow_step: float = 0.5
+    min_ridge_height: float = 0.0005
     q_mode: str = "worst"
     bump_reach: float = 1.5
     stride: int = 2

@@ -90,16 +90,20 @@ def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thicknes
                min_solidity: float = 0.85) -> np.ndarray:
     """Where the cloth is: the normalised images differ from 1 (bare table) or the surface stands up.
 
-    Evidence per cell: either normalised image differs from 1 by more than ``contrast`` or the (smoothed)
-    height exceeds ``thickness``. The largest closed-and-opened region of evidence, holes filled, is the cloth
+    Evidence per cell: either normalised image differs from 1 by more than ``contrast`` (but not the bare
+    table in a cast shadow: dark under one light and 1 under the other) or the (smoothed) height exceeds
+    ``thickness``. The largest closed-and-opened region of evidence, holes filled, is the cloth
     if it is solid (area / convex hull area >= ``min_solidity``, a cloth lying flat is). Otherwise — a cloth
     whose albedo matches the table's, seen only through its texture — the whole valid area is returned:
     no boundary to exclude is better than a wrong one, and such a boundary hardly shows in the images.
     """
-    dev = np.maximum(np.abs(d.norm1 - 1.0), np.abs(d.norm2 - 1.0))
-    dev = cv2.GaussianBlur(dev, (0, 0), 2.0)
+    n1 = cv2.GaussianBlur(d.norm1, (0, 0), 2.0)
+    n2 = cv2.GaussianBlur(d.norm2, (0, 0), 2.0)
+    dev = np.maximum(np.abs(n1 - 1.0), np.abs(n2 - 1.0))
+    # bare table in the cast shadow of the cloth or a bump: dark under one light, the table itself under the other
+    shadowed_table = ((np.abs(n1 - 1.0) < contrast) & (n2 < 0.5)) | ((np.abs(n2 - 1.0) < contrast) & (n1 < 0.5))
     raised = cv2.GaussianBlur(hm.height, (0, 0), 3.0) > thickness
-    m = ((dev > contrast) | raised) & d.valid
+    m = (((dev > contrast) & ~shadowed_table) | raised) & d.valid
     k = max(3, int(round(0.01 / hm.cell)) | 1)
     ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
     m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, ker)
