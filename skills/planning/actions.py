@@ -31,7 +31,9 @@ class IronAction:
     ``covers`` is the piece of the wrinkle the action irons, (p0, p1) in the
     direction of motion: a slide starts and ends beyond it (the planner's
     overrun, so that its ends get a full pass), a press covers it from its
-    midpoint. None means the contact path itself.
+    midpoint. None means the contact path itself. ``also`` lists the other
+    input wrinkles this action irons (detections of the same wrinkle merged
+    into ``wrinkle``, see :mod:`skills.planning.merge`).
     """
 
     kind: str  # "static" | "slide"
@@ -45,6 +47,7 @@ class IronAction:
     piece: int = 0
     probability: float = 1.0
     covers: tuple[tuple[float, float], tuple[float, float]] | None = None
+    also: tuple[int, ...] = ()
 
     @property
     def length(self) -> float:
@@ -75,7 +78,7 @@ class IronAction:
         yaw = float(np.arctan2(np.sin(self.yaw + np.pi), np.cos(self.yaw + np.pi)))
         covers = None if self.covers is None else (self.covers[1], self.covers[0])
         return IronAction(self.kind, self.end, self.start, yaw, self.press_depth, self.press_time,
-                          self.speed, self.wrinkle, self.piece, self.probability, covers)
+                          self.speed, self.wrinkle, self.piece, self.probability, covers, self.also)
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,9 @@ class PlannerConfig:
     slide_overrun: float | None = None
     pull_overshoot: float = 1.25
     pull_extra: float = 0.002
+    merge_lateral: float = 0.015
+    merge_gap: float = 0.02
+    merge_angle_deg: float = 15.0
 
     def __post_init__(self):
         problems = []
@@ -67,6 +70,10 @@ class PlannerConfig:
             problems.append(f"pull_overshoot {self.pull_overshoot} is outside [1, 3]")
         if not 0.0 <= self.pull_extra <= 0.03:
             problems.append(f"pull_extra {self.pull_extra} m is outside [0, 0.03]")
+        if not (0.0 <= self.merge_lateral <= 0.05 and 0.0 <= self.merge_gap <= 0.1
+                and 0.0 <= self.merge_angle_deg <= 45.0):
+            problems.append(f"merge_lateral {self.merge_lateral} m / merge_gap {self.merge_gap} m / merge_angle_deg "
+                            f"{self.merge_angle_deg} are outside [0, 0.05] / [0, 0.1] / [0, 45]")
         if problems:
             raise ValueError("planner config: " + "; ".join(problems))
 

@@ -31,6 +31,11 @@ Choices where the paper leaves one (each measured or argued in docs/control.md):
   the piece plus at lift height over both ends. A piece that fails is
   dropped into ``plan.rejected`` with the reason; it is never moved or clipped.
 - Wrinkles below the ironing threshold are listed in ``rejected`` too.
+- Detections of one wrinkle (collinear, overlapping or nearly touching) are
+  ironed as one target (:mod:`.merge`): the action names the most probable
+  one in ``wrinkle`` and the others in ``also`` (a group that is rejected
+  lists each member in ``rejected``). A merged target that would leave the
+  work area is not merged.
 """
 
 from __future__ import annotations
@@ -44,6 +49,7 @@ from . import ordering
 from .actions import IronAction, Rejected
 from .checks import Reach, Rect, sample_segment
 from .config import PlannerConfig
+from .merge import merge_wrinkles
 from .targets import WrinkleTarget
 
 
@@ -221,33 +227,53 @@ def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = N
     forward = float(rig.robot_base_yaw)
     rejected: list[Rejected] = []
     accepted: list[list[IronAction]] = []  # per action: its runnable variants (one or two)
+    eligible = []
     for wi, w in enumerate(wrinkles):
         if w.probability < config.iron_threshold:
             rejected.append(Rejected(f"wrinkle {wi}", f"probability {w.probability:.2f} is below the ironing "
                                      f"threshold {config.iron_threshold:.2f}"))
-            continue
+        else:
+            eligible.append(wi)
+    groups = []
+    for target, members in merge_wrinkles([wrinkles[i] for i in eligible], config):
+        idx = [eligible[m] for m in members]
+        if len(idx) > 1 and not all(area.contains(p) for p in (target.p0, target.p1)):
+            groups += [(wrinkles[i], [i]) for i in idx]  # merged it would leave the work area: keep them apart
+        else:
+            groups.append((target, idx))
+    groups.sort(key=lambda g: g[1][0])
+    for w, idx in groups:
+        wi, others = idx[0], tuple(sorted(idx[1:]))
+        planned_before = len(accepted)
+        reasons = []
         pieces = split_wrinkle(w, config.split_factor * config.iron_length)
         for pi, (p0, p1) in enumerate(pieces):
             name = f"wrinkle {wi}" + (f" piece {pi}" if len(pieces) > 1 else "")
-            a = make_action(p0, p1, config, wrinkle=wi, piece=pi if len(pieces) > 1 else 0,
-                            probability=w.probability, forward_yaw=forward)
+            a = replace(make_action(p0, p1, config, wrinkle=wi, piece=pi if len(pieces) > 1 else 0,
+                                    probability=w.probability, forward_yaw=forward), also=others)
             outside = [p for p in (a.start, a.end) if not area.contains(p)]
             if outside:
-                rejected.append(Rejected(name, f"({outside[0][0]:.3f}, {outside[0][1]:.3f}) is outside the work "
-                                         f"area {list(area.min)}..{list(area.max)}", a))
+                reasons.append(f"({outside[0][0]:.3f}, {outside[0][1]:.3f}) is outside the work "
+                               f"area {list(area.min)}..{list(area.max)}")
+                rejected.append(Rejected(name, reasons[-1], a))
                 continue
             variants = [a, a.reversed()]
             if reach is not None:
-                reasons = [_reach_failure(v, config, reach) for v in variants]
-                kept = [v for v, r in zip(variants, reasons) if r is None]
+                why = [_reach_failure(v, config, reach) for v in variants]
+                kept = [v for v, r in zip(variants, why) if r is None]
                 if not kept:
-                    rejected.append(Rejected(name, reasons[0], a))
+                    reasons.append(why[0])
+                    rejected.append(Rejected(name, why[0], a))
                     continue
                 variants = kept
             variants = [extend_slide(v, config, area, reach, avoid) for v in variants]
             if a.kind == "static":
                 variants = variants[:1]  # a press's direction does not change the travel
             accepted.append(variants)
+        if len(accepted) == planned_before:
+            for k in others:
+                rejected.append(Rejected(f"wrinkle {k}", f"the same wrinkle as wrinkle {wi} (merged detections): "
+                                         f"{reasons[0]}"))
     options = [[(v.start, v.end) for v in vs] for vs in accepted]
     if not accepted:
         return IroningPlan((), tuple(rejected), order, 0.0, 0.0, 0.0, True)

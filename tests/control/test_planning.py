@@ -258,7 +258,7 @@ def test_every_wrinkle_is_either_planned_or_rejected_with_a_reason():
     @given(st.lists(wrinkle, max_size=8), st.sampled_from(["optimal", "greedy"]))
     def check(ws, order):
         plan = plan_ironing(ws, CFG, RIG, order=order)
-        planned = {a.wrinkle for a in plan.actions}
+        planned = {a.wrinkle for a in plan.actions} | {k for a in plan.actions for k in a.also}
         dropped = {int(r.what.split()[1]) for r in plan.rejected}
         assert planned | dropped == set(range(len(ws)))
         assert all(r.reason for r in plan.rejected)
@@ -392,3 +392,43 @@ def test_local_search_ends_in_a_local_optimum_of_all_its_moves():
         assert length <= ordering.travel(g, options, start) + 1e-12
         assert sorted(i for i, _ in best) == list(range(n))
         assert min(ordering.travel(c, options, start) for c in _naive_neighbours(best, options)) >= length - 1e-9
+
+
+def test_fragments_of_one_wrinkle_are_ironed_as_one():
+    # the six-wrinkle scenario's (0.15, -0.05)-(0.24, -0.17) wrinkle, as perception returned it: three pieces
+    frags = [WrinkleTarget((0.203, -0.107), (0.151, -0.046), 0.94), WrinkleTarget((0.229, -0.142), (0.173, -0.098), 0.91),
+             WrinkleTarget((0.244, -0.172), (0.207, -0.142), 0.90)]
+    other = WrinkleTarget((-0.2, 0.1), (-0.05, 0.12), 0.8)
+    plan = plan_ironing([other] + frags, CFG, RIG)
+    assert not plan.rejected and len(plan.actions) == 2
+    a = next(a for a in plan.actions if a.wrinkle == 1)
+    assert a.also == (2, 3) and a.kind == "static"  # 15 cm together: one press
+    (c0, c1) = np.asarray(a.target)
+    u = (c1 - c0) / np.linalg.norm(c1 - c0)
+    for w in frags:  # the press's piece spans every fragment, and each lies on its line
+        for p in (w.p0, w.p1):
+            t = (np.asarray(p) - c0) @ u
+            assert -1e-9 <= t <= np.linalg.norm(c1 - c0) + 1e-9
+            d = np.asarray(p) - c0
+            assert abs(u[0] * d[1] - u[1] * d[0]) <= CFG.merge_lateral
+    apart = plan_ironing(frags, PlannerConfig.for_rig(RIG, merge_lateral=0.0), RIG)
+    assert sorted(a.wrinkle for a in apart.actions) == [0, 1, 2] and all(not a.also for a in apart.actions)
+
+
+def test_parallel_crossing_and_distant_wrinkles_are_not_merged():
+    base = WrinkleTarget((-0.1, 0.0), (0.1, 0.0), 0.9)
+    for other in (WrinkleTarget((-0.1, 0.03), (0.1, 0.03), 0.8),  # parallel, 3 cm beside
+                  WrinkleTarget((0.0, -0.1), (0.0, 0.1), 0.8),  # crossing
+                  WrinkleTarget((0.14, 0.0), (0.25, 0.0), 0.8)):  # collinear, 4 cm gap
+        plan = plan_ironing([base, other], CFG, RIG)
+        assert sorted(a.wrinkle for a in plan.actions) == [0, 1] and all(not a.also for a in plan.actions)
+    touching = plan_ironing([base, WrinkleTarget((0.115, 0.004), (0.25, 0.006), 0.8)], CFG, RIG)
+    assert [(a.wrinkle, a.also) for a in touching.actions] == [(0, (1,))]  # 1.5 cm gap, on the line: one wrinkle
+
+
+def test_a_rejected_merged_wrinkle_lists_every_member():
+    frags = [WrinkleTarget((0.0, 0.1), (0.1, 0.1), 0.9), WrinkleTarget((0.09, 0.1), (0.2, 0.1), 0.8)]
+    plan = plan_ironing(frags, CFG, RIG, reach=_HalfTable())  # the far end (x 0.2) is out of reach
+    assert not plan.actions
+    whats = {r.what: r.reason for r in plan.rejected}
+    assert "cannot reach" in whats["wrinkle 0"] and "same wrinkle as wrinkle 0" in whats["wrinkle 1"]
