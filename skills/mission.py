@@ -35,6 +35,14 @@ class BeginIteration(Skill):
         return Status.SUCCESS
 
 
+def _targets_left(iron_plan, skipped: list) -> int:
+    """Wrinkles the plan could not act on: rejected targets (duplicate detections of one wrinkle counted once,
+    those below the threshold not at all) and actions the controller skipped."""
+    rejected = {r.what for r in iron_plan.rejected
+                if not r.reason.startswith(("the same wrinkle as", "probability"))}
+    return len(rejected) + len(skipped)
+
+
 def _wrinkle_left(w: dict) -> dict:
     return {"p0": w["p0"], "p1": w["p1"], "probability": w["probability"]}
 
@@ -79,7 +87,7 @@ class EndIteration(Skill):
         rejected = [{"what": r.what, "reason": r.reason}
                     for plan in (pull_plan, iron_plan) if plan is not None for r in plan.rejected]
         clear = bool(data["clear"])
-        left = len(to_pull) + len(to_iron)
+        left = len(to_pull) + (_targets_left(iron_plan, skipped) if iron_plan is not None else len(to_iron))
         record = {
             "iteration": int(self.read("iteration") or 0),
             "bumps_found": len(data["bumps"]), "bumps_to_pull": len(to_pull),
