@@ -106,6 +106,9 @@ def load_profile(path: str | Path) -> Profile:
         for key in entry:
             if key not in ("driver", "params"):
                 problems.append(where.problem(at + (key,), "unknown key"))
+        if not isinstance(entry["driver"], str) or not entry["driver"]:
+            problems.append(where.problem(at + ("driver",), f"a driver type name, not {entry['driver']!r}"))
+            continue
         try:
             cls = registry.driver_class(entry["driver"])
         except registry.UnknownDriver as e:

@@ -94,6 +94,10 @@ def _scalar(node: yaml.ScalarNode) -> Any:
         loader.dispose()
 
 
+def _code(character: int | str) -> int:
+    return character if isinstance(character, int) else ord(character)
+
+
 def loads(text: str, file: str = "<string>") -> tuple[Any, Locator]:
     """Parse YAML text; raise ConfigError (with the parser's line) on malformed YAML or duplicate keys."""
     try:
@@ -102,8 +106,14 @@ def loads(text: str, file: str = "<string>") -> tuple[Any, Locator]:
         mark = e.problem_mark or e.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (0, 0)
         raise ConfigError([Problem(file, line, col, "", f"malformed YAML: {e.problem or e}")]) from None
+    except yaml.reader.ReaderError as e:  # a control character: its message has no mark, only a position
+        before = text[: e.position]
+        line, col = before.count("\n") + 1, e.position - (before.rfind("\n") + 1) + 1
+        raise ConfigError([Problem(file, line, col, "", f"malformed YAML: control character "
+                                                        f"U+{_code(e.character):04X} (a binary file?)")]) from None
     except yaml.YAMLError as e:
-        raise ConfigError([Problem(file, 0, 0, "", f"malformed YAML: {e}")]) from None
+        one_line = " ".join(str(e).split())
+        raise ConfigError([Problem(file, 0, 0, "", f"malformed YAML: {one_line}")]) from None
     locator = Locator(file)
     if node is None:
         return None, locator

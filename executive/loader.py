@@ -127,8 +127,10 @@ class _FileLoader:
         trees = data.get("trees")
         if not isinstance(trees, dict) or not trees:
             if "trees" in data or include_at is None:
-                self.problems.append(where.problem(("trees",) if "trees" in data else (),
-                                                   "trees: a mapping of tree name -> definition"))
+                # the problem's path already says `trees` when the key is there
+                self.problems.append(where.problem(("trees",), "a mapping of tree name -> definition")
+                                     if "trees" in data else
+                                     where.problem((), "trees: a mapping of tree name -> definition"))
             return data
         for name, tree in trees.items():
             self.parse_tree(str(name), tree, where, str(path))

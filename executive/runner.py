@@ -33,6 +33,7 @@ the dict it returns is merged into the summary.
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import signal
 import sys
@@ -46,7 +47,7 @@ from typing import Any, Callable, IO, Iterator
 import py_trees
 from py_trees.common import Access, Status
 
-from drivers.base import DriverSet
+from drivers.base import DriverSet, TrajectoryState
 from drivers.errors import DeviceError
 from drivers.yamlsource import ConfigError
 from drivers.clock import SimClock, WallClock
@@ -62,6 +63,8 @@ from .ticklog import TickLog, jsonable
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = ROOT / "trees" / "scenarios" / "default.yaml"
+HALT_MOTION_LIMIT = 5.0  # s after a halt the robot may take to finish what terminate sent (the lift)
+HALT_MOTION_STEP = 0.02  # s between two looks at the robot while it finishes
 EXIT_CODES = {"SUCCESS": 0, "FAILURE": 1, "MAX_TICKS": 1, "ERROR": 1, "QUIT": 1, "INTERRUPTED": 130}
 
 ReportContributor = Callable[["RunResult", Path], dict]
@@ -166,8 +169,8 @@ class Session:
                  report_dir: str | Path | None = None, out: IO[str] | None = None,
                  drivers: DriverSet | None = None, activity: bool = False,
                  report_contributors: list[ReportContributor] | None = None, substitutions: Any = None):
-        if rate <= 0:
-            raise UsageError(f"--rate must be > 0 Hz, not {rate}")
+        if not (rate > 0 and math.isfinite(rate)):
+            raise UsageError(f"--rate must be a finite number > 0 Hz, not {rate}")
         self.out = out if out is not None else sys.stdout
         self.rate = float(rate)
         self.period = 1.0 / self.rate
@@ -339,9 +342,54 @@ class Session:
             self.out.write(f"resumed at t={self.clock.now():.2f}\n")
 
     def halt(self) -> TickRecord:
+        """Halt the tree (``terminate(INVALID)`` on every running behaviour), then let the robot's motion end.
+
+        ``terminate`` only *sends* the iron's lift; it takes time to happen. The
+        drivers must not be shut down under it (a simulated world would keep a hot
+        iron on the cloth, a real arm would stop where it is), so the clock goes
+        on, without ticking the tree, until :meth:`let_motion_finish` says so.
+        """
         record = self.ticker.halt()
         self.emit(record)
+        self.let_motion_finish()
         return record
+
+    def let_motion_finish(self, limit: float = HALT_MOTION_LIMIT) -> float:
+        """Let time pass until the robot's trajectory is no longer RUNNING, at most ``limit`` s; the time waited.
+
+        A robot whose state cannot be read (e-stop, lost link, not active) is not
+        waited for; a motion still running after ``limit`` is cancelled. Both are
+        reported on the output. A SimClock is advanced (no wall time passes under
+        ``fast``); a real-time run sleeps.
+        """
+        robot = self.drivers.robot if self.drivers is not None else None
+        if robot is None:
+            return 0.0
+        start = self.clock.now()
+        step = min(self.period, HALT_MOTION_STEP)
+        while True:
+            try:
+                state = robot.poll_trajectory().state
+            except Exception:  # nothing moves that we could wait for (e-stop, link lost, robot not active)
+                state = None
+            waited = self.clock.now() - start
+            if state is not TrajectoryState.RUNNING:
+                if waited > 0:
+                    self.out.write(f"halt t={self.clock.now():.2f}: the robot's motion ended {waited:.2f} s "
+                                   "after the halt\n")
+                return waited
+            if waited >= limit:
+                try:
+                    robot.cancel()
+                except Exception:
+                    pass
+                self.out.write(f"warning: halt t={self.clock.now():.2f}: the robot was still moving {limit:.1f} s "
+                               "after the halt; its motion was cancelled\n")
+                return waited
+            if isinstance(self.clock, SimClock):
+                self.clock.advance(step)
+            if not self.fast:
+                time.sleep(step)
 
     def close(self, outcome: str, show_summary: bool = True) -> RunResult:
         """Shut the drivers down, finish the log and the report; the run's result."""

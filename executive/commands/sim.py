@@ -16,6 +16,8 @@ import argparse
 import json
 from pathlib import Path
 
+MAX_AMPLITUDE = 0.5  # rad: the mount's soft limits in the sim profile
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("sim", help="simulated world: render scans, draw scenarios")
@@ -50,6 +52,9 @@ def _render(args: argparse.Namespace) -> int:
 
     if args.frames < 1:
         raise _usage(f"--frames must be at least 1, got {args.frames}")
+    # the simulated mount's axes stop at +-0.5 rad (trees/hardware/sim.yaml); nan or inf would hang the renderer
+    if not 0.0 <= args.amplitude <= MAX_AMPLITUDE:
+        raise _usage(f"--amplitude must be between 0 and {MAX_AMPLITUDE} rad, got {args.amplitude}")
     sc = load_scenario(args.scenario)
     try:
         path = render_scan(sc, args.out, n_frames=args.frames, amplitude=args.amplitude)

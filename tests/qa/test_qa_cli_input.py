@@ -1,0 +1,76 @@
+"""Bad input a user gives the ``ironing`` commands: one line naming the file (and line), exit 2, never a hang."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from executive.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+DEMO = ROOT / "trees" / "demo.yaml"
+DEFAULT_SCENARIO = ROOT / "trees" / "scenarios" / "default.yaml"
+
+
+def run(capsys, *argv) -> tuple[int, list[str]]:
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as e:  # argparse's own usage errors
+        code = e.code
+    return code, capsys.readouterr().err.strip().splitlines()
+
+
+@pytest.mark.parametrize("rate", ["inf", "nan", "0", "-2"])
+def test_a_rate_that_is_not_a_finite_positive_number_is_refused(capsys, rate):
+    # --rate inf made a tick take no sim time: --fast ran forever
+    code, err = run(capsys, "run", DEMO, "--fast", "--rate", rate)
+    assert code == 2 and err[-1].endswith(f"argument --rate: must be a finite number > 0, not {rate}")
+
+
+@pytest.mark.parametrize("amplitude", ["nan", "inf", "-0.1", "0.6"])
+def test_sim_render_refuses_an_amplitude_the_mount_cannot_sweep(capsys, tmp_path, amplitude):
+    # --amplitude nan hung the renderer
+    code, err = run(capsys, "sim", "render", DEFAULT_SCENARIO, "--out", tmp_path / "scan", "--amplitude", amplitude)
+    assert code == 2 and err == [f"--amplitude must be between 0 and 0.5 rad, got {float(amplitude)}"]
+    assert not (tmp_path / "scan").exists()
+
+
+def test_a_control_character_is_reported_at_its_line_and_column(capsys, tmp_path):
+    bad = tmp_path / "tree.yaml"
+    bad.write_bytes(b"format: ironing-tree/1\ntrees:\n  main: {root: {type: Wa\x07it}}\n")
+    code, err = run(capsys, "validate", bad)
+    assert code == 2 and err == [f"{bad}:3:25: malformed YAML: control character U+0007 (a binary file?)",
+                                 "1 problem"]
+
+
+def test_trees_of_the_wrong_type_is_said_once(capsys, tmp_path):
+    bad = tmp_path / "tree.yaml"
+    bad.write_text("format: ironing-tree/1\ntrees: 5\n")
+    code, err = run(capsys, "validate", bad)
+    assert code == 2 and err == [f"{bad}:2:1: trees: a mapping of tree name -> definition", "1 problem"]
+
+
+def test_a_profile_whose_driver_is_not_a_name_is_a_problem_at_its_line(capsys, tmp_path):
+    profile = tmp_path / "rig.yaml"
+    profile.write_text("format: ironing-hardware/1\nclock: sim\ndevices:\n  lights: {driver: []}\n")
+    code, err = run(capsys, "run", DEMO, "--fast", "--hardware", profile)
+    assert code == 2 and err == [f"{profile}:4:12: devices.lights.driver: a driver type name, not []"]
+
+
+@pytest.mark.parametrize("make", [
+    lambda d: d,  # a directory
+    lambda d: (d / "empty.yaml", (d / "empty.yaml").write_text(""))[0],
+    lambda d: (d / "junk.yaml", (d / "junk.yaml").write_bytes(bytes(range(256))))[0],
+    lambda d: d / "missing.yaml",
+], ids=["directory", "empty", "binary", "missing"])
+@pytest.mark.parametrize("command", [["validate"], ["run", "--fast"], ["debug", "--fast"], ["nodes", "--tree"]])
+def test_a_tree_that_is_not_a_tree_file_is_one_line_naming_it(capsys, tmp_path, make, command):
+    path = make(tmp_path)
+    argv = command[:1] + ([str(path)] if command[0] != "nodes" else []) + command[1:]
+    if command[0] == "nodes":
+        argv = ["nodes", "--tree", str(path)]
+    code, err = run(capsys, *argv)
+    assert code == 2
+    assert err and err[0].startswith(str(path)) and "Traceback" not in "\n".join(err)
+    assert len([line for line in err if line != "1 problem"]) == 1
