@@ -73,6 +73,8 @@ class PlanIroning(Skill):
         Port("press_depth", "param", float, 0.010, "m into the foam (<= 15 mm)"),
         Port("press_time", "param", float, 1.0, "s held for a static press"),
         Port("slide_speed", "param", float, 0.10, "m/s along a slide"),
+        Port("slide_overrun", "param", float, -1.0,
+             "m a slide runs past each end of its wrinkle so the ends get a full pass; -1 = half the iron"),
         Port("analysis", "in", object, doc="the analysis"),
         Port("iron_plan", "out", object, doc="the ironing actions in order"),
     )
@@ -84,7 +86,9 @@ class PlanIroning(Skill):
         # validated here, so a bad value fails at setup with the node's name rather than mid-mission
         self.config = PlannerConfig.for_rig(self.rig, press_depth=self.param("press_depth"),
                                             press_time=self.param("press_time"),
-                                            slide_speed=self.param("slide_speed"))
+                                            slide_speed=self.param("slide_speed"),
+                                            slide_overrun=None if self.param("slide_overrun") < 0
+                                            else self.param("slide_overrun"))
 
     def update(self) -> Status:
         data = _analysis_json(self.read("analysis"))
@@ -92,7 +96,7 @@ class PlanIroning(Skill):
         wrinkles = [w for w in WrinkleTarget.from_analysis(data) if w.probability >= config.iron_threshold]
         start = self.controller.soleplate_pose(self.require("robot").joint_state())[:2, 3]
         plan = plan_ironing(wrinkles, config, self.rig, order=self.param("order"), reach=self.controller.reach,
-                            start=tuple(start))
+                            start=tuple(start), avoid=BumpTarget.from_analysis(data))
         self.write("iron_plan", plan)
         self.feedback_message = f"{len(plan.actions)} actions, {len(plan.rejected)} dropped, travel {plan.travel:.2f} m"
         return Status.SUCCESS
@@ -156,7 +160,7 @@ class _ExecuteActions(Skill):
         while self._segment >= len(self._segments):
             if self._segments:
                 self._done.append({"action": self._actions[self._index].label,
-                                   "robot_time": round(self._segments[-1].end, 3)})
+                                   "robot_time": round(self._segments[-1].end, 3), **self._note})
                 self._index += 1
             self._segments, self._segment = [], 0
             if self._index >= len(self._actions):
@@ -169,6 +173,7 @@ class _ExecuteActions(Skill):
                 self._index += 1
                 continue
             self._segments = list(motion.segments)
+            self._note = {"note": motion.note} if getattr(motion, "note", "") else {}
         segment = self._segments[self._segment]
         if segment.gripper is not None:
             self.robot.set_gripper(self.controller.pull_arm, segment.gripper == "closed")
