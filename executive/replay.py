@@ -195,6 +195,7 @@ class Replay:
         for _ in range(max(1, n)):
             if not self._step() or self._hits():
                 return
+        self.say(f"at {self.where()}")  # ticks without changes print nothing: say where the replay stands
 
     def do_continue(self, args: list[str]) -> None:
         while self._step():

@@ -12,13 +12,15 @@ world's SimClock advanced in step with the wall). ``fast`` with a
 ``clock: wall`` profile is refused: real hardware runs in real time.
 
 A run: load and validate the tree (ConfigError), load the profile, build the
-world (for ``clock: sim`` profiles with devices, from the scenario) and the
-drivers, clear the blackboard, build the tree, bring the drivers up, call
+world (for ``clock: sim`` profiles with a driver that needs one, or when a
+scenario is given: :func:`needs_world`) and the drivers, clear the blackboard, build the tree, bring the drivers up, call
 ``setup(drivers=..., clock=...)`` on every node, write the subtrees' constant
 ports, then tick until the root is not RUNNING, ``max_ticks`` is reached, or
 SIGINT/SIGTERM arrives. The first signal halts the tree after the current
 tick (a second one interrupts the tick itself); halting stops every RUNNING
-behaviour with ``terminate(INVALID)``. The drivers are always shut down.
+behaviour with ``terminate(INVALID)``, then lets the robot finish the motion
+``terminate`` sent (the iron's lift, at most ``HALT_MOTION_LIMIT`` s of clock
+time) before the drivers are shut down, which they always are.
 
 Exit codes: 0 the root succeeded; 1 it failed, an error escaped a behaviour,
 or ``max_ticks`` ran out; 130 interrupted (SIGINT or SIGTERM); the CLI gives
@@ -69,6 +71,16 @@ EXIT_CODES = {"SUCCESS": 0, "FAILURE": 1, "MAX_TICKS": 1, "ERROR": 1, "QUIT": 1,
 
 ReportContributor = Callable[["RunResult", Path], dict]
 REPORT_CONTRIBUTORS: list[ReportContributor] = [mission_summary]  # the ironing mission's figures and ground truth
+
+
+def needs_world(profile) -> bool:
+    """True if a driver of the profile is a view of the simulated world (its class says ``NEEDS_WORLD``).
+
+    A sim-clock profile of drivers that need no world (a recorded scan played
+    back, simulated CAN nodes on their own mechanics) runs without one, so no
+    scenario's ground truth is reported for a cloth that is not there.
+    """
+    return any(getattr(spec.cls, "NEEDS_WORLD", False) for spec in profile.devices.values())
 
 
 class TickCrash(Exception):
@@ -199,7 +211,7 @@ class Session:
                 raise UsageError(f"{self.profile.path}: --fast needs a simulated clock, but this profile has "
                                  "clock: wall (real hardware runs in real time; use --rate)")
             self.clock = make_clock(self.profile)
-            if self.profile.clock == "sim" and (self.profile.devices or scenario is not None):
+            if self.profile.clock == "sim" and (needs_world(self.profile) or scenario is not None):
                 self.world = self._make_world(scenario)
             try:
                 self.drivers = build_drivers(self.profile, self.clock, self.world)

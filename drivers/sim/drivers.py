@@ -49,6 +49,8 @@ def _world(cls_name: str, name: str, context: Any):
 class SimMount(Mount):
     """The mount's two axes moved directly on the world's mechanics (no CAN)."""
 
+    NEEDS_WORLD = True  # a view of the simulated world: a sim-clock run builds one for it
+
     PARAMS: ClassVar[dict] = {
         "type": "object", "additionalProperties": False,
         "properties": {
@@ -143,6 +145,8 @@ class SimMount(Mount):
 class SimLights(Lights):
     """The two lamps switched directly on the world (no CAN)."""
 
+    NEEDS_WORLD = True  # a view of the simulated world: a sim-clock run builds one for it
+
     PARAMS: ClassVar[dict] = {"type": "object", "additionalProperties": False, "properties": {}}
 
     def __init__(self, name: str, world) -> None:
@@ -177,6 +181,8 @@ class SimCamera(Camera):
     pose its own (possibly mis-calibrated) ``mount_model`` computes from the
     angles the caller passes, as a real calibrated camera would.
     """
+
+    NEEDS_WORLD = True  # a view of the simulated world: a sim-clock run builds one for it
 
     PARAMS: ClassVar[dict] = {
         "type": "object", "additionalProperties": False,
@@ -254,6 +260,8 @@ class SimCamera(Camera):
 
 class SimRobot(Robot):
     """Baxter's two arms in the world: limits from the real URDF, trajectories refused rather than clipped."""
+
+    NEEDS_WORLD = True  # a view of the simulated world: a sim-clock run builds one for it
 
     PARAMS: ClassVar[dict] = {
         "type": "object", "additionalProperties": False,
