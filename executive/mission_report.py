@@ -62,67 +62,42 @@ def mission_summary(result, report_dir: Path | None) -> dict:
 
 
 def save_iteration_figure(detail: dict, path: Path) -> Path:
-    """Height map with bumps and wrinkles, and the planned path: order, direction, pulls (Fig. 6 style)."""
+    """Left: the fused height map, bumps (GMM at 1 and 2 sigma), wrinkles with P (green at or above the threshold).
+    Right: the plan on the same map: the iron's actions in order with their direction, the pulls (Fig. 6 style)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Ellipse
+
+    from skills.planning import BumpTarget, Rect, WrinkleTarget
+    from skills.planning.figure import draw_plan
 
     analysis = detail["analysis"]
-    hm = analysis.height_map
-    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(13, 5.2), constrained_layout=True)
-    extent = _extent(hm)
-    for ax in (ax_a, ax_b):
-        im = ax.imshow(np.asarray(hm.height) * 1000.0, origin="lower", extent=extent, cmap="viridis")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_aspect("equal")
-    fig.colorbar(im, ax=ax_b, label="height (mm)")
     data = analysis.to_json()
+    hm = analysis.height_map
+    h, w = hm.shape
+    x0, y0 = hm.origin
+    extent = (x0, x0 + w * hm.cell, y0, y0 + h * hm.cell)
+    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(13, 5.2), constrained_layout=True)
+    heights = np.asarray(hm.height) * 1000.0
+    im = ax_a.imshow(heights, origin="lower", extent=extent, cmap="viridis")
+    fig.colorbar(im, ax=ax_a, label="height (mm)")
+    ax_b.imshow(heights, origin="lower", extent=extent, cmap="gray", alpha=0.6)  # light, so the plan stands out
     for b in data["bumps"]:
-        _ellipse(ax_a, b)
-    for w in data["wrinkles"]:
-        above = w["probability"] >= data["threshold"]
-        ax_a.plot([w["p0"][0], w["p1"][0]], [w["p0"][1], w["p1"][1]], "-", lw=2.5 if above else 1.2,
+        for k in (1, 2):
+            ax_a.add_patch(Ellipse(b["center"], 2 * k * b["axes"][0], 2 * k * b["axes"][1],
+                                   angle=float(np.degrees(b["angle"])), fill=False, color="red", lw=1.2))
+    for wr in data["wrinkles"]:
+        above = wr["probability"] >= data["threshold"]
+        ax_a.plot([wr["p0"][0], wr["p1"][0]], [wr["p0"][1], wr["p1"][1]], "-", lw=2.5 if above else 1.2,
                   color="lime" if above else "orange")
-        ax_a.annotate(f"{w['probability']:.2f}", w["p1"], color="white", fontsize=8)
-    ax_a.set_title(f"iteration {detail['iteration']}: bumps (GMM 1, 2 sigma), wrinkles P >= {data['threshold']:.2f} green")
-    _plan(ax_b, detail.get("pull_plan"), detail.get("iron_plan"))
-    ax_b.set_title("plan: order and direction of the iron, pulls (red)")
+        ax_a.annotate(f"{wr['probability']:.2f}", wr["p1"], color="white", fontsize=8)
+    ax_a.set_aspect("equal")
+    ax_a.set_title(f"iteration {detail['iteration']}: bumps, wrinkles (green: P >= {data['threshold']:.2f})")
+    area = Rect((extent[0], extent[2]), (extent[1], extent[3]))
+    draw_plan(ax_b, WrinkleTarget.from_analysis(data), BumpTarget.from_analysis(data), detail.get("iron_plan"),
+              detail.get("pull_plan"), area, title="plan: iron actions in order, pulls in red")
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
-
-
-def _extent(hm):
-    h, w = hm.shape
-    x0, y0 = hm.origin
-    return (x0, x0 + w * hm.cell, y0, y0 + h * hm.cell)
-
-
-def _ellipse(ax, bump) -> None:
-    from matplotlib.patches import Ellipse
-
-    for k in (1, 2):
-        ax.add_patch(Ellipse(bump["center"], 2 * k * bump["axes"][0], 2 * k * bump["axes"][1],
-                             angle=float(np.degrees(bump["angle"])), fill=False, color="red", lw=1.2))
-
-
-def _plan(ax, pull_plan, iron_plan) -> None:
-    if pull_plan is not None:
-        for a in pull_plan.actions:
-            ax.annotate("", a.end, a.grasp, arrowprops={"arrowstyle": "->", "color": "red", "lw": 2})
-            ax.plot(*a.grasp, "o", color="red")
-    if iron_plan is not None:
-        previous = None
-        for k, a in enumerate(iron_plan.actions, 1):
-            if previous is not None:
-                ax.plot([previous[0], a.start[0]], [previous[1], a.start[1]], ":", color="white", lw=1)
-            if a.kind == "slide":
-                ax.annotate("", a.end, a.start, arrowprops={"arrowstyle": "-|>", "color": "lime", "lw": 2.5})
-            else:
-                ax.plot(*a.start, "s", color="lime", ms=9)
-            ax.annotate(str(k), a.start, color="white", fontsize=10, weight="bold")
-            previous = a.end
-        if iron_plan.actions:
-            ax.plot(*iron_plan.actions[0].start, "o", mfc="none", mec="white", ms=14, mew=2)

@@ -16,7 +16,25 @@ from .targets import BumpTarget, WrinkleTarget
 
 def save_plan_figure(path, wrinkles: list[WrinkleTarget], bumps: list[BumpTarget], iron_plan: IroningPlan | None,
                      pull_plan: PullPlan | None, work_area: Rect, *, title: str = "") -> Path:
-    """Write a PNG of the plan to ``path`` and return it; raises OSError if it cannot be written.
+    """Write a PNG of the plan (:func:`draw_plan`) to ``path`` and return it; raises OSError if it cannot be written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    draw_plan(ax, wrinkles, bumps, iron_plan, pull_plan, work_area, title=title)
+    out = Path(path)
+    try:
+        fig.savefig(out, dpi=100, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    return out
+
+
+def draw_plan(ax, wrinkles: list[WrinkleTarget], bumps: list[BumpTarget], iron_plan: IroningPlan | None,
+              pull_plan: PullPlan | None, work_area: Rect, *, title: str = "") -> None:
+    """Draw the plan on matplotlib axes ``ax``.
 
     Wrinkles are grey segments (red when rejected), bumps ellipses at 2 sigma,
     each iron action a numbered arrow from its contact start to its end (the
@@ -24,13 +42,8 @@ def save_plan_figure(path, wrinkles: list[WrinkleTarget], bumps: list[BumpTarget
     direction), pulls red arrows from the grasp point, the lifted travel
     between actions dotted.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Ellipse, Rectangle
 
-    fig, ax = plt.subplots(figsize=(7, 6))
     lo, hi = work_area.min, work_area.max
     ax.add_patch(Rectangle(lo, hi[0] - lo[0], hi[1] - lo[1], fill=False, ls="--", ec="0.5", label="work area"))
     rejected = set()
@@ -76,9 +89,3 @@ def save_plan_figure(path, wrinkles: list[WrinkleTarget], bumps: list[BumpTarget
         title = title or (f"{iron_plan.order} order: travel {iron_plan.travel:.2f} m "
                           f"(greedy {iron_plan.greedy_travel:.2f} m)")
     ax.set_title(title)
-    out = Path(path)
-    try:
-        fig.savefig(out, dpi=100, bbox_inches="tight")
-    finally:
-        plt.close(fig)
-    return out
