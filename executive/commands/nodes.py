@@ -1,8 +1,9 @@
-"""``ironing nodes [NAME...]``: the node types a tree can use, with their ports and docs."""
+"""``ironing nodes [NAME...]``: the node types a tree can use, with their ports and docs (all of it for a NAME)."""
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import sys
 
 CONTROL_DOCS = {
@@ -42,7 +43,13 @@ DECORATOR_DOCS = [
 ]
 
 
-def _describe(name: str, out) -> bool:
+def _describe(name: str, out, full: bool = False) -> bool:
+    """One node type's summary and ports; with ``full`` also the rest of its docstring (what each status means).
+
+    An unknown name is said on stderr; returns False for it.
+    """
+    import inspect
+
     from ..registry import UnknownBehaviour, behaviour_class
     from skills.ports import type_name
 
@@ -55,7 +62,11 @@ def _describe(name: str, out) -> bool:
     try:
         cls = behaviour_class(name)
     except UnknownBehaviour as e:
-        out.write(f"{name}  ({e})\n")
+        from ..registry import names
+
+        close = difflib.get_close_matches(name, list(names()) + list(CONTROL_DOCS), n=1)
+        print(f"{name}: {e}" + (f"; did you mean {close[0]}?" if close else "; `ironing nodes` lists them"),
+              file=sys.stderr)
         return False
     out.write(f"{name}  {cls.doc()}\n")
     for port in cls.PORTS:
@@ -63,6 +74,9 @@ def _describe(name: str, out) -> bool:
         out.write(f"    {port.name} ({port.direction}, {type_name(port.type)}{default}): {port.doc}\n")
     if not cls.PORTS:
         out.write("    (no ports)\n")
+    rest = (inspect.getdoc(cls) or "").split("\n", 1)[1:] if full else []
+    if rest and rest[0].strip():
+        out.write("\n" + "\n".join(f"    {line}".rstrip() for line in rest[0].strip("\n").splitlines()) + "\n")
     return True
 
 
@@ -94,7 +108,7 @@ def nodes(args: argparse.Namespace) -> int:
         out.write(render(names()))
         return 0
     if args.names:
-        ok = [_describe(n, out) for n in args.names]
+        ok = [_describe(n, out, full=True) for n in args.names]
         return 0 if all(ok) else 2
     out.write("Control nodes:\n")
     for name in CONTROL_DOCS:

@@ -74,3 +74,17 @@ def test_a_tree_that_is_not_a_tree_file_is_one_line_naming_it(capsys, tmp_path, 
     assert code == 2
     assert err and err[0].startswith(str(path)) and "Traceback" not in "\n".join(err)
     assert len([line for line in err if line != "1 problem"]) == 1
+
+
+def test_nodes_name_shows_what_each_status_means(capsys):
+    assert main(["nodes", "ExecuteIron"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("ExecuteIron  Iron each planned action")
+    assert "    - FAILURE on a robot fault, an e-stop or the watchdog." in out  # the docstring beyond its first line
+
+
+def test_nodes_of_an_unknown_type_is_an_error_with_a_suggestion(capsys):
+    assert main(["nodes", "ExecuteIrno"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err == "ExecuteIrno: unknown node type 'ExecuteIrno'; did you mean ExecuteIron?\n"
