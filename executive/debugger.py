@@ -240,9 +240,10 @@ class Debugger:
 
     def do_continue(self, args: list[str]) -> None:
         self._activity = []
-        while self._can_tick():
-            if self._one_tick():
-                return
+        if not self._can_tick():
+            return
+        while self._one_tick() is False and self.finished is None and self._can_tick():
+            pass
 
     def do_break(self, args: list[str]) -> None:
         try:
@@ -313,7 +314,7 @@ class Debugger:
         try:
             value = yaml.safe_load(" ".join(args[1:]))
         except yaml.YAMLError as e:
-            self.say(f"cannot read the value: {e}")
+            self.say(f"cannot read the value as YAML: {' '.join(str(e).split())}")
             return
         self._client.register_key(key, Access.WRITE)
         self._client.set(key, value)
