@@ -87,6 +87,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "perception/models/wrinkle_svm.npz"))
     ap.add_argument("--components", type=int, default=300)
     ap.add_argument("--C", type=float, default=1.0)
+    ap.add_argument("--sift-source", choices=("combined", "ratio", "both"), default="combined",
+                    help="image the SIFT descriptor is taken from (log combined image, log ratio, or both)")
     args = ap.parse_args(argv)
     data = Path(args.data)
     dirs = [sim_scene(1000 + i, data / f"sim_{1000 + i}") for i in range(args.sim)]
@@ -99,9 +101,10 @@ def main(argv=None) -> int:
     for d in dirs:
         scan = load_scan(d)
         hm, disc, cloth, fm = prepare(scan)
-        samples.append(samples_from_scan(scan, label_cells(d, hm), hm, disc, cloth, fm, rng))
+        samples.append(samples_from_scan(scan, label_cells(d, hm), hm, disc, cloth, fm, rng,
+                                         sift_source=args.sift_source))
     t1 = time.perf_counter()
-    model = train_from_samples(samples, C=args.C, n_components=args.components)
+    model = train_from_samples(samples, C=args.C, n_components=args.components, sift_source=args.sift_source)
     model.save(args.out)
     n = sum(len(s.y) for s in samples)
     print(json.dumps({"scenes": len(dirs), "samples": n, "positives": int(sum(s.y.sum() for s in samples)),

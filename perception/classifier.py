@@ -89,9 +89,10 @@ def candidate_strength(shading: np.ndarray) -> np.ndarray:
 class FeatureMaps:
     """Dense per-cell maps the features are cut from; ``ridge`` is the candidate criterion."""
 
-    sift_image: np.ndarray  # uint8
+    sift_image: np.ndarray  # uint8, log of the combined image (the paper's)
     shading: np.ndarray  # (N_SHADING, H, W) float32
     ridge: np.ndarray
+    sift_ratio_image: np.ndarray | None = None  # uint8, log I'_1 - log I'_2 (albedo-free)
 
 
 def feature_maps(d: Discontinuity) -> FeatureMaps:
@@ -106,7 +107,8 @@ def feature_maps(d: Discontinuity) -> FeatureMaps:
     maps.append(np.sqrt(np.maximum(cv2.GaussianBlur(LR * LR, (0, 0), 3.0) - cv2.GaussianBlur(LR, (0, 0), 3.0) ** 2, 0)))
     shading = np.stack(maps).astype(np.float32)
     sift_image = np.clip(128 + 400 * LC, 0, 255).astype(np.uint8)
-    return FeatureMaps(sift_image, shading, ridge.astype(np.float32))
+    sift_ratio = np.clip(128 + 200 * LR, 0, 255).astype(np.uint8)
+    return FeatureMaps(sift_image, shading, ridge.astype(np.float32), sift_ratio)
 
 
 def sift_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: float, octave: int = 0) -> np.ndarray:
@@ -134,11 +136,18 @@ def sift_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: float, oc
     return desc
 
 
+SIFT_SOURCES = ("combined", "ratio", "both")
+
+
 def features_at(fm: FeatureMaps, rows: np.ndarray, cols: np.ndarray, sift_size: float,
-                use_sift: bool = True, use_shading: bool = True, sift_octave: int = 0) -> np.ndarray:
+                use_sift: bool = True, use_shading: bool = True, sift_octave: int = 0,
+                sift_source: str = "combined") -> np.ndarray:
+    """Feature rows at the cells: SIFT of ``sift_source`` ("combined", "ratio" or "both") + shading scalars."""
     parts = []
-    if use_sift:
+    if use_sift and sift_source in ("combined", "both"):
         parts.append(sift_at(fm.sift_image, rows, cols, sift_size, sift_octave))
+    if use_sift and sift_source in ("ratio", "both"):
+        parts.append(sift_at(fm.sift_ratio_image, rows, cols, sift_size, sift_octave))
     if use_shading:
         parts.append(fm.shading[:, rows, cols].T)
     return np.concatenate(parts, axis=1).astype(np.float32)
@@ -163,6 +172,7 @@ class PixelClassifier:
     use_shading: bool = True
     stride: int = 1
     sift_octave: int = 0
+    sift_source: str = "combined"
     info: dict = field(default_factory=dict)
 
     # -------------------------------------------------------------------------- inference
@@ -196,7 +206,7 @@ class PixelClassifier:
         S = np.zeros(d.valid.shape, np.float32)
         if len(rows):
             S[rows, cols] = self.probability(features_at(fm, rows, cols, self.sift_size, self.use_sift,
-                                                         self.use_shading, self.sift_octave))
+                                                         self.use_shading, self.sift_octave, self.sift_source))
         s = self.stride if stride is None else stride
         if s > 1:
             S = cv2.dilate(S, np.ones((s, s), np.uint8)) * mask
@@ -209,7 +219,8 @@ class PixelClassifier:
                             coef=self.coef, scalars=np.array([self.gamma, self.intercept, self.platt_a, self.platt_b,
                                                               self.candidate_threshold, self.sift_size,
                                                               float(self.use_sift), float(self.use_shading),
-                                                              float(self.stride), float(self.sift_octave)]),
+                                                              float(self.stride), float(self.sift_octave),
+                                                              float(SIFT_SOURCES.index(self.sift_source))]),
                             info=np.array(repr(self.info)))
 
     @classmethod
@@ -223,7 +234,8 @@ class PixelClassifier:
             sc = z["scalars"]
             return cls(z["mean"], z["scale"], z["landmarks"], z["normalization"], float(sc[0]), z["coef"],
                        float(sc[1]), float(sc[2]), float(sc[3]), float(sc[4]), float(sc[5]), bool(sc[6]),
-                       bool(sc[7]), int(sc[8]), int(sc[9]) if len(sc) > 9 else 0, {"source": str(p)})
+                       bool(sc[7]), int(sc[8]), int(sc[9]) if len(sc) > 9 else 0,
+                       SIFT_SOURCES[int(sc[10])] if len(sc) > 10 else "combined", {"source": str(p)})
         except FileNotFoundError:
             raise ModelError(p, "classifier model file missing") from None
         except ModelError:
@@ -243,7 +255,8 @@ def fit_platt(f: np.ndarray, y: np.ndarray) -> tuple[float, float]:
 
 def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, sift_size: float = 12.0,
                      use_sift: bool = True, use_shading: bool = True, n_components: int = 300, C: float = 1.0,
-                     stride: int = 1, seed: int = 0, sift_octave: int = 0) -> PixelClassifier:
+                     stride: int = 1, seed: int = 0, sift_octave: int = 0,
+                     sift_source: str = "combined") -> PixelClassifier:
     """Fit scaler, Nystroem RBF map, linear SVM on 80% of (X, y) and Platt's sigmoid on the other 20%."""
     from sklearn.kernel_approximation import Nystroem
     from sklearn.svm import LinearSVC
@@ -263,7 +276,8 @@ def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, s
     model = PixelClassifier(mean.astype(np.float32), scale.astype(np.float32),
                             ny.components_.astype(np.float32), ny.normalization_.astype(np.float32), gamma,
                             svm.coef_[0].astype(np.float32), float(svm.intercept_[0]), -1.0, 0.0,
-                            candidate_threshold, sift_size, use_sift, use_shading, stride, sift_octave)
+                            candidate_threshold, sift_size, use_sift, use_shading, stride, sift_octave,
+                            sift_source)
     a, b = fit_platt(model.decision(X[va]), y[va])
     model.platt_a, model.platt_b = a, b
     return model

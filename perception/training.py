@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 
 from .bumps import BumpParams
-from .classifier import PixelClassifier, candidate_strength, feature_maps, features_at, train_classifier
+from .classifier import N_SHADING, PixelClassifier, candidate_strength, feature_maps, features_at, train_classifier
 from .config import AnalysisConfig
 from .discontinuity import cloth_mask, discontinuity_scan, projection_maps
 from .errors import TrainingError
@@ -75,7 +75,8 @@ def prepare(scan: Scan, cfg: AnalysisConfig | None = None):
 
 def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, rng: np.random.Generator,
                       n_pos: int = 600, n_random: int = 600, n_hard: int = 900, exclusion: float = 0.006,
-                      sift_size: float = SIFT_SIZE, sift_octave: int = SIFT_OCTAVE) -> Samples:
+                      sift_size: float = SIFT_SIZE, sift_octave: int = SIFT_OCTAVE,
+                      sift_source: str = "combined") -> Samples:
     valid = disc.valid & cloth
     pos = label_cells & valid
     k = int(round(2 * exclusion / hm.cell)) | 1
@@ -98,12 +99,12 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
     r, c = np.concatenate(rows), np.concatenate(cols)
     y = np.zeros(len(r), np.int32)
     y[:len(pr)] = 1
-    X = features_at(fm, r, c, sift_size, sift_octave=sift_octave)
+    X = features_at(fm, r, c, sift_size, sift_octave=sift_octave, sift_source=sift_source)
     return Samples(X, y, fm.ridge[pr, pc])
 
 
 def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: float = SIFT_SIZE,
-                       sift_octave: int = SIFT_OCTAVE, **kw) -> PixelClassifier:
+                       sift_octave: int = SIFT_OCTAVE, sift_source: str = "combined", **kw) -> PixelClassifier:
     """Fit the classifier on pooled samples; the candidate threshold keeps ``recall`` of the positives."""
     X = np.concatenate([s.X for s in samples])
     y = np.concatenate([s.y for s in samples])
@@ -115,12 +116,13 @@ def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: 
     thr = float(np.quantile(ridge, 1.0 - recall))
     # the classifier only ever sees candidates: train it on candidates
     neg_keep = (y == 1) | (_ridge_of(X) >= thr)
-    return train_classifier(X[neg_keep], y[neg_keep], thr, sift_size=sift_size, sift_octave=sift_octave, **kw)
+    return train_classifier(X[neg_keep], y[neg_keep], thr, sift_size=sift_size, sift_octave=sift_octave,
+                            sift_source=sift_source, **kw)
 
 
 def _ridge_of(X: np.ndarray) -> np.ndarray:
     """The candidate criterion recovered from the shading features (see classifier.feature_maps)."""
-    return candidate_strength(X[:, 128:].T)
+    return candidate_strength(X[:, -N_SHADING:].T)
 
 
 def load_label_png(path: Path, shape) -> np.ndarray:

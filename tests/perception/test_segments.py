@@ -38,3 +38,20 @@ def test_long_gaps_are_bridged_only_where_allowed():
     merged = merge_collinear([a, b], max_gap=12, long_gap=50, bridge_ok=lambda p, q: seen.append((p, q)) or True)
     assert len(merged) == 1 and abs(merged[0].length - 240) < 1
     assert np.allclose(sorted([seen[0][0][0], seen[0][1][0]]), [100, 140])  # the facing ends were asked
+
+
+def test_a_cast_shadow_edge_steps_in_the_log_ratio_and_has_no_ridge():
+    from perception.analysis import ridge_height, shadow_step
+    from perception.fusion import HeightMap
+
+    lr = np.zeros((100, 100), np.float32)
+    lr[:50] = -1.2  # one side dark under light 1 only
+    valid = np.ones_like(lr, bool)
+    edge = Segment(10, 50, 90, 50)
+    assert shadow_step(lr, valid, edge, 0.002) == np.float32(1.2)
+    assert shadow_step(np.zeros_like(lr), valid, edge, 0.002) == 0.0  # albedo alone cancels in the ratio
+    flat = HeightMap(np.zeros((100, 100), np.float32), valid, (0.0, 0.0), 0.002)
+    assert abs(ridge_height(flat, edge)) < 1e-6
+    ridge = flat.height.copy()
+    ridge[48:53] = 0.002  # a 2 mm fold along the segment
+    assert ridge_height(HeightMap(ridge, valid, (0.0, 0.0), 0.002), edge) > 0.0015
