@@ -65,6 +65,7 @@ from .ticklog import TickLog, jsonable
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = ROOT / "trees" / "scenarios" / "default.yaml"
+PROGRESS_INTERVAL = 1.0  # s of clock time between two progress lines of one running skill
 HALT_MOTION_LIMIT = 5.0  # s after a halt the robot may take to finish what terminate sent (the lift)
 HALT_MOTION_STEP = 0.02  # s between two looks at the robot while it finishes
 EXIT_CODES = {"SUCCESS": 0, "FAILURE": 1, "MAX_TICKS": 1, "ERROR": 1, "QUIT": 1, "INTERRUPTED": 130}
@@ -110,6 +111,7 @@ class Reporter:
 
     def __init__(self, out: IO[str]):
         self.out = out
+        self._shown: dict[str, tuple[str, float]] = {}  # node path -> (feedback last printed, when)
 
     def record(self, record: TickRecord) -> None:
         where = f"tick {record.tick} t={record.time:.2f}" if record.event == "tick" else f"halt t={record.time:.2f}"
@@ -125,6 +127,27 @@ class Reporter:
         if lines:
             self.out.write("".join(lines))
             self.out.flush()  # a pipe (| tee) shows progress as it happens
+
+    def progress(self, record: TickRecord, built: BuiltTree, message: Callable) -> None:
+        """A RUNNING skill whose feedback changed without a status change: one line, at most every
+        ``PROGRESS_INTERVAL`` s of clock time per node (a long slide says where it is, not only "approach")."""
+        for c in record.changes:
+            if c.node is not None:
+                self._shown[c.node] = (c.message, record.time)
+        lines = []
+        for n in built.nodes:
+            if n.trivial or n.inner.status is not Status.RUNNING or n.inner.children:
+                continue
+            text = message(n.outer)
+            last = self._shown.get(n.path)
+            if last is not None and (text == last[0] or record.time - last[1] < PROGRESS_INTERVAL):
+                continue
+            self._shown[n.path] = (text, record.time)
+            if last is not None and text:
+                lines.append(f"tick {record.tick} t={record.time:.2f} {n.path}: RUNNING: {text}\n")
+        if lines:
+            self.out.write("".join(lines))
+            self.out.flush()
 
     def summary(self, result: RunResult, root_name: str) -> None:
         clock = "sim" if result.summary.get("clock") == "sim" else "wall clock"
@@ -275,9 +298,11 @@ class Session:
         return "sim" if getattr(self.clock, "simulated", False) else "wall"
 
     def emit(self, record: TickRecord) -> None:
-        """Print and log one tick's record."""
+        """Print and log one tick's record (and the progress of long-running skills)."""
         self.errors.extend(record.errors)
         self.reporter.record(record)
+        if record.event == "tick":
+            self.reporter.progress(record, self.built, self.ticker.message)
         if self.log is not None:
             self.log.write(record)
 
