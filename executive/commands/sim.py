@@ -17,6 +17,7 @@ import json
 from pathlib import Path
 
 MAX_AMPLITUDE = 0.5  # rad: the mount's soft limits in the sim profile
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
 def register(subparsers) -> None:
@@ -70,9 +71,13 @@ def _show(args: argparse.Namespace) -> int:
     from drivers.sim import load_scenario
     from drivers.sim.show import draw_scenario
 
+    out = Path(args.out)
+    if out.is_dir() or out.suffix.lower() not in FIGURE_SUFFIXES:
+        # matplotlib would append .png to a name without a suffix, and refuse .txt with a traceback
+        raise _usage(f"{args.out}: --out names a figure file ending in {', '.join(FIGURE_SUFFIXES)}")
     sc = load_scenario(args.scenario)
     try:
-        draw_scenario(sc, Path(args.out))
+        draw_scenario(sc, out)
     except OSError as e:
         raise _usage(f"{args.out}: cannot write: {e}") from None
     print(f"wrote {args.out}")
@@ -84,6 +89,8 @@ def _random(args: argparse.Namespace) -> int:
 
     from drivers.sim import random_scenario
 
+    if args.seed < 0:
+        raise _usage(f"the seed is a number >= 0, not {args.seed}")
     sc = random_scenario(args.seed)
     try:
         Path(args.out).write_text(yaml.safe_dump(sc.to_dict(), sort_keys=False, default_flow_style=None))

@@ -88,3 +88,17 @@ def test_nodes_of_an_unknown_type_is_an_error_with_a_suggestion(capsys):
     captured = capsys.readouterr()
     assert captured.out == ""
     assert captured.err == "ExecuteIrno: unknown node type 'ExecuteIrno'; did you mean ExecuteIron?\n"
+
+
+@pytest.mark.parametrize("out", ["figure.txt", "no_suffix", "."])
+def test_sim_show_wants_a_figure_file(capsys, tmp_path, out):
+    # matplotlib appended .png to a name without a suffix (the message named another file) or raised on .txt
+    target = tmp_path / out
+    code, err = run(capsys, "sim", "show", DEFAULT_SCENARIO, "--out", target)
+    assert code == 2 and err == [f"{target}: --out names a figure file ending in .png, .svg, .pdf"]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sim_random_refuses_a_negative_seed(capsys, tmp_path):
+    code, err = run(capsys, "sim", "random", "-5", "--out", tmp_path / "s.yaml")
+    assert code == 2 and err == ["the seed is a number >= 0, not -5"]
