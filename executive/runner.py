@@ -212,6 +212,8 @@ class Session:
         self.fast = fast
         self.tree_path = Path(tree_path)
         self.report_dir = Path(report_dir) if report_dir is not None else None
+        if self.report_dir is not None and self.report_dir.exists() and not self.report_dir.is_dir():
+            raise UsageError(f"{self.report_dir}: --report names a directory, but this is a file")
         self.log_path = Path(log_path) if log_path is not None else (
             self.report_dir / "ticks.jsonl" if self.report_dir is not None else None)
         self.contributors = list(REPORT_CONTRIBUTORS) + list(report_contributors or [])

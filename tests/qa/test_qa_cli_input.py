@@ -102,3 +102,10 @@ def test_sim_show_wants_a_figure_file(capsys, tmp_path, out):
 def test_sim_random_refuses_a_negative_seed(capsys, tmp_path):
     code, err = run(capsys, "sim", "random", "-5", "--out", tmp_path / "s.yaml")
     assert code == 2 and err == ["the seed is a number >= 0, not -5"]
+
+
+def test_a_report_directory_that_is_a_file_is_refused_before_the_run(capsys, tmp_path):
+    report = tmp_path / "summary.json"
+    report.write_text("{}")
+    code, err = run(capsys, "run", DEMO, "--fast", "--report", report)
+    assert code == 2 and err == [f"{report}: --report names a directory, but this is a file"]
