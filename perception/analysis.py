@@ -234,7 +234,7 @@ def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: He
     """R, Q for each segment, as table-frame wrinkles sorted by P = Q * R (highest first).
 
     A segment that continues a fold held off by a bump (within 15 degrees of its direction, within 2 cm of
-    its line, at most 6 cm beyond its end) takes that fold's Q: the pieces of a fold that crosses a bump are
+    its line, at most 10 cm beyond its end) takes that fold's Q: the pieces of a fold that crosses a bump are
     one deformation with it (scenario spec), even when the Hough pieces did not merge into one segment.
     """
     Rs, Qs = [], []
@@ -244,7 +244,7 @@ def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: He
         x, y = hm.to_xy(p[:, 0], p[:, 1])
         q = bump_q(bumps, x, y, reach)
         Qs.append(float(q.min() if q_mode == "worst" else q.mean()))
-    Qs = _inherit_fold_q(segs, Qs, offset=0.02 / hm.cell, gap=0.06 / hm.cell)
+    Qs = _inherit_fold_q(segs, Qs, offset=0.02 / hm.cell, gap=0.10 / hm.cell)
     out = []
     for s, R, Q in zip(segs, Rs, Qs):
         p0 = tuple(float(v) for v in hm.to_xy(s.c0, s.r0))
