@@ -109,3 +109,19 @@ def test_a_report_directory_that_is_a_file_is_refused_before_the_run(capsys, tmp
     report.write_text("{}")
     code, err = run(capsys, "run", DEMO, "--fast", "--report", report)
     assert code == 2 and err == [f"{report}: --report names a directory, but this is a file"]
+
+
+def test_validate_checks_profiles_and_scenarios_by_their_format(capsys, tmp_path):
+    lab = ROOT / "trees" / "hardware" / "lab.yaml"
+    scenario = ROOT / "tests" / "scenarios" / "six_wrinkles.yaml"
+    assert main(["validate", str(lab), str(scenario), str(DEMO)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith(f"{lab}: ok (hardware profile, clock wall; mount: cia402_mount")
+    assert out[1] == f"{scenario}: ok (scenario: 6 wrinkles, 0 bumps)"
+    assert out[2] == f"{DEMO}: ok (4 trees, main: main)"
+    bad = tmp_path / "rig.yaml"
+    bad.write_text("format: ironing-hardware/1\nclock: sim\ndevices:\n  lights: {driver: cia401_lights, "
+                   "params: {node_id: 900}}\n")
+    assert main(["validate", str(bad)]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        f"{bad}:4:44: devices.lights.params.node_id: 900 is greater than the maximum of 127", "1 problem"]

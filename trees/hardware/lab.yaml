@@ -1,7 +1,7 @@
 # The real rig: two CiA 402 servo drives on the camera mount and a CiA 401 output module for the lamps on
 # one CAN bus (SocketCAN can0 at 1 Mbit/s), an Azure Kinect on the mount, Baxter through rosbridge.
 # Everything that is calibrated on the rig is here; edit it for yours, then check it with
-#   python -c "from drivers.profile import load_profile; load_profile('lab')"
+#   ironing validate trees/hardware/lab.yaml
 format: ironing-hardware/1
 clock: wall
 devices:
