@@ -75,7 +75,12 @@ def _schema_problems(schema: dict, value: Any, base: tuple, where: Locator) -> l
 
 def load_profile(path: str | Path) -> Profile:
     """Read and validate a profile; ConfigError listing every problem."""
+    named = path
     path = resolve_profile_path(path)
+    if path.parent == PROFILE_DIR and not path.exists() and str(named) == path.stem:  # a bare name
+        known = ", ".join(sorted(p.stem for p in PROFILE_DIR.glob("*.yaml"))) or "none"
+        raise ConfigError([Problem(str(path), 0, 0, "", f"no hardware profile named {named!r} "
+                                                         f"(trees/hardware has: {known})")])
     data, where = load(path)
     problems: list[Problem] = []
     if not isinstance(data, dict):

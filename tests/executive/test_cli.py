@@ -51,7 +51,8 @@ def test_run_refuses_an_invalid_tree_and_a_missing_file(tree_file, capsys):
     assert main(["run", "no/such/tree.yaml", "--fast"]) == 2
     assert capsys.readouterr().err.strip() == "no/such/tree.yaml: no such file"
     assert main(["run", "trees/demo.yaml", "--fast", "--hardware", "no_such_profile"]) == 2
-    assert "no_such_profile.yaml: no such file" in capsys.readouterr().err
+    assert "no_such_profile.yaml: no hardware profile named 'no_such_profile' (trees/hardware has: " \
+        in capsys.readouterr().err
 
 
 def test_run_demo_as_the_readme_does(tmp_path):
