@@ -50,6 +50,9 @@ class RecordedScan:
 
 
 # ------------------------------------------------------------------ write
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+PNG_END = b"IEND\xaeB`\x82"  # the IEND chunk's type and CRC: the last 8 bytes of every complete PNG
+
 def _image_u16(img: np.ndarray, what: str) -> np.ndarray:
     img = np.asarray(img)
     if img.dtype in (np.uint8, np.uint16):
@@ -189,7 +192,16 @@ class _Reader:
         if not file.is_file():
             self.fail(path, f"{name}: no such file")
             return None
-        img = cv2.imread(str(file), cv2.IMREAD_UNCHANGED)
+        try:
+            data = file.read_bytes()
+        except OSError as e:
+            self.fail(path, f"{name}: cannot read: {e.strerror or e}")
+            return None
+        if data.startswith(PNG_SIGNATURE) and not data.rstrip(b"\0").endswith(PNG_END):
+            # a cut-off PNG: said here, before libpng prints its own "Read Error" lines on stderr
+            self.fail(path, f"{name}: truncated PNG (no end chunk)")
+            return None
+        img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED) if data else None
         if img is None:
             self.fail(path, f"{name}: not a readable image")
             return None

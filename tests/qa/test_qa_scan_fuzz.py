@@ -4,7 +4,8 @@ One scan is rendered per module; each case copies it and breaks it (a file
 deleted, truncated, replaced by junk or by a directory, an image of another
 size or depth, scan.yaml mutated as the tree fuzzer does). ``read_scan`` must
 load it or raise ConfigError whose every line names a file of the directory;
-``ironing analyze`` must exit 0 or 2 with no internal error.
+``ironing analyze`` must exit 0 or 2 with no internal error. ``read_scan``
+must also print nothing (libpng's own error lines for a cut-off PNG).
 """
 
 from __future__ import annotations
@@ -70,7 +71,7 @@ def broken_copy(scan: Path, target: Path, rng: random.Random, mutations) -> str:
     return f"{kind} {victim.relative_to(target)}"
 
 
-def test_broken_scans_load_or_fail_naming_a_file_of_the_scan(scan, tmp_path, mutations):
+def test_broken_scans_load_or_fail_naming_a_file_of_the_scan(scan, tmp_path, mutations, capfd):
     rng = random.Random(7)
     for i in range(CASES):
         target = tmp_path / f"s{i}"
@@ -83,6 +84,8 @@ def test_broken_scans_load_or_fail_naming_a_file_of_the_scan(scan, tmp_path, mut
         except Exception as e:
             pytest.fail(f"{what}: {type(e).__name__}: {e}")
         shutil.rmtree(target)
+        # nothing else on the terminal (libpng printed "Read Error" lines for a cut-off PNG)
+        assert capfd.readouterr().err == "", what
 
 
 @pytest.mark.parametrize("seed", range(6))
