@@ -11,6 +11,7 @@ Commands (one per line, from a prompt or a pipe; ``help`` lists them):
     stop before (``pre``, the default) or after (``post``) the node at PATH
     ticks; ``on=FAILURE`` stops after it ticks only if it ended FAILURE (or
     SUCCESS / RUNNING). PATH is a node path as ``tree`` shows (``main/scan/capture``).
+    A breakpoint before a node that stays RUNNING stops on every tick: ``delete`` it to go on.
 ``delete N`` / ``breaks``
     remove breakpoint N / list the breakpoints.
 ``tree``

@@ -47,6 +47,13 @@ def debug(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("debug", help="step through a tree tick by tick", description=__doc__)
+    from .. import debugger
+
+    commands = debugger.__doc__.split("Commands", 1)[1].split("Exit code", 1)[0]
+    commands = commands.split("\n", 1)[1].strip("\n")  # drop "(one per line, ...):"
+    parser = subparsers.add_parser("debug", help="step through a tree tick by tick", description=__doc__,
+                                   epilog="commands at the prompt (or one per line from a pipe):\n\n"
+                                          + commands.replace("``", ""),
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
     add_run_options(parser)
     parser.set_defaults(func=debug)

@@ -37,7 +37,12 @@ def replay(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("replay", help="step through a tick log", description=__doc__)
+    from .. import replay as replay_module
+
+    doc = replay_module.__doc__
+    commands = " ".join(doc[doc.index("Commands,"):doc.index("Blackboard values")].replace("``", "").split())
+    parser = subparsers.add_parser("replay", help="step through a tick log", description=__doc__,
+                                   epilog=commands)
     parser.add_argument("file", help="a tick log (ironing run --log FILE)")
     parser.add_argument("--tick", type=int, default=None, help="show the tree as it stood after tick N")
     parser.set_defaults(func=replay)

@@ -125,3 +125,13 @@ def test_validate_checks_profiles_and_scenarios_by_their_format(capsys, tmp_path
     assert main(["validate", str(bad)]) == 2
     assert capsys.readouterr().err.splitlines() == [
         f"{bad}:4:44: devices.lights.params.node_id: 900 is greater than the maximum of 127", "1 problem"]
+
+
+def test_debug_and_replay_help_list_the_prompt_commands():
+    from executive.cli import build_parser
+
+    sub = next(a for a in build_parser()._subparsers._actions if a.dest == "command").choices
+    debug_help, replay_help = sub["debug"].format_help(), " ".join(sub["replay"].format_help().split())
+    assert "commands at the prompt (or one per line from a pipe):" in debug_help
+    assert "quit\n    halt the tree" in debug_help and "delete N / breaks" in debug_help
+    assert "Commands, as in the debugger: step [N], continue," in replay_help and "tick N (jump)" in replay_help
