@@ -40,8 +40,8 @@ def mission_summary(result, report_dir: Path | None) -> dict:
     """Report contributor (``executive.runner``): iterations, robot time, travel, ground truth, figures."""
     bb = result.blackboard or {}
     records = bb.get("/iterations") or []
-    if not records:
-        return {}
+    if not records:  # not a mission, or stopped in its first iteration: the cloth's state is still news
+        return {"ground_truth": ground_truth(result.world)} if result.world is not None else {}
     summary = {
         "iterations": len(records),
         "robot_time_s": round(sum(r.get("robot_time_s", 0.0) for r in records), 3),

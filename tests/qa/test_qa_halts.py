@@ -8,6 +8,7 @@ debugger. The long-wrinkle scenario reaches its first slide within ~10 s of sim 
 from __future__ import annotations
 
 import io
+import json
 import os
 import signal
 from pathlib import Path
@@ -57,7 +58,7 @@ def lifted_within(world, since: float, limit: float = 0.5) -> bool:
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_mid_slide_lifts_the_iron_then_exits_130(watched, sig):
+def test_a_signal_mid_slide_lifts_the_iron_then_exits_130(watched, sig, tmp_path):
     fired: dict = {}
 
     def interrupt_when_sliding(world):
@@ -69,7 +70,7 @@ def test_a_signal_mid_slide_lifts_the_iron_then_exits_130(watched, sig):
 
     watched["on_world"] = interrupt_when_sliding
     out = io.StringIO()
-    result = run_tree(TREE, scenario=LONG_WRINKLE, fast=True, out=out)
+    result = run_tree(TREE, scenario=LONG_WRINKLE, fast=True, out=out, report_dir=tmp_path)
     world = watched["world"]
     assert "t" in fired, "the mission never slid the iron"
     assert (result.outcome, result.exit_code) == ("INTERRUPTED", 130)
@@ -78,6 +79,9 @@ def test_a_signal_mid_slide_lifts_the_iron_then_exits_130(watched, sig):
     assert lifted_within(world, fired["t"])
     assert not world.scorch_marks()
     assert "the robot's motion ended" in out.getvalue()
+    # stopped in the first iteration: the report still says what the cloth went through
+    truth = json.loads((tmp_path / "summary.json").read_text())["ground_truth"]
+    assert truth["iron_contacts"] >= 1 and truth["scorch_marks"] == [] and len(truth["wrinkles_left"]) >= 1
 
 
 def test_quitting_the_debugger_mid_slide_lifts_the_iron_before_shutdown(watched):
