@@ -28,3 +28,22 @@ def test_continue_to_the_end_says_so_once_and_bad_commands_get_one_line_each():
         "(ironing) continue", "the tree finished: SUCCESS after 39 tick(s)",
         "(ironing) continue", "the tree has finished (SUCCESS); quit to exit"]
     assert lines[-1] == "main: SUCCESS after 39 tick(s), 3.80 s sim time, " + lines[-1].split("sim time, ")[1]
+
+
+def test_the_mission_debug_session_of_the_docs_through_a_pipe():
+    script = ("break Mission/run/iteration/act/iron/execute\ncontinue\ntree\nbb\nstep 5\nwhy\nquit\n")
+    done = subprocess.run([sys.executable, "-m", "executive.cli", "debug", "trees/ironing.yaml", "--fast",
+                           "--scenario", "tests/scenarios/long_wrinkle.yaml"],
+                          cwd=ROOT, input=script, capture_output=True, text=True, timeout=120)
+    lines = done.stdout.splitlines()
+    assert done.returncode == 1 and done.stderr == ""
+    assert "breakpoint 1: before Mission/run/iteration/act/iron/execute (tick 70, t=6.90)" in lines
+    assert any(line.strip().startswith("--> execute [-]") for line in lines)  # tree: stopped before it ticks
+    assert any(line.startswith("/Mission/run/iteration/iron_count = 1") for line in lines)  # bb
+    at = lines.index("(ironing) why")
+    assert lines[at + 1] == "Mission [selector] RUNNING"
+    assert lines[at + 6].strip().startswith("Mission/run/iteration/act/iron/execute [ExecuteIron] RUNNING: iron wrinkle")
+    quit_at = lines.index("(ironing) quit")
+    assert "halt t=7.00 Mission/run/iteration/act/iron/execute: RUNNING -> INVALID (halted)" in lines[quit_at:]
+    assert lines[-2] == "halted the tree"
+    assert lines[-1].startswith("Mission: QUIT after 70 tick(s)")
