@@ -4,17 +4,22 @@ Paper: ``S(I_uv) = sigmoid(sum_j a_j y_j k(x_j, x) + b)`` with a SIFT descriptor
 rectified table grid of :mod:`perception.discontinuity`:
 
 - features of a cell: the upright SIFT descriptor (OpenCV, fixed size ``sift_size`` cells) of the log of the
-  combined image, L2-normalised as SIFT is, plus ``N_SHADING`` scalar shading features (ridge strength at
-  three scales and gradient of each log-normalised image and of their log ratio, local contrast). SIFT alone normalises the
-  contrast away; the scalars keep it, and the ratio's are blind to printed albedo.
+  combined image (``sift_source``: or of the albedo-free log ratio, or both), L2-normalised as SIFT is,
+  plus ``N_SHADING`` scalar shading features (ridge strength at three scales and gradient of each
+  log-normalised image and of their log ratio, local contrast). SIFT alone normalises the contrast away;
+  the scalars keep it, and the ratio's are blind to printed albedo. Measured on 20 + 20 + 10 scenes
+  (simulator / alt_render / simulator striped): SIFT of the combined image 0.98 / 0.89 / 0.94 F1, of the
+  ratio 0.93 / 0.82 / 0.97, both 0.93 / 0.76 / 0.97: the combined image is shipped.
 - the kernel: an RBF kernel approximated by a Nystroem map (``n_components`` landmarks) followed by a linear
   SVM, so a decision costs one small matrix product instead of a sum over thousands of support vectors.
 - the sigmoid: Platt's ``1 / (1 + exp(A f + B))`` fitted on held-out decision values, so ``S`` is a
   calibrated probability (the paper's bare sigmoid of the decision value is the case A = -1, B = 0).
-- speed: only *candidate* cells are classified (ridge strength of either normalised image above
-  ``candidate_threshold``, set at training time to keep 99% of the labelled wrinkle cells) and, with
+- speed: only *candidate* cells are classified (:func:`candidate_strength` above ``candidate_threshold``,
+  set at training time to keep 99% of the labelled wrinkle cells: about 15-30% of the cloth) and, with
   ``stride`` > 1, only every stride-th of them in each direction, the score spread to the skipped cells by a
-  max filter. ``bench/perception.py`` measures what each costs in F1 against the literal dense RBF SVM.
+  max filter. Measured on 10 + 10 scenes: stride 1 F1 1.00 / 0.97 at 1.1-1.8 s of classifier, stride 2
+  0.97 / 0.99 at 0.25-0.33 s, stride 3 1.00 / 0.96 at 0.23-0.26 s; ``bench/perception.py`` compares the
+  whole pipeline with the literal one (dense SIFT at every cell + exact RBF SVM).
 
 The model is an ``.npz`` of plain arrays (no pickle: safe to load from anywhere, independent of the
 scikit-learn version it was trained with).
