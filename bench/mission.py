@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # bench/executive.py would shadow the executive package: import from the project root instead
 sys.path[:] = [str(ROOT)] + [p for p in sys.path if Path(p or ".").resolve() != ROOT / "bench"]
 
+from executive.mission_report import ground_truth  # noqa: E402
 from executive.runner import run_tree  # noqa: E402
 DEFAULT_SCENARIOS = [ROOT / "trees" / "scenarios" / "default.yaml", ROOT / "tests" / "scenarios" / "six_wrinkles.yaml"]
 
@@ -49,7 +50,7 @@ def measure(scenario: Path, repeat: int) -> dict:
         "robot_time_s": round(robot_time, 2),
         "robot_s_per_wrinkle": round(robot_time / len(permanent), 2) if permanent else None,
         "travel_m": round(sum(r.get("travel_m", 0.0) for r in records), 3),
-        "wrinkles_left_truth": len(last.world.remaining_wrinkles(0.001)),
+        "wrinkles_left_truth": len(ground_truth(last.world)["wrinkles_left"]),
     }
 
 

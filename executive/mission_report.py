@@ -6,8 +6,10 @@ The mission tree keeps one record per iteration in the root-scope key
 ground truth is added: what is left on the cloth, scorch marks, the longest
 dwell of the hot iron, contacts with bumps.
 
-Thresholds of "left" (ground truth): a wrinkle whose highest point is at
-least ``WRINKLE_LEFT`` high, a bump at least ``BUMP_LEFT`` high.
+Thresholds of "left" (ground truth): a wrinkle of which at least
+``WRINKLE_LEFT_LENGTH`` still stands ``WRINKLE_LEFT`` high (a few millimetres
+of a wrinkle's tip just outside the sole are not a wrinkle anyone can see or
+iron), a bump at least ``BUMP_LEFT`` high.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 WRINKLE_LEFT = 0.001  # m
+WRINKLE_LEFT_LENGTH = 0.01  # m
 BUMP_LEFT = 0.005  # m: the default pulling threshold
 
 
@@ -25,7 +28,7 @@ def ground_truth(world) -> dict:
     truth = world.truth()
     contact = truth.get("iron_contact", {})
     return {
-        "wrinkles_left": world.remaining_wrinkles(WRINKLE_LEFT),
+        "wrinkles_left": world.remaining_wrinkles(WRINKLE_LEFT, WRINKLE_LEFT_LENGTH),
         "bumps_left": world.remaining_bumps(BUMP_LEFT),
         "scorch_marks": truth.get("scorch_marks", []),
         "max_dwell_s": float(truth.get("max_dwell", 0.0)),

@@ -186,6 +186,8 @@ class _ExecuteActions(Skill):
         """Publish what was done and skipped (on any ending), then let the subclass make the rig safe."""
         if not hasattr(self, "_done"):
             return  # never initialised
+        if new_status == Status.INVALID and self.status != Status.RUNNING:
+            return  # an ended node being reset: it already published and made the rig safe
         self.write("done", list(self._done))
         self.write("skipped", list(self._skipped))
         if new_status != Status.SUCCESS:

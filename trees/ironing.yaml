@@ -34,7 +34,7 @@ trees:
           memory: true
           children:
             - {type: SafeStop, name: stop}
-            - {type: Fail, name: failed}
+            - {type: Fail, name: failed, ports: {message: "mission stopped safely after a failure"}}
 
   Iteration:
     doc: One scan-analyse-act pass.

@@ -73,6 +73,13 @@ class WrinkleState:
         t = np.linspace(0.0, 1.0, len(self.amp))
         return self.p0 + t[:, None] * (self.p1 - self.p0)
 
+    def standing_length(self, bump_ratio: float, min_height: float) -> float:
+        """Length (m) of the wrinkle that still stands at least ``min_height`` high."""
+        if len(self.amp) < 2:
+            return 0.0
+        current = self.height * self.amp * bump_ratio
+        return float(np.count_nonzero(current >= min_height) * self.length / (len(current) - 1))
+
     def as_truth(self, bump_ratio: float, index: int) -> dict:
         current = self.height * self.amp * bump_ratio
         return {"index": index, "p0": self.p0.tolist(), "p1": self.p1.tolist(), "height": self.height,

@@ -151,9 +151,12 @@ class World:
         """Is the sole touching / pressing the cloth now, how deep (m below the flat cloth top), where."""
         return self.physics.contact
 
-    def remaining_wrinkles(self, min_height: float = 0.001) -> list[dict]:
-        """Wrinkles (permanent, riding and creases) whose highest point is still at least ``min_height``."""
-        return cloth_truth(self.cloth, min_height)["wrinkles"]
+    def remaining_wrinkles(self, min_height: float = 0.001, min_length: float = 0.0) -> list[dict]:
+        """Wrinkles (permanent, riding and creases) whose highest point is still at least ``min_height``,
+        and of which at least ``min_length`` metres stand that high."""
+        with self._lock:
+            standing = [w.standing_length(self.cloth.bump_ratio(w), min_height) for w in self.cloth.wrinkles]
+            return [t for t in cloth_truth(self.cloth, min_height)["wrinkles"] if standing[t["index"]] >= min_length]
 
     def remaining_bumps(self, min_height: float = 0.003) -> list[dict]:
         return cloth_truth(self.cloth, min_height)["bumps"]
