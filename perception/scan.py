@@ -28,6 +28,8 @@ import yaml
 
 from .errors import ScanError
 
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+PNG_END = b"IEND\xaeB`\x82"  # the IEND chunk's type and CRC: the last 8 bytes of a complete PNG
 SATURATED_FRACTION = 0.05  # a light image with more pixels than this at full scale is rejected
 
 
@@ -269,7 +271,14 @@ def _read_image(doc: _Doc, path: tuple, scan_dir: Path, size: tuple[int, int], w
     f = (scan_dir / name)
     if not f.is_file():
         raise ScanError(f, f"missing {what} (listed at {doc.path.name} line {doc.marks.get(path, (0,))[0]})")
-    img = cv2.imread(str(f), cv2.IMREAD_UNCHANGED)
+    try:
+        data = f.read_bytes()
+    except OSError as e:
+        raise ScanError(f, f"cannot read {what}: {e.strerror or e}") from None
+    if data.startswith(PNG_SIGNATURE) and not data.rstrip(b"\0").endswith(PNG_END):
+        # checked before decoding: libpng would print its own lines about a cut-off file
+        raise ScanError(f, f"truncated {what} (the PNG has no end chunk)")
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
     if img is None:
         raise ScanError(f, f"unreadable {what} (not a PNG image?)")
     if img.shape[1] != size[0] or img.shape[0] != size[1]:

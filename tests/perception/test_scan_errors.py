@@ -37,6 +37,12 @@ def test_wrong_image_size(scan_copy, capsys):
     assert "ref1.png" in _expect(scan_copy, "320x240", capsys)
 
 
+def test_truncated_png(scan_copy, capsys):
+    data = (scan_copy / "light1.png").read_bytes()
+    (scan_copy / "light1.png").write_bytes(data[: len(data) // 3])
+    assert "light1.png" in _expect(scan_copy, "truncated light image", capsys)
+
+
 def test_all_zero_depth(scan_copy, capsys):
     cv2.imwrite(str(scan_copy / "depth/002.png"), np.zeros((480, 640), np.uint16))
     assert "depth/002.png" in _expect(scan_copy, "all zero", capsys)
