@@ -52,7 +52,8 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(str(e), file=sys.stderr)
         return 2
-    except BrokenPipeError:
+    except BrokenPipeError:  # e.g. `ironing nodes | head -1`: quiet, and no second error at exit's flush
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except Exception as e:  # a bug: one line, the traceback on request
         if os.environ.get("IRONING_DEBUG"):

@@ -144,7 +144,7 @@ class Debugger:
 
         Under a simulated clock no time passes at the prompt, so nothing is paused.
         """
-        if not getattr(self.s.clock, "simulated", False) and self.finished is None and not self.s.ticker.mid_tick:
+        if not getattr(self.s.clock, "simulated", False) and self.finished is None:
             self.s.pause()
 
     def exit_code(self) -> int:
@@ -189,7 +189,11 @@ class Debugger:
             ticker._gen = None
             self.s.record_crash(e)
             self.finished = Status.FAILURE
-            self.say(f"the tree crashed: {type(e).__name__}: {e} (quit to halt it)")
+            try:
+                self.s.halt_if_running()  # what still runs is halted now: the iron is lifted
+            except Exception as halt_error:
+                self.say(f"halting after the crash failed: {type(halt_error).__name__}: {halt_error}")
+            self.say(f"the tree crashed: {type(e).__name__}: {e} (it was halted; quit to exit)")
             return True
         if isinstance(result, tuple):
             return True

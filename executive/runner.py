@@ -336,6 +336,7 @@ class Session:
         if self.up:
             try:
                 self.halt_if_running()  # lift the iron before the drivers go
+                self.let_motion_finish()
             except Exception:
                 pass
         try:
@@ -434,6 +435,9 @@ class Session:
         """Shut the drivers down, finish the log and the report; the run's result."""
         wall = time.perf_counter() - self.wall_start
         shutdown_error = None
+        if self.up:
+            # a tree that ended by itself may have sent a lift in terminate(FAILURE): let it finish first
+            self.let_motion_finish()
         try:
             self.drivers.shutdown()
         except Exception as e:  # report, but the run's outcome stands

@@ -18,7 +18,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .bumps import BumpParams
 from .classifier import N_SHADING, PixelClassifier, candidate_strength, feature_maps, features_at, train_classifier
 from .config import AnalysisConfig
 from .discontinuity import cloth_mask, discontinuity_scan, projection_maps

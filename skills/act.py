@@ -16,15 +16,12 @@ from py_trees.common import Status
 from drivers.base import TrajectoryState
 from drivers.errors import DeviceFault
 
-from .base import Skill
+from .base import SetupError, Skill
 from .planning import BumpTarget, PlannerConfig, WrinkleTarget, plan_ironing, plan_pulls
+from .planning.config import MAX_PRESS_TIME
 from .ports import Port
-from .resources import controller_of, rig_of
+from .resources import analysis_dict, controller_of, rig_of
 from .safety import lift_iron
-
-
-def _analysis_json(analysis) -> dict:
-    return analysis if isinstance(analysis, dict) else analysis.to_json()
 
 
 class PlanPulls(Skill):
@@ -47,7 +44,7 @@ class PlanPulls(Skill):
         self.controller = controller_of(self.drivers)
 
     def update(self) -> Status:
-        data = _analysis_json(self.read("analysis"))
+        data = analysis_dict(self.read("analysis"))
         config = PlannerConfig.for_rig(self.rig, max_pull=self.param("max_pull"),
                                        pull_min_height=float(data.get("pull_height", 0.005)))
         plan = plan_pulls(BumpTarget.from_analysis(data), None, config, self.rig, reach=self.controller.reach)
@@ -91,7 +88,7 @@ class PlanIroning(Skill):
                                             else self.param("slide_overrun"))
 
     def update(self) -> Status:
-        data = _analysis_json(self.read("analysis"))
+        data = analysis_dict(self.read("analysis"))
         config = replace(self.config, iron_threshold=float(data.get("threshold", self.config.iron_threshold)))
         wrinkles = [w for w in WrinkleTarget.from_analysis(data) if w.probability >= config.iron_threshold]
         start = self.controller.soleplate_pose(self.require("robot").joint_state())[:2, 3]
@@ -122,6 +119,7 @@ class _ExecuteActions(Skill):
         self._done: list[str] = []
         self._skipped: list[dict] = []
         self._resuming = False
+        self._ended = False
 
     def pause(self) -> None:
         """Make the rig safe mid-action (as on a halt); the action starts again from its approach on resume."""
@@ -186,8 +184,9 @@ class _ExecuteActions(Skill):
         """Publish what was done and skipped (on any ending), then let the subclass make the rig safe."""
         if not hasattr(self, "_done"):
             return  # never initialised
-        if new_status == Status.INVALID and self.status != Status.RUNNING:
+        if new_status == Status.INVALID and self._ended:
             return  # an ended node being reset: it already published and made the rig safe
+        self._ended = True
         self.write("done", list(self._done))
         self.write("skipped", list(self._skipped))
         if new_status != Status.SUCCESS:
@@ -256,6 +255,13 @@ class ExecuteIron(_ExecuteActions):
         Port("done", "out", list, doc="the actions done: {action, robot_time}"),
         Port("skipped", "out", list, doc="actions not done, with the reason"),
     )
+
+    def setup(self, **kwargs):
+        super().setup(**kwargs)
+        limit, margin = self.param("dwell_limit"), self.param("lift_margin")
+        if not (np.isfinite(limit) and np.isfinite(margin) and 0.0 < margin < limit <= MAX_PRESS_TIME):
+            raise SetupError(f"{self.path}: dwell_limit {limit} s and lift_margin {margin} s must satisfy "
+                             f"0 < lift_margin < dwell_limit <= {MAX_PRESS_TIME:.0f} s")
 
     def initialise(self) -> None:
         super().initialise()

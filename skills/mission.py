@@ -14,6 +14,7 @@ from py_trees.common import Status
 
 from .base import Skill
 from .ports import Port
+from .resources import analysis_dict
 
 _RESET = ("pull_plan", "iron_plan", "pulled", "pull_skipped", "ironed", "iron_skipped")
 
@@ -76,7 +77,7 @@ class EndIteration(Skill):
 
     def update(self) -> Status:
         analysis = self.read("analysis")
-        data = analysis if isinstance(analysis, dict) else analysis.to_json()
+        data = analysis_dict(analysis)
         threshold = data["threshold"]
         to_iron = [w for w in data["wrinkles"] if w["probability"] >= threshold]
         pull_height = data.get("pull_height", 0.005)

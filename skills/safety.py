@@ -133,6 +133,7 @@ class SafeStop(Skill):
             return False
 
     def _lift(self) -> None:
+        self._start = self.clock.now()  # the lift gets its whole timeout, whatever an e-stop took
         self._outcome = lift_iron(self.robot, self.controller, self.param("lift_height"))
         try:
             self.robot.set_gripper(self.controller.pull_arm, False)

@@ -392,6 +392,10 @@ class BaxterRosbridge(Robot):
                 self._failure = DeviceTimeout(self.name, f"{e.message} during trajectory {self._label()}: "
                                                          "streaming stopped")
                 return
+            except Exception as e:  # the socket went away mid-send: same outcome, never a dead thread
+                self._failure = DeviceTimeout(self.name, f"{type(e).__name__}: {e} during trajectory "
+                                                         f"{self._label()}: streaming stopped")
+                return
             self._next_send += self.period
             if self._next_send <= now:  # fell behind (a long clock step): no burst of stale commands
                 self._next_send = now + self.period

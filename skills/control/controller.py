@@ -253,6 +253,14 @@ class BaxterController:
         return self._reach
 
     # ---------------------------------------------------------------- motions
+    def _outside_work_area(self, a: IronAction) -> str:
+        """Why an iron action's contact path leaves the rig's work area, or '' (a plan may come from anywhere)."""
+        lo, hi = self.rig.work_area_min, self.rig.work_area_max
+        for name, (x, y) in (("start", a.start), ("end", a.end)):
+            if not (lo[0] - 1e-9 <= x <= hi[0] + 1e-9 and lo[1] - 1e-9 <= y <= hi[1] + 1e-9):
+                return f"{name} ({x:.3f}, {y:.3f}) is outside the work area {tuple(lo)}..{tuple(hi)}"
+        return ""
+
     def trajectory_for(self, action: IronAction | PullAction, q_start) -> MotionResult:
         """The motion of one planned action from joint state ``q_start``, or why it cannot be done."""
         self.home_configuration()
@@ -262,7 +270,7 @@ class BaxterController:
         if isinstance(action, PullAction):
             return self._pull_motion(action, q0)
         if isinstance(action, IronAction):
-            bad = _unsafe(action)
+            bad = _unsafe(action) or self._outside_work_area(action)
             if bad:
                 return Unreachable(f"{action.label}: {bad}", segment="check")
             return self._iron_with_fallbacks(action, q0)

@@ -62,7 +62,15 @@ def test_ik_reaches_poses_over_the_work_area_with_the_sole_flat(ctrl, yaw):
         assert r.position_error <= 0.002 and r.angle_error <= 2.0
 
 
-def test_an_unreachable_action_is_refused_with_the_residual(ctrl):
+def test_an_action_outside_the_work_area_is_refused_before_any_ik(ctrl):
+    result = ctrl.trajectory_for(_slide((0.25, 0.1), (0.40, 0.1)), ctrl.home_configuration())
+    assert isinstance(result, Unreachable) and "outside the work area" in result.reason
+    assert result.segment == "check"
+
+
+def test_an_unreachable_action_is_refused_with_the_residual():
+    # a work area far larger than the arm's reach, so that the IK is what refuses
+    ctrl = BaxterController(Rig(work_area_min=(-2.0, -2.0), work_area_max=(2.0, 2.0)))
     result = ctrl.trajectory_for(_slide((1.2, 0.6), (1.4, 0.6)), ctrl.home_configuration())
     assert isinstance(result, Unreachable) and not result.ok
     assert result.residual > 0.002 and "unreachable" in result.reason

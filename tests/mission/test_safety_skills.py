@@ -95,3 +95,16 @@ def test_safe_stop_waits_out_an_estop_then_lifts(make_rig):
     assert rig.run(stop, 10.0) == Status.SUCCESS
     assert not rig.world.iron_contact().touching
     assert rig.world.truth()["scorch_marks"] == []
+
+
+def test_a_dwell_limit_that_cannot_protect_the_cloth_is_refused_at_setup(rig):
+    import pytest
+
+    from skills.base import SetupError
+
+    for limit, margin in ((1e9, 1.0), (6.0, -1.0), (2.0, 2.0), (float("nan"), 1.0)):
+        BB.set("/plan", IroningPlan(actions=(press(),)))
+        behaviour = ExecuteIron("execute", plan="/plan", done="/done", skipped="/skipped",
+                                dwell_limit=limit, lift_margin=margin)
+        with pytest.raises(SetupError, match="dwell_limit"):
+            rig.setup(behaviour)
