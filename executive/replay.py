@@ -112,9 +112,6 @@ class Replay:
         label = f"tick {r['tick']}" if r["type"] == "tick" else "halt"
         return f"{label} (t={r['time']:.2f}, root {r['status']})"
 
-    def statuses_now(self) -> dict[str, str]:
-        return dict(self.statuses)
-
     # ------------------------------------------------------------ output
     def print_changes(self, record: dict) -> None:
         label = f"tick {record['tick']} t={record['time']:.2f}" if record["type"] == "tick" \

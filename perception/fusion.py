@@ -47,10 +47,6 @@ class HeightMap:
         ys = self.origin[1] + (np.arange(h) + 0.5) * self.cell
         return np.meshgrid(xs.astype(np.float32), ys.astype(np.float32))
 
-    def to_cell(self, x, y) -> tuple[np.ndarray, np.ndarray]:
-        """Fractional (col, row) of table points."""
-        return (np.asarray(x) - self.origin[0]) / self.cell - 0.5, (np.asarray(y) - self.origin[1]) / self.cell - 0.5
-
     def to_xy(self, col, row) -> tuple[np.ndarray, np.ndarray]:
         """Table (x, y) of fractional cell coordinates."""
         return self.origin[0] + (np.asarray(col) + 0.5) * self.cell, self.origin[1] + (np.asarray(row) + 0.5) * self.cell

@@ -13,7 +13,6 @@ which is what the velocity check assumes.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -76,12 +75,6 @@ class BaxterKinematics:
             pin.updateFramePlacement(self.model, self.data, fid)
             out.append(self.data.oMf[fid].homogeneous.copy())
         return out
-
-
-@functools.lru_cache(maxsize=1)
-def shared_kinematics() -> BaxterKinematics:
-    """One model for the process (loading the URDF takes ~50 ms); callers must not use it across threads."""
-    return BaxterKinematics()
 
 
 def check_trajectory(traj: JointTrajectory, q_now: dict[str, float], limits: JointLimits,

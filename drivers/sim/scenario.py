@@ -198,14 +198,6 @@ class Scenario:
     faults: tuple[FaultSpec, ...] = ()
     source: str = "<scenario>"
 
-    @property
-    def cloth_min(self) -> tuple[float, float]:
-        return (-self.cloth_size[0] / 2, -self.cloth_size[1] / 2)
-
-    @property
-    def cloth_max(self) -> tuple[float, float]:
-        return (self.cloth_size[0] / 2, self.cloth_size[1] / 2)
-
     def to_dict(self) -> dict:
         """The scenario as YAML-able data in the file format (what :func:`parse_scenario` reads back)."""
         d: dict[str, Any] = {

@@ -27,6 +27,10 @@ def run(args) -> int:
     from perception import AnalysisConfig, analyze, load_scan
     from perception.errors import PerceptionError
 
+    from executive._cli_util import check_figure_path
+
+    check_figure_path(args.figure)
+
     try:
         cfg = AnalysisConfig.from_file(args.config) if args.config else AnalysisConfig()
         analysis = analyze(load_scan(args.scan_dir), cfg)

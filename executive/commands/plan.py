@@ -122,9 +122,11 @@ def motions_document(controller, pull_plan, iron_plan) -> dict:
 
 def run(args) -> int:
     from drivers.profile import load_profile
+    from executive._cli_util import check_figure_path
     from executive.cli import UsageError
     from skills.planning import AnalysisError
 
+    check_figure_path(args.figure)
     analysis = _read_analysis(args.analysis)
     overrides = {k: v for k, v in (("press_time", args.press_time), ("press_depth", args.press_depth),
                                    ("slide_speed", args.slide_speed)) if v is not None}

@@ -16,10 +16,9 @@ import argparse
 import json
 from pathlib import Path
 
+from executive._cli_util import check_figure_path
+
 MAX_AMPLITUDE = 0.5  # rad: the mount's soft limits in the sim profile
-FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
-
-
 def register(subparsers) -> None:
     p = subparsers.add_parser("sim", help="simulated world: render scans, draw scenarios")
     sub = p.add_subparsers(dest="sim_command", required=True, metavar="SIM_COMMAND")
@@ -71,10 +70,8 @@ def _show(args: argparse.Namespace) -> int:
     from drivers.sim import load_scenario
     from drivers.sim.show import draw_scenario
 
+    check_figure_path(args.out, "--out")
     out = Path(args.out)
-    if out.is_dir() or out.suffix.lower() not in FIGURE_SUFFIXES:
-        # matplotlib would append .png to a name without a suffix, and refuse .txt with a traceback
-        raise _usage(f"{args.out}: --out names a figure file ending in {', '.join(FIGURE_SUFFIXES)}")
     sc = load_scenario(args.scenario)
     try:
         draw_scenario(sc, out)

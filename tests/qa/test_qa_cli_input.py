@@ -135,3 +135,15 @@ def test_debug_and_replay_help_list_the_prompt_commands():
     assert "commands at the prompt (or one per line from a pipe):" in debug_help
     assert "quit\n    halt the tree" in debug_help and "delete N / breaks" in debug_help
     assert "Commands, as in the debugger: step [N], continue," in replay_help and "tick N (jump)" in replay_help
+
+
+def test_a_figure_path_matplotlib_would_mangle_is_refused_before_any_work(tmp_path, capsys):
+    from executive.cli import main
+
+    analysis = tmp_path / "a.json"
+    analysis.write_text('{"format": "ironing-analysis/1", "clear": true, "threshold": 0.5, "bumps": [], "wrinkles": []}')
+    for argv in (["plan", str(analysis), "--figure", str(tmp_path / "p.txt")],
+                 ["analyze", str(tmp_path / "no-scan"), "--figure", str(tmp_path / "f")]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert "\n" not in err and "--figure names a figure file ending in .png" in err
