@@ -25,6 +25,14 @@ def check_figure_path(path: str | None, option: str = "--figure") -> None:
         raise UsageError(f"{path}: {option} names a figure file ending in {', '.join(FIGURE_SUFFIXES)}")
 
 
+def command_lines(commands) -> Iterator[str]:
+    """The commands of a script or prompt, stripped, without blank lines and ``#`` comments."""
+    for line in commands:
+        line = line.strip()
+        if line and not line.startswith("#"):
+            yield line
+
+
 def read_commands(stream: IO[str], interactive: bool) -> Iterator[str]:
     """Commands from a terminal (with a prompt and line editing) or a pipe, until the end of input."""
     if interactive:

@@ -42,7 +42,7 @@ import py_trees
 import yaml
 from py_trees.common import Access, Status
 
-from ._cli_util import PROMPT
+from ._cli_util import PROMPT, command_lines
 from .runner import EXIT_CODES, Session
 from .ticker import TickRecord
 from .views import live_view, why
@@ -125,10 +125,7 @@ class Debugger:
 
     def run(self, commands: Iterable[str], echo: bool = False) -> int:
         """Execute commands until ``quit`` or the end of input (which quits); the exit code."""
-        for line in commands:
-            line = line.strip()
-            if not line or line.startswith("#"):
-                continue
+        for line in command_lines(commands):
             if echo:
                 self.say(PROMPT + line)
             self.execute(line)

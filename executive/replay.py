@@ -18,7 +18,8 @@ from typing import IO, Iterable
 import py_trees
 from py_trees.common import ParallelPolicy, Status
 
-from .debugger import PROMPT, blackboard_lines, format_value
+from ._cli_util import PROMPT, command_lines
+from .debugger import blackboard_lines, format_value
 from .ticklog import LogData
 from .views import logged_view, why
 
@@ -136,10 +137,7 @@ class Replay:
 
     # ------------------------------------------------------------ commands
     def run(self, commands: Iterable[str], echo: bool = False) -> int:
-        for line in commands:
-            line = line.strip()
-            if not line or line.startswith("#"):
-                continue
+        for line in command_lines(commands):
             if echo:
                 self.say(PROMPT + line)
             self.execute(line)
