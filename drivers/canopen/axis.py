@@ -28,6 +28,7 @@ from canopen.profiles.p402 import State402
 from canopen.sdo import SdoAbortedError, SdoCommunicationError
 
 from ..errors import CommandRefused, DeviceFault, DeviceTimeout, DeviceUnavailable
+from .bus import check_device_type
 
 SW_TARGET_REACHED = 1 << 10
 SW_INTERNAL_LIMIT = 1 << 11
@@ -185,13 +186,7 @@ class Axis402:
 
         Raises DeviceUnavailable when nothing answers, DeviceFault for a wrong device or a refused object.
         """
-        try:
-            device_type = self.node.sdo[0x1000].raw
-        except SdoCommunicationError:
-            raise DeviceUnavailable(self.device, f"no answer to SDO within {self.sdo_timeout:.1f} s: check power, "
-                                                 "cabling, node id and bitrate") from None
-        if device_type & 0xFFFF != 402:
-            raise DeviceFault(self.device, f"not a CiA 402 drive (device type 0x{device_type:08X})")
+        check_device_type(self.node, self.device, 402, "CiA 402 drive", self.sdo_timeout)
         modes = self.sdo_read(0x6502, what="(supported drive modes) ")
         if not modes & 0x01:
             raise DeviceFault(self.device, f"drive does not support profile position mode (0x6502 = 0x{modes:08X})")

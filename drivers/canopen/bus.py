@@ -21,7 +21,9 @@ import threading
 import can
 import canopen
 
-from ..errors import DeviceUnavailable
+from canopen.sdo import SdoCommunicationError
+
+from ..errors import DeviceFault, DeviceUnavailable
 
 # How long the receive thread blocks in one read: also how long closing a bus waits for it
 # (the library's 1 s made every shutdown take a second per network).
@@ -137,3 +139,17 @@ def acquire_bus(context, device: str, interface: str, channel: str, bitrate: int
         raise DeviceUnavailable(device, f"CAN channel {channel!r} is already open without simulated nodes")
     bus.users += 1
     return bus
+
+
+def check_device_type(node, device: str, profile: int, what: str, sdo_timeout: float) -> None:
+    """Read object 0x1000 and check the CiA profile number in its low 16 bits.
+
+    DeviceUnavailable when nothing answers (naming what to check), DeviceFault for another kind of device.
+    """
+    try:
+        device_type = node.sdo[0x1000].raw
+    except SdoCommunicationError:
+        raise DeviceUnavailable(device, f"no answer to SDO within {sdo_timeout:.1f} s: check power, cabling, "
+                                        "node id and bitrate") from None
+    if device_type & 0xFFFF != profile:
+        raise DeviceFault(device, f"not a {what} (device type 0x{device_type:08X})")

@@ -27,7 +27,7 @@ from ..base import Lights
 from ..cameras import LAMP_STATE_KEY
 from ..errors import CommandRefused, DeviceFault, DeviceTimeout, DeviceUnavailable
 from . import IO_EDS, eds_path
-from .bus import acquire_bus
+from .bus import acquire_bus, check_device_type
 from .mechanics import LampBank
 from .mount import BUS_PROPERTIES, WorldFaults, bus_answer_timeouts
 from .sim_io import SimulatedOutputModule
@@ -105,13 +105,7 @@ class CiA401Lights(Lights):
             self.node = canopen.RemoteNode(self.node_id, self.eds)
             self.node.sdo.RESPONSE_TIMEOUT = self.sdo_timeout
             self.bus.network.add_node(self.node)
-            try:
-                device_type = self.node.sdo[0x1000].raw
-            except SdoCommunicationError:
-                raise DeviceUnavailable(self.device, f"no answer to SDO within {self.sdo_timeout:.1f} s: check "
-                                                     "power, cabling, node id and bitrate") from None
-            if device_type & 0xFFFF != 401:
-                raise DeviceFault(self.device, f"not a CiA 401 I/O module (device type 0x{device_type:08X})")
+            check_device_type(self.node, self.device, 401, "CiA 401 I/O module", self.sdo_timeout)
             self.node.nmt.state = "PRE-OPERATIONAL"
         except BaseException:
             self._leave_bus()
