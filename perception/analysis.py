@@ -186,7 +186,9 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
             continue  # the edge of a cast shadow on flat cloth
         s.score = float(np.mean(sample_along(S, s, band_halfwidth(cell, cfg.band_close))))
         out.append(s)
-    return suppress(out, tol=0.012 / cell)
+    # 1.8 cm: the two flanks of a wide fold can give parallel segments 1.2-1.6 cm apart (the alt renderer's
+    # folds); at 1.2 cm both were reported. Two distinct wrinkles closer than that are one pass of the iron.
+    return suppress(out, tol=0.018 / cell, min_score=cfg.wrinkle_pixel)
 
 
 def _side_medians(img: np.ndarray, valid: np.ndarray, s: Segment, cell: float, near: float, far: float):

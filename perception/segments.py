@@ -9,8 +9,13 @@ the table frame. Steps, each a small function:
    segment spanning them all (repeated until nothing merges). A wrinkle broken by noise is one segment.
    Longer gaps (up to ``long_gap``) are bridged only where the caller allows it: the analysis allows it
    across a bump, where a fold's shading breaks up, so the whole fold meets the bump's Q.
-3. ``suppress``: non-maximum suppression: a segment with more than half its length within ``max_offset``
-   of a better one (higher score, then longer) is dropped: one segment per wrinkle.
+3. ``suppress``: non-maximum suppression: a segment with more than half its length within ``tol`` of a
+   better one is dropped: one segment per wrinkle. "Better" is: scored as a wrinkle (score >= ``min_score``)
+   before not, then longer. Length, not score, ranks wrinkle segments because the Hough pieces of one
+   wrinkle all score near 1: ranking by score kept a short, slightly better piece and then the long segment
+   spanning the whole wrinkle too (measured on ``bench/perception.py``: 51 duplicates on 70 scenes ranked
+   by score, 4 ranked by length, with F1 up on both renderers). A segment below ``min_score`` never
+   suppresses a wrinkle segment, so a long faint line cannot hide a short clear wrinkle.
 4. ``near_boundary``: the fraction of a segment's length within ``band`` of the cloth's own boundary
    against the table; such segments are the cloth's edge, not wrinkles.
 """
@@ -142,8 +147,9 @@ def covered_fraction(s: Segment, other: Segment, tol: float) -> float:
     return float(np.mean(d <= tol))
 
 
-def suppress(segs: list[Segment], tol: float = 4.0) -> list[Segment]:
-    order = sorted(segs, key=lambda s: (-s.score, -s.length))
+def suppress(segs: list[Segment], tol: float = 4.0, min_score: float = 0.5) -> list[Segment]:
+    """The segments kept by non-maximum suppression (see the module docstring), best first."""
+    order = sorted(segs, key=lambda s: (-(s.score >= min_score), -s.length))
     kept: list[Segment] = []
     for s in order:
         if all(covered_fraction(s, k, tol) <= 0.5 for k in kept):

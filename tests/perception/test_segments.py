@@ -55,3 +55,21 @@ def test_a_cast_shadow_edge_steps_in_the_log_ratio_and_has_no_ridge():
     ridge = flat.height.copy()
     ridge[48:53] = 0.002  # a 2 mm fold along the segment
     assert ridge_height(HeightMap(ridge, valid, (0.0, 0.0), 0.002), edge) > 0.0015
+
+
+def test_a_short_better_scored_piece_does_not_keep_its_whole_wrinkle_twice():
+    whole = Segment(0, 0, 200, 0, 0.87)  # the segment spanning the wrinkle
+    piece = Segment(20, 1, 60, 1, 0.99)  # a Hough piece of the same wrinkle, scored a little higher
+    assert suppress([piece, whole], tol=4) == [whole]
+
+
+def test_parallel_flanks_of_one_fold_are_one_segment_but_distinct_wrinkles_stay():
+    flank_a, flank_b = Segment(0, 0, 100, 0, 0.9), Segment(0, 10, 100, 10, 0.9)  # 10 cells apart
+    assert len(suppress([flank_a, flank_b], tol=12)) == 1
+    assert len(suppress([flank_a, Segment(0, 30, 100, 30, 0.9)], tol=12)) == 2
+
+
+def test_a_long_faint_line_never_hides_a_short_clear_wrinkle():
+    faint, clear = Segment(0, 0, 200, 0, 0.3), Segment(50, 1, 90, 1, 0.95)
+    kept = suppress([faint, clear], tol=4, min_score=0.5)
+    assert kept[0] is clear  # ranked first: it suppresses, it is not suppressed by the longer faint line
