@@ -18,12 +18,9 @@ import argparse
 import io
 import json
 import statistics
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-# bench/executive.py would shadow the executive package: import from the project root instead
-sys.path[:] = [str(ROOT)] + [p for p in sys.path if Path(p or ".").resolve() != ROOT / "bench"]
+from _project import ROOT  # noqa: E402  (first: bench/executive.py must not shadow the package)
 
 from executive.mission_report import ground_truth  # noqa: E402
 from executive.runner import run_tree  # noqa: E402

@@ -20,27 +20,10 @@ import argparse
 import json
 import math
 import statistics
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-BENCH = Path(__file__).resolve().parent
-# this file's folder must not shadow the ``perception`` package; siblings are loaded by path (``_sibling``)
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != BENCH]
-sys.path.insert(0, str(ROOT))
-
-
-def _sibling(name: str):
-    import importlib.util
-
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, BENCH / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    return mod
+from _project import sibling as _sibling  # noqa: E402  (first: the package, not this file)
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
