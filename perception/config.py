@@ -10,9 +10,8 @@ import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from .errors import ConfigFileError
+from .yamldoc import YamlDoc
 
 
 @dataclass
@@ -101,26 +100,13 @@ class AnalysisConfig:
     def from_file(cls, path: str | Path) -> "AnalysisConfig":
         """Read a YAML/JSON mapping of field names to values; raises ConfigFileError naming file:line."""
         p = Path(path)
-        try:
-            text = p.read_text()
-        except FileNotFoundError:
-            raise ConfigFileError(p, "config file missing") from None
-        except (OSError, UnicodeDecodeError) as e:
-            raise ConfigFileError(p, f"cannot read: {e}") from None
-        try:
-            node = yaml.compose(text, Loader=yaml.SafeLoader)
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as e:
-            mark = getattr(e, "problem_mark", None)
-            raise ConfigFileError(f"{p}:{mark.line + 1}:{mark.column + 1}" if mark else p,
-                                  f"invalid YAML: {getattr(e, 'problem', e)}") from None
+        doc = YamlDoc(p, ConfigFileError, "config file missing")
+        data = doc.data
         if data is None:
             return cls()
         if not isinstance(data, dict):
             raise ConfigFileError(p, "expected a mapping of setting names to values")
-        lines = {}
-        if isinstance(node, yaml.MappingNode):
-            lines = {str(k.value): (k.start_mark.line + 1, k.start_mark.column + 1) for k, _ in node.value}
+        lines = {key: doc.marks[(key,)] for key in data}
         fields = {f.name: f for f in dataclasses.fields(cls)}
         kwargs = {}
         for key, value in data.items():

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Sequence
 
 import cv2
 import numpy as np
-import yaml
 
 from .errors import ScanError
+from .yamldoc import YamlDoc
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PNG_END = b"IEND\xaeB`\x82"  # the IEND chunk's type and CRC: the last 8 bytes of a complete PNG
@@ -154,85 +154,7 @@ def _as_rigid(m, source, name) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------------------- reading files
-class _Doc:
-    """Parsed scan.yaml with the line of every key path, for messages like ``scan.yaml:12:5: key: msg``."""
-
-    def __init__(self, path: Path):
-        self.path = path
-        try:
-            text = path.read_text()
-        except FileNotFoundError:
-            raise ScanError(path, "missing (not a scan directory?)") from None
-        except (OSError, UnicodeDecodeError) as e:
-            raise ScanError(path, f"cannot read: {e}") from None
-        try:
-            node = yaml.compose(text, Loader=yaml.SafeLoader)
-        except yaml.YAMLError as e:
-            mark = getattr(e, "problem_mark", None)
-            where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
-            raise ScanError(where, f"invalid YAML: {getattr(e, 'problem', e)}") from None
-        self.marks: dict = {}
-        self.data = self._build(node, ()) if node is not None else None
-
-    def _build(self, node, path):
-        self.marks[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
-        if isinstance(node, yaml.MappingNode):
-            return {str(k.value): self._build(v, path + (str(k.value),)) for k, v in node.value}
-        if isinstance(node, yaml.SequenceNode):
-            return [self._build(v, path + (i,)) for i, v in enumerate(node.value)]
-        return _scalar(node)
-
-    def error(self, path: tuple, message: str) -> ScanError:
-        p = tuple(path)
-        while p and p not in self.marks:
-            p = p[:-1]
-        line, col = self.marks.get(p, (0, 0))
-        key = ""
-        for part in path:
-            key += f"[{part}]" if isinstance(part, int) else ("." if key else "") + str(part)
-        where = f"{self.path}:{line}:{col}" if line else str(self.path)
-        return ScanError(where, f"{key}: {message}" if key else message)
-
-    def get(self, path: tuple, kind=None, required=True) -> Any:
-        """The value at ``path``; ScanError (with the line) when missing or not of ``kind``.
-
-        With ``required=False`` a missing value is None instead of an error.
-        """
-        cur = self.data
-        for i, part in enumerate(path):
-            container_ok = isinstance(cur, list) if isinstance(part, int) else isinstance(cur, dict)
-            if not container_ok:
-                raise self.error(path[:i], "expected a list" if isinstance(part, int) else "expected a mapping")
-            present = part < len(cur) if isinstance(part, int) else part in cur
-            if not present:
-                if not required:
-                    return None
-                raise self.error(path[:i], "missing entry" if isinstance(part, int) else f"missing key '{part}'")
-            cur = cur[part]
-        if kind is not None:
-            numeric = kind in (float, (int, float))
-            if not isinstance(cur, kind) or (numeric and isinstance(cur, bool)):
-                raise self.error(path, f"expected {_kind_name(kind)}, got {type(cur).__name__}")
-        return cur
-
-
-def _kind_name(kind) -> str:
-    names = {dict: "a mapping", list: "a list", str: "a string", float: "a number", (int, float): "a number"}
-    return names.get(kind, str(kind))
-
-
-def _scalar(node):
-    """The value PyYAML's safe loader gives a scalar node (int, float, bool, str, None)."""
-    loader = yaml.SafeLoader("")
-    try:
-        return loader.construct_object(node, deep=True)
-    except yaml.YAMLError:
-        return node.value
-    finally:
-        loader.dispose()
-
-
-def _number(doc: _Doc, path: tuple, positive=False) -> float:
+def _number(doc: YamlDoc, path: tuple, positive=False) -> float:
     v = doc.get(path, (int, float))
     v = float(v)
     if not np.isfinite(v) or (positive and v <= 0):
@@ -240,7 +162,7 @@ def _number(doc: _Doc, path: tuple, positive=False) -> float:
     return v
 
 
-def _intrinsics(doc: _Doc, base: tuple) -> tuple[np.ndarray, int, int]:
+def _intrinsics(doc: YamlDoc, base: tuple) -> tuple[np.ndarray, int, int]:
     p = base + ("intrinsics",)
     doc.get(p, dict)
     w = doc.get(p + ("width",), int)
@@ -252,7 +174,7 @@ def _intrinsics(doc: _Doc, base: tuple) -> tuple[np.ndarray, int, int]:
     return np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1]]), w, h
 
 
-def _pose(doc: _Doc, path: tuple) -> np.ndarray:
+def _pose(doc: YamlDoc, path: tuple) -> np.ndarray:
     m = doc.get(path, list)
     try:
         a = np.asarray(m, dtype=np.float64)
@@ -266,7 +188,7 @@ def _pose(doc: _Doc, path: tuple) -> np.ndarray:
         raise doc.error(path, "not a rigid transform (rotation must be orthonormal, last row 0 0 0 1)") from None
 
 
-def _read_image(doc: _Doc, path: tuple, scan_dir: Path, size: tuple[int, int], what: str) -> tuple[np.ndarray, str]:
+def _read_image(doc: YamlDoc, path: tuple, scan_dir: Path, size: tuple[int, int], what: str) -> tuple[np.ndarray, str]:
     name = doc.get(path, str)
     f = (scan_dir / name)
     if not f.is_file():
@@ -291,7 +213,7 @@ def load_scan(scan_dir: str | Path) -> Scan:
     d = Path(scan_dir)
     if not d.is_dir():
         raise ScanError(d, "not a directory")
-    doc = _Doc(d / "scan.yaml")
+    doc = YamlDoc(d / "scan.yaml", ScanError, "missing (not a scan directory?)")
     if not isinstance(doc.data, dict):
         raise doc.error((), "expected a mapping at the top level")
     fmt = doc.get(("format",), str)
