@@ -271,6 +271,19 @@ class Robot(Device, abc.ABC):
     def estopped(self) -> bool:
         """True while the e-stop is engaged."""
 
+    def reset(self) -> None:
+        """The operator's step after an e-stop has been released: clear the robot's stopped state, then enable.
+
+        Baxter stays stopped after a release until ``/robot/set_super_reset``
+        is sent; other robots have their own reset. The executive never calls
+        this by itself: only an explicit operator command does (the CLI's and
+        the debugger's reset, docs/mission.md). Refused (CommandRefused) while the
+        e-stop is still engaged. Drivers without a reset refuse it.
+        """
+        from .errors import CommandRefused
+
+        raise CommandRefused(self.name, "this robot driver has no reset after an e-stop")
+
     def wait(self, timeout: float | None = None) -> TrajectoryStatus:
         """Blocking: poll on the device clock until the trajectory ends."""
         start = self.clock.now()
