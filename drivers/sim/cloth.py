@@ -247,8 +247,9 @@ class Cloth:
         xy = np.asarray(xy, float)
         x, y = self.grid_axes()
         A = self.albedo_map()
-        ix = np.clip(np.rint((xy[..., 0] - x[0]) / self.resolution).astype(int), 0, len(x) - 1)
-        iy = np.clip(np.rint((xy[..., 1] - y[0]) / self.resolution).astype(int), 0, len(y) - 1)
+        # the grid's own spacing (size / cells), which is the resolution only when that divides the size
+        ix = np.clip(np.rint((xy[..., 0] - x[0]) / (x[1] - x[0])).astype(int), 0, len(x) - 1)
+        iy = np.clip(np.rint((xy[..., 1] - y[0]) / (y[1] - y[0])).astype(int), 0, len(y) - 1)
         return np.where(self.contains(xy), A[iy, ix], self.table_albedo)
 
     def changed(self) -> None:

@@ -72,6 +72,18 @@ def _grid_mesh(x: np.ndarray, y: np.ndarray, Z: np.ndarray) -> tuple[np.ndarray,
     return verts, tris
 
 
+def pixel_centred(K: Intrinsics) -> np.ndarray:
+    """The camera matrix to give Open3D for rays through the pixel centres of ``K``'s convention.
+
+    Open3D's ``create_rays_pinhole`` casts pixel (u, v) through (u + 0.5, v + 0.5); the scan format (and
+    OpenCV) puts pixel (u, v)'s centre at (u, v), so that cx = 319.5 is the middle of a 640-pixel row.
+    Without this, every simulated image was shifted by half a pixel (0.7 mm on the table at 0.8 m)."""
+    M = np.array(K.matrix(), float)
+    M[0, 2] += 0.5
+    M[1, 2] += 0.5
+    return M
+
+
 class ClothScene:
     """The ray-casting scene of one cloth state (cloth mesh id 0, table id 1)."""
 
@@ -103,7 +115,7 @@ class ClothScene:
         """
         extrinsic = np.linalg.inv(T_table_camera)
         rays = o3d.t.geometry.RaycastingScene.create_rays_pinhole(
-            o3d.core.Tensor(K.matrix()), o3d.core.Tensor(extrinsic), K.width, K.height)
+            o3d.core.Tensor(pixel_centred(K)), o3d.core.Tensor(extrinsic), K.width, K.height)
         hit = self.scene.cast_rays(rays)
         r = rays.numpy()
         t = hit["t_hit"].numpy()

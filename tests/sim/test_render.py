@@ -12,8 +12,8 @@ from drivers.mount_model import MountModel
 from drivers.scanfile import read_scan
 from drivers.sim import parse_scenario, render_scan
 from drivers.sim.cloth import Cloth
-from drivers.sim.render import (DEFAULT_COLOR_INTRINSICS, KINECT_BASELINE, ClothScene, kinect_sigma,
-                                quantise_depth, render_depth, render_light)
+from drivers.sim.render import (DEFAULT_COLOR_INTRINSICS, DEFAULT_DEPTH_INTRINSICS, KINECT_BASELINE, ClothScene,
+                                kinect_sigma, quantise_depth, render_depth, render_light)
 from drivers.yamlsource import ConfigError
 
 SMALL = Intrinsics(160, 120, 144.0, 144.0, 79.5, 59.5)
@@ -130,15 +130,27 @@ def test_corrupt_scan_names_file_and_line(tmp_path):
         read_scan(tmp_path / "nothing")
 
 
-def test_projector_shadow_holes_fall_on_the_side_away_from_the_projector():
-    sc = parse_scenario("format: ironing-scenario/1\ncloth: {size: [0.4, 0.4]}\n"
-                        "bumps: [{center: [0.0, 0.0], sigma: [0.005, 0.005], height: 0.08}]\n")  # flanks steeper than 80 deg
+@pytest.mark.parametrize("x0", [-0.2, 0.2])
+def test_projector_shadow_holes_fall_on_the_side_away_from_the_projector(x0):
+    """A 4 cm bump 20 cm to either side of the camera: the projector (7.5 cm to the camera's +x) sees it
+    obliquely, so its far flank and the table behind it get no reading; its near side keeps every pixel."""
+    sc = parse_scenario("format: ironing-scenario/1\ncloth: {size: [0.6, 0.4]}\n"
+                        f"bumps: [{{center: [{x0}, 0.0], sigma: [0.008, 0.008], height: 0.04}}]\n")
     scene = ClothScene(Cloth.from_scenario(sc))
+    K = DEFAULT_DEPTH_INTRINSICS
+    d = render_depth(scene, _looking_down(0.8), K, np.random.default_rng(0), smoothing_px=0.0, holes=0.0)
+    u = int(round(K.fx * x0 / 0.8 + K.cx))  # the bump's centre column
+    window = d[220:260, u - 40:u + 40] == 0
+    minus_x, plus_x = window[:, :40].sum(), window[:, 40:].sum()
+    away, towards = (minus_x, plus_x) if x0 < KINECT_BASELINE else (plus_x, minus_x)
+    assert away >= 15 and towards == 0
+
+
+def test_pixel_u_v_looks_through_its_centre_as_the_scan_format_has_it():
+    """cx = 79.5 on a 160-pixel row: pixel (u, v) sees along K^-1 (u, v, 1), as OpenCV and perception project."""
     T = _looking_down(0.8)
-    K = Intrinsics(320, 240, 575.8, 575.8, 159.5, 119.5)
-    d = render_depth(scene, T, K, np.random.default_rng(0), smoothing_px=0.0, holes=0.0)
-    u0, v0 = 160, 120  # the bump's centre (the camera is right above it)
-    window = d[v0 - 20:v0 + 21, u0 - 40:u0 + 41] == 0
-    away, towards = window[:, :40].sum(), window[:, 41:].sum()  # the projector sits at the camera's +x
-    # the projector ray is 6 deg off vertical: only flanks steeper than that (a needle of cloth) shadow
-    assert away > towards + 15  # grazing flanks (> 80 deg) are lost on both sides, shadows only on one
+    c = ClothScene(None).cast(T, SMALL)
+    R = T[:3, :3]
+    for u, v in ((0, 0), (79, 59), (159, 119)):
+        ray = R @ np.array([(u - SMALL.cx) / SMALL.fx, (v - SMALL.cy) / SMALL.fy, 1.0])
+        assert np.allclose(c["dirs"][v, u], ray, atol=1e-6)
