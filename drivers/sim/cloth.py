@@ -1,19 +1,24 @@
 """The cloth's state and its height field.
 
-One :class:`Cloth` holds what the physics changes (current bump heights and
-the amplitude profile along every wrinkle) and turns it into a height map
-over a regular grid (``resolution`` <= 1.5 mm) with an albedo map. The grid
-covers the cloth rectangle only; the bare table around it is the plane z = 0.
+One :class:`Cloth` holds what the physics changes (current bump heights, the
+amplitude profile along every wrinkle, the outline that pulls drag) and turns
+it into a height map over a regular grid (``resolution`` <= 1.5 mm) with an
+albedo map. The grid lies in the cloth's own frame (its pose: ``offset`` and
+``angle`` on the table) and covers the cloth rectangle, grown to the dragged
+outline after a pull; the bare table around it is the plane z = 0. Bumps and
+wrinkles are given in the table frame; the texture is printed on the cloth
+(it turns with it).
 
 Shapes (heights above the flat cloth top, which lies ``thickness`` above the
 table):
 
 - a bump is a smooth anisotropic Gaussian ``h exp(-u^2/2s1^2 - v^2/2s2^2)``
   in its own axes (u along ``angle``);
-- a wrinkle is a ridge with a triangular cross-section of full base width
-  ``width`` and apex height ``A(t)`` (the apex is a crease: not smooth), with
-  rounded (conical) ends. ``A(t)`` is sampled every ~2 mm along the wrinkle
-  so that ironing a part of it lowers only that part.
+- a wrinkle is a ridge along a polyline (two points: straight) with a
+  triangular cross-section of full base width ``width`` and apex height
+  ``A(t)`` (the apex is a crease: not smooth), with rounded (conical) ends.
+  ``A(t)`` is sampled every ~2 mm along the polyline so that ironing a part
+  of it lowers only that part.
 
 A wrinkle that lies on or next to a bump (closest distance below
 ``on_bump_mahalanobis`` in that bump's sigmas) rides on it: its amplitude is
@@ -27,6 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .geometry import Pose2D, along, arc_length, polyline_distance
+from .outline import ClothOutline
 from .scenario import Bump, Scenario, Wrinkle
 
 WRINKLE_SAMPLE_STEP = 0.002  # m between amplitude samples along a wrinkle
@@ -56,33 +63,43 @@ class BumpState:
 
 @dataclass
 class WrinkleState:
-    p0: np.ndarray
-    p1: np.ndarray
+    path: np.ndarray  # (M, 2) table-frame polyline, M >= 2 (two points: a straight wrinkle)
     height: float  # initial ridge height
     width: float
-    amp: np.ndarray  # (N,) fraction of ``height`` left at each sample along p0 -> p1
+    amp: np.ndarray  # (N,) fraction of ``height`` left at each sample along the path, evenly spaced by length
     on_bump: int | None = None  # index of the bump it rides on
     origin: str = "scenario"  # "scenario" or "crease" (made by ironing a bump)
 
     @property
+    def p0(self) -> np.ndarray:
+        return self.path[0]
+
+    @property
+    def p1(self) -> np.ndarray:
+        return self.path[-1]
+
+    @property
     def length(self) -> float:
-        return float(np.linalg.norm(self.p1 - self.p0))
+        """Length along the path (m)."""
+        return arc_length(self.path)
 
     def samples(self) -> np.ndarray:
         """(N, 2) table-frame points of the amplitude samples."""
-        t = np.linspace(0.0, 1.0, len(self.amp))
-        return self.p0 + t[:, None] * (self.p1 - self.p0)
+        return along(self.path, np.linspace(0.0, 1.0, len(self.amp)))
 
     def standing_length(self, bump_ratio: float, min_height: float) -> float:
-        """Length (m) of the wrinkle that still stands at least ``min_height`` high."""
+        """Length (m, along the path) of the wrinkle that still stands at least ``min_height`` high."""
         if len(self.amp) < 2:
             return 0.0
-        current = self.height * self.amp * bump_ratio
-        return float(np.count_nonzero(current >= min_height) * self.length / (len(current) - 1))
+        standing = self.height * self.amp * bump_ratio >= min_height
+        # each sample stands for the length up to halfway to its neighbours (the ends for half a step)
+        count = np.count_nonzero(standing) - 0.5 * (int(standing[0]) + int(standing[-1]))
+        return float(count * self.length / (len(standing) - 1))
 
     def as_truth(self, bump_ratio: float, index: int) -> dict:
         current = self.height * self.amp * bump_ratio
-        return {"index": index, "p0": self.p0.tolist(), "p1": self.p1.tolist(), "height": self.height,
+        return {"index": index, "p0": self.p0.tolist(), "p1": self.p1.tolist(), "polyline": self.path.tolist(),
+                "length": self.length, "height": self.height,
                 "width": self.width, "on_bump": self.on_bump is not None, "bump": self.on_bump,
                 "origin": self.origin, "max_height": float(current.max(initial=0.0)),
                 "mean_height": float(current.mean()) if len(current) else 0.0}
@@ -90,15 +107,15 @@ class WrinkleState:
 
 def new_wrinkle(w: Wrinkle, on_bump: int | None = None, origin: str = "scenario") -> WrinkleState:
     n = max(2, int(np.ceil(w.length / WRINKLE_SAMPLE_STEP)) + 1)
-    return WrinkleState(np.array(w.p0, float), np.array(w.p1, float), w.height, w.width, np.ones(n), on_bump, origin)
+    return WrinkleState(np.array(w.points, float), w.height, w.width, np.ones(n), on_bump, origin)
 
 
-def _segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance of points (..., 2) to segment ab, and the clamped parameter t in [0, 1]."""
-    ab = b - a
-    t = np.clip(((points - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-    closest = a + t[..., None] * ab
-    return np.linalg.norm(points - closest, axis=-1), t
+def _window(axes: tuple[np.ndarray, np.ndarray], pose: Pose2D, lo, hi) -> tuple[slice, slice]:
+    """Index slices of the cloth-frame grid ``axes`` covering the table-frame box [lo, hi]."""
+    box = pose.to_local(np.array([(lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1])], float))
+    x, y = axes
+    return (slice(*np.searchsorted(y, [box[:, 1].min(), box[:, 1].max()])),
+            slice(*np.searchsorted(x, [box[:, 0].min(), box[:, 0].max()])))
 
 
 @dataclass
@@ -115,8 +132,15 @@ class Cloth:
     table_albedo: float
     seed: int
     resolution: float = 0.001
+    pose: Pose2D = field(default_factory=Pose2D)
+    period: float | None = None
     version: int = 0
+    outline: ClothOutline | None = None
     _albedo: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.outline is None:
+            self.outline = ClothOutline(self.size, self.pose)
 
     @classmethod
     def from_scenario(cls, sc: Scenario, resolution: float | None = None) -> "Cloth":
@@ -129,32 +153,48 @@ class Cloth:
         bumps = [BumpState(b, b.height, b.height) for b in sc.bumps]
         wrinkles = [new_wrinkle(w, _riding_bump(w, bumps, sc.physics.on_bump_mahalanobis)) for w in sc.wrinkles]
         return cls(sc.cloth_size, sc.thickness, bumps, wrinkles, sc.albedo_base, sc.texture, sc.contrast,
-                   sc.table_albedo, sc.seed, resolution)
+                   sc.table_albedo, sc.seed, resolution, pose=sc.pose, period=sc.period)
 
     # -- geometry -----------------------------------------------------
     @property
     def half(self) -> tuple[float, float]:
+        """Half the cloth's size (its own frame)."""
         return self.size[0] / 2, self.size[1] / 2
 
-    def grid_axes(self) -> tuple[np.ndarray, np.ndarray]:
-        """x (nx,) and y (ny,) coordinates of the height-map grid, edges included."""
+    def rect_axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Cloth-frame u (nx,) and v (ny,) coordinates of the grid over the cloth rectangle, edges included
+        (where the texture is printed)."""
         hx, hy = self.half
         nx = int(np.ceil(self.size[0] / self.resolution)) + 1
         ny = int(np.ceil(self.size[1] / self.resolution)) + 1
         return np.linspace(-hx, hx, nx), np.linspace(-hy, hy, ny)
 
+    def grid_axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Cloth-frame axes of the height-map grid: the rectangle's, grown by whole cells over a dragged outline."""
+        x, y = self.rect_axes()
+        if not self.outline.deformed:
+            return x, y
+        umin, umax, vmin, vmax = self.outline.local_bounds()
+
+        def grow(a: np.ndarray, lo: float, hi: float) -> np.ndarray:
+            step = a[1] - a[0]
+            before = int(np.ceil(max(0.0, a[0] - lo) / step))
+            after = int(np.ceil(max(0.0, hi - a[-1]) / step))
+            return np.concatenate([a[0] - step * np.arange(before, 0, -1), a, a[-1] + step * np.arange(1, after + 1)])
+
+        return grow(x, umin, umax), grow(y, vmin, vmax)
+
     def contains(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
-        hx, hy = self.half
-        xy = np.asarray(xy, float)
-        return (np.abs(xy[..., 0]) <= hx + margin) & (np.abs(xy[..., 1]) <= hy + margin)
+        """Points (..., 2) on the cloth (its outline now); ``margin`` > 0 also takes points that far outside."""
+        return self.outline.contains(xy, margin)
 
     def edge_distance(self, xy: np.ndarray) -> float:
-        """Distance of a point to the cloth's boundary (inside or outside)."""
-        hx, hy = self.half
-        x, y = abs(float(xy[0])), abs(float(xy[1]))
-        if x <= hx and y <= hy:
-            return min(hx - x, hy - y)
-        return float(np.hypot(max(x - hx, 0.0), max(y - hy, 0.0)))
+        """Distance of a point to the cloth's edge (inside or outside)."""
+        return self.outline.edge_distance(xy)
+
+    def to_local(self, xy: np.ndarray) -> np.ndarray:
+        """Table points in the cloth's own frame (centre at the origin, u along its first side)."""
+        return self.pose.to_local(xy)
 
     def relief_boxes(self, margin: float = 0.0) -> list[tuple[float, float, float, float]]:
         """(xmin, xmax, ymin, ymax) around every raised feature (bumps to 4 sigma), grown by ``margin``."""
@@ -165,8 +205,8 @@ class Cloth:
                 boxes.append((b.spec.center[0] - r, b.spec.center[0] + r, b.spec.center[1] - r, b.spec.center[1] + r))
         for w in self.wrinkles:
             if w.amp.max(initial=0.0) > 0:
-                lo = np.minimum(w.p0, w.p1) - w.width - margin
-                hi = np.maximum(w.p0, w.p1) + w.width + margin
+                lo = w.path.min(axis=0) - w.width - margin
+                hi = w.path.max(axis=0) + w.width + margin
                 boxes.append((lo[0], hi[0], lo[1], hi[1]))
         return boxes
 
@@ -181,36 +221,49 @@ class Cloth:
         return wrinkle.height * wrinkle.amp * self.bump_ratio(wrinkle)
 
     def heights(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Height above the flat cloth top on the grid ``x`` (nx,) by ``y`` (ny,): array (ny, nx)."""
-        X, Y = np.meshgrid(x, y)
-        H = np.zeros_like(X)
+        """Height above the flat cloth top on the cloth-frame grid ``x`` (nx,) by ``y`` (ny,): array (ny, nx)."""
+        TX, TY = self.grid_points(x, y)
+        H = np.zeros_like(TX)
         for b in self.bumps:
             if b.height <= 0:
                 continue
             r = 4.0 * max(b.spec.sigma)
-            ix = slice(*np.searchsorted(x, [b.spec.center[0] - r, b.spec.center[0] + r]))
-            iy = slice(*np.searchsorted(y, [b.spec.center[1] - r, b.spec.center[1] + r]))
-            P = np.stack([X[iy, ix], Y[iy, ix]], -1)
+            c = b.spec.center
+            iy, ix = _window((x, y), self.pose, (c[0] - r, c[1] - r), (c[0] + r, c[1] + r))
+            P = np.stack([TX[iy, ix], TY[iy, ix]], -1)
             H[iy, ix] += b.height * np.exp(-0.5 * b.mahalanobis(P) ** 2)
         for w in self.wrinkles:
             amp = self.wrinkle_heights(w)
             if amp.max(initial=0.0) <= 0:
                 continue
-            lo = np.minimum(w.p0, w.p1) - w.width
-            hi = np.maximum(w.p0, w.p1) + w.width
-            ix = slice(*np.searchsorted(x, [lo[0], hi[0]]))
-            iy = slice(*np.searchsorted(y, [lo[1], hi[1]]))
-            P = np.stack([X[iy, ix], Y[iy, ix]], -1)
-            d, t = _segment_distance(P, w.p0, w.p1)
+            iy, ix = _window((x, y), self.pose, w.path.min(axis=0) - w.width, w.path.max(axis=0) + w.width)
+            P = np.stack([TX[iy, ix], TY[iy, ix]], -1)
+            d, t = polyline_distance(P, w.path)
             a = np.interp(t, np.linspace(0.0, 1.0, len(amp)), amp)
             ridge = a * np.clip(1.0 - 2.0 * d / w.width, 0.0, None)
             H[iy, ix] += ridge  # a wrinkle on a bump sits on top of it
         return H
 
+    def grid_points(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Table-frame X, Y (ny, nx) of the cloth-frame grid ``x`` by ``y``."""
+        U, V = np.meshgrid(x, y)
+        if self.pose.identity:
+            return U, V
+        P = self.pose.to_table(np.stack([U, V], -1))
+        return P[..., 0], P[..., 1]
+
     def height_map(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(x, y, Z): Z (ny, nx) is the table-frame height of the cloth's top surface."""
+        """(x, y, Z): cloth-frame grid axes and Z (ny, nx), the table-frame height of the cloth's top surface."""
         x, y = self.grid_axes()
         return x, y, self.thickness + self.heights(x, y)
+
+    def surface_grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+        """(X, Y, Z, on): the height map's grid points in the table frame and, after a drag, which of them lie
+        on the cloth (None: all of them)."""
+        x, y, Z = self.height_map()
+        X, Y = self.grid_points(x, y)
+        on = self.contains(np.stack([X, Y], -1)) if self.outline.deformed else None
+        return X, Y, Z, on
 
     def features_at(self, xy: np.ndarray) -> np.ndarray:
         """Height above the flat cloth top at arbitrary points (N, 2) (0 off the cloth)."""
@@ -223,7 +276,7 @@ class Cloth:
             amp = self.wrinkle_heights(w)
             if amp.max(initial=0.0) <= 0:
                 continue
-            d, t = _segment_distance(P, w.p0, w.p1)
+            d, t = polyline_distance(P, w.path)
             near = d < w.width / 2
             if near.any():
                 a = np.interp(t[near], np.linspace(0.0, 1.0, len(amp)), amp)
@@ -237,19 +290,22 @@ class Cloth:
 
     # -- albedo -------------------------------------------------------
     def albedo_map(self) -> np.ndarray:
-        """(ny, nx) albedo of the cloth on the height-map grid (fixed: texture does not change)."""
+        """(ny, nx) albedo of the cloth on the rectangle's grid (:meth:`rect_axes`; fixed: texture does not change)."""
         if self._albedo is None:
-            self._albedo = make_albedo(self.texture, self.albedo_base, self.contrast, *self.grid_axes(), self.seed)
+            self._albedo = make_albedo(self.texture, self.albedo_base, self.contrast, *self.rect_axes(), self.seed,
+                                       self.period)
         return self._albedo
 
     def albedo_at(self, xy: np.ndarray) -> np.ndarray:
-        """Albedo at points (..., 2): the cloth texture (nearest grid cell), the table's outside it."""
+        """Albedo at points (..., 2): the cloth texture (nearest grid cell; a dragged edge carries the texture of
+        the rectangle's edge), the table's off the cloth."""
         xy = np.asarray(xy, float)
-        x, y = self.grid_axes()
+        uv = self.pose.to_local(xy)
+        x, y = self.rect_axes()
         A = self.albedo_map()
         # the grid's own spacing (size / cells), which is the resolution only when that divides the size
-        ix = np.clip(np.rint((xy[..., 0] - x[0]) / (x[1] - x[0])).astype(int), 0, len(x) - 1)
-        iy = np.clip(np.rint((xy[..., 1] - y[0]) / (y[1] - y[0])).astype(int), 0, len(y) - 1)
+        ix = np.clip(np.rint((uv[..., 0] - x[0]) / (x[1] - x[0])).astype(int), 0, len(x) - 1)
+        iy = np.clip(np.rint((uv[..., 1] - y[0]) / (y[1] - y[0])).astype(int), 0, len(y) - 1)
         return np.where(self.contains(xy), A[iy, ix], self.table_albedo)
 
     def changed(self) -> None:
@@ -259,7 +315,7 @@ class Cloth:
 def _riding_bump(w: Wrinkle, bumps: list[BumpState], limit: float) -> int | None:
     """Index of the bump a wrinkle lies on or next to (closest point within ``limit`` sigmas), or None."""
     best, best_d = None, limit
-    pts = np.linspace(np.array(w.p0), np.array(w.p1), 64)
+    pts = along(np.array(w.points, float), np.linspace(0.0, 1.0, 64))
     for i, b in enumerate(bumps):
         d = float(b.mahalanobis(pts).min())
         if d <= best_d:
@@ -267,10 +323,17 @@ def _riding_bump(w: Wrinkle, bumps: list[BumpState], limit: float) -> int | None
     return best
 
 
-def make_albedo(texture: str, base: float, contrast: float, x: np.ndarray, y: np.ndarray, seed: int) -> np.ndarray:
-    """Albedo texture on a grid: none (uniform), weave (fine 2-3 mm thread pattern), stripes
-    (1-3 cm stripes at a random angle), print (blotches with sharp edges, the hardest for the light scan).
-    Values are ``base * (1 + contrast * pattern)`` clipped to (0.02, 1)."""
+PLAID_LINE = (0.001, 0.004)  # m: a plaid line is a tenth of the period wide, within these bounds
+
+
+def make_albedo(texture: str, base: float, contrast: float, x: np.ndarray, y: np.ndarray, seed: int,
+                period: float | None = None) -> np.ndarray:
+    """Albedo texture on a cloth-frame grid: none (uniform), weave (fine 2-4 mm thread pattern), stripes
+    (``period`` apart, default 1-3 cm from the seed, at a random angle), print (blotches with sharp edges,
+    the hardest for the light scan), plaid (thin dark lines along both of the cloth's axes, ``period``
+    apart, default 1.5-4 cm from the seed; each line a tenth of the period wide, 1-4 mm, darker by
+    ``contrast``, darker still where two cross). Values are ``base * (1 + contrast * pattern)`` (plaid:
+    ``base (1 - contrast L_u)(1 - contrast L_v)`` with L the line coverage of a cell) clipped to [0.02, 1]."""
     rng = np.random.default_rng([seed, 17])
     X, Y = np.meshgrid(x, y)
     if texture == "none":
@@ -284,6 +347,7 @@ def make_albedo(texture: str, base: float, contrast: float, x: np.ndarray, y: np
             + 0.5 * np.sin(2 * np.pi * u / p) * np.sin(2 * np.pi * v / p)
     elif texture == "stripes":
         p = rng.uniform(0.01, 0.03)
+        p = p if period is None else period
         a = rng.uniform(0, np.pi)
         u = X * np.cos(a) + Y * np.sin(a)
         pattern = np.sign(np.sin(2 * np.pi * u / p))
@@ -293,6 +357,20 @@ def make_albedo(texture: str, base: float, contrast: float, x: np.ndarray, y: np
         small = rng.standard_normal((max(4, len(y) // 40), max(4, len(x) // 40)))
         field_ = cv2.resize(small, (len(x), len(y)), interpolation=cv2.INTER_CUBIC)
         pattern = np.where(field_ > 0.6, 1.0, np.where(field_ < -0.6, -1.0, 0.0))
+    elif texture == "plaid":
+        p = rng.uniform(0.015, 0.04)
+        p = p if period is None else period
+        phase = rng.uniform(0.0, p, 2)
+        line = float(np.clip(p / 10, *PLAID_LINE))
+        cell = float(x[1] - x[0]) if len(x) > 1 else 0.001
+
+        def coverage(c: np.ndarray, c0: float) -> np.ndarray:
+            """Fraction of a cell of width ``cell`` centred at c covered by the lines at c0 + k p."""
+            off = np.abs(np.mod(c - c0 + p / 2, p) - p / 2)
+            return np.clip((line / 2 + cell / 2 - off) / cell, 0.0, min(1.0, line / cell))
+
+        shade = (1.0 - contrast * coverage(X, phase[0])) * (1.0 - contrast * coverage(Y, phase[1]))
+        return np.clip(base * shade, 0.02, 1.0)
     else:
         raise ValueError(f"unknown texture {texture!r}")
     return np.clip(base * (1.0 + contrast * pattern), 0.02, 1.0)

@@ -31,8 +31,9 @@ Scorch
 
 Pull
   The free gripper grasps the cloth when it closes with its tip lower than
-  ``grasp_height`` above the table and within ``grasp_margin`` of the cloth
-  edge (inside or outside); it lets go when it opens. Each displacement
+  ``grasp_height`` above the table, over the cloth (or at most
+  ``GRASP_OVERHANG`` outside its edge) and within ``grasp_margin`` of the
+  cloth's edge (its posed, possibly dragged outline); it lets go when it opens. Each displacement
   ``d`` of the grasping tip in the table plane lowers every bump it pulls
   away from: with ``u`` the unit vector from the bump centre to the grip,
   only the outward part counts (``w = max(0, cos(d, u))``), weighted by
@@ -46,8 +47,10 @@ Pull
   a pull across the bump works fully, a pull along it by the square of the
   aspect ratio. The new height is the one whose excess is what is left.
   Folds riding on a bump scale with its height; permanent wrinkles never
-  change by pulling. The cloth itself is not translated (friction with the
-  table is taken as holding the rest of it).
+  change by pulling. The grasped edge follows the gripper
+  (:mod:`drivers.sim.outline`: the outline near the grasp moves with the
+  tip, except inwards); the inside of the cloth is not translated (friction
+  with the table holds it; the slack comes out of the bumps).
 """
 
 from __future__ import annotations
@@ -66,6 +69,7 @@ CREASE_WIDTH = 0.006
 PULL_BAND = 0.03  # m: half-width of the cloth band a pull drags, beyond the bump's own extent
 MOVING = 0.02  # m/s: a sole faster than this is not resting anywhere (its dwell restarts where it stops)
 CREASE_MAX = 0.005
+GRASP_OVERHANG = 0.005  # m: a tip this far outside the cloth edge still closes the fingers over it
 BUMP_SAMPLES = np.array([(a, b) for a in (-1.0, 0.0, 1.0) for b in (-1.0, 0.0, 1.0)])
 
 
@@ -275,8 +279,9 @@ class ClothPhysics:
             half = 2.0 * max(b.spec.sigma)
             hx, hy = self.cloth.half
             c = np.asarray(b.spec.center)
-            p0 = np.clip(c - half * long_axis, [-hx, -hy], [hx, hy])
-            p1 = np.clip(c + half * long_axis, [-hx, -hy], [hx, hy])
+            # clipped to the cloth rectangle, in the cloth's frame
+            ends = self.cloth.to_local(np.array([c - half * long_axis, c + half * long_axis]))
+            p0, p1 = self.cloth.pose.to_table(np.clip(ends, [-hx, -hy], [hx, hy]))
             if np.linalg.norm(p1 - p0) < 0.005:
                 continue
             self.cloth.wrinkles.append(new_wrinkle(Wrinkle(tuple(p0), tuple(p1), height, CREASE_WIDTH),
@@ -326,21 +331,30 @@ class ClothPhysics:
 
 
     # ---------------------------------------------------------------- pull
-    def _pull_step(self, t: float, tip: np.ndarray, closed: bool) -> bool:
+    def _grasp_refusal(self, tip: np.ndarray) -> str | None:
+        """Why a gripper closing at ``tip`` grasps no cloth, or None when it grasps: the tip must be lower than
+        ``grasp_height``, over the cloth (its outline now; up to ``GRASP_OVERHANG`` outside, where the fingers
+        still close over the edge) and within ``grasp_margin`` of the edge."""
         p = self.params
+        if tip[2] >= p.grasp_height:
+            return f"tip {tip[2]:.3f} m above the table (grasp below {p.grasp_height})"
+        edge = self.cloth.edge_distance(tip[:2])
+        if not self.cloth.contains(tip[:2], margin=GRASP_OVERHANG):
+            return f"{edge:.3f} m outside the cloth edge (the fingers reach {GRASP_OVERHANG} over it)"
+        if edge > p.grasp_margin:
+            return f"{edge:.3f} m from the cloth edge (grasp within {p.grasp_margin})"
+        return None
+
+    def _pull_step(self, t: float, tip: np.ndarray, closed: bool) -> bool:
         changed = False
         if closed and not self._grip_closed:
-            edge = self.cloth.edge_distance(tip[:2])
-            if tip[2] < p.grasp_height and self.cloth.contains(tip[:2], margin=p.grasp_margin) \
-                    and edge <= p.grasp_margin:
+            why = self._grasp_refusal(tip)
+            if why is None:
                 self._grasp = {"start": t, "grasp": tip[:2].tolist(), "displacement": [0.0, 0.0]}
                 self.pulls.append(self._grasp)
                 self.events.append({"t": t, "event": "grasp", "position": tip[:2].tolist()})
             else:  # says why, so a pull that did nothing can be debugged
-                self.events.append({"t": t, "event": "grasp missed", "position": tip[:3].tolist(),
-                                    "why": f"tip {tip[2]:.3f} m above the table (grasp below {p.grasp_height})"
-                                    if tip[2] >= p.grasp_height else
-                                    f"{edge:.3f} m from the cloth edge (grasp within {p.grasp_margin})"})
+                self.events.append({"t": t, "event": "grasp missed", "position": tip[:3].tolist(), "why": why})
         elif not closed:
             if self._grasp is not None:
                 self.events.append({"t": t, "event": "release", "displacement": list(self._grasp["displacement"])})
@@ -350,6 +364,7 @@ class ClothPhysics:
             d = tip[:2] - self._prev_tip[:2]
             if np.linalg.norm(d) > 1e-9:
                 changed = self.apply_pull(self._prev_tip[:2], d)
+                changed |= self.cloth.outline.drag(self._prev_tip[:2], d)
                 self._grasp["displacement"] = (np.asarray(self._grasp["displacement"]) + d).tolist()
                 self._grasp["end"] = t
         self._prev_tip = tip.copy()

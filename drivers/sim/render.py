@@ -17,10 +17,12 @@ Depth model (:func:`render_depth`), in this order:
    smoothing so that the per-pixel statistics are the model's;
 5. disparity quantisation to 1/8 pixel: d = f b / z rounded to 1/8;
 6. random dropouts in small clusters (``holes`` of the pixels), and no
-   reading outside 0.4 - 4.5 m.
+   reading outside 0.4 - 4.5 m;
+7. ``blobs`` clustered dropouts per frame (:func:`dropout_blobs`: dark or
+   shiny spots, 0.6-3 cm across).
 
 Light model (:func:`render_light`): Lambertian cloth and table, irradiance
-``power * cos(incidence) / r^2`` from a point light, zero where the shadow ray
+``power * cos(incidence) / r^2`` from a point light (each lamp its own power), zero where the shadow ray
 to the light is blocked (cast shadows make wrinkles visible at low
 elevation), plus ``ambient``; an off or dead light contributes nothing.
 Sensor noise is Gaussian with std ``image_noise`` times the signal plus a
@@ -62,13 +64,18 @@ def quantise_depth(z: np.ndarray, fx: float, baseline: float = KINECT_BASELINE) 
     return out
 
 
-def _grid_mesh(x: np.ndarray, y: np.ndarray, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    X, Y = np.meshgrid(x, y)
+def _grid_mesh(X: np.ndarray, Y: np.ndarray, Z: np.ndarray, on: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles over a grid of points (ny, nx) ordered along a right-handed frame (normals up); with ``on``,
+    only the triangles whose three corners are on the cloth."""
     verts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], -1).astype(np.float32)
     ny, nx = Z.shape
     idx = np.arange(ny * nx).reshape(ny, nx)
     a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
     tris = np.concatenate([np.stack([a, b, c], -1), np.stack([a, c, d], -1)]).astype(np.uint32)
+    if on is not None:
+        keep = on.ravel()
+        tris = tris[keep[tris].all(axis=1)]
     return verts, tris
 
 
@@ -93,8 +100,8 @@ class ClothScene:
         self.scene = o3d.t.geometry.RaycastingScene()
         self.max_slope, self.top = 0.0, 0.0  # steepest gradient and highest point of the cloth
         if cloth is not None and with_cloth:
-            x, y, Z = cloth.height_map()
-            v, t = _grid_mesh(x, y, Z)
+            X, Y, Z, on = cloth.surface_grid()
+            v, t = _grid_mesh(X, Y, Z, on)
             self.scene.add_triangles(o3d.core.Tensor(v), o3d.core.Tensor(t))
             gy, gx = np.gradient(Z, cloth.resolution)
             self.max_slope, self.top = float(np.hypot(gx, gy).max()), float(Z.max())
@@ -153,8 +160,8 @@ def _projector_shadows(scene: ClothScene, c: dict, valid: np.ndarray, projector:
     raised features.
     """
     shadow = np.zeros_like(valid)
-    hx, hy = scene.cloth.half
-    far = max(np.hypot(cx - projector[0], cy - projector[1]) for cx in (-hx, hx) for cy in (-hy, hy))
+    outline = scene.cloth.outline.polygon()
+    far = float(np.hypot(outline[:, 0] - projector[0], outline[:, 1] - projector[1]).max())
     if scene.max_slope * far < projector[2] - scene.top:
         return shadow
     t, d, o = c["t"], c["dirs"], c["origin"]
@@ -169,9 +176,26 @@ def _projector_shadows(scene: ClothScene, c: dict, valid: np.ndarray, projector:
     return shadow
 
 
+def dropout_blobs(shape: tuple[int, int], count: int, rng: np.random.Generator, fx: float) -> np.ndarray:
+    """Mask (H, W) of ``count`` clustered dropouts: ellipses 0.6-3 cm across on a table 0.8 m away (scaled by
+    the focal length), turned at random, each with a ragged edge (a dark or shiny spot the sensor cannot read)."""
+    h, w = shape
+    mask = np.zeros(shape, np.uint8)
+    scale = fx / 575.8 * 21.0  # px per cm at 0.8 m for the Kinect's focal length
+    centres = rng.uniform((0, 0), (w, h), (count, 2))
+    axes = rng.uniform(0.3, 1.5, (count, 2)) * scale
+    angles = rng.uniform(0, 180, count)
+    for (cx, cy), (a, b), ang in zip(centres, axes, angles):
+        cv2.ellipse(mask, (int(cx), int(cy)), (max(1, int(a)), max(1, int(b))), float(ang), 0, 360, 1, -1)
+    if count:  # ragged edges: the ellipses' rims keep a random half of their pixels
+        rim = cv2.dilate(mask, np.ones((3, 3), np.uint8)) - cv2.erode(mask, np.ones((3, 3), np.uint8))
+        mask[(rim > 0) & (rng.random(shape) < 0.5)] = 0
+    return mask.astype(bool)
+
+
 def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, rng: np.random.Generator, *,
                  noise: bool = True, noise_scale: float = 1.0, smoothing_px: float = 1.5,
-                 holes: float = 0.004, baseline: float = KINECT_BASELINE) -> np.ndarray:
+                 holes: float = 0.004, blobs: int = 0, baseline: float = KINECT_BASELINE) -> np.ndarray:
     """A (H, W) float32 depth image (m along z, 0 = no reading); see the module docstring."""
     c = scene.cast(T_table_camera, K)
     valid = c["hit"]
@@ -197,6 +221,8 @@ def render_depth(scene: ClothScene, T_table_camera: np.ndarray, K: Intrinsics, r
         cut = np.quantile(field[::4, ::4], 1.0 - holes)
         z[field > cut] = 0.0
     z[(z < DEPTH_RANGE[0]) | (z > DEPTH_RANGE[1])] = 0.0
+    if blobs > 0:  # drawn last: a scenario without blobs draws the same noise as before they existed
+        z[dropout_blobs(z.shape, blobs, rng, K.fx)] = 0.0
     return z.astype(np.float32)
 
 
@@ -204,9 +230,10 @@ def render_lights(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.nda
                   light_sets: list, *, power: float, ambient: float, table_albedo: float,
                   rng: np.random.Generator | None, image_noise: float = 0.0,
                   exposure: float = 1.0) -> list[np.ndarray]:
-    """One (H, W) float32 image in [0, 1] per entry of ``light_sets`` (each a list of light positions,
-    empty = only ambient), from one ray cast; ``exposure`` scales the signal before noise and
-    saturation; see the module docstring."""
+    """One (H, W) float32 image in [0, 1] per entry of ``light_sets`` (each a list of lamps that are on,
+    empty = only ambient; a lamp is a position [x, y, z] of power ``power``, or a pair (position, its own
+    power)), from one ray cast; ``exposure`` scales the signal before noise and saturation; see the module
+    docstring."""
     c = scene.cast(T_table_camera, K)
     idx = np.flatnonzero(c["hit"])
     t, d, o = c["t"].ravel()[idx], c["dirs"].reshape(-1, 3), c["origin"]
@@ -218,14 +245,15 @@ def render_lights(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.nda
     for lights in light_sets:
         radiance = np.full(len(idx), ambient, np.float32)
         for L in lights:
-            key = tuple(float(v) for v in L)
+            position, p = (L, power) if np.ndim(L[0]) == 0 else L
+            key = (tuple(float(v) for v in position), float(p))
             if key not in shading:
-                to_light = (np.asarray(key, np.float32) - pts).astype(np.float32)
+                to_light = (np.asarray(key[0], np.float32) - pts).astype(np.float32)
                 r2 = np.einsum("ij,ij->i", to_light, to_light)
                 cos = np.einsum("ij,ij->i", normals, to_light) / np.sqrt(r2)
-                irr = np.where(cos > 0, np.float32(power) * cos / np.maximum(r2, np.float32(1e-6)), np.float32(0))
+                irr = np.where(cos > 0, np.float32(key[1]) * cos / np.maximum(r2, np.float32(1e-6)), np.float32(0))
                 lit = np.flatnonzero(irr > 0)
-                blocked = scene.occluded_towards(pts[lit], np.asarray(key, np.float32))
+                blocked = scene.occluded_towards(pts[lit], np.asarray(key[0], np.float32))
                 irr[lit[blocked]] = 0.0
                 shading[key] = irr
             radiance = radiance + shading[key]

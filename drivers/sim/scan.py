@@ -28,8 +28,8 @@ TRUTH_FORMAT = "ironing-sim-truth/1"
 
 
 def cloth_truth(cloth: Cloth, min_height: float = 0.0) -> dict:
-    """JSON-able description of the cloth now: rectangle, bumps, wrinkles (current heights)."""
-    hx, hy = cloth.half
+    """JSON-able description of the cloth now: outline, bumps, wrinkles (current heights)."""
+    outline = cloth.outline.reported()
     wrinkles = []
     for i, w in enumerate(cloth.wrinkles):
         t = w.as_truth(cloth.bump_ratio(w), i)
@@ -37,7 +37,10 @@ def cloth_truth(cloth: Cloth, min_height: float = 0.0) -> dict:
             wrinkles.append(t)
     bumps = [dict(b.as_truth(), index=i) for i, b in enumerate(cloth.bumps) if b.height >= min_height]
     return {
-        "cloth": {"min": [-hx, -hy], "max": [hx, hy], "size": list(cloth.size), "thickness": cloth.thickness,
+        "cloth": {"min": outline.min(axis=0).tolist(), "max": outline.max(axis=0).tolist(),
+                  "outline": outline.tolist(), "dragged": cloth.outline.deformed,
+                  "pose": {"offset": list(cloth.pose.offset), "angle_deg": float(np.degrees(cloth.pose.angle))},
+                  "size": list(cloth.size), "thickness": cloth.thickness,
                   "texture": cloth.texture, "albedo": cloth.albedo_base},
         "bumps": bumps,
         "wrinkles": wrinkles,
@@ -63,7 +66,13 @@ class SceneRenderer:
     def depth(self, T_table_depth: np.ndarray, K: Intrinsics, rng: np.random.Generator) -> np.ndarray:
         s = self.scenario.sensors
         return render_depth(self.scene, T_table_depth, K, rng, noise=s.depth_noise == "kinect",
-                            noise_scale=s.depth_noise_scale, smoothing_px=s.smoothing_px, holes=s.holes)
+                            noise_scale=s.depth_noise_scale, smoothing_px=s.smoothing_px, holes=s.holes,
+                            blobs=s.dropout_blobs)
+
+    def _lamps(self, which) -> list:
+        """(position, power) of lamps 1 and/or 2."""
+        L = self.scenario.lights
+        return [(L.positions[k - 1], L.powers[k - 1]) for k in which]
 
     def light(self, T_table_color: np.ndarray, K: Intrinsics, light, rng: np.random.Generator | None,
               *, reference: bool = False) -> np.ndarray:
@@ -76,8 +85,8 @@ class SceneRenderer:
         """One image per set of lamps that are on (e.g. ``[[1], [2]]``), sharing one ray cast."""
         L = self.scenario.lights
         scene, cloth = (self._bare, None) if reference else (self.scene, self.cloth)
-        return render_lights(scene, cloth, T_table_color, K, [[L.positions[k - 1] for k in on] for on in lamp_sets],
-                             power=L.power, ambient=L.ambient, table_albedo=self.cloth.table_albedo, rng=rng,
+        return render_lights(scene, cloth, T_table_color, K, [self._lamps(on) for on in lamp_sets],
+                             power=L.powers[0], ambient=L.ambient, table_albedo=self.cloth.table_albedo, rng=rng,
                              image_noise=self.scenario.sensors.image_noise, exposure=self.exposure(K))
 
     def exposure(self, K: Intrinsics, T_home: np.ndarray | None = None) -> float:
@@ -87,12 +96,13 @@ class SceneRenderer:
         if K not in self._exposure:
             T = T_home if T_home is not None else MountModel.from_params(self.scenario.mount).T_table_color()
             L = self.scenario.lights
-            refs = render_lights(self._bare, None, T, K, [[L.positions[0]], [L.positions[1]]], power=L.power,
+            lamps = [self._lamps([1]), self._lamps([2])]
+            refs = render_lights(self._bare, None, T, K, lamps, power=L.powers[0],
                                  ambient=L.ambient, table_albedo=self.cloth.table_albedo, rng=None)
             peak = max(float(r.max()) for r in refs)
             # render_lights saturates at 1: a clipped peak means the true peak is higher; find it unclipped
             if peak >= 1.0:
-                raw = render_lights(self._bare, None, T, K, [[L.positions[0]], [L.positions[1]]], power=L.power,
+                raw = render_lights(self._bare, None, T, K, lamps, power=L.powers[0],
                                     ambient=L.ambient, table_albedo=self.cloth.table_albedo, rng=None,
                                     exposure=1e-3)
                 peak = max(float(r.max()) for r in raw) * 1e3

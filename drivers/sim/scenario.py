@@ -7,11 +7,15 @@ at once as ``file:line:col: key: message`` in a
 :class:`~drivers.yamlsource.ConfigError`.
 
 Beyond the keys the spec shows, a scenario may carry these optional keys
-(all documented in docs/simulation.md):
+(all documented in docs/simulation.md; each default leaves a scenario
+without it exactly as it was):
 
-- ``cloth.thickness`` (m, default 0.001) and ``cloth.table_albedo``;
-- ``sensors.depth_noise_scale``, ``sensors.smoothing_px``, ``sensors.holes``;
-- ``lights:`` two light positions, their power and the ambient level;
+- ``cloth.pose`` (offset and angle of the cloth on the table), ``cloth.albedo.period``
+  (of stripes and plaid), ``cloth.thickness`` (m, default 0.001) and ``cloth.table_albedo``;
+- ``wrinkles[].polyline`` in place of ``p0``/``p1``: a curved wrinkle;
+- ``sensors.depth_noise_scale``, ``sensors.smoothing_px``, ``sensors.holes``,
+  ``sensors.dropout_blobs``;
+- ``lights:`` two light positions, their power (one value or one per lamp) and the ambient level;
 - ``mount:`` the TRUE mount mechanics (pivot, pivot_to_camera, camera_rpy,
   depth_to_color), so a calibration error can be simulated;
 - ``physics:`` the rule constants of :class:`PhysicsParams`.
@@ -29,9 +33,11 @@ import jsonschema
 import numpy as np
 
 from ..yamlsource import ConfigError, Locator, Problem, loads, load
+from .geometry import Pose2D, arc_length
 
 FORMAT = "ironing-scenario/1"
-TEXTURES = ("none", "weave", "stripes", "print")
+TEXTURES = ("none", "weave", "stripes", "print", "plaid")
+MAX_POLYLINE = 200  # points of one curved wrinkle
 FAULT_KINDS = {
     "mount": ("timeout", "fault"),
     "lights": ("dead",),
@@ -61,9 +67,14 @@ SCHEMA = _obj({
         "albedo": _obj({
             "base": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
             "texture": {"enum": list(TEXTURES)},
-            "contrast": {"type": "number", "minimum": 0, "maximum": 0.5},
+            "contrast": {"type": "number", "minimum": 0, "maximum": 0.9},
+            "period": {"type": "number", "minimum": 0.004, "maximum": 0.2},
         }, nullable=True),
         "table_albedo": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
+        "pose": _obj({
+            "offset": {**_XY, "items": {"type": "number", "minimum": -1.0, "maximum": 1.0}},
+            "angle_deg": {"type": "number", "minimum": -90, "maximum": 90},
+        }, nullable=True),
     }, required=("size",)),
     "bumps": {"type": ["array", "null"], "items": _obj({
         "center": _XY,
@@ -74,19 +85,21 @@ SCHEMA = _obj({
     "wrinkles": {"type": ["array", "null"], "items": _obj({
         "p0": _XY,
         "p1": _XY,
+        "polyline": {"type": "array", "items": _XY, "minItems": 2, "maxItems": MAX_POLYLINE},
         "height": {"type": "number", "exclusiveMinimum": 0, "maximum": 0.03},
         "width": {"type": "number", "exclusiveMinimum": 0.0005, "maximum": 0.05},
-    }, required=("p0", "p1", "height", "width"))},
+    }, required=("height", "width"))},
     "sensors": _obj({
         "depth_noise": {"enum": ["kinect", "none"]},
         "depth_noise_scale": {"type": "number", "minimum": 0, "maximum": 10},
         "smoothing_px": {"type": "number", "minimum": 0, "maximum": 10},
         "holes": {"type": "number", "minimum": 0, "maximum": 0.5},
         "image_noise": {"type": "number", "minimum": 0, "maximum": 0.5},
+        "dropout_blobs": {"type": "integer", "minimum": 0, "maximum": 500},
     }, nullable=True),
     "lights": _obj({
         "positions": {"type": "array", "items": _XYZ, "minItems": 2, "maxItems": 2},
-        "power": {"type": "number", "exclusiveMinimum": 0},
+        "power": {"oneOf": [_POS, {"type": "array", "items": _POS, "minItems": 2, "maxItems": 2}]},
         "ambient": {"type": "number", "minimum": 0, "maximum": 1},
     }, nullable=True),
     "mount": _obj({
@@ -126,16 +139,24 @@ class Bump:
 
 @dataclass(frozen=True)
 class Wrinkle:
-    """A permanent wrinkle: a sharp ridge from ``p0`` to ``p1``; ``width`` is the full base width."""
+    """A permanent wrinkle: a sharp ridge from ``p0`` to ``p1``, through the points ``via`` when it is curved
+    (a polyline); ``width`` is the full base width."""
 
     p0: tuple[float, float]
     p1: tuple[float, float]
     height: float
     width: float
+    via: tuple[tuple[float, float], ...] = ()
+
+    @property
+    def points(self) -> tuple[tuple[float, float], ...]:
+        """The polyline: ``p0``, the ``via`` points, ``p1``."""
+        return (self.p0, *self.via, self.p1)
 
     @property
     def length(self) -> float:
-        return float(np.hypot(self.p1[0] - self.p0[0], self.p1[1] - self.p0[1]))
+        """Length along the polyline (m)."""
+        return arc_length(np.array(self.points))
 
 
 @dataclass(frozen=True)
@@ -155,14 +176,20 @@ class Sensors:
     smoothing_px: float = 1.5  # Gaussian sigma of the structured-light smoothing (pixels)
     holes: float = 0.004  # fraction of pixels lost to random dropouts (besides projector shadows)
     image_noise: float = 0.01
+    dropout_blobs: int = 0  # clustered dropouts (dark or shiny spots) per depth frame
 
 
 @dataclass(frozen=True)
 class LightSetup:
     # Two point lights at low elevation on adjacent sides of the table: -x side and +y (far) side.
     positions: tuple[tuple[float, float, float], tuple[float, float, float]] = ((-0.75, 0.0, 0.15), (0.0, 0.70, 0.15))
-    power: float = 0.25  # radiant intensity: irradiance = power * cos / r^2
+    power: float | tuple[float, float] = 0.25  # radiant intensity: irradiance = power * cos / r^2 (or one per lamp)
     ambient: float = 0.02
+
+    @property
+    def powers(self) -> tuple[float, float]:
+        """The power of lamp 1 and lamp 2."""
+        return (self.power, self.power) if isinstance(self.power, (int, float)) else tuple(self.power)
 
 
 @dataclass(frozen=True)
@@ -188,7 +215,9 @@ class Scenario:
     albedo_base: float = 0.7
     texture: str = "none"
     contrast: float = 0.08
+    period: float | None = None  # stripes / plaid period (m); None: drawn from the seed
     table_albedo: float = 0.45
+    pose: Pose2D = field(default_factory=Pose2D)  # the cloth's placement on the table
     bumps: tuple[Bump, ...] = ()
     wrinkles: tuple[Wrinkle, ...] = ()
     sensors: Sensors = field(default_factory=Sensors)
@@ -200,17 +229,23 @@ class Scenario:
 
     def to_dict(self) -> dict:
         """The scenario as YAML-able data in the file format (what :func:`parse_scenario` reads back)."""
+        albedo = {"base": self.albedo_base, "texture": self.texture, "contrast": self.contrast}
+        if self.period is not None:
+            albedo["period"] = self.period
+        power = self.lights.power
         d: dict[str, Any] = {
             "format": FORMAT, "seed": int(self.seed),
-            "cloth": {"size": list(self.cloth_size), "thickness": self.thickness,
-                      "albedo": {"base": self.albedo_base, "texture": self.texture, "contrast": self.contrast},
-                      "table_albedo": self.table_albedo},
+            "cloth": {"size": list(self.cloth_size), "thickness": self.thickness, "albedo": albedo,
+                      "table_albedo": self.table_albedo,
+                      "pose": {"offset": list(self.pose.offset), "angle_deg": float(np.degrees(self.pose.angle))}},
             "bumps": [{"center": list(b.center), "sigma": list(b.sigma), "angle_deg": float(np.degrees(b.angle)),
                        "height": b.height} for b in self.bumps],
-            "wrinkles": [{"p0": list(w.p0), "p1": list(w.p1), "height": w.height, "width": w.width}
+            "wrinkles": [{**({"polyline": [list(p) for p in w.points]} if w.via else
+                             {"p0": list(w.p0), "p1": list(w.p1)}), "height": w.height, "width": w.width}
                          for w in self.wrinkles],
             "sensors": asdict(self.sensors),
-            "lights": {"positions": [list(p) for p in self.lights.positions], "power": self.lights.power,
+            "lights": {"positions": [list(p) for p in self.lights.positions],
+                       "power": power if isinstance(power, (int, float)) else list(power),
                        "ambient": self.lights.ambient},
             "physics": asdict(self.physics),
         }
@@ -252,20 +287,55 @@ def _non_finite(value: Any, path: tuple, where: Locator) -> list[Problem]:
     return []
 
 
-def _semantic_problems(data: dict, where: Locator) -> list[Problem]:
-    """Checks the schema cannot express: finite numbers, everything inside the cloth, fault fields per kind."""
-    out: list[Problem] = _non_finite(data, (), where)
+@dataclass(frozen=True)
+class _ClothArea:
+    """The cloth rectangle as validation sees it: half sizes and pose."""
+
+    hx: float
+    hy: float
+    pose: Pose2D
+
+    def problem(self, p) -> str | None:
+        """None if point ``p`` lies on the cloth, else why not."""
+        u, v = (float(c) for c in self.pose.to_local(np.array(p[:2], float)))
+        if abs(u) <= self.hx + 1e-9 and abs(v) <= self.hy + 1e-9:
+            return None
+        if self.pose.identity:
+            return f"is outside the cloth (|x| <= {self.hx:g}, |y| <= {self.hy:g})"
+        return (f"is outside the cloth (in the frame of the cloth, turned {np.degrees(self.pose.angle):g} deg about "
+                f"({self.pose.offset[0]:g}, {self.pose.offset[1]:g}), it lies at ({u:.4g}, {v:.4g}); the cloth is "
+                f"|u| <= {self.hx:g}, |v| <= {self.hy:g})")
+
+
+def _cloth_area(data: dict) -> _ClothArea:
     try:
         size = data["cloth"]["size"]
         hx, hy = float(size[0]) / 2, float(size[1]) / 2
     except (KeyError, TypeError, IndexError, ValueError):
         hx = hy = float("inf")  # the schema problems already name the size
+    try:
+        pose = _pose(data["cloth"].get("pose"))
+    except (KeyError, TypeError, IndexError, ValueError, AttributeError):
+        pose = Pose2D()  # ditto
+    return _ClothArea(hx, hy, pose)
+
+
+def _pose(d: dict | None) -> Pose2D:
+    d = d or {}
+    offset = d.get("offset", (0.0, 0.0))
+    return Pose2D((float(offset[0]), float(offset[1])), float(np.radians(d.get("angle_deg", 0.0))))
+
+
+def _semantic_problems(data: dict, where: Locator) -> list[Problem]:
+    """Checks the schema cannot express: finite numbers, everything inside the cloth, fault fields per kind."""
+    out: list[Problem] = _non_finite(data, (), where)
+    area = _cloth_area(data)
     for section, check in (("bumps", _check_bump), ("wrinkles", _check_wrinkle), ("faults", _check_fault)):
         items = data.get(section)
         for i, item in enumerate(items if isinstance(items, list) else []):
             try:
-                out += check(item, i, hx, hy, where)
-            except (KeyError, TypeError, IndexError, ValueError):
+                out += check(item, i, area, where)
+            except (KeyError, TypeError, IndexError, ValueError, AttributeError):
                 pass  # a malformed item: its schema problem is reported
     lights = data.get("lights")
     positions = lights.get("positions") if isinstance(lights, dict) else None
@@ -278,29 +348,33 @@ def _semantic_problems(data: dict, where: Locator) -> list[Problem]:
     return out
 
 
-def _inside(p, hx: float, hy: float) -> bool:
-    return abs(p[0]) <= hx + 1e-9 and abs(p[1]) <= hy + 1e-9
+def _check_bump(b: dict, i: int, area: _ClothArea, where: Locator) -> list[Problem]:
+    why = area.problem(b["center"])
+    return [where.problem(("bumps", i, "center"), f"bump centre {b['center']} {why}")] if why else []
 
 
-def _check_bump(b: dict, i: int, hx: float, hy: float, where: Locator) -> list[Problem]:
-    if not _inside(b["center"], hx, hy):
-        return [where.problem(("bumps", i, "center"),
-                              f"bump centre {b['center']} is outside the cloth (|x| <= {hx:g}, |y| <= {hy:g})")]
-    return []
-
-
-def _check_wrinkle(w: dict, i: int, hx: float, hy: float, where: Locator) -> list[Problem]:
+def _check_wrinkle(w: dict, i: int, area: _ClothArea, where: Locator) -> list[Problem]:
+    if "polyline" in w:
+        if "p0" in w or "p1" in w:
+            return [where.problem(("wrinkles", i), "give either p0 and p1 (a straight wrinkle) or polyline "
+                                                   "(a curved one), not both")]
+        points = [(("wrinkles", i, "polyline", k), p) for k, p in enumerate(w["polyline"])]
+    elif "p0" in w and "p1" in w:
+        points = [(("wrinkles", i, key), w[key]) for key in ("p0", "p1")]
+    else:
+        return [where.problem(("wrinkles", i), "a wrinkle needs p0 and p1 (a straight wrinkle) or polyline "
+                                               "(a curved one)")]
     out = []
-    for key in ("p0", "p1"):
-        if not _inside(w[key], hx, hy):
-            out.append(where.problem(("wrinkles", i, key),
-                                     f"wrinkle end {w[key]} is outside the cloth (|x| <= {hx:g}, |y| <= {hy:g})"))
-    if np.hypot(w["p1"][0] - w["p0"][0], w["p1"][1] - w["p0"][1]) < 0.005:
-        out.append(where.problem(("wrinkles", i), "wrinkle is shorter than 5 mm (p0 and p1 almost equal)"))
+    for path, p in points:
+        why = area.problem(p)
+        if why:
+            out.append(where.problem(path, f"wrinkle point {p} {why}"))
+    if arc_length(np.array([p for _, p in points], float)) < 0.005:
+        out.append(where.problem(("wrinkles", i), "wrinkle is shorter than 5 mm (its points almost coincide)"))
     return out
 
 
-def _check_fault(f: dict, i: int, hx: float, hy: float, where: Locator) -> list[Problem]:
+def _check_fault(f: dict, i: int, area: _ClothArea, where: Locator) -> list[Problem]:
     out = []
     kinds = FAULT_KINDS.get(f["device"])
     if kinds is None:
@@ -325,9 +399,10 @@ def _build(data: dict, source: str) -> Scenario:
     albedo = cloth.get("albedo") or {}
     sensors = Sensors(**(data.get("sensors") or {}))
     lights_d = data.get("lights") or {}
+    power = lights_d.get("power", LightSetup.power)
     lights = LightSetup(
         positions=tuple(tuple(float(c) for c in p) for p in lights_d.get("positions", LightSetup.positions)),
-        power=float(lights_d.get("power", LightSetup.power)),
+        power=float(power) if isinstance(power, (int, float)) else (float(power[0]), float(power[1])),
         ambient=float(lights_d.get("ambient", LightSetup.ambient)),
     )
     return Scenario(
@@ -337,13 +412,13 @@ def _build(data: dict, source: str) -> Scenario:
         albedo_base=float(albedo.get("base", Scenario.albedo_base)),
         texture=albedo.get("texture", "none"),
         contrast=float(albedo.get("contrast", Scenario.contrast)),
+        period=float(albedo["period"]) if "period" in albedo else None,
         table_albedo=float(cloth.get("table_albedo", Scenario.table_albedo)),
+        pose=_pose(cloth.get("pose")),
         bumps=tuple(Bump(tuple(map(float, b["center"])), tuple(map(float, b["sigma"])),
                          float(np.radians(b.get("angle_deg", 0.0))), float(b["height"]))
                     for b in data.get("bumps") or []),
-        wrinkles=tuple(Wrinkle(tuple(map(float, w["p0"])), tuple(map(float, w["p1"])),
-                               float(w["height"]), float(w["width"]))
-                       for w in data.get("wrinkles") or []),
+        wrinkles=tuple(_wrinkle(w) for w in data.get("wrinkles") or []),
         sensors=sensors,
         lights=lights,
         mount=dict(data.get("mount") or {}),
@@ -353,6 +428,11 @@ def _build(data: dict, source: str) -> Scenario:
                      for f in data.get("faults") or []),
         source=source,
     )
+
+
+def _wrinkle(w: dict) -> Wrinkle:
+    points = [tuple(float(c) for c in p) for p in (w["polyline"] if "polyline" in w else (w["p0"], w["p1"]))]
+    return Wrinkle(points[0], points[-1], float(w["height"]), float(w["width"]), tuple(points[1:-1]))
 
 
 def validate(data: Any, where: Locator) -> Scenario:

@@ -165,7 +165,8 @@ class World:
         return list(self.physics.scorch_marks)
 
     def truth(self) -> dict:
-        """JSON-able ground truth: cloth, wrinkles and bumps now, scorch marks, dwell, contacts, pulls, faults."""
+        """JSON-able ground truth: cloth (its outline now), the rig's work area, wrinkles and bumps now, scorch marks,
+        dwell, contacts, pulls, faults (docs/simulation.md, "Ground truth")."""
         with self._lock:
             ph = self.physics
             episodes = [e.as_dict() for e in ph.episodes]
@@ -173,6 +174,7 @@ class World:
             return {
                 "time": self.clock.now(),
                 **cloth_truth(self.cloth),
+                "work_area": {"min": list(self.rig.work_area_min), "max": list(self.rig.work_area_max)},
                 "scorch_marks": list(ph.scorch_marks),
                 "max_dwell": ph.max_dwell,
                 "contacts_on_bumps": list(ph.contacts_on_bumps),
