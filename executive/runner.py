@@ -26,6 +26,13 @@ Exit codes: 0 the root succeeded; 1 it failed, an error escaped a behaviour,
 or ``max_ticks`` ran out; 130 interrupted (SIGINT or SIGTERM); the CLI gives
 2 for invalid input (a ConfigError, UsageError or DeviceError raised here).
 
+Observers: objects passed as ``observers`` (a live view, a recorder) are
+told ``started(session)`` once the drivers are up and the tree is set up,
+``record(TickRecord)`` for every tick and halt, and ``closed(RunResult)`` at
+the end (``closed(None)`` when an error ended the run); each method is optional. They run in the tick loop, so they must be
+quick (queue the work); one that raises is dropped with a warning and never
+changes the run's outcome.
+
 Reports: with ``report_dir`` the runner writes ``summary.json`` and the tick
 log ``ticks.jsonl`` there; every callable in :data:`REPORT_CONTRIBUTORS` (and
 in the ``report_contributors`` argument) is called as ``f(result, dir)`` and
@@ -203,7 +210,8 @@ class Session:
                  rate: float = 10.0, fast: bool = True, log_path: str | Path | None = None,
                  report_dir: str | Path | None = None, out: IO[str] | None = None,
                  drivers: DriverSet | None = None, activity: bool = False,
-                 report_contributors: list[ReportContributor] | None = None, substitutions: Any = None):
+                 report_contributors: list[ReportContributor] | None = None, substitutions: Any = None,
+                 observers: list[Any] | None = None):
         if not (rate > 0 and math.isfinite(rate)):
             raise UsageError(f"--rate must be a finite number > 0 Hz, not {rate}")
         self.out = out if out is not None else sys.stdout
@@ -217,6 +225,7 @@ class Session:
         self.log_path = Path(log_path) if log_path is not None else (
             self.report_dir / "ticks.jsonl" if self.report_dir is not None else None)
         self.contributors = list(REPORT_CONTRIBUTORS) + list(report_contributors or [])
+        self.observers: list[Any] = list(observers or [])  # RunObserver objects (see the module doc)
         self.document = load_document(self.tree_path)
         self.substitutions = load_substitutions(substitutions)
         py_trees.blackboard.Blackboard.clear()  # nothing of a previous run leaks into this one
@@ -294,19 +303,43 @@ class Session:
                 raise UsageError(f"{self.log_path}: cannot write the tick log: {e.strerror or e}") from None
         self.wall_start = time.perf_counter()
         self._next_deadline = self.wall_start
+        self._notify("started", self)
 
     @property
     def clock_kind(self) -> str:
         return "sim" if getattr(self.clock, "simulated", False) else "wall"
 
     def emit(self, record: TickRecord) -> None:
-        """Print and log one tick's record (and the progress of long-running skills)."""
+        """Print and log one tick's record (and the progress of long-running skills), then tell the observers."""
         self.errors.extend(record.errors)
         self.reporter.record(record)
         if record.event == "tick":
             self.reporter.progress(record, self.built, self.ticker.message)
         if self.log is not None:
             self.log.write(record)
+        self._notify("record", record)
+
+    def _notify(self, event: str, arg: Any) -> None:
+        """Call ``observer.<event>(arg)`` on every observer; one that raises is dropped with a warning.
+
+        An observer (a live view, a recorder) must never stop a robot mid-motion
+        or change the run's outcome, so its errors end its own part only.
+        """
+        for observer in list(self.observers):
+            method = getattr(observer, event, None)
+            if method is None:
+                continue
+            try:
+                method(arg)
+            except Exception as e:
+                self.observers.remove(observer)
+                name = getattr(observer, "name", type(observer).__name__)
+                self.errors.append({"path": self.built.path_of(self.built.root), "phase": f"observer {name}",
+                                    "error": f"{type(e).__name__}: {e}"})
+                try:
+                    sys.stderr.write(f"warning: {name} stopped: {type(e).__name__}: {e}\n")
+                except Exception:
+                    pass
 
     def tick(self) -> TickRecord:
         """One tick, printed and logged; TickCrash if an exception escaped a behaviour (recorded with its path)."""
@@ -345,6 +378,7 @@ class Session:
             pass
         if self.log is not None:
             self.log.close()
+        self._notify("closed", None)
 
     def pace(self) -> None:
         """Let time pass until the next tick: advance a SimClock by 1/rate; in real time, also wait for the wall."""
@@ -466,6 +500,7 @@ class Session:
                 self.out.write(f"warning: cannot write the report to {self.report_dir}: {e.strerror or e}\n")
         if show_summary:
             self.reporter.summary(result, self.built.path_of(self.built.root))
+        self._notify("closed", result)
         return result
 
     def _write_report(self, result: RunResult) -> None:
@@ -489,7 +524,8 @@ def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardw
              max_ticks: int | None = None, rate: float = 10.0, fast: bool = True,
              report_dir: str | Path | None = None, log_path: str | Path | None = None,
              out: IO[str] | None = None, drivers: DriverSet | None = None,
-             report_contributors: list[ReportContributor] | None = None, substitutions: Any = None) -> RunResult:
+             report_contributors: list[ReportContributor] | None = None, substitutions: Any = None,
+             observers: list[Any] | None = None) -> RunResult:
     """Run a tree to its end (see the module doc); ConfigError / UsageError / DeviceError for bad input.
 
     ``substitutions`` replaces nodes by path (a file, a ``{pattern: type or
@@ -502,7 +538,7 @@ def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardw
         raise UsageError(f"--max-ticks must be >= 1, not {max_ticks}")
     session = Session(tree_path, scenario=scenario, hardware=hardware, rate=rate, fast=fast, log_path=log_path,
                       report_dir=report_dir, out=out, drivers=drivers, report_contributors=report_contributors,
-                      substitutions=substitutions)
+                      substitutions=substitutions, observers=observers)
     signals = _Signals()
     try:
         with signals.installed():

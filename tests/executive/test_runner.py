@@ -277,3 +277,38 @@ def test_blackboard_client_names_are_node_paths(run_tree_text, none_profile):
                            hardware=none_profile)
     names = set(py_trees.blackboard.Blackboard.clients.values())
     assert "main" in names and result.exit_code == 0
+
+
+class _Watcher:
+    """An observer that counts what it is told (as a live view or a recorder would use it)."""
+
+    def __init__(self, fail_on_tick: int | None = None):
+        self.started_tree = self.closed_with = None
+        self.ticks = 0
+        self.fail_on_tick = fail_on_tick
+
+    def started(self, session):
+        self.started_tree = session.built.path_of(session.built.root)
+
+    def record(self, record):
+        self.ticks += record.event == "tick"
+        if self.fail_on_tick is not None and record.tick == self.fail_on_tick:
+            raise RuntimeError("viewer went away")
+
+    def closed(self, result):
+        self.closed_with = result.outcome
+
+
+def test_observers_see_every_tick_and_the_end():
+    watcher = _Watcher()
+    result = run_tree("trees/demo.yaml", hardware="none", out=io.StringIO(), observers=[watcher])
+    assert watcher.started_tree == "main" and watcher.ticks == result.ticks
+    assert watcher.closed_with == result.outcome == "SUCCESS"
+
+
+def test_an_observer_that_raises_is_dropped_and_the_run_goes_on():
+    broken, fine = _Watcher(fail_on_tick=3), _Watcher()
+    result = run_tree("trees/demo.yaml", hardware="none", out=io.StringIO(), observers=[broken, fine])
+    assert result.exit_code == 0 and fine.ticks == result.ticks
+    assert broken.ticks == 3 and broken.closed_with is None
+    assert any("observer" in e["phase"] and "viewer went away" in e["error"] for e in result.errors)
