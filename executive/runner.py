@@ -67,12 +67,12 @@ from .errors import UsageError
 from .loader import load_document
 from .substitution import load_substitutions
 from .mission_report import mission_summary
-from .ticker import Change, Ticker, TickRecord, node_of_exception
+from .console import Reporter
+from .ticker import Ticker, TickRecord, node_of_exception
 from .ticklog import TickLog, jsonable
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = ROOT / "trees" / "scenarios" / "default.yaml"
-PROGRESS_INTERVAL = 1.0  # s of clock time between two progress lines of one running skill
 HALT_MOTION_LIMIT = 5.0  # s after a halt the robot may take to finish what terminate sent (the lift)
 HALT_MOTION_STEP = 0.02  # s between two looks at the robot while it finishes
 EXIT_CODES = {"SUCCESS": 0, "FAILURE": 1, "MAX_TICKS": 1, "ERROR": 1, "QUIT": 1, "INTERRUPTED": 130}
@@ -111,61 +111,6 @@ class RunResult:
     report_dir: Path | None = None
     tree: BuiltTree | None = None
     summary: dict = field(default_factory=dict)
-
-
-class Reporter:
-    """Prints one line per status change of a non-trivial node, errors, and the final summary."""
-
-    def __init__(self, out: IO[str]):
-        self.out = out
-        self._shown: dict[str, tuple[str, float]] = {}  # node path -> (feedback last printed, when)
-
-    def record(self, record: TickRecord) -> None:
-        where = f"tick {record.tick} t={record.time:.2f}" if record.event == "tick" else f"halt t={record.time:.2f}"
-        lines = []
-        for c in record.changes:
-            if c.trivial or c.node is None or not _shown(c):
-                continue
-            note = " (halted)" if c.new is Status.INVALID else ""
-            msg = f": {c.message}" if c.message and c.new is not Status.INVALID else ""
-            lines.append(f"{where} {c.node}: {c.old.name} -> {c.new.name}{note}{msg}\n")
-        for e in record.errors:
-            lines.append(f"{where} {e['path']}: error in {e.get('phase', 'tick')}: {e['error']}\n")
-        if lines:
-            self.out.write("".join(lines))
-            self.out.flush()  # a pipe (| tee) shows progress as it happens
-
-    def progress(self, record: TickRecord, built: BuiltTree, message: Callable) -> None:
-        """A RUNNING skill whose feedback changed without a status change: one line, at most every
-        ``PROGRESS_INTERVAL`` s of clock time per node (a long slide says where it is, not only "approach")."""
-        for c in record.changes:
-            if c.node is not None:
-                self._shown[c.node] = (c.message, record.time)
-        lines = []
-        for n in built.nodes:
-            if n.trivial or n.inner.status is not Status.RUNNING or n.inner.children:
-                continue
-            text = message(n.outer)
-            last = self._shown.get(n.path)
-            if last is not None and (text == last[0] or record.time - last[1] < PROGRESS_INTERVAL):
-                continue
-            self._shown[n.path] = (text, record.time)
-            if last is not None and text:
-                lines.append(f"tick {record.tick} t={record.time:.2f} {n.path}: RUNNING: {text}\n")
-        if lines:
-            self.out.write("".join(lines))
-            self.out.flush()
-
-    def summary(self, result: RunResult, root_name: str) -> None:
-        clock = "sim" if result.summary.get("clock") == "sim" else "wall clock"
-        self.out.write(f"{root_name}: {result.outcome} after {result.ticks} tick(s), "
-                       f"{result.sim_time:.2f} s {clock} time, {result.wall_time:.2f} s wall (exit {result.exit_code})\n")
-        self.out.flush()
-
-
-def _shown(c: Change) -> bool:
-    # a reset of a finished node (SUCCESS/FAILURE -> INVALID) is bookkeeping, not news
-    return not (c.new is Status.INVALID and c.old is not Status.RUNNING)
 
 
 class _Signals:
