@@ -26,6 +26,13 @@ Exit codes: 0 the root succeeded; 1 it failed, an error escaped a behaviour,
 or ``max_ticks`` ran out; 130 interrupted (SIGINT or SIGTERM); the CLI gives
 2 for invalid input (a ConfigError, UsageError or DeviceError raised here).
 
+Observers: objects passed as ``observers`` (a live view, a recorder) are
+told ``started(session)`` once the drivers are up and the tree is set up,
+``record(TickRecord)`` for every tick and halt, and ``closed(RunResult)`` at
+the end (``closed(None)`` when an error ended the run); each method is optional. They run in the tick loop, so they must be
+quick (queue the work); one that raises is dropped with a warning and never
+changes the run's outcome.
+
 Reports: with ``report_dir`` the runner writes ``summary.json`` and the tick
 log ``ticks.jsonl`` there; every callable in :data:`REPORT_CONTRIBUTORS` (and
 in the ``report_contributors`` argument) is called as ``f(result, dir)`` and
@@ -60,12 +67,12 @@ from .errors import UsageError
 from .loader import load_document
 from .substitution import load_substitutions
 from .mission_report import mission_summary
-from .ticker import Change, Ticker, TickRecord, node_of_exception
+from .console import Reporter
+from .ticker import Ticker, TickRecord, node_of_exception
 from .ticklog import TickLog, jsonable
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = ROOT / "trees" / "scenarios" / "default.yaml"
-PROGRESS_INTERVAL = 1.0  # s of clock time between two progress lines of one running skill
 HALT_MOTION_LIMIT = 5.0  # s after a halt the robot may take to finish what terminate sent (the lift)
 HALT_MOTION_STEP = 0.02  # s between two looks at the robot while it finishes
 EXIT_CODES = {"SUCCESS": 0, "FAILURE": 1, "MAX_TICKS": 1, "ERROR": 1, "QUIT": 1, "INTERRUPTED": 130}
@@ -104,61 +111,6 @@ class RunResult:
     report_dir: Path | None = None
     tree: BuiltTree | None = None
     summary: dict = field(default_factory=dict)
-
-
-class Reporter:
-    """Prints one line per status change of a non-trivial node, errors, and the final summary."""
-
-    def __init__(self, out: IO[str]):
-        self.out = out
-        self._shown: dict[str, tuple[str, float]] = {}  # node path -> (feedback last printed, when)
-
-    def record(self, record: TickRecord) -> None:
-        where = f"tick {record.tick} t={record.time:.2f}" if record.event == "tick" else f"halt t={record.time:.2f}"
-        lines = []
-        for c in record.changes:
-            if c.trivial or c.node is None or not _shown(c):
-                continue
-            note = " (halted)" if c.new is Status.INVALID else ""
-            msg = f": {c.message}" if c.message and c.new is not Status.INVALID else ""
-            lines.append(f"{where} {c.node}: {c.old.name} -> {c.new.name}{note}{msg}\n")
-        for e in record.errors:
-            lines.append(f"{where} {e['path']}: error in {e.get('phase', 'tick')}: {e['error']}\n")
-        if lines:
-            self.out.write("".join(lines))
-            self.out.flush()  # a pipe (| tee) shows progress as it happens
-
-    def progress(self, record: TickRecord, built: BuiltTree, message: Callable) -> None:
-        """A RUNNING skill whose feedback changed without a status change: one line, at most every
-        ``PROGRESS_INTERVAL`` s of clock time per node (a long slide says where it is, not only "approach")."""
-        for c in record.changes:
-            if c.node is not None:
-                self._shown[c.node] = (c.message, record.time)
-        lines = []
-        for n in built.nodes:
-            if n.trivial or n.inner.status is not Status.RUNNING or n.inner.children:
-                continue
-            text = message(n.outer)
-            last = self._shown.get(n.path)
-            if last is not None and (text == last[0] or record.time - last[1] < PROGRESS_INTERVAL):
-                continue
-            self._shown[n.path] = (text, record.time)
-            if last is not None and text:
-                lines.append(f"tick {record.tick} t={record.time:.2f} {n.path}: RUNNING: {text}\n")
-        if lines:
-            self.out.write("".join(lines))
-            self.out.flush()
-
-    def summary(self, result: RunResult, root_name: str) -> None:
-        clock = "sim" if result.summary.get("clock") == "sim" else "wall clock"
-        self.out.write(f"{root_name}: {result.outcome} after {result.ticks} tick(s), "
-                       f"{result.sim_time:.2f} s {clock} time, {result.wall_time:.2f} s wall (exit {result.exit_code})\n")
-        self.out.flush()
-
-
-def _shown(c: Change) -> bool:
-    # a reset of a finished node (SUCCESS/FAILURE -> INVALID) is bookkeeping, not news
-    return not (c.new is Status.INVALID and c.old is not Status.RUNNING)
 
 
 class _Signals:
@@ -203,7 +155,8 @@ class Session:
                  rate: float = 10.0, fast: bool = True, log_path: str | Path | None = None,
                  report_dir: str | Path | None = None, out: IO[str] | None = None,
                  drivers: DriverSet | None = None, activity: bool = False,
-                 report_contributors: list[ReportContributor] | None = None, substitutions: Any = None):
+                 report_contributors: list[ReportContributor] | None = None, substitutions: Any = None,
+                 observers: list[Any] | None = None):
         if not (rate > 0 and math.isfinite(rate)):
             raise UsageError(f"--rate must be a finite number > 0 Hz, not {rate}")
         self.out = out if out is not None else sys.stdout
@@ -217,6 +170,7 @@ class Session:
         self.log_path = Path(log_path) if log_path is not None else (
             self.report_dir / "ticks.jsonl" if self.report_dir is not None else None)
         self.contributors = list(REPORT_CONTRIBUTORS) + list(report_contributors or [])
+        self.observers: list[Any] = list(observers or [])  # RunObserver objects (see the module doc)
         self.document = load_document(self.tree_path)
         self.substitutions = load_substitutions(substitutions)
         py_trees.blackboard.Blackboard.clear()  # nothing of a previous run leaks into this one
@@ -294,19 +248,43 @@ class Session:
                 raise UsageError(f"{self.log_path}: cannot write the tick log: {e.strerror or e}") from None
         self.wall_start = time.perf_counter()
         self._next_deadline = self.wall_start
+        self._notify("started", self)
 
     @property
     def clock_kind(self) -> str:
         return "sim" if getattr(self.clock, "simulated", False) else "wall"
 
     def emit(self, record: TickRecord) -> None:
-        """Print and log one tick's record (and the progress of long-running skills)."""
+        """Print and log one tick's record (and the progress of long-running skills), then tell the observers."""
         self.errors.extend(record.errors)
         self.reporter.record(record)
         if record.event == "tick":
             self.reporter.progress(record, self.built, self.ticker.message)
         if self.log is not None:
             self.log.write(record)
+        self._notify("record", record)
+
+    def _notify(self, event: str, arg: Any) -> None:
+        """Call ``observer.<event>(arg)`` on every observer; one that raises is dropped with a warning.
+
+        An observer (a live view, a recorder) must never stop a robot mid-motion
+        or change the run's outcome, so its errors end its own part only.
+        """
+        for observer in list(self.observers):
+            method = getattr(observer, event, None)
+            if method is None:
+                continue
+            try:
+                method(arg)
+            except Exception as e:
+                self.observers.remove(observer)
+                name = getattr(observer, "name", type(observer).__name__)
+                self.errors.append({"path": self.built.path_of(self.built.root), "phase": f"observer {name}",
+                                    "error": f"{type(e).__name__}: {e}"})
+                try:
+                    sys.stderr.write(f"warning: {name} stopped: {type(e).__name__}: {e}\n")
+                except Exception:
+                    pass
 
     def tick(self) -> TickRecord:
         """One tick, printed and logged; TickCrash if an exception escaped a behaviour (recorded with its path)."""
@@ -345,6 +323,7 @@ class Session:
             pass
         if self.log is not None:
             self.log.close()
+        self._notify("closed", None)
 
     def pace(self) -> None:
         """Let time pass until the next tick: advance a SimClock by 1/rate; in real time, also wait for the wall."""
@@ -466,6 +445,7 @@ class Session:
                 self.out.write(f"warning: cannot write the report to {self.report_dir}: {e.strerror or e}\n")
         if show_summary:
             self.reporter.summary(result, self.built.path_of(self.built.root))
+        self._notify("closed", result)
         return result
 
     def _write_report(self, result: RunResult) -> None:
@@ -489,7 +469,8 @@ def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardw
              max_ticks: int | None = None, rate: float = 10.0, fast: bool = True,
              report_dir: str | Path | None = None, log_path: str | Path | None = None,
              out: IO[str] | None = None, drivers: DriverSet | None = None,
-             report_contributors: list[ReportContributor] | None = None, substitutions: Any = None) -> RunResult:
+             report_contributors: list[ReportContributor] | None = None, substitutions: Any = None,
+             observers: list[Any] | None = None) -> RunResult:
     """Run a tree to its end (see the module doc); ConfigError / UsageError / DeviceError for bad input.
 
     ``substitutions`` replaces nodes by path (a file, a ``{pattern: type or
@@ -502,7 +483,7 @@ def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardw
         raise UsageError(f"--max-ticks must be >= 1, not {max_ticks}")
     session = Session(tree_path, scenario=scenario, hardware=hardware, rate=rate, fast=fast, log_path=log_path,
                       report_dir=report_dir, out=out, drivers=drivers, report_contributors=report_contributors,
-                      substitutions=substitutions)
+                      substitutions=substitutions, observers=observers)
     signals = _Signals()
     try:
         with signals.installed():
