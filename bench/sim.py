@@ -6,7 +6,10 @@
 - ``light_pair``: the two light images (one lamp each, with shadows);
 - ``slide_sim_second``: one simulated second of the iron sliding on the cloth through
   Baxter's joints (100 physics sub-steps with FK and the cloth rules);
-- ``scene_build``: building the ray-casting scene after the cloth changed.
+- ``scene_build``: building the ray-casting scene after the cloth changed;
+- ``conditions``: the same depth frame, light pair and scene build for a cloth as it comes
+  (``CONDITIONS``: posed, plaid, a curved wrinkle, unequal lamps, dropout blobs), and after a pull
+  has dragged its edge (``dragged``: the grid grows and the polygon test decides).
 
 Usage: ``.venv/bin/python bench/sim.py [--repeat N]``
 """
@@ -29,6 +32,22 @@ from drivers.sim.render import DEFAULT_COLOR_INTRINSICS, DEFAULT_DEPTH_INTRINSIC
 from drivers.sim.robot import ARM_JOINTS
 
 ROOT = Path(__file__).resolve().parents[1]
+CONDITIONS = """\
+format: ironing-scenario/1
+seed: 5
+cloth:
+  size: [0.50, 0.40]
+  pose: {offset: [0.02, -0.01], angle_deg: 11}
+  albedo: {base: 0.25, texture: plaid, contrast: 0.3, period: 0.025}
+bumps:
+  - {center: [0.10, 0.05], sigma: [0.05, 0.025], angle_deg: 30, height: 0.016}
+wrinkles:
+  - {polyline: [[-0.18, -0.10], [-0.13, -0.085], [-0.08, -0.08], [-0.03, -0.085], [0.02, -0.10]],
+     height: 0.002, width: 0.005}
+  - {p0: [-0.15, 0.05], p1: [-0.05, 0.12], height: 0.003, width: 0.006}
+lights: {power: [0.28, 0.2], ambient: 0.04}
+sensors: {dropout_blobs: 20}
+"""
 
 
 def _median(fn, repeat: int) -> float:
@@ -67,6 +86,28 @@ def _slide_waypoints(world, xs, y: float, depth: float) -> list[np.ndarray]:
     return out
 
 
+def _conditions(repeat: int) -> dict:
+    """Rendering a cloth as it comes, before and after a pull drags its edge."""
+    from drivers.sim import parse_scenario
+
+    world = make_world(parse_scenario(CONDITIONS, "conditions"), SimClock(), Rig())
+    K, Kc = DEFAULT_DEPTH_INTRINSICS, DEFAULT_COLOR_INTRINSICS
+    out = {}
+    for name in ("posed", "dragged"):
+        if name == "dragged":  # a 2 cm pull at the +v edge, near the bump
+            edge = np.array(world.cloth.pose.to_table(np.array([0.08, 0.195])))
+            world.cloth.outline.drag(edge, 0.02 * np.array([-np.sin(world.cloth.pose.angle),
+                                                            np.cos(world.cloth.pose.angle)]))
+            world.cloth.changed()
+        out[name] = {
+            "depth_frame": _median(lambda: world.render_depth(K), repeat),
+            "light_pair": _median(lambda: world.renderer.images(world.true_color_pose(), Kc, [[1], [2]], world.rng),
+                                  repeat),
+            "scene_build": _median(lambda: ClothScene(world.cloth), max(3, repeat // 3)),
+        }
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=15)
@@ -102,6 +143,7 @@ def main() -> None:
         step += 1
 
     out["slide_sim_second"] = _median(sim_second, args.repeat)
+    out["conditions"] = _conditions(args.repeat)
     out["slide_contact"] = world.truth()["iron_contact"]["count"] > 0
     out["targets"] = {"depth_frame": 0.050, "light_pair": 0.150}
     out["repeat"] = args.repeat

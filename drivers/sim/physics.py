@@ -349,6 +349,7 @@ class ClothPhysics:
         changed = False
         if closed and not self._grip_closed:
             why = self._grasp_refusal(tip)
+            self._prev_tip = tip.copy()  # the cloth follows the tip from where it was grasped, not before
             if why is None:
                 self._grasp = {"start": t, "grasp": tip[:2].tolist(), "displacement": [0.0, 0.0]}
                 self.pulls.append(self._grasp)

@@ -20,12 +20,12 @@ without it exactly as it was):
   depth_to_color), so a calibration error can be simulated;
 - ``physics:`` the rule constants of :class:`PhysicsParams`.
 
-:func:`random_scenario` draws a varied valid scenario from a seed.
+:func:`random_scenario` (:mod:`drivers.sim.generator`) draws a valid scenario from a seed.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -270,12 +270,6 @@ def _schema_problems(data: Any, where: Locator) -> list[Problem]:
     return out
 
 
-def _segment_point_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    t = np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0)
-    return float(np.linalg.norm(p - (a + t * ab)))
-
-
 def _non_finite(value: Any, path: tuple, where: Locator) -> list[Problem]:
     """JSON Schema lets NaN and infinity pass every bound: name each one."""
     if isinstance(value, float) and not np.isfinite(value):
@@ -463,74 +457,5 @@ def validate_dict(data: dict, source: str = "<dict>") -> Scenario:
 
 
 # ------------------------------------------------------------ random
-def random_scenario(
-    seed: int,
-    *,
-    n_wrinkles: tuple[int, int] = (1, 5),
-    n_bumps: tuple[int, int] = (0, 3),
-    cloth_size: tuple[tuple[float, float], tuple[float, float]] = ((0.35, 0.60), (0.30, 0.50)),
-    wrinkle_height: tuple[float, float] = (0.0015, 0.006),
-    wrinkle_width: tuple[float, float] = (0.004, 0.012),
-    wrinkle_length: tuple[float, float] = (0.05, 0.30),
-    bump_height: tuple[float, float] = (0.008, 0.03),
-    bump_sigma: tuple[float, float] = (0.015, 0.06),
-    on_bump_probability: float = 0.3,
-    textures: tuple[str, ...] = TEXTURES,
-    image_noise: tuple[float, float] = (0.003, 0.03),
-    depth_noise_scale: tuple[float, float] = (0.7, 1.5),
-    light_jitter: float = 0.12,
-    faults: tuple[FaultSpec, ...] = (),
-) -> Scenario:
-    """A valid scenario drawn from ``seed`` (same seed, same scenario), for training and benchmarks.
-
-    Each ``(lo, hi)`` range is sampled uniformly. Wrinkles are placed inside
-    the cloth, away from bumps unless drawn "on a bump" (probability
-    ``on_bump_probability`` when there are bumps: then the wrinkle crosses a
-    bump's centre, as the folds that ride on a bump). Light positions are the
-    default ones moved by up to ``light_jitter`` m on each axis (elevation
-    kept between 8 and 35 cm).
-    """
-    rng = np.random.default_rng(seed)
-    u = lambda r: float(rng.uniform(*r))  # noqa: E731
-    size = (round(u(cloth_size[0]), 3), round(u(cloth_size[1]), 3))
-    hx, hy = size[0] / 2, size[1] / 2
-    bumps = []
-    for _ in range(int(rng.integers(n_bumps[0], n_bumps[1] + 1))):
-        s1, s2 = sorted((u(bump_sigma), u(bump_sigma)), reverse=True)
-        margin = min(1.5 * s1, 0.4 * min(hx, hy))
-        bumps.append(Bump((u((-hx + margin, hx - margin)), u((-hy + margin, hy - margin))), (s1, s2),
-                          u((0, np.pi)), u(bump_height)))
-    wrinkles: list[Wrinkle] = []
-    tries = 0
-    target = int(rng.integers(n_wrinkles[0], n_wrinkles[1] + 1))
-    while len(wrinkles) < target and tries < 200:
-        tries += 1
-        length = min(u(wrinkle_length), 0.8 * min(size))
-        angle = u((0, np.pi))
-        d = 0.5 * length * np.array([np.cos(angle), np.sin(angle)])
-        if bumps and rng.uniform() < on_bump_probability:
-            mid = np.array(bumps[int(rng.integers(len(bumps)))].center)
-        else:
-            mid = np.array([u((-hx + 0.02, hx - 0.02)), u((-hy + 0.02, hy - 0.02))])
-            if any(_segment_point_distance(np.array(b.center), mid - d, mid + d) < 3 * max(b.sigma) for b in bumps):
-                continue
-        p0, p1 = mid - d, mid + d
-        if not all(abs(p[0]) <= hx - 0.01 and abs(p[1]) <= hy - 0.01 for p in (p0, p1)):
-            continue
-        wrinkles.append(Wrinkle((round(float(p0[0]), 4), round(float(p0[1]), 4)),
-                                (round(float(p1[0]), 4), round(float(p1[1]), 4)), u(wrinkle_height), u(wrinkle_width)))
-    base = LightSetup()
-    positions = []
-    for p in base.positions:
-        q = np.array(p) + rng.uniform(-light_jitter, light_jitter, 3)
-        q[2] = np.clip(q[2], 0.08, 0.35)
-        positions.append(tuple(float(c) for c in q))
-    scenario = Scenario(
-        cloth_size=size, seed=int(seed), albedo_base=u((0.35, 0.9)), texture=str(rng.choice(textures)),
-        contrast=u((0.02, 0.15)), table_albedo=u((0.25, 0.6)), bumps=tuple(bumps), wrinkles=tuple(wrinkles),
-        sensors=Sensors(depth_noise_scale=u(depth_noise_scale), image_noise=u(image_noise)),
-        lights=LightSetup(positions=tuple(positions), power=u((0.18, 0.35)), ambient=u((0.0, 0.05))),
-        faults=tuple(faults), source=f"<random_scenario seed={seed}>",
-    )
-    # round-trip through validation so a random scenario is exactly as valid as a file
-    return replace(validate_dict(scenario.to_dict(), scenario.source), source=scenario.source)
+# the generator builds on this module's types and validation; it is exported here, where scenarios are made
+from .generator import random_scenario  # noqa: E402,F401

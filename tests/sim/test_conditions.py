@@ -151,3 +151,44 @@ def test_dropout_blobs_are_clusters_and_add_to_the_holes():
     assert 6 <= len(big) <= 12  # (blobs that overlap merge)
     assert np.isin(labels[lost], big).mean() > 0.95  # the pixels lost are in clusters, not scattered
     assert np.array_equal(blobs[~lost], plain[~lost])  # the rest of the frame is the same frame
+
+
+def test_a_pull_drags_the_posed_edge_it_grasps_and_the_next_scan_sees_it():
+    from drivers.rig import Rig
+    from drivers.sim.physics import ClothPhysics
+
+    sc = parse_scenario("format: ironing-scenario/1\ncloth: {size: [0.4, 0.3], pose: {offset: [0.02, 0.0], "
+                        "angle_deg: 10}}\nbumps: [{center: [0.02, 0.08], sigma: [0.05, 0.02], angle_deg: 10, "
+                        "height: 0.012}]\n")
+    cloth = Cloth.from_scenario(sc)
+    ph = ClothPhysics(cloth, sc.physics, Rig())
+    sole = np.eye(4)
+    sole[2, 3] = 0.3
+    a = np.radians(10)
+    normal = np.array([-np.sin(a), np.cos(a)])  # the +v side's outward normal
+    edge = np.array([0.02, 0.0]) + 0.15 * normal
+    # where the unposed cloth's corner would be is 2.3 cm off the posed cloth: no cloth to grasp there
+    corner = np.array([0.22, 0.15, 0.01])
+    ph.step(0.0, 0.0, sole, corner, True, True)
+    assert ph.pulls == [] and "outside the cloth edge" in ph.events[-1]["why"]
+    ph.step(0.0, 0.0, sole, corner, False, True)
+    grip = edge - 0.005 * normal
+    ph.step(0.0, 0.0, sole, np.array([*grip, 0.01]), True, True)
+    assert len(ph.pulls) == 1
+    for k in range(1, 11):  # 2 cm outward
+        ph.step(0.1 * (k - 1), 0.1 * k, sole, np.array([*(grip + 0.002 * k * normal), 0.01]), True, True)
+    assert cloth.bumps[0].height < 0.012  # the slack came out of the bump
+    beyond = edge + 0.015 * normal
+    assert cloth.contains(beyond) and not cloth.contains(edge + 0.025 * normal)
+    far = np.array([0.02, 0.0]) + 0.15 * normal + 0.19 * np.array([np.cos(a), np.sin(a)])  # a corner, 19 cm away
+    assert cloth.edge_distance(far) < 0.002  # barely moved
+    truth = cloth_truth(cloth)["cloth"]
+    assert truth["dragged"] and len(truth["outline"]) > 4
+    assert ((np.asarray(truth["outline"]) - [0.02, 0.0]) @ normal).max() == pytest.approx(0.15 + 0.02, abs=0.002)
+    # the next scan sees the dragged edge: a ray straight down at `beyond` hits cloth, not table
+    K = Intrinsics(41, 41, 100.0, 100.0, 20.0, 20.0)  # pixel (20, 20) looks straight down at `beyond`
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    T[:3, 3] = (*beyond, 0.8)
+    assert ClothScene(cloth).cast(T, K)["t"][20, 20] == pytest.approx(0.8 - 0.001, abs=1e-5)
+    assert ClothScene(Cloth.from_scenario(sc)).cast(T, K)["t"][20, 20] == pytest.approx(0.8, abs=1e-5)

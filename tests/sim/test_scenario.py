@@ -94,14 +94,11 @@ def test_random_scenarios_are_valid_varied_and_reproducible():
     assert len({s.cloth_size for s in scenarios}) > 30
     assert len({len(s.wrinkles) for s in scenarios}) >= 3
     assert len({s.lights.positions for s in scenarios}) == 40
-    for s in scenarios:
-        hx, hy = s.cloth_size[0] / 2, s.cloth_size[1] / 2
-        for w in s.wrinkles:
-            assert abs(w.p0[0]) <= hx and abs(w.p1[1]) <= hy
     # round trip through the file format
     import yaml
     again = parse_scenario(yaml.safe_dump(a.to_dict()), a.source)
     assert again.wrinkles == a.wrinkles and again.lights == a.lights and again.cloth_size == a.cloth_size
+    assert again.pose == a.pose
     assert [b.angle for b in again.bumps] == pytest.approx([b.angle for b in a.bumps], abs=1e-12)
 
 
