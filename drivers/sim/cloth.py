@@ -84,8 +84,11 @@ class WrinkleState:
         return arc_length(self.path)
 
     def samples(self) -> np.ndarray:
-        """(N, 2) table-frame points of the amplitude samples."""
-        return along(self.path, np.linspace(0.0, 1.0, len(self.amp)))
+        """(N, 2) table-frame points of the amplitude samples (the path does not change: computed once)."""
+        cached = self.__dict__.get("_samples")
+        if cached is None or len(cached) != len(self.amp):
+            cached = self.__dict__["_samples"] = along(self.path, np.linspace(0.0, 1.0, len(self.amp)))
+        return cached
 
     def standing_length(self, bump_ratio: float, min_height: float) -> float:
         """Length (m, along the path) of the wrinkle that still stands at least ``min_height`` high."""

@@ -81,6 +81,8 @@ def polyline_distance(points: np.ndarray, path: np.ndarray) -> tuple[np.ndarray,
     """Distance of points (..., 2) to a polyline (M, 2), and the normalised arc-length parameter (in [0, 1])
     of the closest point. For one segment this is exactly :func:`segment_distance`."""
     path = np.asarray(path, float)
+    if len(path) == 2:
+        return segment_distance(points, path[0], path[1])
     start, frac = _fractions(path)
     best_d, best_t = None, None
     for k in range(len(path) - 1):
@@ -100,9 +102,11 @@ def inside_polygon(poly: np.ndarray, points: np.ndarray) -> np.ndarray:
     points = np.atleast_2d(np.asarray(points, float))
     if len(points) == 0:
         return np.zeros(0, bool)
-    path = _MplPath(np.asarray(poly, float), closed=False)
-    # a small positive radius takes boundary points in for a counter-clockwise polygon
-    return path.contains_points(points, radius=1e-9) | path.contains_points(points, radius=-1e-9)
+    poly = np.asarray(poly, float)
+    x, y = poly[:, 0], poly[:, 1]
+    ccw = float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) > 0
+    # a tiny radius of the sign that grows the polygon takes boundary points in (positive for counter-clockwise)
+    return _MplPath(poly, closed=False).contains_points(points, radius=1e-9 if ccw else -1e-9)
 
 
 def polygon_distance(poly: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Scenario files (``format: ironing-scenario/1``, see ../shared/spec/scenario.md).
+"""Scenario files (``format: ironing-scenario/1``; docs/simulation.md lists every key).
 
 :func:`load_scenario` reads and validates a scenario and returns a
 :class:`Scenario`; every problem (unknown key, wrong type, value out of
