@@ -30,6 +30,7 @@ import numpy as np  # noqa: E402
 
 from perception import analysis as A  # noqa: E402
 from perception.config import AnalysisConfig  # noqa: E402
+from perception.outline import rasterize  # noqa: E402
 from perception.scan import load_scan  # noqa: E402
 
 TOL = 0.015
@@ -92,12 +93,52 @@ def true_height(scan_dir: Path, hm) -> np.ndarray | None:
     return None
 
 
+def true_cloth_polygon(truth: dict) -> list | None:
+    """The true cloth's corners in the table frame: an ``outline``, a rotated rectangle (centre, size, angle or
+    pose) or an axis-aligned one (min, max); None if the truth does not say."""
+    c = truth.get("cloth", {})
+    if "outline" in c:
+        return [tuple(p) for p in c["outline"]]
+    if "size" in c and ("center" in c or "pose" in c or "min" in c):
+        pose = c.get("pose", {})
+        if "center" in c:
+            cx, cy = c["center"]
+        elif "offset" in pose:
+            cx, cy = pose["offset"]
+        else:
+            cx, cy = (c["min"][0] + c["max"][0]) / 2, (c["min"][1] + c["max"][1]) / 2
+        ang = c.get("angle", math.radians(pose.get("angle_deg", 0.0)) if pose else 0.0)
+        ca, sa = math.cos(ang), math.sin(ang)
+        hx, hy = c["size"][0] / 2, c["size"][1] / 2
+        return [(cx + ca * x - sa * y, cy + sa * x + ca * y) for x, y in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
+    return None
+
+
+def outline_iou(outline, truth: dict, work_area) -> float | None:
+    """IoU of the reported outline and the true cloth clipped to the work area, on a 1 mm grid."""
+    true = true_cloth_polygon(truth)
+    if true is None:
+        return None
+    (x0, y0), (x1, y1) = work_area
+    shape = (int(round((y1 - y0) / 0.001)), int(round((x1 - x0) / 0.001)))
+    a = rasterize(outline.polygon, (x0, y0), 0.001, shape)
+    b = rasterize(true, (x0, y0), 0.001, shape)
+    return float((a & b).sum() / max(1, (a | b).sum()))
+
+
 def summarise(rows) -> dict:
     return {"scenes": len(rows), "wrinkle_f1": round(f1(rows), 4),
             "fold_on_bump_above": sum(r["fold_on_bump_above"] for r in rows),
             "bump_recall": round(sum(r["bumps_found"] for r in rows) / max(1, sum(r["bumps_true"] for r in rows)), 4),
             "height_rms_mm_median": round(statistics.median(r["height_rms_mm"] for r in rows), 3),
-            "height_rms_mm_max": round(max(r["height_rms_mm"] for r in rows), 3)}
+            "height_rms_mm_max": round(max(r["height_rms_mm"] for r in rows), 3),
+            **_outline_summary([r["outline_iou"] for r in rows if r.get("outline_iou") is not None])}
+
+
+def _outline_summary(ious: list) -> dict:
+    if not ious:
+        return {}
+    return {"outline_iou_median": round(statistics.median(ious), 4), "outline_iou_min": round(min(ious), 4)}
 
 
 def run_set(dirs, cfg, patterned=("stripes", "print", "check")) -> tuple[dict, list]:
@@ -110,6 +151,7 @@ def run_set(dirs, cfg, patterned=("stripes", "print", "check")) -> tuple[dict, l
         gt = true_height(d, an.height_map)
         e = (an.height_map.height - gt)[an.height_map.valid] if gt is not None else np.zeros(1)
         r["height_rms_mm"] = float(np.sqrt(np.mean(e ** 2)) * 1000)
+        r["outline_iou"] = outline_iou(an.cloth, truth, scan.work_area)
         r["texture"] = truth.get("texture") or truth.get("cloth", {}).get("texture")
         r["scene"] = d.name
         rows.append(r)
@@ -185,7 +227,7 @@ def main(argv=None) -> int:
         if dirs:
             summary, rows = run_set(dirs, cfg)
             result[name] = summary
-            result[name + "_per_scene"] = [{k: r[k] for k in ("scene", "texture", "true", "found", "reported",
+            result[name + "_per_scene"] = [{k: r[k] for k in ("scene", "texture", "outline_iou", "true", "found", "reported",
                                                                 "reported_true", "fold_on_bump_above")}
                                            for r in rows]
     if args.baseline:

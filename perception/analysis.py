@@ -5,7 +5,7 @@
 1. ``fusion``: TSDF of all depth frames -> height map (:mod:`perception.fusion`);
 2. ``bumps``: shape index, regions, volume, PCA, one Gaussian per bump (:mod:`perception.bumps`);
 3. ``discontinuity``: normalised light images on the height-map grid, cloth mask
-   (:mod:`perception.discontinuity`);
+   (:mod:`perception.discontinuity`) and its outline in the table frame (:mod:`perception.outline`);
 4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
 5. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
    merge, NMS, boundary exclusion (:mod:`perception.segments`);
@@ -28,6 +28,7 @@ from .classifier import PixelClassifier
 from .config import AnalysisConfig
 from .discontinuity import Discontinuity, cloth_mask, discontinuity_scan
 from .fusion import HeightMap, fuse_height_map
+from .outline import ClothOutline, cloth_outline
 from .scan import Scan
 from .segments import Segment, boundary_band, hough_segments, merge_collinear, near_boundary, sample_along, suppress
 
@@ -59,7 +60,11 @@ class Wrinkle:
 
 @dataclass
 class Analysis:
-    """What perception concluded, plus the intermediate maps for figures and debugging."""
+    """What perception concluded, plus the intermediate maps for figures and debugging.
+
+    ``cloth`` is the cloth's outline in the table frame (pulls grasp at its seen edges); ``cloth_mask`` the
+    cells of the height-map grid it covers.
+    """
 
     bumps: list
     wrinkles: list  # sorted by probability, highest first
@@ -68,7 +73,8 @@ class Analysis:
     curvature: Curvature
     discontinuity: Discontinuity
     score_map: np.ndarray
-    cloth: np.ndarray
+    cloth_mask: np.ndarray
+    cloth: ClothOutline
     timings: dict = field(default_factory=dict)
 
     @property
@@ -90,6 +96,7 @@ class Analysis:
         return {"format": FORMAT, "clear": bool(self.clear), "threshold": float(self.threshold),
                 "pull_height": float(self.config.pull_height), "pull_volume": float(self.config.pull_volume),
                 "bumps": [b.to_json() for b in self.bumps], "wrinkles": [w.to_json() for w in self.wrinkles],
+                "cloth": self.cloth.to_json(),
                 "timings": {k: round(v, 4) for k, v in self.timings.items()}}
 
 
@@ -117,6 +124,7 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
     t0 = time.perf_counter()
     disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
     cloth = cloth_mask(disc, hm)
+    outline = cloth_outline(cloth, disc.valid, hm, scan.work_area)
     t["discontinuity"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     S = clf.score_map(disc, mask=cloth, stride=cfg.stride) * cloth
@@ -129,7 +137,7 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
                               band_halfwidth(hm.cell, cfg.band_close))
     t["probability"] = time.perf_counter() - t0
     t["total"] = sum(t.values())
-    return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, t)
+    return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, outline, t)
 
 
 def close_bands(mask: np.ndarray, cell: float, width: float) -> np.ndarray:

@@ -86,28 +86,63 @@ def discontinuity_scan(lights, hm: HeightMap, color_K: np.ndarray, T_table_color
     return Discontinuity(n1, n2, np.sqrt(n1 * n1 + n2 * n2), valid)
 
 
-def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thickness: float = 0.0006,
-               min_solidity: float = 0.85) -> np.ndarray:
-    """Where the cloth is: the normalised images differ from 1 (bare table) or the surface stands up.
+def _shared_detail(d: Discontinuity, sigma: float, correlation: float, floor: float) -> np.ndarray:
+    """Cells where the detail (image minus its blur at ``sigma`` cells) of both normalised images is
+    correlated above ``correlation`` and at least ``floor`` relative to the image, shrunk by the 2.5 sigma
+    that the detail of the cloth's own edge spreads onto the table."""
+    h1 = np.where(d.valid, d.norm1 - cv2.GaussianBlur(d.norm1, (0, 0), sigma), 0)
+    h2 = np.where(d.valid, d.norm2 - cv2.GaussianBlur(d.norm2, (0, 0), sigma), 0)
+    c12 = cv2.GaussianBlur(h1 * h2, (0, 0), sigma)
+    v1 = cv2.GaussianBlur(h1 * h1, (0, 0), sigma)
+    v2 = cv2.GaussianBlur(h2 * h2, (0, 0), sigma)
+    m = (c12 > correlation * np.sqrt(v1 * v2)) & (c12 > floor ** 2 * np.abs(d.norm1 * d.norm2))
+    k = 2 * int(round(2.5 * sigma)) + 1
+    return cv2.erode(m.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))) > 0
 
-    Evidence per cell: either normalised image differs from 1 by more than ``contrast`` (but not the bare
-    table in a cast shadow: dark under one light and 1 under the other) or the (smoothed) height exceeds
-    ``thickness``. The largest closed-and-opened region of evidence, holes filled, is the cloth
-    if it is solid (area / convex hull area >= ``min_solidity``, a cloth lying flat is). Otherwise — a cloth
-    whose albedo matches the table's, seen only through its texture — the whole valid area is returned:
-    no boundary to exclude is better than a wrong one, and such a boundary hardly shows in the images.
+
+def _morph(m: np.ndarray, op: int, size: float) -> np.ndarray:
+    """Morphological ``op`` with a disc of ``size`` cells; beyond the grid the border cells repeat (OpenCV's
+    default would count the outside as foreground in an erosion and bridge a strip of table at the border)."""
+    k = max(3, int(round(size)) | 1)
+    p = k
+    big = cv2.copyMakeBorder(m, p, p, p, p, cv2.BORDER_REPLICATE)
+    out = cv2.morphologyEx(big, op, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+    return out[p:-p, p:-p]
+
+
+def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thickness: float = 0.0006,
+               texture_correlation: float = 0.6, texture_floor: float = 0.01, min_solidity: float = 0.85) -> np.ndarray:
+    """Where the cloth is: it differs from the bare table under both lights alike, or it stands up.
+
+    On the bare table both normalised images are 1 plus noise, and the two exposures' noise is independent;
+    a cloth multiplies both by its albedo ratio. Evidence per cell, any of:
+
+    - *albedo*: both normalised images (lightly smoothed) differ from 1 by more than ``contrast`` in the same
+      direction. (Either one alone was the old rule: the noisy, dimly lit far side of the table and the
+      table in a cast shadow, dark under one light only, both passed it.)
+    - *texture*: the local detail of the two images is correlated (a printed, woven or striped albedo shows
+      in both; noise does not): correlation above ``texture_correlation`` with a relative amplitude above
+      ``texture_floor``. This finds a cloth whose mean albedo matches the table's.
+    - *height*: the smoothed surface stands more than ``thickness`` above the table.
+
+    The largest closed-and-opened region of evidence, holes filled, is the cloth if it is solid (area /
+    convex hull area >= ``min_solidity``, a cloth lying flat is). Otherwise — a cloth seen in none of these
+    ways — the whole valid area is returned: no boundary to exclude is better than a wrong one.
     """
-    n1 = cv2.GaussianBlur(d.norm1, (0, 0), 2.0)
-    n2 = cv2.GaussianBlur(d.norm2, (0, 0), 2.0)
-    dev = np.maximum(np.abs(n1 - 1.0), np.abs(n2 - 1.0))
-    # bare table in the cast shadow of the cloth or a bump: dark under one light, the table itself under the other
-    shadowed_table = ((np.abs(n1 - 1.0) < contrast) & (n2 < 0.5)) | ((np.abs(n2 - 1.0) < contrast) & (n1 < 0.5))
-    raised = cv2.GaussianBlur(hm.height, (0, 0), 3.0) > thickness
-    m = (((dev > contrast) & ~shadowed_table) | raised) & d.valid
-    k = max(3, int(round(0.01 / hm.cell)) | 1)
-    ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
-    m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, ker)
-    m = cv2.morphologyEx(m, cv2.MORPH_OPEN, ker)
+    n1 = cv2.GaussianBlur(d.norm1, (0, 0), 1.0)
+    n2 = cv2.GaussianBlur(d.norm2, (0, 0), 1.0)
+    albedo = (np.minimum(np.abs(n1 - 1.0), np.abs(n2 - 1.0)) > contrast) & ((n1 - 1.0) * (n2 - 1.0) > 0)
+    # a strong step of albedo (the cloth's edge) has correlated detail for several cells either side of it
+    near_step = _morph(albedo.astype(np.uint8), cv2.MORPH_GRADIENT, 15) > 0
+    texture = _shared_detail(d, 1.5, texture_correlation, texture_floor) & ~near_step
+    # the fused surface is smooth across the cloth's edge (4 mm voxels, then this blur): a few cells onto the table
+    raised = _morph((cv2.GaussianBlur(hm.height, (0, 0), 3.0) > thickness).astype(np.uint8), cv2.MORPH_ERODE,
+                    0.006 / hm.cell) > 0
+    m = (albedo | texture | raised) & d.valid
+    m = _morph(m.astype(np.uint8), cv2.MORPH_CLOSE, 0.01 / hm.cell)
+    m = _morph(m, cv2.MORPH_OPEN, 0.01 / hm.cell)
+    # bridge the notches a print leaves where its patches match the table (a check's light squares)
+    m = _morph(m, cv2.MORPH_CLOSE, 0.03 / hm.cell)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
     if n <= 1:
         return d.valid.copy()

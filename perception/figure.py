@@ -3,7 +3,8 @@
 Panels, all in the table frame (x right, y away from the robot): (A) the fused height map with the bump
 regions and the GMM's 1- and 2-sigma ellipses; (B) the discontinuity image sqrt(I1'^2 + I2'^2);
 (C) the classifier's score S over it; (D) the final wrinkles on the discontinuity image, green at or
-above the ironing threshold, orange below, each labelled with P = Q * R.
+above the ironing threshold, orange below, each labelled with P = Q * R, and the cloth's outline (cyan: its
+seen edges; dotted: clipped edges, where the cloth runs beyond the work area or out of view).
 """
 
 from __future__ import annotations
@@ -63,6 +64,8 @@ def save_figure(analysis, path: str | Path) -> Path:
     for b in analysis.bumps:
         ax.add_patch(Ellipse(b.center, 4 * b.axes[0], 4 * b.axes[1], angle=math.degrees(b.angle), fill=False,
                              color="red", ls="--", lw=1))
+    for a, b, clipped in analysis.cloth.edges():
+        ax.plot([a[0], b[0]], [a[1], b[1]], color="cyan", lw=1.0, ls=":" if clipped else "-")
     state = "clear" if analysis.clear else "not clear"
     ax.set_title(f"(D) wrinkles P = Q R (green >= {analysis.threshold:.2f}); {state}")
     for a in axes.ravel():

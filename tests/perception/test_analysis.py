@@ -18,7 +18,7 @@ NUM = {"type": "number"}
 XY = {"type": "array", "items": NUM, "minItems": 2, "maxItems": 2}
 SCHEMA = {
     "type": "object",
-    "required": ["format", "clear", "threshold", "bumps", "wrinkles"],
+    "required": ["format", "clear", "threshold", "bumps", "wrinkles", "cloth"],
     "properties": {
         "format": {"const": "ironing-analysis/1"}, "clear": {"type": "boolean"}, "threshold": NUM,
         "bumps": {"type": "array", "items": {"type": "object", "required": ["center", "axes", "angle", "height", "volume"],
@@ -28,6 +28,8 @@ SCHEMA = {
                                                 "required": ["p0", "p1", "probability", "R", "Q", "length"],
                                                 "properties": {"p0": XY, "p1": XY, "probability": NUM, "R": NUM,
                                                                "Q": NUM, "length": NUM}}},
+        "cloth": {"type": "object", "required": ["outline", "clipped"],
+                  "properties": {"outline": {"type": "array", "items": XY}, "clipped": {"type": "boolean"}}},
     },
 }
 
@@ -69,6 +71,22 @@ def test_bump_and_both_wrinkles_are_found(result, scan_master):
         assert any(_near(w, tw["p0"], tw["p1"]) > 0.7 or _near({"p0": tw["p0"], "p1": tw["p1"]}, w["p0"], w["p1"]) > 0.7
                    for w in above), tw
     assert not doc["clear"]  # an 18 mm bump and two wrinkles
+
+
+def test_the_cloth_outline_is_where_the_cloth_lies(result, scan_master):
+    from perception.outline import rasterize
+
+    t = json.loads((scan_master / "truth.json").read_text())["cloth"]
+    c, s = math.cos(t["angle"]), math.sin(t["angle"])
+    hx, hy = t["size"][0] / 2, t["size"][1] / 2
+    true = [(t["center"][0] + c * x - s * y, t["center"][1] + s * x + c * y)
+            for x, y in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
+    o = result.cloth
+    assert not o.clipped and o.area > 0  # a 50 x 40 cm cloth inside the 60 x 50 cm work area, counter-clockwise
+    shape, origin = (500, 600), (-0.3, -0.25)
+    a, b = rasterize(o.polygon, origin, 0.001, shape), rasterize(true, origin, 0.001, shape)
+    assert (a & b).sum() / (a | b).sum() > 0.97
+    assert result.to_json()["cloth"]["outline"] == [list(v) for v in o.to_json()["outline"]]
 
 
 def test_height_map_error_below_one_millimetre(result, scan_master):
