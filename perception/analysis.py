@@ -30,6 +30,7 @@ from .discontinuity import Discontinuity, cloth_mask, discontinuity_scan
 from .fusion import HeightMap, fuse_height_map
 from .scan import Scan
 from .segments import Segment, boundary_band, hough_segments, merge_collinear, near_boundary, sample_along, suppress
+from .thresholds import Thresholds
 
 FORMAT = "ironing-analysis/1"
 
@@ -75,20 +76,23 @@ class Analysis:
     def threshold(self) -> float:
         return self.config.threshold
 
+    @property
+    def thresholds(self) -> Thresholds:
+        """The acting rule this analysis was made with (:mod:`perception.thresholds`)."""
+        return self.config.thresholds
+
     def bumps_to_pull(self) -> list:
-        c = self.config
-        return [b for b in self.bumps if b.height > c.pull_height or (c.pull_volume > 0 and b.volume > c.pull_volume)]
+        return [b for b in self.bumps if self.thresholds.pulls(b.height, b.volume)]
 
     def wrinkles_to_iron(self) -> list:
-        return [w for w in self.wrinkles if w.probability >= self.config.threshold]
+        return [w for w in self.wrinkles if self.thresholds.irons(w.probability)]
 
     @property
     def clear(self) -> bool:
         return not self.bumps_to_pull() and not self.wrinkles_to_iron()
 
     def to_json(self) -> dict:
-        return {"format": FORMAT, "clear": bool(self.clear), "threshold": float(self.threshold),
-                "pull_height": float(self.config.pull_height), "pull_volume": float(self.config.pull_volume),
+        return {"format": FORMAT, "clear": bool(self.clear), **self.thresholds.to_json(),
                 "bumps": [b.to_json() for b in self.bumps], "wrinkles": [w.to_json() for w in self.wrinkles],
                 "timings": {k: round(v, 4) for k, v in self.timings.items()}}
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import ConfigFileError
+from .thresholds import Thresholds
 from .yamldoc import YamlDoc
 
 
@@ -72,6 +73,11 @@ class AnalysisConfig:
         if problems:
             key, msg = problems[0]
             raise ConfigFileError("<AnalysisConfig>", f"{key}: {msg}")
+
+    @property
+    def thresholds(self) -> Thresholds:
+        """``threshold`` / ``pull_height`` / ``pull_volume`` as the one acting rule (:mod:`perception.thresholds`)."""
+        return Thresholds(self.threshold, self.pull_height, self.pull_volume)
 
     def problems(self) -> list[tuple[str, str]]:
         out = []
