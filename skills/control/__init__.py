@@ -5,8 +5,9 @@ Entry point: :class:`BaxterController` (``trajectory_for(action, q_start)``,
 """
 
 from .baxter_model import JOINT_NAMES, SOLE_FRAME, BaxterModel, arm_joints, gripper_frame
-from .controller import BaxterController, MotionConfig
+from .controller import BaxterController
 from .ik import ANGLE_TOLERANCE, POSITION_TOLERANCE, FrameIK, IKResult
+from .motion_plan import MotionConfig
 from .motions import Motion, MotionResult, MotionSegment, Unreachable
 from .reachability import BaxterReach, reachability_map
 

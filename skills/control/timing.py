@@ -150,3 +150,19 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
         seg_cap = seg_cap / factor
         a_s /= factor * factor
     raise RuntimeError("time parameterisation did not converge within the limits")
+
+
+def concatenate(parts, names: tuple[str, ...], label: str):
+    """One :class:`drivers.base.JointTrajectory` from timed parts ``[(times, positions), ...]`` that each start
+    where the previous one ended (the shared sample kept once); velocities by finite differences, at rest at
+    both ends."""
+    from drivers.base import JointTrajectory
+
+    times, pos = [parts[0][0]], [parts[0][1]]
+    for tt, pp in parts[1:]:
+        times.append(tt[1:] + times[-1][-1])
+        pos.append(pp[1:])
+    t, p = np.concatenate(times), np.concatenate(pos)
+    v = np.gradient(p, t, axis=0) if len(t) > 1 else np.zeros_like(p)
+    v[0] = v[-1] = 0.0
+    return JointTrajectory(names, t, p, v, label)

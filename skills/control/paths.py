@@ -1,0 +1,168 @@
+"""Joint paths of one tool: Cartesian lines solved by IK, joint-space transits, approaches.
+
+Each function returns *pieces* ``(waypoints (M, 14), cumulative Cartesian lengths (M,), speed cap,
+worst IK error (m, deg))`` for :func:`skills.control.timing.time_parameterize`, or an
+:class:`Unreachable` saying why not. No timing, no clearance here: the controller times the
+pieces and checks the timed samples.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .baxter_model import BaxterModel
+from .ik import IKResult
+from .motion_plan import MotionConfig, Tool
+from .motions import Unreachable
+from .poses import line_path
+
+MAX_JOINT_STEP = 0.35  # rad between consecutive path waypoints (2 cm, 0.05 rad): more means the IK changed branch
+PATH_POSITION_TOL = 1e-4  # m: IK convergence at path waypoints (the refusal tolerance is 2 mm)
+PATH_ANGLE_TOL = 0.05  # deg
+JOINT_PATH_STEP = 0.02  # rad between the waypoints of a joint-space transit
+TRANSIT_CLEARANCE = 0.02  # m: a joint-space transit keeps the tool this far above the cloth
+JOINT_TRANSIT_MIN = 0.03  # m: approaches longer than this in xy go straight in joint space
+SAFE_HEIGHT = 0.15  # m above the cloth: where joint-space transits go when lower ones would dip
+
+
+class PathSolver:
+    """Solves the pieces of a tool's motion on ``model``; ``solve_anywhere(tool, T)`` finds an IK solution of a
+    pose on any branch (the controller's branch search)."""
+
+    def __init__(self, model: BaxterModel, motion: MotionConfig, solve_anywhere):
+        self.model = model
+        self.motion = motion
+        self.solve_anywhere = solve_anywhere
+
+    def cartesian(self, tool: Tool, corners, q, speed, where, name, min_clear_z):
+        """Straight lines through ``corners`` from ``q``: [piece] or Unreachable (also when a corner-to-corner
+        line would pass below ``min_clear_z``)."""
+        poses = [corners[0]]
+        for a, b in zip(corners[:-1], corners[1:]):
+            poses += line_path(a, b, step=self.motion.path_step, angle_step=self.motion.angle_step)[1:]
+        if min_clear_z is not None:
+            low = min(p[2, 3] for p in poses[1:])
+            if low < min_clear_z - 1e-6:
+                return Unreachable(f"{where} would pass {1000 * (min_clear_z - low):.1f} mm below "
+                                   "the cloth surface outside a contact segment", segment=name)
+        solved = self.solve_path(tool, poses, q, where, name)
+        if isinstance(solved, Unreachable):
+            return solved
+        waypoints, errs = solved
+        lengths = np.concatenate([[0.0], np.cumsum([np.linalg.norm(b[:3, 3] - a[:3, 3])
+                                                    for a, b in zip(poses[:-1], poses[1:])])])
+        return [(waypoints, lengths, speed, errs)]
+
+    def approach(self, tool: Tool, q, target, speed, where, name, min_clear_z, q_goal=None):
+        """Transit from ``q`` to ``target`` (the pose above an action's start).
+
+        First choice: rise vertically to the target's height if lower, then a
+        straight line (yaw turning on the way). When the line is out of reach
+        (typically a yaw turn that would cross a wrist limit), a joint-space
+        move to an IK solution of ``target`` on any branch, provided the tool
+        stays ``TRANSIT_CLEARANCE`` above the cloth; else the same move at
+        ``SAFE_HEIGHT`` with vertical moves down and up. With ``q_goal`` (a
+        solution of ``target``) only the joint-space moves are tried, to it.
+        """
+        current = self.model.pose(tool.frame, q)
+        if min_clear_z is not None and current[2, 3] < min_clear_z - 1e-3:
+            return Unreachable(f"{where}: the tool starts {1000 * (min_clear_z - current[2, 3]):.0f} mm below the "
+                               "cloth surface; bring the arm above the table first (move_to home_configuration())",
+                               segment=name)
+        corners = [current]
+        if current[2, 3] < target[2, 3] - 1e-3:
+            up = current.copy()
+            up[2, 3] = target[2, 3]
+            corners.append(up)
+        corners.append(target)
+        if q_goal is None:
+            direct = self.cartesian(tool, corners, q, speed, where, name, min_clear_z)
+            if not isinstance(direct, Unreachable):
+                return direct
+            q_goal = self.solve_anywhere(tool, target)
+            if q_goal is None:
+                return direct
+        else:
+            direct = Unreachable(f"{where}: no collision-free transit to the chosen arm configuration",
+                                 segment=name)
+        moved = self.transit_to(tool, q, q_goal, speed, where, name, min_clear_z)
+        return direct if isinstance(moved, Unreachable) else moved
+
+    def joint_approach(self, tool: Tool, q, target, speed, min_clear_z):
+        """A straight joint-space move from ``q`` to the IK solution of ``target`` nearest ``q``, as pieces,
+        or None when the tool would come within ``TRANSIT_CLEARANCE`` of the cloth, start below ``target``,
+        or the move is short (a Cartesian line is then as fast and stays on the line).
+
+        Why: between actions the tool is ``lift_height`` above the cloth, where the path need not be
+        straight; a straight line in joint space has no bends, so the time parameterisation can use
+        the joints' full acceleration, where a Cartesian line with a yaw turn bends in joint space
+        and slows down at every bend (measured: 0.3-1.5 s less per transit).
+        """
+        current = self.model.pose(tool.frame, q)
+        if np.linalg.norm(target[:2, 3] - current[:2, 3]) < JOINT_TRANSIT_MIN or current[2, 3] < target[2, 3] - 1e-3:
+            return None
+        res = tool.ik.solve(target, q, max_iterations=80)
+        if not res.reached:
+            return None
+        moved = self.joint_move(tool, q, res.q, speed, self._floor(min_clear_z))
+        return None if moved is None else [moved]
+
+    def transit_to(self, tool: Tool, q, q_goal, speed, where, name, min_clear_z):
+        """A joint-space transit from ``q`` to ``q_goal`` that keeps the tool ``TRANSIT_CLEARANCE`` above the
+        cloth: straight in joint space if that stays clear, else rising to ``SAFE_HEIGHT`` first, crossing
+        there and coming down to the goal's pose. Pieces, or Unreachable."""
+        floor = self._floor(min_clear_z)
+        moved = self.joint_move(tool, q, q_goal, speed, floor)
+        if moved is not None:
+            return [moved]
+        current, goal = self.model.pose(tool.frame, q), self.model.pose(tool.frame, q_goal)
+        up = current.copy()
+        up[2, 3] = max(self.motion.surface_z + SAFE_HEIGHT, current[2, 3])
+        high = goal.copy()
+        high[2, 3] = max(up[2, 3], goal[2, 3])
+        fail = Unreachable(f"{where}: no transit clear of the cloth to the arm configuration", segment=name)
+        rise = self.cartesian(tool, [current, up], q, speed, where, name, min_clear_z)
+        res_high = tool.ik.solve(high, q_goal, max_iterations=80)
+        if isinstance(rise, Unreachable) or not res_high.reached:
+            return fail
+        moved = self.joint_move(tool, rise[0][0][-1], res_high.q, speed, floor)
+        if moved is None:
+            return fail
+        if high[2, 3] <= goal[2, 3] + 1e-6:
+            return rise + [moved]
+        down = self.cartesian(tool, [high, goal], moved[0][-1], speed, where, name, min_clear_z)
+        return fail if isinstance(down, Unreachable) else rise + [moved] + down
+
+    def joint_move(self, tool: Tool, q0, q1, speed, floor):
+        """A straight joint-space path from q0 to q1 as a piece, or None if the tool would come below
+        ``floor`` on the way."""
+        n = max(2, int(np.ceil(np.max(np.abs(q1 - q0)) / JOINT_PATH_STEP)) + 1)
+        waypoints = q0[None] + (q1 - q0)[None] * np.linspace(0.0, 1.0, n)[:, None]
+        xyz = np.array([self.model.pose(tool.frame, w)[:3, 3] for w in waypoints])
+        if xyz[:, 2].min() < floor - 1e-6:
+            return None
+        lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xyz, axis=0), axis=1))])
+        return waypoints, lengths, speed, (0.0, 0.0)
+
+    def solve_path(self, tool: Tool, poses, q, where: str, segment: str):
+        """IK along ``poses`` warm-started from ``q``; (waypoints, worst error) or Unreachable."""
+        qs = [q]
+        worst = (0.0, 0.0)
+        for T in poses[1:]:
+            res: IKResult = tool.ik.solve(T, qs[-1], max_iterations=40, position_tol=PATH_POSITION_TOL,
+                                          angle_tol=PATH_ANGLE_TOL, stay_near_seed=True)
+            if not res.reached:
+                x, y, z = T[:3, 3]
+                return Unreachable(f"{where}: pose ({x:.3f}, {y:.3f}, {z:.3f}) unreachable by the {tool.arm} arm "
+                                   f"(residual {1000 * res.position_error:.1f} mm, {res.angle_error:.1f} deg)",
+                                   res.position_error, res.angle_error, segment)
+            jump = float(np.max(np.abs(res.q - qs[-1])))
+            if jump > MAX_JOINT_STEP:
+                return Unreachable(f"{where}: the IK changed branch ({jump:.2f} rad in one step)",
+                                   res.position_error, res.angle_error, segment)
+            worst = (max(worst[0], res.position_error), max(worst[1], res.angle_error))
+            qs.append(res.q)
+        return np.stack(qs), worst
+
+    def _floor(self, min_clear_z) -> float:
+        return (min_clear_z if min_clear_z is not None else self.motion.surface_z) + TRANSIT_CLEARANCE
