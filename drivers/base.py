@@ -22,8 +22,8 @@ from typing import ClassVar, Sequence
 
 import numpy as np
 
-from .errors import DeviceTimeout, DeviceUnavailable
-from .lifecycle import Device
+from .errors import DeviceTimeout, DeviceUnavailable, ShutdownError
+from .lifecycle import Device, State
 
 ROLES = ("mount", "lights", "camera", "robot")
 
@@ -317,12 +317,41 @@ class DriverSet:
             d.bring_up()
 
     def shutdown(self) -> None:
-        """Shut every device down, in reverse order; errors are collected, not raised midway."""
+        """Shut every device down, in reverse order; every device is tried, whatever the others did.
+
+        Raises :class:`~drivers.errors.ShutdownError` listing each device that
+        failed with its error (``errors``: (device name, exception) pairs).
+        """
         errors = []
         for d in reversed(self.devices()):
             try:
                 d.shutdown()
             except Exception as e:  # keep shutting the others down
-                errors.append(e)
+                errors.append((d.name, e))
         if errors:
-            raise errors[0]
+            raise ShutdownError(errors)
+
+    def stop_motion(self) -> list[tuple[str, Exception]]:
+        """After an e-stop: no device may move or switch again until the operator's reset.
+
+        The mount and the lights are deactivated: their ``on_deactivate``
+        stops the axes and switches the lamps off, and every later command is
+        refused (:meth:`Device.require_active`). The robot's own e-stop has
+        stopped it; its trajectory is cancelled and it stays ACTIVE so that
+        its state can be read and the operator can reset it
+        (:meth:`Robot.reset`). The camera moves nothing and is left alone.
+        Returns (device name, error) for every step that failed; never raises.
+        """
+        failed = []
+        for d in (self.mount, self.lights):
+            if d is not None and d.state is State.ACTIVE:
+                try:
+                    d.deactivate()
+                except Exception as e:
+                    failed.append((d.name, e))
+        if self.robot is not None:
+            try:
+                self.robot.cancel()
+            except Exception as e:
+                failed.append((self.robot.name, e))
+        return failed

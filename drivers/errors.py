@@ -29,3 +29,18 @@ class CommandRefused(DeviceError):
 
     Commands are refused with a reason, never clipped.
     """
+
+
+class ShutdownError(DeviceError):
+    """Shutting the drivers down failed on one or more devices.
+
+    ``errors`` holds (device name, exception) for each; the message lists them all.
+    """
+
+    def __init__(self, errors: list[tuple[str, Exception]]):
+        self.errors = list(errors)
+        names = ", ".join(name for name, _ in self.errors)
+        super().__init__(names, "; ".join(str(e) for _, e in self.errors))
+
+    def __str__(self) -> str:
+        return "shutdown failed: " + self.message

@@ -65,15 +65,28 @@ class Device:
         self._transition("deactivate", self.on_deactivate)
 
     def shutdown(self) -> None:
-        """Release the device from any state; never raises for a device already gone."""
+        """Release the device from any state: ``on_deactivate`` (if ACTIVE), then ``on_shutdown``.
+
+        Both stages run even if the first fails, and the device is FINALIZED
+        in any case (shutting down twice does nothing). A stage that failed is
+        raised afterwards as one DeviceFault naming the device and every
+        failed stage, so nothing on the failure path is swallowed.
+        """
         if self.state is State.FINALIZED:
             return
+        stages = ([("deactivate", self.on_deactivate)] if self.state is State.ACTIVE else []) + \
+            [("shutdown", self.on_shutdown)]
+        failed = []
         try:
-            if self.state is State.ACTIVE:
-                self.on_deactivate()
-            self.on_shutdown()
+            for stage, hook in stages:
+                try:
+                    hook()
+                except Exception as e:  # the next stage still runs
+                    failed.append(f"{stage} failed: {e}")
         finally:
             self.state = State.FINALIZED
+        if failed:
+            raise DeviceFault(self.name, "; ".join(failed))
 
     def recover(self) -> bool:
         """From ERROR: True (and UNCONFIGURED) if ``on_error`` could clean up."""
@@ -100,6 +113,22 @@ class Device:
         if self.state is not State.FINALIZED:
             self.state = State.ERROR
         return error
+
+    def health(self) -> str | None:
+        """What is wrong with the device now, or None if nothing is known to be.
+
+        The executive's safety guard (:mod:`executive.guard`) asks every
+        device on every tick, whatever the tree is doing with it, so a fault
+        is seen while the iron is down even if no skill uses the device then.
+        It must be quick and change nothing: no command, no bus transaction
+        that a skill's own poll would have to answer for (read what the
+        device already reported: a heartbeat, a status word, a latched
+        fault). The default knows only the lifecycle: the last error while
+        in ERROR. Drivers that see more override it.
+        """
+        if self.state is State.ERROR:
+            return str(self.last_error or f"{self.name}: in error")
+        return None
 
     def require_active(self, command: str) -> None:
         if self.state is not State.ACTIVE:
