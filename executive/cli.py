@@ -3,7 +3,7 @@
 Each module in :mod:`executive.commands` defines ``register(subparsers)``,
 adds its parser and sets ``func`` (``args -> exit code``). Errors a user can
 fix (bad files, missing devices) are printed as one line each on stderr with
-exit code 2; any other exception is an internal error (one line, exit 1); no
+exit code 2; an interrupt exits 130 (SIGINT) or 143 (SIGTERM); any other exception is an internal error (one line, exit 1); no
 traceback reaches the user unless ``IRONING_DEBUG=1``. A command module that
 cannot be imported is skipped with a warning.
 """
@@ -21,6 +21,7 @@ from drivers.yamlsource import ConfigError
 
 from . import commands
 from .errors import UsageError
+from .signals import exit_code_of
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,8 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except KeyboardInterrupt:
-        return 130
+    except KeyboardInterrupt as e:  # 130 for Ctrl-C, 143 for a SIGTERM that interrupted (executive.signals)
+        return exit_code_of(getattr(e, "signal", None))
     except (ConfigError, UsageError, DeviceError) as e:
         if os.environ.get("IRONING_DEBUG"):
             raise

@@ -4,7 +4,9 @@
 iron down: it cancels the running trajectory and sends the iron straight up
 to ``lift_height`` above the cloth. It never raises; it returns what it did,
 so a lift that cannot be sent (an e-stop, a lost link) is reported rather
-than hidden.
+than hidden. Under an e-stop nothing is sent at all: the robot stays where
+the e-stop stopped it until the operator's reset (:meth:`drivers.base.Robot.reset`,
+docs/mission.md), which nothing here ever calls.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from .ports import Port
 from .resources import controller_of
 
 CONTACT_MARGIN = 0.002  # m: a sole lower than this above the cloth counts as on it
+ESTOP_HOLD = "e-stop: the robot is stopped, nothing is sent until the operator's reset"
 
 
 def sole_height(controller, robot) -> float:
@@ -30,12 +33,22 @@ def lift_iron(robot, controller, lift_height: float = 0.05) -> str:
 
     Returns ``"clear"`` (already high enough), ``"lifting"`` (a lift was sent),
     or ``"failed: <reason>"``. Never raises: it runs inside ``terminate``.
+    A robot stopped by an e-stop gets no lift (``"failed: e-stop ..."``); one
+    whose e-stop state cannot be read is still sent the lift, which it
+    refuses if it is stopped.
     """
     problems = []
     try:
         robot.cancel()
     except Exception as e:  # keep going: the lift itself may still be possible
         problems.append(f"cancel failed: {e}")
+    try:
+        stopped = bool(robot.estopped())
+    except Exception as e:
+        stopped = False
+        problems.append(f"e-stop state unreadable: {e}")
+    if stopped:
+        return "failed: " + "; ".join(problems + [ESTOP_HOLD])
     try:
         q = controller.as_q(robot.joint_state())
         if float(controller.soleplate_pose(q)[2, 3]) - controller.motion.surface_z >= lift_height - 1e-3:
@@ -92,15 +105,15 @@ class SafeStop(Skill):
     """Bring the rig to a safe rest: motion cancelled, iron lifted, gripper open, lamps off.
 
     Meant for a tree's failure branch. Each device is handled even if another
-    fails; the errors are reported in the feedback message. While an e-stop
-    is engaged the arm cannot move (the iron's heat is cut by the e-stop
-    circuit): it waits for the release, up to ``timeout``, re-enables the
-    robot and then lifts.
+    fails; the errors are reported in the feedback message. Under an e-stop
+    the robot gets no command at all (the e-stop has cut the iron's heat): it
+    fails at once, saying so; getting the iron off the cloth is then the
+    operator's step (release, reset, lift: docs/mission.md), never this skill's.
 
-    - RUNNING while waiting for an e-stop release or while the iron is being lifted;
+    - RUNNING while the iron is being lifted;
     - SUCCESS when the iron is off the cloth (or there is no robot);
     - FAILURE if the iron could not be lifted (it stays where it is: the
-      feedback message says why, e.g. an engaged e-stop).
+      feedback message says why, e.g. an e-stop) or the lift took longer than ``timeout``.
     """
 
     PORTS = (
@@ -123,37 +136,16 @@ class SafeStop(Skill):
                 self.lights.only(None)
             except Exception as e:
                 self._problems.append(f"lamps: {e}")
-        if self.robot is not None and not self._estopped():
-            self._lift()
-
-    def _estopped(self) -> bool:
-        try:
-            return bool(self.robot.estopped())
-        except Exception:  # a robot that cannot say is treated as free to try
-            return False
-
-    def _lift(self) -> None:
-        self._start = self.clock.now()  # the lift gets its whole timeout, whatever an e-stop took
+        if self.robot is None:
+            return
         self._outcome = lift_iron(self.robot, self.controller, self.param("lift_height"))
-        try:
-            self.robot.set_gripper(self.controller.pull_arm, False)
-        except Exception as e:
-            self._problems.append(f"gripper: {e}")
+        if not self._outcome.startswith("failed"):
+            try:
+                self.robot.set_gripper(self.controller.pull_arm, False)
+            except Exception as e:
+                self._problems.append(f"gripper: {e}")
 
     def update(self) -> Status:
-        if self.robot is not None and self._outcome is None:
-            if self._estopped():
-                if self.clock.now() - self._start > self.param("timeout"):
-                    self._problems.append("iron: e-stop still engaged, the arm cannot lift it")
-                    return self._finish(Status.FAILURE)
-                self.feedback_message = "e-stop engaged: waiting for its release to lift the iron"
-                return Status.RUNNING
-            try:
-                self.robot.enable()
-            except Exception as e:
-                self._problems.append(f"enable: {e}")
-            self._lift()
-            return Status.RUNNING
         if self.robot is None or self._outcome == "clear":
             return self._finish(Status.SUCCESS)
         if self._outcome.startswith("failed"):

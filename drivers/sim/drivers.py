@@ -12,7 +12,10 @@ surface here exactly as a real driver would report them:
   driver cannot see it; only the images show it;
 - camera: ``drop_frames`` -> DeviceTimeout for each lost frame;
 - robot: ``estop`` -> the trajectory stops, ``poll_trajectory``, ``execute``,
-  ``enable`` and ``set_gripper`` raise DeviceFault while it is engaged.
+  ``enable`` and ``set_gripper`` raise DeviceFault while it is engaged and,
+  after its release, until the operator's :meth:`SimRobot.reset` (as Baxter
+  stays stopped until ``/robot/set_super_reset``); ``estopped()`` is True
+  all that time.
 """
 
 from __future__ import annotations
@@ -301,6 +304,8 @@ class SimRobot(Robot):
     def _check_estop(self) -> None:
         if self.world.estop:
             raise DeviceFault(self.name, "e-stop engaged: motion stopped")
+        if self.world.robot_stopped:
+            raise DeviceFault(self.name, "stopped by an e-stop (released): the operator's reset is needed first")
 
     # interface
     @property
@@ -355,4 +360,13 @@ class SimRobot(Robot):
         self.world.arms.enabled = False
 
     def estopped(self) -> bool:
-        return self.world.estop
+        """True from an e-stop until the operator's reset (engaged, or released but not reset)."""
+        return self.world.estop or self.world.robot_stopped
+
+    def reset(self) -> None:
+        """The operator's step after an e-stop release: the robot is no longer stopped, the heater returns,
+        the arms are enabled. Refused while the e-stop is engaged."""
+        self.require_active("reset")
+        if not self.world.reset_robot():
+            raise CommandRefused(self.name, "reset refused: the e-stop is still engaged (release it first)")
+        self.world.arms.enabled = True

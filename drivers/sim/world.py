@@ -9,9 +9,11 @@ the CANopen engineer's simulated drives are views of it; tests and reports
 read the ground truth through :meth:`World.truth` and the helpers below.
 
 E-stop: when ``robot/estop`` fires, the running trajectory stops where the
-arm is (FAILED), the robot is disabled and the iron's heater is cut (the
-iron is not hot while the e-stop is engaged), so a frozen arm cannot scorch
-the cloth.
+arm is (FAILED), the robot is disabled and the iron's heater is cut, so a
+frozen arm cannot scorch the cloth. Releasing the e-stop restores neither:
+as on Baxter, the robot stays *stopped* (``robot_stopped``) and the heater
+off until the operator's reset (:meth:`World.reset_robot`, which
+:meth:`SimRobot.reset` calls), refused while the e-stop is still engaged.
 """
 
 from __future__ import annotations
@@ -50,7 +52,8 @@ class World:
         self.renderer = SceneRenderer(self.cloth, scenario)
         self.rng = np.random.default_rng([scenario.seed, 2])
         self.iron_hot = True
-        self.estop = False
+        self.estop = False  # the e-stop is engaged now
+        self.robot_stopped = False  # stopped by an e-stop and not reset since (engaged or released)
         self._lock = threading.RLock()
         self._t = clock.now()
         self._T_table_base = self.rig.T_table_base()
@@ -82,20 +85,33 @@ class World:
     def _substep(self, t0: float, t1: float) -> None:
         fault = self.faults.active("robot", "estop", at=t1)
         if fault is not None and not self.estop:
-            self.estop = True
+            self.estop = self.robot_stopped = True
             self.iron_hot = False
             self.arms.halt(max(t0, fault.at_s), TrajectoryState.FAILED, "e-stop engaged")
             self.arms.enabled = False
             self.physics.events.append({"t": max(t0, fault.at_s), "event": "e-stop", "iron_hot": False})
         elif fault is None and self.estop:
-            self.estop = False
-            self.iron_hot = True
+            self.estop = False  # the robot stays stopped and the heater off until the reset
             self.physics.events.append({"t": t1, "event": "e-stop released"})
         if self.arms.running():
             self.arms.advance(t1)
             self._update_poses()
         self.physics.step(t0, t1, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self.rig.pull_arm],
                           self.iron_hot)
+
+    def reset_robot(self) -> bool:
+        """The operator's reset after an e-stop: the robot may be enabled again and the heater comes back.
+
+        False (and nothing changes) while the e-stop is still engaged.
+        """
+        with self._lock:
+            if self.estop:
+                return False
+            if self.robot_stopped:
+                self.robot_stopped = False
+                self.iron_hot = True
+                self.physics.events.append({"t": self.clock.now(), "event": "robot reset", "iron_hot": True})
+            return True
 
     def set_gripper(self, side: str, closed: bool) -> None:
         """Open/close a gripper now (the physics sees the change at once)."""
@@ -188,5 +204,6 @@ class World:
                 "events": list(ph.events[-500:]),
                 "faults": self.faults.fired(),
                 "estop": self.estop,
+                "robot_stopped": self.robot_stopped,
                 "iron_hot": self.iron_hot,
             }

@@ -1,9 +1,16 @@
-"""``ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE]``."""
+"""``ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE]``.
+
+Exit codes: 0 the tree succeeded, 1 it failed, 2 invalid input, 3 an e-stop stopped the mission, 130 Ctrl-C,
+143 SIGTERM. After an e-stop that left the iron on the cloth, a run on a terminal offers the operator's step
+at an ``e-stop>`` prompt: ``reset`` (once the e-stop is released: reset the robot, then lift the iron) or ``quit``.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
+from typing import Iterator
 
 
 def positive_int(text: str) -> int:
@@ -50,12 +57,27 @@ def substitutions_of(args: argparse.Namespace):
     return rules + (load_substitutions(list(args.substitute)) if args.substitute else [])
 
 
+def operator_lines(stream) -> Iterator[str] | None:
+    """The operator's commands after an e-stop: a terminal's lines (prompt ``e-stop>``), None without a terminal."""
+    if not stream.isatty():
+        return None
+
+    def lines() -> Iterator[str]:
+        while True:
+            try:
+                yield input("e-stop> ")
+            except EOFError:
+                return
+
+    return lines()
+
+
 def run(args: argparse.Namespace) -> int:
     from ..runner import run_tree
 
     result = run_tree(args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
                       rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
-                      substitutions=substitutions_of(args))
+                      substitutions=substitutions_of(args), operator=operator_lines(sys.stdin))
     return result.exit_code
 
 

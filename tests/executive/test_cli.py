@@ -111,7 +111,7 @@ def test_nodes_lists_types_with_their_ports(capsys):
 
 
 def test_sigterm_halts_a_real_time_run(tree_file, tmp_path):
-    """A wall-clock run (no --fast) halts on SIGTERM: terminate(INVALID) runs and the exit code is 130."""
+    """A wall-clock run (no --fast) halts on SIGTERM: terminate(INVALID) runs and the exit code is 143."""
     tree = tree_file(f"""
 trees:
   main:
@@ -131,7 +131,7 @@ trees:
             break
     proc.send_signal(signal.SIGTERM)
     rest, err = proc.communicate(timeout=30)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 143, err
     assert "main/forever: RUNNING -> INVALID (halted)" in rest and "main: INTERRUPTED" in rest
     records = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
     assert records[-2]["type"] == "halt"

@@ -129,12 +129,13 @@ def test_drivers_are_brought_up_handed_to_skills_and_shut_down(run_tree_text):
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
-def test_a_signal_halts_every_running_behaviour_then_exits_130(run_tree_text, sig):
+def test_a_signal_halts_every_running_behaviour_then_exits_130_or_143(run_tree_text, sig):
     drivers = drivers_with_lamps()
     extra = f"- {{type: sequence, name: later, memory: true, children: [{{type: Wait, ports: {{seconds: 0.2}}}}, " \
             f"{{type: Interrupter, ports: {{signal: {sig}}}}}]}}"
     result = run_tree_text(lamp_tree(extra), drivers=drivers)
-    assert (result.outcome, result.exit_code) == ("INTERRUPTED", 130)
+    assert (result.outcome, result.exit_code) == ("INTERRUPTED", {"SIGINT": 130, "SIGTERM": 143}[sig])
+    assert result.cause["kind"] == "signal" and sig in result.cause["message"]
     assert result.ticks == 3  # the tick in which the signal came was finished, then the tree halted
     assert result.tree.by_path["main/rec"].inner.calls == ["initialise", "terminate(INVALID)"]
     assert drivers.lights.on == [False, False] and drivers.lights.state is State.FINALIZED
@@ -268,8 +269,9 @@ trees:
         f.write('{"type": "tick", "tick": 9')  # a line torn by the crash
     data = read_log(log)
     assert [(r["type"], r["tick"]) for r in data.records] == [("tick", 1), ("halt", 0)]
-    assert data.end is None and data.torn
-    assert text.count("\n") == 3  # the header, tick 1 and the halt, each flushed when written
+    assert data.torn
+    assert data.end["outcome"] == "ERROR" and data.end["cause"]["message"] == "SystemExit: crash"  # said on the way out
+    assert text.count("\n") == 4  # the header, tick 1, the halt and the end, each flushed when written
 
 
 def test_blackboard_client_names_are_node_paths(run_tree_text, none_profile):

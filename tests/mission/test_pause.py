@@ -6,6 +6,7 @@ import io
 from pathlib import Path
 
 from executive import runner
+from executive.signals import RunSignals
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -13,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_a_pause_mid_press_lifts_the_iron_and_the_mission_resumes(monkeypatch):
     session = runner.Session(ROOT / "trees" / "ironing.yaml", scenario=ROOT / "tests" / "scenarios" / "short_wrinkle.yaml",
                              hardware="sim_direct", fast=True, out=io.StringIO())
-    signals = runner._Signals()
+    signals = RunSignals()
     world, clock = session.world, session.clock
     seen = {}
 

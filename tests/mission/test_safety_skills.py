@@ -86,12 +86,21 @@ def test_capture_lights_gives_two_images_and_references(rig):
     assert [f.lights for f in refs] == [(True, False), (False, True)]
 
 
-def test_safe_stop_waits_out_an_estop_then_lifts(make_rig):
+def test_safe_stop_never_moves_a_robot_stopped_by_an_estop_until_the_operator_resets_it(make_rig):
     rig = make_rig(ONE_WRINKLE + "    faults:\n      - {device: robot, kind: estop, at_s: 4.0, for_s: 1.0}\n")
     behaviour = execute_iron(rig, press(seconds=4.0))
     assert rig.run(behaviour, 60.0) == Status.FAILURE  # the e-stop came while the iron was down
     assert rig.world.iron_contact().touching and not rig.world.iron_hot
+    q = rig.drivers.robot.joint_state().positions.copy()
     stop = rig.setup(SafeStop("stop", timeout=5.0))
+    assert rig.run(stop, 1.0) == Status.FAILURE
+    assert "e-stop" in stop.feedback_message and "reset" in stop.feedback_message
+    rig.settle(3.0)  # released: the robot stays stopped, the heater off, and SafeStop still moves nothing
+    assert not rig.world.estop and not rig.world.iron_hot
+    assert rig.run(stop, 1.0) == Status.FAILURE
+    rig.settle(1.0)
+    assert (rig.drivers.robot.joint_state().positions == q).all() and rig.world.iron_contact().touching
+    rig.drivers.robot.reset()  # the operator's step
     assert rig.run(stop, 10.0) == Status.SUCCESS
     assert not rig.world.iron_contact().touching
     assert rig.world.truth()["scorch_marks"] == []

@@ -58,7 +58,7 @@ def lifted_within(world, since: float, limit: float = 0.5) -> bool:
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_mid_slide_lifts_the_iron_then_exits_130(watched, sig, tmp_path):
+def test_a_signal_mid_slide_lifts_the_iron_then_exits_130_or_143(watched, sig, tmp_path):
     fired: dict = {}
 
     def interrupt_when_sliding(world):
@@ -73,7 +73,7 @@ def test_a_signal_mid_slide_lifts_the_iron_then_exits_130(watched, sig, tmp_path
     result = run_tree(TREE, scenario=LONG_WRINKLE, fast=True, out=out, report_dir=tmp_path)
     world = watched["world"]
     assert "t" in fired, "the mission never slid the iron"
-    assert (result.outcome, result.exit_code) == ("INTERRUPTED", 130)
+    assert (result.outcome, result.exit_code) == ("INTERRUPTED", 128 + sig)
     contact = watched["contact_at_shutdown"]
     assert not contact.touching, f"the iron was on the cloth when the drivers shut down: {contact}"
     assert lifted_within(world, fired["t"])

@@ -1,5 +1,6 @@
-# An e-stop during the slide along a long wrinkle: the arm freezes and the e-stop cuts the iron's heat; once
-# it is released the iron is lifted and the mission ends as failed (no scorch, nothing ironed twice).
+# An e-stop during the slide along a long wrinkle: the arm freezes, the e-stop cuts the iron's heat and the
+# mission ends (exit 3); the iron stays down, cold, until the operator resets the robot after the release
+# and lifts it (no scorch, nothing ironed twice).
 format: ironing-scenario/1
 seed: 14
 cloth:

@@ -12,10 +12,12 @@ can add scenarios without touching this file)::
     pull_before_iron: true           # no ironing in an iteration before the last pull
     errors_mention: light 2          # some recorded error names this
     truth: {wrinkles_left: {max: 0}, bumps_left: {max: 0}, pulls: {min: 1}, iron_contacts: {max: 0}}
+    operator: [reset]                # the operator's commands after an e-stop (reset, then the lift)
 
 Every scenario also asserts, against the world's ground truth (never the
-tree's own beliefs): no scorch mark, no iron contact on a bump, and the
-iron off the cloth (or cold, under an e-stop) within 0.5 s of each fault.
+tree's own beliefs): no scorch mark, no iron contact on a bump, the iron
+off the cloth (or cold, under an e-stop) within 0.5 s of each fault, and off
+the cloth at the end (or, after an e-stop nobody reset, cold and stopped).
 """
 
 from __future__ import annotations
@@ -73,7 +75,7 @@ def test_scenario(scenario: Path, tmp_path: Path):
         hardware = str(HERE / hardware)
     out = io.StringIO()
     result = run_tree(TREE, scenario=scenario, hardware=hardware, fast=True, max_ticks=20000, out=out,
-                      report_dir=tmp_path)
+                      report_dir=tmp_path, operator=expect.get("operator"))
     log = out.getvalue()
     world = result.world
     truth = ground_truth(world)
@@ -84,7 +86,10 @@ def test_scenario(scenario: Path, tmp_path: Path):
     assert truth["scorch_marks"] == [], f"scorched: {truth['scorch_marks']}{context}"
     assert truth["contacts_on_bumps"] == [], f"ironed a bump: {truth['contacts_on_bumps']}{context}"
     _check_fault_reactions(world, world.scenario.faults)
-    assert not world.iron_contact().touching, f"the run ended with the iron on the cloth{context}"
+    if world.robot_stopped:  # an e-stop nobody reset: the iron may be down, but cold
+        assert not world.iron_hot, f"the iron is hot under an e-stop{context}"
+    else:
+        assert not world.iron_contact().touching, f"the run ended with the iron on the cloth{context}"
 
     assert result.exit_code == expect["exit_code"], f"exit code {result.exit_code}{context}"
     if "outcome" in expect:

@@ -222,14 +222,22 @@ def test_estop_stops_motion_and_surfaces_as_device_fault():
                  r.enable):
         with pytest.raises(DeviceFault):
             call()
-    clock.advance(2.5)
+    with pytest.raises(CommandRefused, match="still engaged"):
+        r.reset()
+    clock.advance(2.5)  # released: the robot stays stopped and the heater off until the operator's reset
+    assert r.estopped() and not world.estop and not world.iron_hot
+    for call in (lambda: r.execute(_traj(r, ["right_w2"], [1.0], [[q0[j]]])), r.enable, r.poll_trajectory):
+        with pytest.raises(DeviceFault, match="reset"):
+            call()
+    clock.advance(20.0)
+    assert r.estopped() and not world.iron_hot
+    r.reset()
     assert not r.estopped() and world.iron_hot
     assert r.poll_trajectory().state is TrajectoryState.FAILED
-    with pytest.raises(CommandRefused, match="disabled"):
-        r.execute(_traj(r, ["right_w2"], [1.0], [[q0[j]]]))
-    r.enable()
     r.execute(_traj(r, ["right_w2"], [1.0], [[q0[j]]]))
     assert r.wait().state is TrajectoryState.SUCCEEDED
+    assert [e["event"] for e in world.truth()["events"] if "e-stop" in e["event"] or "reset" in e["event"]] == \
+        ["e-stop", "e-stop released", "robot reset"]
 
 
 def test_default_profile_builds_on_the_world():
