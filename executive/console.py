@@ -61,8 +61,10 @@ class Reporter:
 
     def summary(self, result: RunResult, root_name: str) -> None:
         clock = "sim" if result.summary.get("clock") == "sim" else "wall clock"
+        cause = f": {result.cause['message']}" if result.cause else ""
         self.out.write(f"{root_name}: {result.outcome} after {result.ticks} tick(s), "
-                       f"{result.sim_time:.2f} s {clock} time, {result.wall_time:.2f} s wall (exit {result.exit_code})\n")
+                       f"{result.sim_time:.2f} s {clock} time, {result.wall_time:.2f} s wall (exit {result.exit_code})"
+                       f"{cause}\n")
         self.out.flush()
 
 

@@ -24,11 +24,14 @@ Commands (one per line, from a prompt or a pipe; ``help`` lists them):
     write VALUE (read as YAML: ``3``, ``true``, ``[1, 2]``, ``text``) to KEY (``x`` is ``/x``).
 ``why``
     the chain of nodes that made the root fail or keep running.
+``reset``
+    after an e-stop: the operator's step, once the e-stop is released: reset
+    the robot, then lift the iron (in simulation it waits for the scenario's release).
 ``quit``
     halt the tree (every running node gets ``terminate(INVALID)``) and exit.
 
 Exit code: 0 if the tree ran to SUCCESS, 1 if it failed or was quit before
-its end, 130 on Ctrl-C.
+its end, 3 if an e-stop stopped it, 130 on Ctrl-C (143 on SIGTERM).
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ import yaml
 from py_trees.common import Access, Status
 
 from ._cli_util import PROMPT, command_lines
+from .guard import reset_and_lift
 from .runner import EXIT_CODES, Session
 from .ticker import TickRecord
 from .views import live_view, why
@@ -145,6 +149,8 @@ class Debugger:
             self.s.pause()
 
     def exit_code(self) -> int:
+        if self.s.ended:
+            return EXIT_CODES[self.s.ended]
         if self.finished is Status.SUCCESS:
             return EXIT_CODES["SUCCESS"]
         return EXIT_CODES["FAILURE"]
@@ -208,8 +214,12 @@ class Debugger:
 
     def _can_tick(self) -> bool:
         self.s.resume()
+        if self.finished is None and not self.s.ticker.mid_tick and not self.s.safe_to_tick():
+            self.finished = Status.FAILURE  # the safety guard ended the mission (it said why)
         if self.finished is not None:
-            self.say(f"the tree has finished ({self.finished.name}); quit to exit")
+            how = self.s.ended or self.finished.name
+            self.say(f"the tree has finished ({how}); " + ("`reset` lifts the iron once the e-stop is released, "
+                                                          if self.s.ended == "ESTOP" else "") + "quit to exit")
             return False
         if self.max_ticks is not None and self.s.ticker.count >= self.max_ticks and not self.s.ticker.mid_tick:
             self.say(f"max ticks ({self.max_ticks}) reached; quit to exit")
@@ -332,6 +342,12 @@ class Debugger:
             self.say("halted the tree")
         self.quit = True
 
+    def do_reset(self, args: list[str]) -> None:
+        if self.s.ended != "ESTOP":
+            self.say("reset is the operator's step after an e-stop; there was none")
+            return
+        reset_and_lift(self.s, self.out)
+
     def do_help(self, args: list[str]) -> None:
         self.say(__doc__.split("Commands", 1)[1].split("Exit code", 1)[0].strip())
 
@@ -340,6 +356,6 @@ COMMANDS = {
     "step": Debugger.do_step, "continue": Debugger.do_continue, "break": Debugger.do_break,
     "delete": Debugger.do_delete, "breaks": Debugger.do_breaks, "tree": Debugger.do_tree, "bb": Debugger.do_bb,
     "activity": Debugger.do_activity, "set": Debugger.do_set, "why": Debugger.do_why, "quit": Debugger.do_quit,
-    "help": Debugger.do_help,
+    "reset": Debugger.do_reset, "help": Debugger.do_help,
 }
 ALIASES = {"s": "step", "c": "continue", "b": "break", "q": "quit", "exit": "quit", "n": "step", "next": "step"}

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 
 from .run import add_run_options, substitutions_of
@@ -15,35 +14,39 @@ def debug(args: argparse.Namespace) -> int:
     from .._cli_util import read_commands
     from ..debugger import Debugger
     from ..runner import Session
+    from ..signals import Interrupted, RunSignals, exit_code_of
 
-    session = Session(args.tree, scenario=args.scenario, hardware=args.hardware, rate=args.rate or 10.0,
-                      fast=args.fast, log_path=args.log, report_dir=args.report, out=sys.stdout, activity=True,
-                      substitutions=substitutions_of(args))
-    interactive = sys.stdin.isatty()
-
-    def on_term(signum, frame):
-        raise KeyboardInterrupt
-
-    old = signal.signal(signal.SIGTERM, on_term)
-    debugger = None
-    try:
-        session.start()
-        debugger = Debugger(session, sys.stdout, max_ticks=args.max_ticks)
-        if interactive:
-            print(f"debugging {args.tree}: {len(session.built.nodes)} nodes; `help` lists the commands")
-        debugger.run(read_commands(sys.stdin, interactive), echo=not interactive)
-        finished = debugger.finished
-        outcome = finished.name if finished in (Status.SUCCESS, Status.FAILURE) else "QUIT"
-    except KeyboardInterrupt:
-        if session.up:
-            session.halt_if_running()
-        outcome = "INTERRUPTED"
-    except BaseException:
-        session.abort()
-        raise
-    finally:
-        signal.signal(signal.SIGTERM, old)
-    return session.close(outcome).exit_code
+    signals = RunSignals()  # a signal at the prompt or in a tick interrupts; once stopping, none does
+    with signals.installed():
+        try:
+            session = Session(args.tree, scenario=args.scenario, hardware=args.hardware, rate=args.rate or 10.0,
+                              fast=args.fast, log_path=args.log, report_dir=args.report, out=sys.stdout,
+                              activity=True, substitutions=substitutions_of(args))
+        except Interrupted as e:
+            return exit_code_of(e.signal)
+        session.signals = signals
+        interactive = sys.stdin.isatty()
+        try:
+            session.start()
+            signals.phase = "interactive"
+            debugger = Debugger(session, sys.stdout, max_ticks=args.max_ticks)
+            if interactive:
+                print(f"debugging {args.tree}: {len(session.built.nodes)} nodes; `help` lists the commands")
+            debugger.run(read_commands(sys.stdin, interactive), echo=not interactive)
+            finished = debugger.finished
+            outcome = session.ended or (finished.name if finished in (Status.SUCCESS, Status.FAILURE) else "QUIT")
+        except KeyboardInterrupt:
+            signals.phase = "stopping"
+            signals.requested = signals.requested or "SIGINT"
+            if session.up:
+                session.halt_if_running()
+            outcome = "INTERRUPTED"
+        except BaseException as e:
+            signals.phase = "stopping"
+            session.abort(e)
+            raise
+        signals.phase = "stopping"
+        return session.close(outcome).exit_code
 
 
 def register(subparsers) -> None:
