@@ -6,10 +6,11 @@ Each class has ``role``, ``PARAMS`` (JSON Schema of its profile params) and
 surface here exactly as a real driver would report them:
 
 - mount: ``timeout`` -> every call raises DeviceTimeout while the drives are
-  silent; ``fault`` -> ``poll`` raises DeviceFault (axes stopped) until
+  silent (and ``health()`` says so, as a missing heartbeat would); ``fault`` -> ``poll`` raises DeviceFault (axes stopped) until
   ``reset_fault`` succeeds; a move that outlives its timeout -> DeviceTimeout;
-- lights: a dead lamp reads back ON (the output follows the switch): the
-  driver cannot see it; only the images show it;
+- lights: a dead lamp reads back ON (the output follows the switch): ``set``
+  cannot see it, the images show it, and ``health()`` reports it as the
+  module's open-load diagnostic would;
 - camera: ``drop_frames`` -> DeviceTimeout for each lost frame;
 - robot: ``estop`` -> the trajectory stops, ``poll_trajectory``, ``execute``,
   ``enable`` and ``set_gripper`` raise DeviceFault while it is engaged and,
@@ -95,6 +96,14 @@ class SimMount(Mount):
     def on_configure(self) -> None:
         self._check_link()
 
+    def health(self) -> str | None:
+        """What the drives report without being asked (their heartbeat, a latched FAULT), as the guard sees it."""
+        if self.world.faults.active("mount", "timeout") is not None:
+            return f"{self.name}: drives not answering (no heartbeat)"
+        if self.world.faults.active("mount", "fault") is not None:
+            return f"{self.name}: drive in FAULT"
+        return super().health()
+
     def on_deactivate(self) -> None:
         for axis in self.axes:
             self.world.mount.stop(axis)
@@ -163,6 +172,17 @@ class SimLights(Lights):
     def on_deactivate(self) -> None:
         for k in (1, 2):
             self.world.lamps.set(k, False)
+
+    def health(self) -> str | None:
+        """A dead lamp (open filament) as the output module's open-load diagnostic reports it, on or off.
+
+        The read-back of :meth:`set` still follows the switch (the driver cannot
+        tell a dead lamp from it); this diagnostic is what the safety guard sees.
+        """
+        dead = [k for k in (1, 2) if self.world.faults.active("lights", "dead", light=k) is not None]
+        if dead:
+            return f"{self.name}/light {dead[0]}: open load (dead lamp)"
+        return super().health()
 
     def set(self, light: int, on: bool) -> None:
         self.require_active("set")
