@@ -14,13 +14,39 @@ iron), a bump at least ``BUMP_LEFT`` high.
 
 from __future__ import annotations
 
+import json
+import re
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
+from .jsondata import jsonable
+
+FORMAT = "ironing-report/1"
+SCHEMA_PATH = Path(__file__).resolve().parent / "ironing-report-1.schema.json"
 WRINKLE_LEFT = 0.001  # m
 WRINKLE_LEFT_LENGTH = 0.01  # m
 BUMP_LEFT = 0.005  # m: the default pulling threshold
+DIGITS = 5  # decimals of the report's lengths (0.01 mm), times (0.01 ms) and probabilities
+_LABEL = re.compile(r"^(pull bump|iron wrinkle) (\d+)")
+
+
+def rounded(value, digits: int = DIGITS):
+    """``value`` (JSON) with every float rounded to ``digits`` decimals."""
+    if isinstance(value, float):
+        return round(value, digits)
+    if isinstance(value, list):
+        return [rounded(v, digits) for v in value]
+    if isinstance(value, dict):
+        return {k: rounded(v, digits) for k, v in value.items()}
+    return value
+
+
+@lru_cache(maxsize=1)
+def schema() -> dict:
+    """The JSON Schema of ``summary.json`` (shipped as ``executive/ironing-report-1.schema.json``)."""
+    return json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
 
 
 def ground_truth(world) -> dict:
@@ -36,22 +62,105 @@ def ground_truth(world) -> dict:
         "iron_contacts": int(contact.get("count", 0)),
         "iron_contact_time_s": float(contact.get("total_time", 0.0)),
         "pulls": len(truth.get("pulls", [])),
+        "wrinkles": [{k: w[k] for k in ("index", "p0", "p1", "height", "max_height", "origin") if k in w}
+                     for w in truth.get("wrinkles", [])],  # every wrinkle: its height at the start and now
+    }
+
+
+def _acted_on(done: list[dict]) -> tuple[set[int], set[str]]:
+    """Bumps pulled and action labels done, from an iteration's ``done`` records."""
+    bumps = set()
+    for d in done:
+        m = _LABEL.match(str(d.get("action", "")))
+        if m and m.group(1) == "pull bump":
+            bumps.add(int(m.group(2)))
+    return bumps, {str(d.get("action")) for d in done}
+
+
+def left_after(record: dict, detail: dict | None) -> dict:
+    """What an iteration's actions left of what it found to pull or iron, each with the reason.
+
+    ``{"bumps": [{bump, center, height, reason}], "wrinkles": [{wrinkle, p0, p1, probability, reason}]}``.
+    A wrinkle is done when every action planned for it (its pieces, or a merged
+    action naming it in ``also``) was done. This is what the executive knows
+    when the iteration ends; the next scan (or the ground truth) says what
+    the cloth really shows.
+    """
+    if detail is None or detail.get("analysis") is None:
+        return {"bumps": [], "wrinkles": []}
+    from skills.resources import analysis_dict
+
+    data = analysis_dict(detail["analysis"])
+    pull_plan, iron_plan = detail.get("pull_plan"), detail.get("iron_plan")
+    pulled, labels = _acted_on(record.get("done") or [])
+    reasons: dict[str, str] = {}
+    for plan in (pull_plan, iron_plan):
+        for r in getattr(plan, "rejected", ()) or ():
+            reasons.setdefault(re.sub(r" piece \d+$", "", r.what), r.reason)
+    skipped = {s.get("action"): s.get("reason", "") for s in record.get("skipped") or []}
+    bumps = []
+    for i, b in enumerate(data["bumps"]):
+        if b["height"] <= data.get("pull_height", BUMP_LEFT) or i in pulled:
+            continue
+        action = next((a for a in getattr(pull_plan, "actions", ()) if a.bump == i), None)
+        why = reasons.get(f"bump {i}") or (skipped.get(action.label) if action is not None else None) or \
+            ("not pulled" if pull_plan is not None else "no pull was planned")
+        bumps.append({"bump": i, "center": b["center"], "height": b["height"], "reason": why})
+    wrinkles = []
+    actions = list(getattr(iron_plan, "actions", ()))
+    for i, w in enumerate(data["wrinkles"]):
+        if w["probability"] < data["threshold"]:
+            continue
+        mine = [a for a in actions if a.wrinkle == i or i in a.also]
+        if mine and all(a.label in labels for a in mine):
+            continue
+        why = next((skipped[a.label] for a in mine if a.label in skipped), None) or reasons.get(f"wrinkle {i}")
+        if why is None:
+            why = ("not ironed in this iteration: the bumps are pulled first" if iron_plan is None and pull_plan
+                   is not None else "not ironed: the ironing did not finish" if mine else "not ironed")
+        wrinkles.append({"wrinkle": i, "p0": w["p0"], "p1": w["p1"], "probability": w["probability"],
+                         "reason": why})
+    return {"bumps": bumps, "wrinkles": wrinkles}
+
+
+def overview(blackboard: dict) -> dict | None:
+    """The mission in figures (None if the blackboard holds no iteration records: not a mission)."""
+    records = blackboard.get("/iterations") or []
+    if not records:
+        return None
+    details = {d.get("iteration"): d for d in blackboard.get("/iteration_details") or []}
+    done = [d for r in records for d in r.get("done") or []]
+    pulls = sum(1 for d in done if str(d.get("action", "")).startswith("pull"))
+    ironed = {(r.get("iteration"), m.group(2)) for r in records for d in r.get("done") or []
+              for m in [_LABEL.match(str(d.get("action", "")))] if m and m.group(1) == "iron wrinkle"}
+    last = records[-1]
+    left = left_after(last, details.get(last.get("iteration")))
+    return {
+        "iterations": len(records),
+        "pulls_done": pulls,
+        "iron_actions_done": len(done) - pulls,
+        "wrinkles_ironed": len(ironed),
+        "robot_time_s": round(sum(r.get("robot_time_s", 0.0) for r in records), 3),
+        "travel_m": round(sum(r.get("travel_m", 0.0) for r in records), 4),
+        "mission_outcome": blackboard.get("/outcome"),
+        "left": left["bumps"] + left["wrinkles"],
     }
 
 
 def mission_summary(result, report_dir: Path | None) -> dict:
     """Report contributor (``executive.runner``): iterations, robot time, travel, ground truth, figures."""
     bb = result.blackboard or {}
-    records = bb.get("/iterations") or []
-    if not records:  # not a mission, or stopped in its first iteration: the cloth's state is still news
-        return {"ground_truth": ground_truth(result.world)} if result.world is not None else {}
-    summary = {
-        "iterations": len(records),
-        "robot_time_s": round(sum(r.get("robot_time_s", 0.0) for r in records), 3),
-        "travel_m": round(sum(r.get("travel_m", 0.0) for r in records), 4),
-        "mission_outcome": bb.get("/outcome"),
-        "per_iteration": records,
-    }
+    summary = overview(bb)
+    if summary is None:  # not a mission, or stopped in its first iteration: the cloth's state is still news
+        return {"ground_truth": rounded(jsonable(ground_truth(result.world)))} if result.world is not None else {}
+    details = {d.get("iteration"): d for d in bb.get("/iteration_details") or []}
+    per_iteration = []
+    for record in bb.get("/iterations") or []:
+        entry = jsonable(record)
+        left = left_after(record, details.get(record.get("iteration")))
+        entry["wrinkles_left"], entry["bumps_left"] = left["wrinkles"], left["bumps"]
+        per_iteration.append(entry)
+    summary["per_iteration"] = per_iteration
     if result.world is not None:
         summary["ground_truth"] = ground_truth(result.world)
     if report_dir is not None:
@@ -61,7 +170,7 @@ def mission_summary(result, report_dir: Path | None) -> dict:
             save_iteration_figure(detail, path)
             figures.append(path.name)
         summary["figures"] = figures
-    return summary
+    return rounded(jsonable(summary))
 
 
 def save_iteration_figure(detail: dict, path: Path) -> Path:

@@ -20,7 +20,7 @@ from py_trees.common import ParallelPolicy, Status
 
 from ._cli_util import PROMPT, command_lines
 from .debugger import blackboard_lines, format_value
-from .ticklog import LogData
+from .ticklog import LogData, apply_write
 from .views import logged_view, why
 
 
@@ -84,6 +84,7 @@ class Replay:
         self.statuses: dict[str, str] = {}
         self.messages: dict[str, str] = {}
         self.storage: dict = {}
+        self.writes: list[tuple[dict, object, object]] = []  # this record's writes with (old, new) values
         self.index = -1
         for i in range(index + 1):
             self._apply(i)
@@ -93,11 +94,7 @@ class Replay:
         for c in record["changes"]:
             self.statuses[c["path"]] = c["to"]
             self.messages[c["path"]] = c.get("msg", "")
-        for w in record["writes"]:
-            if w.get("op") == "UNSET":
-                self.storage.pop(w["key"], None)
-            else:
-                self.storage[w["key"]] = w["new"]
+        self.writes = [(w, *apply_write(self.storage, w)) for w in record["writes"]]
         self.index = i
 
     def index_of_tick(self, tick: int) -> int | None:
@@ -256,12 +253,12 @@ class Replay:
             self.say(line)
 
     def do_activity(self, args: list[str]) -> None:
-        if self.index < 0 or not self.records[self.index]["writes"]:
+        if self.index < 0 or not self.writes:
             self.say("no blackboard writes at this tick")
             return
-        for w in self.records[self.index]["writes"]:
-            self.say(f"{w.get('op', 'WRITE')} {w['key']} by {w['by']}: {format_value(w['old'], 50)} -> "
-                     f"{format_value(w['new'], 50)}")
+        for w, old, new in self.writes:
+            self.say(f"{w.get('op', 'WRITE')} {w['key']} by {w.get('by', '?')}: {format_value(old, 50)} -> "
+                     f"{format_value(new, 50)}")
 
     def do_changes(self, args: list[str]) -> None:
         if self.index < 0:

@@ -7,7 +7,8 @@
                 "type": "sequence"}, ...], "meta": {...}}
     {"type": "tick", "tick": 1, "time": 0.0, "status": "RUNNING", "visited": ["main/init", ...],
      "changes": [{"path": "main/init", "from": "INVALID", "to": "SUCCESS", "msg": ""}, ...],
-     "writes": [{"key": "/n", "by": "main/init", "old": null, "new": 2}],
+     "writes": [{"key": "/n", "by": "main/init", "op": "INITIALISED", "new": 2},
+                {"key": "/passes", "by": "main/count", "op": "WRITE", "append": [{"pass": 3}]}],
      "errors": [{"path": "main/scan/capture", "phase": "update", "error": "DeviceTimeout: camera: ..."}]}
     {"type": "halt", ...same fields..., "tick": 0}
     {"type": "end", "outcome": "SUCCESS", "exit_code": 0, "ticks": 34, "time": 3.3}
@@ -15,7 +16,10 @@
 ``nodes`` lists every py_trees behaviour in tree order (parents first), so the
 tree can be redrawn without the YAML; ``node`` is the YAML node path a
 behaviour stands for to its parent (null for wrapped inner parts and
-wrappers). Values that are not JSON (arrays, dataclasses) are summarised.
+wrappers). Values are structured JSON (:mod:`executive.jsondata`: large arrays
+summarised, never a repr). A write logs what changed (:class:`WriteEncoder`), so
+the log grows linearly with the run. Every line follows the JSON Schema shipped
+as ``executive/ironing-ticklog-1.schema.json``, which :func:`read_log` checks.
 Because each line is flushed, a crash leaves every finished tick readable;
 :func:`read_log` skips a torn last line.
 """
@@ -23,63 +27,19 @@ Because each line is flushed, a crash leaves every finished tick readable;
 from __future__ import annotations
 
 import dataclasses
-import enum
 import json
-import math
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, IO
-
-import numpy as np
 
 from drivers.yamlsource import ConfigError, Problem
 
 from .builder import BuiltTree
+from .jsondata import jsonable
 from .ticker import TickRecord
 
 FORMAT = "ironing-ticklog/1"
-
-
-def jsonable(value: Any, depth: int = 0) -> Any:
-    """A JSON-safe rendering of ``value`` (large or foreign objects summarised)."""
-    if value is None or isinstance(value, (bool, int, str)):
-        return value if not isinstance(value, str) or len(value) <= 2000 else value[:2000] + "..."
-    if isinstance(value, float):
-        return value if math.isfinite(value) else str(value)
-    if isinstance(value, enum.Enum):
-        return value.name
-    if isinstance(value, np.generic):
-        return jsonable(value.item(), depth)
-    if isinstance(value, np.ndarray):
-        if value.size <= 16 and depth < 4:
-            return jsonable(value.tolist(), depth + 1)
-        summary: dict[str, Any] = {"ndarray": list(value.shape), "dtype": str(value.dtype)}
-        if value.size and np.issubdtype(value.dtype, np.number):
-            summary.update(min=float(np.nanmin(value)), max=float(np.nanmax(value)))
-        return summary
-    if depth >= 4:
-        return {"repr": _short_repr(value)}
-    if isinstance(value, (list, tuple, set, frozenset)):
-        items = list(value)
-        out = [jsonable(v, depth + 1) for v in items[:50]]
-        if len(items) > 50:
-            out.append(f"... {len(items) - 50} more")
-        return out
-    if isinstance(value, dict):
-        return {str(k): jsonable(v, depth + 1) for k, v in list(value.items())[:100]}
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        out = {"type": type(value).__name__}
-        for f in dataclasses.fields(value)[:30]:
-            out[f.name] = jsonable(getattr(value, f.name, None), depth + 1)
-        return out
-    return {"repr": _short_repr(value)}
-
-
-def _short_repr(value: Any, limit: int = 200) -> str:
-    try:
-        text = repr(value)
-    except Exception as e:  # a broken __repr__ must not break the log
-        text = f"<{type(value).__name__}: repr failed: {e}>"
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+SCHEMA_PATH = Path(__file__).resolve().parent / "ironing-ticklog-1.schema.json"
 
 
 def _class_kind(b: Any) -> str:
@@ -121,14 +81,63 @@ def yaml_nodes(built: BuiltTree) -> list[dict]:
             for n in built.nodes]
 
 
-def record_json(record: TickRecord, built: BuiltTree) -> dict:
+class WriteEncoder:
+    """Blackboard writes as changes: a key's value is logged whole only when it is not an extension of the last.
+
+    Per write: ``new`` (the whole value), or ``append`` (items added to the end of
+    a list whose earlier items are unchanged), or ``same: true`` (written again
+    with the same value), or nothing for an ``UNSET``. A list that grows by one
+    record per iteration (``@iterations``) so costs its new record, not the whole
+    list again: the log grows linearly with the run. :func:`apply_write` undoes it.
+    """
+
+    def __init__(self) -> None:
+        self.last: dict[str, Any] = {}
+
+    def encode(self, w: dict) -> dict:
+        entry = {"key": w["key"], "by": w["by"], "op": w["op"]}
+        if w["op"] == "UNSET":
+            self.last.pop(w["key"], None)
+            return entry
+        new = jsonable(w["new"])
+        old = self.last.get(w["key"], _MISSING)
+        self.last[w["key"]] = new
+        if old is not _MISSING and new == old:
+            entry["same"] = True
+        elif isinstance(old, list) and isinstance(new, list) and len(new) > len(old) and new[:len(old)] == old:
+            entry["append"] = new[len(old):]
+        else:
+            entry["new"] = new
+        return entry
+
+
+_MISSING = object()
+
+
+def apply_write(storage: dict, w: dict) -> tuple[Any, Any]:
+    """Apply one logged write to ``storage`` (key -> JSON value); the (old, new) values."""
+    key = w["key"]
+    old = storage.get(key)
+    if w.get("op") == "UNSET":
+        storage.pop(key, None)
+        return old, None
+    if "append" in w:
+        new = list(old if isinstance(old, list) else []) + list(w["append"])
+    elif w.get("same"):
+        new = old
+    else:
+        new = w.get("new")
+    storage[key] = new
+    return old, new
+
+
+def record_json(record: TickRecord, built: BuiltTree, writes: WriteEncoder) -> dict:
     return {
         "type": record.event, "tick": record.tick, "time": round(record.time, 9), "status": record.status.name,
         "visited": [built.path_of(b) for b in record.visited_nodes],
         "changes": [{"path": c.path, "from": c.old.name, "to": c.new.name, "msg": c.message} for c in record.changes],
-        "writes": [{"key": w["key"], "by": w["by"], "op": w["op"], "old": jsonable(w["old"]),
-                    "new": jsonable(w["new"])} for w in record.writes],
-        "errors": record.errors,
+        "writes": [writes.encode(w) for w in record.writes],
+        "errors": jsonable(record.errors),
     }
 
 
@@ -141,17 +150,18 @@ class TickLog:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[str] | None = self.path.open("w", encoding="utf-8")
         self.built = built
+        self.writes = WriteEncoder()
         self._write({"type": "header", "format": FORMAT, "tree": built.document.path, "main": built.document.main,
                      "nodes": tree_nodes(built), "yaml": yaml_nodes(built), "meta": jsonable(meta or {})})
 
     def _write(self, data: dict) -> None:
         if self._file is None:
             return
-        self._file.write(json.dumps(data, separators=(",", ":"), default=lambda v: jsonable(v)) + "\n")
+        self._file.write(json.dumps(data, separators=(",", ":"), allow_nan=False) + "\n")
         self._file.flush()
 
     def write(self, record: TickRecord) -> None:
-        self._write(record_json(record, self.built))
+        self._write(record_json(record, self.built, self.writes))
 
     def close(self, end: dict | None = None) -> None:
         if self._file is None:
@@ -162,57 +172,70 @@ class TickLog:
         self._file = None
 
 
-def _tree_problem(entries, fields: dict[str, type], what: str) -> str | None:
-    """Entries with ``fields``, unique paths, parents listed before their children, one root first."""
-    if not isinstance(entries, list) or not entries:
-        return f"{what} must be a non-empty list"
-    seen: set = set()
-    for n, entry in enumerate(entries):
-        if not isinstance(entry, dict) or not all(isinstance(entry.get(k), t) for k, t in fields.items()):
-            return f"{what} must be objects with {', '.join(fields)} and parent"
-        parent = entry.get("parent")
-        if parent is not None and not isinstance(parent, str):
-            return f"{what}: a parent is a path or null"
-        if (n == 0) != (parent is None) or (parent is not None and parent not in seen):
-            return f"{what}: the root comes first, and every parent before its children"
-        if entry["path"] in seen:
-            return f"{what}: path {entry['path']!r} twice"
-        seen.add(entry["path"])
-    return None
+@lru_cache(maxsize=1)
+def schema() -> dict:
+    """The JSON Schema of one tick-log line (shipped as ``executive/ironing-ticklog-1.schema.json``)."""
+    return json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
 
 
-def _header_problem(data: dict) -> str | None:
-    problem = _tree_problem(data.get("nodes"), {"path": str, "name": str, "class": str}, "nodes")
-    if problem or "yaml" not in data:
-        return problem
-    problem = _tree_problem(data["yaml"], {"path": str, "type": str, "outer": str, "parts": list}, "yaml")
-    if problem:
-        return problem
-    if not all(isinstance(p, str) for e in data["yaml"] for p in e["parts"]):
-        return "yaml: parts must be lists of paths"
-    return None
+@lru_cache(maxsize=1)
+def _validator():
+    import jsonschema
+
+    return jsonschema.Draft202012Validator(schema())
+
+
+def line_problem(data: Any) -> str | None:
+    """What makes ``data`` not a tick-log line (per the schema), or None."""
+    validator = _validator()
+    if validator.is_valid(data):
+        return None
+    error = max(validator.iter_errors(data), key=lambda e: len(e.absolute_path))  # the most specific
+    where = "/".join(str(p) for p in error.absolute_path)
+    return f"{where}: {error.message}" if where else error.message
+
+
+_STATUSES = ("INVALID", "RUNNING", "SUCCESS", "FAILURE")
+_OPS = ("WRITE", "INITIALISED", "UNSET")
 
 
 def _record_problem(data: dict) -> str | None:
-    """What is wrong with a tick/halt record, or None."""
-    if not isinstance(data.get("tick"), int) or not isinstance(data.get("time"), (int, float)):
+    """What the schema would refuse in a tick/halt record (checked by hand: jsonschema takes 1 ms a record)."""
+    if not isinstance(data.get("tick"), int) or isinstance(data.get("tick"), bool) or data["tick"] < 0 \
+            or not isinstance(data.get("time"), (int, float)):
         return "tick and time must be numbers"
-    if data.get("status") not in ("INVALID", "RUNNING", "SUCCESS", "FAILURE"):
-        return f"unknown status {data.get('status')!r}"
-    statuses = ("INVALID", "RUNNING", "SUCCESS", "FAILURE")
-    for c in data.get("changes", None) if isinstance(data.get("changes"), list) else [None]:
-        if not isinstance(c, dict) or not isinstance(c.get("path"), str) or c.get("to") not in statuses \
-                or c.get("from") not in statuses or not isinstance(c.get("msg", ""), str):
-            return "changes must be {path, from, to, msg} objects"
-    for w in data.get("writes", None) if isinstance(data.get("writes"), list) else [None]:
-        if not isinstance(w, dict) or not isinstance(w.get("key"), str) or "new" not in w \
-                or not isinstance(w.get("by", ""), str):
-            return "writes must be {key, by, old, new} objects"
+    if data.get("status") not in _STATUSES:
+        return f"status: {data.get('status')!r} is not one of {list(_STATUSES)}"
+    changes, writes = data.get("changes"), data.get("writes")
+    if not isinstance(changes, list) or not isinstance(writes, list):
+        return "changes and writes must be lists"
+    for n, c in enumerate(changes):
+        if not isinstance(c, dict) or not isinstance(c.get("path"), str) or c.get("to") not in _STATUSES \
+                or c.get("from") not in _STATUSES or not isinstance(c.get("msg", ""), str):
+            return f"changes/{n}: not a {{path, from, to, msg}} object"
+    for n, w in enumerate(writes):
+        if not isinstance(w, dict) or not isinstance(w.get("key"), str) or w.get("op") not in _OPS \
+                or not isinstance(w.get("by", ""), str) or sum(k in w for k in ("new", "append", "same")) > 1 \
+                or not isinstance(w.get("append", []), list):
+            return f"writes/{n}: not a {{key, by, op, new | append | same}} object"
     if not isinstance(data.get("errors", []), list) or not isinstance(data.get("visited", []), list):
         return "errors and visited must be lists"
     if not all(isinstance(e, dict) and isinstance(e.get("path"), str) and isinstance(e.get("error"), str)
                for e in data.get("errors", [])):
         return "errors must be {path, error} objects"
+    return None
+
+
+def _tree_problem(entries: list[dict], what: str) -> str | None:
+    """Unique paths, parents listed before their children, one root first (what the schema cannot say)."""
+    seen: set = set()
+    for n, entry in enumerate(entries):
+        parent = entry.get("parent")
+        if (n == 0) != (parent is None) or (parent is not None and parent not in seen):
+            return f"{what}: the root comes first, and every parent before its children"
+        if entry["path"] in seen:
+            return f"{what}: path {entry['path']!r} twice"
+        seen.add(entry["path"])
     return None
 
 
@@ -250,25 +273,25 @@ def read_log(path: str | Path) -> LogData:
         if not isinstance(data, dict):
             raise ConfigError([Problem(str(path), i, 1, "", "not a tick log line: expected a JSON object")])
         kind = data.get("type")
-        if header is None:
-            if kind != "header" or data.get("format") != FORMAT:
-                raise ConfigError([Problem(str(path), i, 1, "", f"not a tick log: the first line is not a "
-                                                                f"{FORMAT} header")])
-            problem = _header_problem(data)
-            if problem:
-                raise ConfigError([Problem(str(path), i, 1, "", f"malformed header: {problem}")])
+        if header is None and (kind != "header" or data.get("format") != FORMAT):
+            raise ConfigError([Problem(str(path), i, 1, "", f"not a tick log: the first line is not a "
+                                                            f"{FORMAT} header")])
+        # the schema for the header and the end; the records, thousands of them, by the quick check
+        problem = _record_problem(data) if kind in ("tick", "halt") else line_problem(data)
+        if problem is None and kind == "header":
+            problem = _tree_problem(data["nodes"], "nodes") or \
+                (_tree_problem(data["yaml"], "yaml") if data.get("yaml") else None)
+        if problem:
+            label = {"header": "header", "tick": "tick record", "halt": "halt record", "end": "end record"}
+            raise ConfigError([Problem(str(path), i, 1, "", f"malformed {label.get(kind, 'line')}: {problem}")])
+        if kind == "header":
+            if header is not None:
+                raise ConfigError([Problem(str(path), i, 1, "", "a second header")])
             header = data
         elif kind in ("tick", "halt"):
-            problem = _record_problem(data)
-            if problem:
-                raise ConfigError([Problem(str(path), i, 1, "", f"malformed {kind} record: {problem}")])
             records.append(data)
-        elif kind == "end":
-            if not isinstance(data.get("outcome"), str) or not isinstance(data.get("ticks"), int):
-                raise ConfigError([Problem(str(path), i, 1, "", "malformed end record: needs outcome and ticks")])
-            end = data
         else:
-            raise ConfigError([Problem(str(path), i, 1, "", f"unknown record type {kind!r}")])
+            end = data
     if header is None:
         raise ConfigError([Problem(str(path), 0, 0, "", "empty tick log")])
     return LogData(header, records, end, torn)

@@ -1,4 +1,4 @@
-"""``ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE]``."""
+"""ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE] [--quiet]: run a tree to its end."""
 
 from __future__ import annotations
 
@@ -55,11 +55,13 @@ def run(args: argparse.Namespace) -> int:
 
     result = run_tree(args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
                       rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
-                      substitutions=substitutions_of(args))
+                      substitutions=substitutions_of(args), quiet=args.quiet)
     return result.exit_code
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("run", help="run a behaviour tree", description=__doc__)
     add_run_options(parser)
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="print only errors, warnings and the closing summary (the log and report keep all)")
     parser.set_defaults(func=run)

@@ -236,9 +236,9 @@ trees:
     assert first["tick"] == 1 and first["time"] == 0.0 and first["status"] == "RUNNING"
     assert first["visited"] == ["main/set", "main/wait", "main"]
     assert {"path": "main/set", "from": "INVALID", "to": "SUCCESS", "msg": ""} in first["changes"]
-    assert first["writes"] == [{"key": "/pair", "by": "main/set", "op": "INITIALISED", "old": None, "new": [1, 2]}]
+    assert first["writes"] == [{"key": "/pair", "by": "main/set", "op": "INITIALISED", "new": [1, 2]}]
     assert second["time"] == pytest.approx(0.1)
-    assert second["writes"][0]["old"] == [1, 2] and second["writes"][0]["new"] == 3
+    assert second["writes"][0]["new"] == 3
     assert data.end == {"type": "end", "outcome": "SUCCESS", "exit_code": 0, "ticks": 2, "time": pytest.approx(0.1)}
 
 
