@@ -66,8 +66,8 @@ from .builder import BuiltTree, build_tree
 from .errors import UsageError
 from .loader import load_document
 from .substitution import load_substitutions
-from .mission_report import mission_summary
-from .console import Reporter
+from .mission_report import FORMAT as REPORT_FORMAT, mission_summary
+from .console import Reporter, console_stream
 from .ticker import Ticker, TickRecord, node_of_exception
 from .ticklog import TickLog, jsonable
 
@@ -156,10 +156,10 @@ class Session:
                  report_dir: str | Path | None = None, out: IO[str] | None = None,
                  drivers: DriverSet | None = None, activity: bool = False,
                  report_contributors: list[ReportContributor] | None = None, substitutions: Any = None,
-                 observers: list[Any] | None = None):
+                 observers: list[Any] | None = None, quiet: bool = False):
         if not (rate > 0 and math.isfinite(rate)):
             raise UsageError(f"--rate must be a finite number > 0 Hz, not {rate}")
-        self.out = out if out is not None else sys.stdout
+        self.out = console_stream(out if out is not None else sys.stdout)  # a closed pipe stops the output only
         self.rate = float(rate)
         self.period = 1.0 / self.rate
         self.fast = fast
@@ -198,9 +198,10 @@ class Session:
                 raise
             except Exception as e:  # a driver that rejects its params in its constructor
                 raise UsageError(f"{self.profile.path}: cannot build the drivers: {type(e).__name__}: {e}") from None
-        self.scenario = scenario
+        self.scenario = scenario if scenario is not None or drivers is not None or self.world is None \
+            else DEFAULT_SCENARIO  # the world's scenario, named even when it is the default
         self.ticker = Ticker(self.built, self.clock, activity=activity or self.log_path is not None)
-        self.reporter = Reporter(self.out)
+        self.reporter = Reporter(self.out, quiet=quiet, period=None if fast else self.period)
         self.log: TickLog | None = None
         self.errors: list[dict] = []
         self.up = False
@@ -335,6 +336,7 @@ class Session:
             if delay > 0:
                 time.sleep(delay)
             else:
+                self.reporter.late(-delay, self.ticker.count, self.clock.now())
                 self._next_deadline = time.perf_counter()  # overran: do not try to catch up
 
     def pause(self) -> None:
@@ -427,12 +429,15 @@ class Session:
         result = RunResult(self.built.root.status, outcome, exit_code, self.ticker.count, self.clock.now(), wall,
                            self.drivers, self.world, storage, list(self.errors), self.log_path, self.report_dir,
                            self.built)
-        result.summary = {"tree": str(self.tree_path), "outcome": outcome, "exit_code": exit_code,
-                          "ticks": result.ticks, "sim_time": result.sim_time, "wall_time": wall,
+        result.summary = {"format": REPORT_FORMAT, "tree": str(self.tree_path), "outcome": outcome,
+                          "exit_code": exit_code, "ticks": result.ticks, "sim_time": round(result.sim_time, 6),
+                          "wall_time": round(wall, 3),
                           "clock": self.clock_kind, "rate": self.rate, "fast": self.fast,
                           "hardware": str(self.profile.path) if self.profile else None,
                           "scenario": str(self.scenario) if self.scenario else None,
                           "errors": jsonable(self.errors)}
+        if self.reporter.behind > 0:
+            result.summary["behind_s"] = round(self.reporter.behind, 3)
         if shutdown_error:
             result.summary["shutdown_error"] = shutdown_error
         if self.log is not None:
@@ -470,7 +475,7 @@ def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardw
              report_dir: str | Path | None = None, log_path: str | Path | None = None,
              out: IO[str] | None = None, drivers: DriverSet | None = None,
              report_contributors: list[ReportContributor] | None = None, substitutions: Any = None,
-             observers: list[Any] | None = None) -> RunResult:
+             observers: list[Any] | None = None, quiet: bool = False) -> RunResult:
     """Run a tree to its end (see the module doc); ConfigError / UsageError / DeviceError for bad input.
 
     ``substitutions`` replaces nodes by path (a file, a ``{pattern: type or
@@ -483,7 +488,7 @@ def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardw
         raise UsageError(f"--max-ticks must be >= 1, not {max_ticks}")
     session = Session(tree_path, scenario=scenario, hardware=hardware, rate=rate, fast=fast, log_path=log_path,
                       report_dir=report_dir, out=out, drivers=drivers, report_contributors=report_contributors,
-                      substitutions=substitutions, observers=observers)
+                      substitutions=substitutions, observers=observers, quiet=quiet)
     signals = _Signals()
     try:
         with signals.installed():

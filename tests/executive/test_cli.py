@@ -58,7 +58,9 @@ def test_run_refuses_an_invalid_tree_and_a_missing_file(tree_file, capsys):
 def test_run_demo_as_the_readme_does(tmp_path):
     done = ironing("run", "trees/demo.yaml", "--fast", "--log", tmp_path / "log.jsonl")
     assert done.returncode == 0, done.stderr
-    assert done.stdout.splitlines()[-1].startswith("main: SUCCESS after 39 tick(s), 3.80 s sim time")
+    lines = done.stdout.splitlines()
+    assert lines[-2].startswith("main: SUCCESS after 39 tick(s), 3.80 s sim time")
+    assert lines[-1] == f"  tick log: {tmp_path / 'log.jsonl'}"
     assert (tmp_path / "log.jsonl").exists() and done.stderr == ""
 
 
@@ -135,7 +137,7 @@ trees:
     assert "main/forever: RUNNING -> INVALID (halted)" in rest and "main: INTERRUPTED" in rest
     records = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
     assert records[-2]["type"] == "halt"
-    assert {"key": "/halted", "by": "main/forever@hooks", "op": "INITIALISED", "old": None, "new": True} \
+    assert {"key": "/halted", "by": "main/forever@hooks", "op": "INITIALISED", "new": True} \
         in records[-2]["writes"]
     assert records[-1]["outcome"] == "INTERRUPTED"
 
@@ -165,7 +167,7 @@ def test_replay_refuses_malformed_logs(tmp_path, capsys):
              '"class":"behaviour","parent":null}]}'
     cases = {
         "bad_record": (header + '\n{"type":"tick","tick":1,"time":0,"status":"RUNNING","changes":[{"path":"x"}],'
-                       '"writes":[]}\n', ":2:1: malformed tick record: changes must be {path, from, to, msg} objects"),
+                       '"writes":[]}\n', ":2:1: malformed tick record: changes/0: "),
         "bad_header": ('{"type":"header","format":"ironing-ticklog/1","nodes":[]}\n', ":1:1: malformed header"),
         "cyclic_header": (header.replace("null", "\"main\""), ":1:1: malformed header: nodes: the root comes first"),
         "not_a_log": ('{"type":"tick"}\n', ":1:1: not a tick log: the first line is not"),

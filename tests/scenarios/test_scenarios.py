@@ -21,12 +21,14 @@ iron off the cloth (or cold, under an e-stop) within 0.5 s of each fault.
 from __future__ import annotations
 
 import io
+import json
 from pathlib import Path
 
+import jsonschema
 import pytest
 import yaml
 
-from executive.mission_report import ground_truth
+from executive.mission_report import ground_truth, schema as report_schema
 from executive.runner import run_tree
 
 HERE = Path(__file__).parent
@@ -110,4 +112,6 @@ def test_scenario(scenario: Path, tmp_path: Path):
     for key, bound in (expect.get("truth") or {}).items():
         value = truth[key] if isinstance(truth[key], (int, float)) else len(truth[key])
         _bounded(f"truth.{key}", value, bound)
-    assert (tmp_path / "summary.json").exists()
+    report = json.loads((tmp_path / "summary.json").read_text())  # data, in its documented format
+    jsonschema.validate(report, report_schema())
+    assert '"repr"' not in (tmp_path / "ticks.jsonl").read_text()
