@@ -99,6 +99,14 @@ class PlanIroning(Skill):
         return Status.SUCCESS
 
 
+def _time_by_kind(segments) -> dict[str, float]:
+    """Robot time (s) of an action's segments by their label (approach, press, pull, ...), for the report."""
+    out: dict[str, float] = {}
+    for s in segments:
+        out[s.label] = round(out.get(s.label, 0.0) + s.duration, 3)
+    return out
+
+
 class _ExecuteActions(Skill):
     """Runs a plan's actions through the controller, one segment at a time (see the module doc).
 
@@ -158,7 +166,9 @@ class _ExecuteActions(Skill):
         while self._segment >= len(self._segments):
             if self._segments:
                 self._done.append({"action": self._actions[self._index].label,
-                                   "robot_time": round(self._segments[-1].end, 3), **self._note})
+                                   "robot_time": round(self._segments[-1].end, 3),
+                                   "segments": _time_by_kind(self._segments),
+                                   **self._note})
                 self._index += 1
             self._segments, self._segment = [], 0
             if self._index >= len(self._actions):
