@@ -148,50 +148,73 @@ def overview(blackboard: dict) -> dict | None:
 
 
 def mission_summary(result, report_dir: Path | None) -> dict:
-    """Report contributor (``executive.runner``): iterations, robot time, travel, ground truth, figures."""
+    """Report contributor (``executive.runner``): iterations, robot time, travel, ground truth, figures, index.html."""
     bb = result.blackboard or {}
     summary = overview(bb)
     if summary is None:  # not a mission, or stopped in its first iteration: the cloth's state is still news
-        return {"ground_truth": rounded(jsonable(ground_truth(result.world)))} if result.world is not None else {}
-    details = {d.get("iteration"): d for d in bb.get("/iteration_details") or []}
-    per_iteration = []
-    for record in bb.get("/iterations") or []:
-        entry = jsonable(record)
-        left = left_after(record, details.get(record.get("iteration")))
-        entry["wrinkles_left"], entry["bumps_left"] = left["wrinkles"], left["bumps"]
-        per_iteration.append(entry)
-    summary["per_iteration"] = per_iteration
-    if result.world is not None:
-        summary["ground_truth"] = ground_truth(result.world)
+        summary = {"ground_truth": ground_truth(result.world)} if result.world is not None else {}
+    else:
+        details = {d.get("iteration"): d for d in bb.get("/iteration_details") or []}
+        per_iteration = []
+        for record in bb.get("/iterations") or []:
+            entry = jsonable(record)
+            left = left_after(record, details.get(record.get("iteration")))
+            entry["wrinkles_left"], entry["bumps_left"] = left["wrinkles"], left["bumps"]
+            per_iteration.append(entry)
+        summary["per_iteration"] = per_iteration
+        if result.world is not None:
+            summary["ground_truth"] = ground_truth(result.world)
+        if report_dir is not None:
+            start = _scenario_truth(result.world)
+            figures = []
+            for detail in bb.get("/iteration_details") or []:
+                path = Path(report_dir) / f"iteration-{detail['iteration']}.png"
+                save_iteration_figure(detail, path, start)
+                figures.append(path.name)
+            summary["figures"] = figures
+    summary = rounded(jsonable(summary))
     if report_dir is not None:
-        figures = []
-        for detail in bb.get("/iteration_details") or []:
-            path = Path(report_dir) / f"iteration-{detail['iteration']}.png"
-            save_iteration_figure(detail, path)
-            figures.append(path.name)
-        summary["figures"] = figures
-    return rounded(jsonable(summary))
+        from .report_html import write_html
+
+        summary["html"] = write_html(Path(report_dir), {**result.summary, **summary}, result.log_path).name
+    return summary
 
 
-def save_iteration_figure(detail: dict, path: Path) -> Path:
-    """Left: the fused height map, bumps (GMM at 1 and 2 sigma), wrinkles with P (green at or above the threshold).
-    Right: the plan on the same map: the iron's actions in order with their direction, the pulls (Fig. 6 style)."""
+def _scenario_truth(world) -> dict | None:
+    """The scenario's wrinkles and bumps as they were at the start (a simulated world only)."""
+    scenario = getattr(world, "scenario", None)
+    if scenario is None:
+        return None
+    return {"wrinkles": [{"p0": list(w.p0), "p1": list(w.p1)} for w in getattr(scenario, "wrinkles", [])
+                         if hasattr(w, "p0") and hasattr(w, "p1")],
+            "bumps": [{"center": list(b.center), "sigma": list(b.sigma), "angle_deg": float(np.degrees(b.angle))}
+                      for b in getattr(scenario, "bumps", [])]}
+
+
+def save_iteration_figure(detail: dict, path: Path, truth: dict | None = None) -> Path:
+    """Left: the fused height map, bumps (GMM at 1 and 2 sigma), wrinkles with P (green at or above the threshold),
+    and in simulation the scenario's wrinkles and bumps as they were at the start (``truth``, dashed).
+    Right: the plan on the same map: the iron's actions in order with their direction, each pull as an arrow
+    from its bump to the grasp and on in its direction (drawn 3 cm long at least, labelled with its real
+    distance); "clear" when there is nothing to do."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Ellipse
 
     from skills.planning import BumpTarget, Rect, WrinkleTarget
     from skills.planning.figure import draw_plan
+    from skills.resources import analysis_dict
 
     analysis = detail["analysis"]
-    data = analysis.to_json()
+    data = analysis_dict(analysis)
     hm = analysis.height_map
     h, w = hm.shape
     x0, y0 = hm.origin
     extent = (x0, x0 + w * hm.cell, y0, y0 + h * hm.cell)
-    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(13, 5.2), constrained_layout=True)
+    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(13, 5.4), constrained_layout=True)
     heights = np.asarray(hm.height) * 1000.0
     im = ax_a.imshow(heights, origin="lower", extent=extent, cmap="viridis")
     fig.colorbar(im, ax=ax_a, label="height (mm)")
@@ -205,11 +228,37 @@ def save_iteration_figure(detail: dict, path: Path) -> Path:
         ax_a.plot([wr["p0"][0], wr["p1"][0]], [wr["p0"][1], wr["p1"][1]], "-", lw=2.5 if above else 1.2,
                   color="lime" if above else "orange")
         ax_a.annotate(f"{wr['probability']:.2f}", wr["p1"], color="white", fontsize=8)
+    legend = [Line2D([], [], color="red", lw=1.2, label="bump (1, 2 sigma)"),
+              Line2D([], [], color="lime", lw=2.5, label=f"wrinkle, P >= {data['threshold']:.2f}"),
+              Line2D([], [], color="orange", lw=1.2, label="wrinkle below the threshold")]
+    if truth is not None:
+        for tw in truth.get("wrinkles", []):
+            ax_a.plot([tw["p0"][0], tw["p1"][0]], [tw["p0"][1], tw["p1"][1]], "--", color="white", lw=0.9)
+        for tb in truth.get("bumps", []):
+            ax_a.add_patch(Ellipse(tb["center"], 4 * tb["sigma"][0], 4 * tb["sigma"][1], angle=tb["angle_deg"],
+                                   fill=False, ls="--", color="white", lw=0.9))
+        legend.append(Line2D([], [], color="white", ls="--", lw=0.9, label="scenario at the start (truth)"))
+    ax_a.legend(handles=legend, loc="lower left", fontsize=7, facecolor="0.2", labelcolor="white", framealpha=0.7)
     ax_a.set_aspect("equal")
-    ax_a.set_title(f"iteration {detail['iteration']}: bumps, wrinkles (green: P >= {data['threshold']:.2f})")
+    ax_a.set_xlabel("table x (m)")
+    ax_a.set_ylabel("table y (m)")
+    ax_a.set_title(f"iteration {detail['iteration']}: what the scan shows")
     area = Rect((extent[0], extent[2]), (extent[1], extent[3]))
-    draw_plan(ax_b, WrinkleTarget.from_analysis(data), BumpTarget.from_analysis(data), detail.get("iron_plan"),
-              detail.get("pull_plan"), area, title="plan: iron actions in order, pulls in red")
+    pull_plan, iron_plan = detail.get("pull_plan"), detail.get("iron_plan")
+    draw_plan(ax_b, WrinkleTarget.from_analysis(data), BumpTarget.from_analysis(data), iron_plan, pull_plan, area,
+              title="plan: iron actions in order (blue), pulls (red)")
+    for n, p in enumerate(getattr(pull_plan, "actions", ()), 1):
+        centre = data["bumps"][p.bump]["center"] if p.bump < len(data["bumps"]) else p.grasp
+        ax_b.plot([centre[0], p.grasp[0]], [centre[1], p.grasp[1]], ":", color="red", lw=1.2)
+        shown = max(p.distance, 0.03)
+        tip = (p.grasp[0] + shown * p.direction[0], p.grasp[1] + shown * p.direction[1])
+        ax_b.annotate("", tip, p.grasp, arrowprops={"arrowstyle": "-|>", "color": "red", "lw": 2})
+        ax_b.annotate(f"bump {p.bump}: {1000 * p.distance:.0f} mm", tip, xytext=(4, 4), textcoords="offset points",
+                      color="red", fontsize=8)
+    if not getattr(pull_plan, "actions", ()) and not getattr(iron_plan, "actions", ()):
+        ax_b.text(0.5, 0.5, "clear" if data["clear"] else "nothing could be planned", transform=ax_b.transAxes,
+                  ha="center", va="center", fontsize=22, color="tab:green" if data["clear"] else "tab:red",
+                  bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
