@@ -40,6 +40,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def exit_status(e: BaseException) -> tuple[int, str]:
+    """The exit code and message of an exception a command let escape (``ironing sweep`` records the same).
+
+    130 for an interrupt, 2 for an error the user can fix (the message as it is), 1 for a bug.
+    """
+    if isinstance(e, KeyboardInterrupt):
+        return 130, "interrupted"
+    if isinstance(e, (ConfigError, UsageError, DeviceError)):
+        return 2, str(e)
+    return 1, f"internal error: {type(e).__name__}: {e}"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -47,19 +59,15 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
         return 130
-    except (ConfigError, UsageError, DeviceError) as e:
-        if os.environ.get("IRONING_DEBUG"):
-            raise
-        print(str(e), file=sys.stderr)
-        return 2
     except BrokenPipeError:  # e.g. `ironing nodes | head -1`: quiet, and no second error at exit's flush
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except Exception as e:  # a bug: one line, the traceback on request
+    except Exception as e:  # a user's error: its message; a bug: one line, the traceback on request
         if os.environ.get("IRONING_DEBUG"):
             raise
-        print(f"internal error: {type(e).__name__}: {e} (set IRONING_DEBUG=1 for the traceback)", file=sys.stderr)
-        return 1
+        code, message = exit_status(e)
+        print(message + (" (set IRONING_DEBUG=1 for the traceback)" if code == 1 else ""), file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":  # pragma: no cover

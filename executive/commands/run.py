@@ -50,13 +50,18 @@ def substitutions_of(args: argparse.Namespace):
     return rules + (load_substitutions(list(args.substitute)) if args.substitute else [])
 
 
+def run_options(args: argparse.Namespace) -> dict:
+    """The keyword arguments of :func:`~executive.runner.run_tree` that ``ironing run``'s options ask for
+    (``ironing sweep`` runs each mission through this too, so a record reproduces with one ``ironing run``)."""
+    return dict(tree_path=args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
+                rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
+                substitutions=substitutions_of(args))
+
+
 def run(args: argparse.Namespace) -> int:
     from ..runner import run_tree
 
-    result = run_tree(args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
-                      rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
-                      substitutions=substitutions_of(args))
-    return result.exit_code
+    return run_tree(**run_options(args)).exit_code
 
 
 def register(subparsers) -> None:
