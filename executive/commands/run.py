@@ -72,13 +72,18 @@ def operator_lines(stream) -> Iterator[str] | None:
     return lines()
 
 
+def run_options(args: argparse.Namespace) -> dict:
+    """The keyword arguments of :func:`~executive.runner.run_tree` that ``ironing run``'s options ask for
+    (``ironing sweep`` runs each mission through this too, so a record reproduces with one ``ironing run``)."""
+    return dict(tree_path=args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
+                rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
+                substitutions=substitutions_of(args), quiet=getattr(args, "quiet", False))
+
+
 def run(args: argparse.Namespace) -> int:
     from ..runner import run_tree
 
-    result = run_tree(args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
-                      rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
-                      substitutions=substitutions_of(args), operator=operator_lines(sys.stdin), quiet=args.quiet)
-    return result.exit_code
+    return run_tree(**run_options(args), operator=operator_lines(sys.stdin)).exit_code
 
 
 def register(subparsers) -> None:
