@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import difflib
 import shlex
+import threading
 from dataclasses import dataclass
 from typing import IO, Iterable
 
@@ -118,6 +119,19 @@ class Debugger:
         for n in session.built.nodes:  # a YAML node's path names the behaviour its parent ticks
             self._behaviours[n.path] = n.outer
         self._client = py_trees.blackboard.Client(name="debugger")
+        self.stopped_at: tuple[str, str] | None = None  # (pre|post, path) of the breakpoint the tick stands at
+        self._pause = threading.Event()  # set by request_pause() from another thread (a browser)
+
+    def request_pause(self) -> None:
+        """Make a running ``continue`` or ``step N`` stop after the current tick (thread-safe)."""
+        self._pause.set()
+
+    def _paused(self) -> bool:
+        if not self._pause.is_set():
+            return False
+        self._pause.clear()
+        self.say(f"paused after tick {self.s.ticker.count} (t={self.s.clock.now():.2f})")
+        return True
 
     # ------------------------------------------------------------ driving
     def say(self, text: str) -> None:
@@ -171,6 +185,7 @@ class Debugger:
             if bp.on is not None and node.status is not bp.on:
                 continue
             status = "" if when == "pre" else f": {node.status.name}"
+            self.stopped_at = (when, bp.path)
             self.say(f"breakpoint {bp.describe()} (tick {self.s.ticker.count + 1}, t={self.s.clock.now():.2f}){status}")
             return True
         return False
@@ -178,6 +193,7 @@ class Debugger:
     def _one_tick(self) -> bool:
         """Advance the current tick to its end or a breakpoint; True if it stopped at a breakpoint."""
         ticker = self.s.ticker
+        self.stopped_at = None
         if not ticker.mid_tick:
             ticker.begin()
         try:
@@ -226,10 +242,11 @@ class Debugger:
             self.say("usage: step [N] (N >= 1)")
             return
         self._activity = []
-        for _ in range(n):
+        self._pause.clear()
+        for i in range(n):
             if not self._can_tick():
                 return
-            if self._one_tick():
+            if self._one_tick() or (i < n - 1 and self._paused()):
                 return
         self._where()
 
@@ -242,9 +259,10 @@ class Debugger:
 
     def do_continue(self, args: list[str]) -> None:
         self._activity = []
+        self._pause.clear()
         if not self._can_tick():
             return
-        while self._one_tick() is False and self.finished is None and self._can_tick():
+        while self._one_tick() is False and self.finished is None and not self._paused() and self._can_tick():
             pass
 
     def do_break(self, args: list[str]) -> None:
