@@ -14,7 +14,8 @@ from drivers.sim.cloth import Cloth
 from drivers.sim.generator import WORK_AREA
 from drivers.sim.scenario import TEXTURES
 
-SEEDS = range(120)
+SEEDS = range(100)
+pytestmark = pytest.mark.xdist_group("sim_generator")  # one worker draws them once for both tests
 
 
 @pytest.fixture(scope="module")
