@@ -4,13 +4,16 @@
 :func:`drivers.mount_model.sweep_path`, the two light images and their
 bare-table references from the colour camera at the mount's home pose, and
 writes them with :func:`drivers.scanfile.write_scan`, plus ``truth.json``
-(:func:`cloth_truth`): the cloth rectangle, every bump and every wrinkle as a
-table-frame segment, for training and scoring perception.
+(:func:`cloth_truth`): the cloth's outline, pose and texture, every bump and
+every wrinkle (its polyline in the table frame), the lamps' positions and
+powers, the ambient level, the sensor settings and the work area, for training
+and scoring perception.
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +44,8 @@ def cloth_truth(cloth: Cloth, min_height: float = 0.0) -> dict:
                   "outline": outline.tolist(), "dragged": cloth.outline.deformed,
                   "pose": {"offset": list(cloth.pose.offset), "angle_deg": float(np.degrees(cloth.pose.angle))},
                   "size": list(cloth.size), "thickness": cloth.thickness,
-                  "texture": cloth.texture, "albedo": cloth.albedo_base},
+                  "texture": cloth.texture, "albedo": cloth.albedo_base, "contrast": cloth.contrast,
+                  "period": cloth.period},
         "bumps": bumps,
         "wrinkles": wrinkles,
     }
@@ -140,6 +144,8 @@ def render_scan(scenario: Scenario | str | Path, out_dir: str | Path, *, n_frame
     path = write_scan(out_dir, depth_frames=frames, color_intrinsics=color_intrinsics, T_table_color=T_c,
                       lights=lights, work_area=(rig.work_area_min, rig.work_area_max))
     truth = {"format": TRUTH_FORMAT, "scenario": sc.source, "seed": sc.seed, **cloth_truth(cloth),
-             "lights": [list(p) for p in sc.lights.positions]}
+             "lights": [list(p) for p in sc.lights.positions], "light_power": list(sc.lights.powers),
+             "ambient": sc.lights.ambient, "sensors": asdict(sc.sensors),
+             "work_area": {"min": list(rig.work_area_min), "max": list(rig.work_area_max)}}
     (Path(out_dir) / "truth.json").write_text(json.dumps(truth, indent=1), encoding="utf-8")
     return path
