@@ -51,6 +51,7 @@ class ClothOutline:
         self._ring = self.pose.to_table(self._ring_local)
         self.displacement = np.zeros_like(self._ring)
         self.moved = 0.0  # largest vertex displacement so far (m)
+        self._moved_box = (np.zeros(2), np.zeros(2))
 
     @property
     def deformed(self) -> bool:
@@ -88,14 +89,16 @@ class ClothOutline:
         uv = self.pose.to_local(xy)
         if not self.deformed:
             return (np.abs(uv[..., 0]) <= hx + margin) & (np.abs(uv[..., 1]) <= hy + margin)
-        # only points in the band the drag can have changed need the polygon test
+        # only points near the part of the edge a drag moved need the polygon test; elsewhere the rectangle holds
         shape = xy.shape[:-1]
         xy, uv = xy.reshape(-1, 2), uv.reshape(-1, 2)
         m = self.moved + margin
         outer = (np.abs(uv[..., 0]) <= hx + m) & (np.abs(uv[..., 1]) <= hy + m)
         inner = (np.abs(uv[..., 0]) <= hx - m) & (np.abs(uv[..., 1]) <= hy - m)
-        out = inner.copy()
-        band = outer & ~inner
+        out = (np.abs(uv[..., 0]) <= hx + margin) & (np.abs(uv[..., 1]) <= hy + margin)
+        lo, hi = self._moved_box
+        near = m + OUTLINE_STEP  # (an edge from a moved vertex to its unmoved neighbour reaches one step out)
+        band = outer & ~inner & np.all((xy >= lo - near) & (xy <= hi + near), axis=-1)
         if band.any():
             pts = xy[band]
             ok = inside_polygon(self.polygon(), pts)
@@ -130,5 +133,10 @@ class ClothOutline:
         if not w.any():
             return False
         self.displacement += w[:, None] * d
-        self.moved = float(np.hypot(self.displacement[:, 0], self.displacement[:, 1]).max())
+        shift = np.hypot(self.displacement[:, 0], self.displacement[:, 1])
+        self.moved = float(shift.max())
+        # the table-frame box of every vertex that moved, where it was and where it is
+        k = shift > 0
+        both = np.vstack([self._ring[k], self._ring[k] + self.displacement[k]])
+        self._moved_box = (both.min(axis=0), both.max(axis=0))
         return True
