@@ -34,6 +34,7 @@ import cv2
 import numpy as np
 
 from .discontinuity import Discontinuity
+from .dsift import DenseSift
 from .errors import ModelError
 
 N_SHADING = 14
@@ -98,6 +99,14 @@ class FeatureMaps:
     shading: np.ndarray  # (N_SHADING, H, W) float32
     ridge: np.ndarray
     sift_ratio_image: np.ndarray | None = None  # uint8, log I'_1 - log I'_2 (albedo-free)
+    _dense: dict = field(default_factory=dict, repr=False)
+
+    def dense_sift(self, source: str, size: float) -> DenseSift:
+        """The dense SIFT of ``source`` ("combined" or "ratio") at keypoint ``size``, computed once."""
+        key = (source, size)
+        if key not in self._dense:
+            self._dense[key] = DenseSift(self.sift_image if source == "combined" else self.sift_ratio_image, size)
+        return self._dense[key]
 
 
 def feature_maps(d: Discontinuity) -> FeatureMaps:
@@ -149,10 +158,12 @@ def features_at(fm: FeatureMaps, rows: np.ndarray, cols: np.ndarray, sift_size: 
                 sift_source: str = "combined") -> np.ndarray:
     """Feature rows at the cells: SIFT of ``sift_source`` ("combined", "ratio" or "both") + shading scalars."""
     parts = []
-    if use_sift and sift_source in ("combined", "both"):
-        parts.append(sift_at(fm.sift_image, rows, cols, sift_size, sift_octave))
-    if use_sift and sift_source in ("ratio", "both"):
-        parts.append(sift_at(fm.sift_ratio_image, rows, cols, sift_size, sift_octave))
+    for source in (("combined", "ratio") if sift_source == "both" else (sift_source,)) if use_sift else ():
+        if sift_octave == 0:
+            parts.append(fm.dense_sift(source, sift_size).at(rows, cols))
+        else:  # a model read from a coarser octave: OpenCV's own descriptor
+            img = fm.sift_image if source == "combined" else fm.sift_ratio_image
+            parts.append(sift_at(img, rows, cols, sift_size, sift_octave))
     if use_shading:
         parts.append(fm.shading[:, rows, cols].T)
     return np.concatenate(parts, axis=1).astype(np.float32)
@@ -219,7 +230,12 @@ class PixelClassifier:
 
     # -------------------------------------------------------------------------- files
     def save(self, path: str | Path) -> None:
-        np.savez_compressed(path, format=np.array(FORMAT), mean=self.mean, scale=self.scale,
+        """Write the model to ``path`` exactly (numpy would append ``.npz`` to a name without it)."""
+        with open(path, "wb") as f:
+            self._write(f)
+
+    def _write(self, f) -> None:
+        np.savez_compressed(f, format=np.array(FORMAT), mean=self.mean, scale=self.scale,
                             landmarks=self.landmarks, normalization=self.normalization,
                             coef=self.coef, scalars=np.array([self.gamma, self.intercept, self.platt_a, self.platt_b,
                                                               self.candidate_threshold, self.sift_size,
