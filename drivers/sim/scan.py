@@ -5,7 +5,9 @@
 bare-table references from the colour camera at the mount's home pose, and
 writes them with :func:`drivers.scanfile.write_scan`, plus ``truth.json``
 (:func:`cloth_truth`): the cloth rectangle, every bump and every wrinkle as a
-table-frame segment, for training and scoring perception.
+table-frame segment, for training and scoring perception, and ``label.png``
+(:func:`wrinkle_label`): the wrinkle pixels of the light images, the label
+``ironing train-classifier`` reads (format: docs/perception.md).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from ..base import DepthFrame, Intrinsics
@@ -101,6 +104,47 @@ class SceneRenderer:
         return self._exposure[K]
 
 
+LABEL_MIN_HEIGHT = 0.0005  # m: a wrinkle's part lower than this is flat cloth in the label
+LABEL_END_TRIM = 0.03  # fraction of a wrinkle's length left out at each end (its rounded tips)
+
+
+def wrinkle_label(renderer: SceneRenderer, T_table_color: np.ndarray, K: Intrinsics) -> np.ndarray:
+    """uint8 (H, W) mask of the colour camera: 255 where it sees the ridge of a wrinkle (within max(2 mm,
+    width / 3) of its line, where it still stands ``LABEL_MIN_HEIGHT`` high, ends trimmed), else 0.
+
+    Folds riding on bumps are labelled too: the classifier finds discontinuities; Q keeps those off the iron.
+    """
+    cloth = renderer.cloth
+    c = renderer.scene.cast(T_table_color, K)
+    pts = (c["origin"][:2] + c["t"][..., None] * c["dirs"][..., :2]).reshape(-1, 2)
+    hit = c["hit"].ravel()
+    label = np.zeros(K.height * K.width, bool)
+    for w in cloth.wrinkles:
+        s = w.samples()
+        standing = cloth.wrinkle_heights(w) >= LABEL_MIN_HEIGHT
+        half = max(0.002, w.width / 3)
+        lo, hi = s.min(0) - half, s.max(0) + half
+        idx = np.flatnonzero(hit & np.all((pts >= lo) & (pts <= hi), axis=1))
+        if len(idx) == 0 or len(s) < 2:
+            continue
+        p = pts[idx]
+        seg_len = np.linalg.norm(np.diff(s, axis=0), axis=1)
+        start = np.concatenate([[0.0], np.cumsum(seg_len)])
+        total = max(float(start[-1]), 1e-9)
+        near = np.zeros(len(idx), bool)
+        for k in range(len(s) - 1):
+            if not (standing[k] and standing[k + 1]) or seg_len[k] <= 0:
+                continue
+            d = (s[k + 1] - s[k]) / seg_len[k]
+            q = p - s[k]
+            t = q @ d
+            along = (start[k] + t) / total
+            near |= (t >= 0) & (t <= seg_len[k]) & (np.abs(q[:, 0] * d[1] - q[:, 1] * d[0]) <= half) & \
+                (along > LABEL_END_TRIM) & (along < 1 - LABEL_END_TRIM)
+        label[idx[near]] = True
+    return (label.reshape(K.height, K.width) * 255).astype(np.uint8)
+
+
 def render_scan(scenario: Scenario | str | Path, out_dir: str | Path, *, n_frames: int = 12,
                 amplitude: float = 0.10, rig: Rig | None = None, mount: MountModel | None = None,
                 depth_intrinsics: Intrinsics = DEFAULT_DEPTH_INTRINSICS,
@@ -132,4 +176,6 @@ def render_scan(scenario: Scenario | str | Path, out_dir: str | Path, *, n_frame
     truth = {"format": TRUTH_FORMAT, "scenario": sc.source, "seed": sc.seed, **cloth_truth(cloth),
              "lights": [list(p) for p in sc.lights.positions]}
     (Path(out_dir) / "truth.json").write_text(json.dumps(truth, indent=1), encoding="utf-8")
+    if not cv2.imwrite(str(Path(out_dir) / "label.png"), wrinkle_label(renderer, T_c, color_intrinsics)):
+        raise OSError(f"{Path(out_dir) / 'label.png'}: cannot write")
     return path
