@@ -168,18 +168,17 @@ def literal_baseline(train_dirs, eval_dirs, cfg) -> dict:
     """Dense SIFT at every cell + exact RBF SVM: trained on the same kind of samples, timed per scan."""
     from sklearn.svm import SVC
 
-    from perception.classifier import features_at, sift_at
-    from perception.training import prepare, samples_from_scan
-    label_cells = _sibling("train_classifier").label_cells
+    from perception.classifier import sift_at
+    from perception.training import find_label_file, label_from_image, load_label_png, prepare, samples_from_scan
 
     rng = np.random.default_rng(0)
     X, y = [], []
     for d in train_dirs:
         scan = load_scan(d)
         hm, disc, cloth, fm = prepare(scan, cfg)
-        s = samples_from_scan(scan, label_cells(d, hm), hm, disc, cloth, fm, rng, n_pos=150, n_random=150,
-                              n_hard=200)
-        X.append(s.X[:, :128])
+        label = label_from_image(load_label_png(find_label_file(None, d), scan.image_shape), hm, scan)
+        s = samples_from_scan(scan, label, hm, disc, cloth, fm, rng, n_pos=150, n_random=150, n_hard=200)
+        X.append(sift_at(fm.sift_image, s.rows, s.cols, 12.0))
         y.append(s.y)
     X, y = np.concatenate(X), np.concatenate(y)
     svc = SVC(kernel="rbf", gamma="scale", C=1.0, class_weight="balanced").fit(X, y)

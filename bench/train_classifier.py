@@ -1,11 +1,16 @@
 """Train the shipped wrinkle classifier (``perception/models/wrinkle_svm.npz``) on varied rendered scans.
 
-Scenes come from both renderers: the simulator (``drivers.sim.random_scenario`` + ``render_scan``) and the
-independent ``bench/alt_render.py``; their textures, lights, noise, cloth sizes and camera poses are all
-drawn at random. Labels are the true wrinkle segments (cells within max(2 mm, width / 3) of the ridge line,
-including folds on bumps: the classifier finds discontinuities, Q is what suppresses those on bumps).
+The training is the user's: every scene is a scan directory with its ``label.png`` (``ironing sim render``
+writes it for the simulator, ``bench/alt_render.py`` for the independent renderer), and the model is fitted
+by :func:`perception.training.train_on_scans`, the function behind ``ironing train-classifier``. The same
+model comes out of::
 
-    python bench/train_classifier.py [--sim 24] [--alt 24] [--out perception/models/wrinkle_svm.npz]
+    ironing train-classifier --scans /tmp/ironing-train/* --out perception/models/wrinkle_svm.npz
+
+Scenes come from both renderers, with their textures, lights, noise, cloth sizes and poses drawn at random,
+plus scenes of each condition class of ``bench/perception.py`` (``--per-class``).
+
+    python bench/train_classifier.py [--sim 24] [--alt 24] [--per-class 3] [--out perception/models/wrinkle_svm.npz]
 
 Seeds: training uses seeds 1000+ (sim) and 2000+ (alt); ``bench/perception.py`` evaluates on seeds below
 1000, so no evaluation scene is ever trained on.
@@ -15,20 +20,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
+import sys
 from pathlib import Path
 
 from _project import ROOT, sibling as _sibling  # noqa: E402  (first: the package, not this file)
 
-import numpy as np  # noqa: E402
+from perception.training import train_on_scans  # noqa: E402
 
-from perception.scan import load_scan  # noqa: E402
-from perception.training import label_from_segments, prepare, samples_from_scan, train_from_samples  # noqa: E402
+TRAIN_SEEDS = {"sim": 1000, "alt": 2000}
 
 
 def sim_scene(seed: int, out: Path, **kw) -> Path:
-    """Render simulator scene ``seed`` into ``out`` (kept if already there)."""
-    if not (out / "truth.json").is_file():
+    """Render simulator scene ``seed`` (``random_scenario`` overrides ``kw``) into ``out`` (kept if there)."""
+    if not (out / "label.png").is_file():
         from drivers.sim.scan import render_scan
         from drivers.sim.scenario import random_scenario
 
@@ -37,62 +41,46 @@ def sim_scene(seed: int, out: Path, **kw) -> Path:
 
 
 def alt_scene(seed: int, out: Path, **kw) -> Path:
-    if not (out / "truth.json").is_file():
+    """Render alt_render scene ``seed`` (``render`` overrides ``kw``) into ``out`` (kept if there)."""
+    if not (out / "label.png").is_file():
         _sibling("alt_render").render(seed, out, **kw)
     return out
 
 
-def truth_segments(scan_dir: Path, permanent_only: bool = False) -> list:
-    t = json.loads((scan_dir / "truth.json").read_text())
-    out = []
-    for w in t["wrinkles"]:
-        if permanent_only and w.get("on_bump"):
-            continue
-        if w.get("max_height", w.get("height", 1.0)) <= 0.0005:
-            continue
-        out.append((tuple(w["p0"]), tuple(w["p1"]), float(w.get("width", 0.006))))
-    return out
-
-
-def label_cells(scan_dir: Path, hm) -> np.ndarray:
-    cells = np.zeros(hm.shape, bool)
-    for p0, p1, width in truth_segments(scan_dir):
-        cells |= label_from_segments([(p0, p1)], hm, halfwidth=max(0.002, width / 3))
-    return cells
+def training_scenes(data: Path, n_sim: int, n_alt: int, per_class: int) -> list[Path]:
+    """The training scan directories (rendered on first use)."""
+    dirs = [sim_scene(TRAIN_SEEDS["sim"] + i, data / f"sim_{TRAIN_SEEDS['sim'] + i}") for i in range(n_sim)]
+    dirs += [alt_scene(TRAIN_SEEDS["alt"] + i, data / f"alt_{TRAIN_SEEDS['alt'] + i}") for i in range(n_alt)]
+    if per_class:
+        classes = _sibling("conditions")
+        for source, render in (("sim", sim_scene), ("alt", alt_scene)):
+            for name in classes.CLASSES:
+                for i in range(per_class):
+                    seed = TRAIN_SEEDS[source] + 500 + i
+                    dirs.append(render(seed, data / f"{source}_{name}_{seed}", **classes.overrides(source, name)))
+    return dirs
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sim", type=int, default=24, help="simulator scenes")
-    ap.add_argument("--sim-patterned", type=int, default=12, help="simulator scenes with stripes or print")
-    ap.add_argument("--alt", type=int, default=24, help="alt_render scenes")
+    ap.add_argument("--sim", type=int, default=24, help="simulator scenes drawn from the whole envelope")
+    ap.add_argument("--alt", type=int, default=24, help="alt_render scenes drawn from the whole envelope")
+    ap.add_argument("--per-class", type=int, default=0, help="scenes of each condition class, per renderer")
     ap.add_argument("--data", default="/tmp/ironing-train", help="where rendered scenes are cached")
     ap.add_argument("--out", default=str(ROOT / "perception/models/wrinkle_svm.npz"))
     ap.add_argument("--components", type=int, default=300)
     ap.add_argument("--C", type=float, default=1.0)
-    ap.add_argument("--sift-source", choices=("combined", "ratio", "both"), default="combined",
-                    help="image the SIFT descriptor is taken from (log combined image, log ratio, or both)")
+    ap.add_argument("--sift-source", help="image the SIFT descriptor is taken from (default: the shipped choice)")
     args = ap.parse_args(argv)
-    data = Path(args.data)
-    dirs = [sim_scene(1000 + i, data / f"sim_{1000 + i}") for i in range(args.sim)]
-    dirs += [sim_scene(1500 + i, data / f"sim_patterned_{1500 + i}", textures=("stripes", "print"))
-             for i in range(args.sim_patterned)]
-    dirs += [alt_scene(2000 + i, data / f"alt_{2000 + i}") for i in range(args.alt)]
-    rng = np.random.default_rng(0)
-    samples = []
-    t0 = time.perf_counter()
-    for d in dirs:
-        scan = load_scan(d)
-        hm, disc, cloth, fm = prepare(scan)
-        samples.append(samples_from_scan(scan, label_cells(d, hm), hm, disc, cloth, fm, rng,
-                                         sift_source=args.sift_source))
-    t1 = time.perf_counter()
-    model = train_from_samples(samples, C=args.C, n_components=args.components, sift_source=args.sift_source)
+    dirs = training_scenes(Path(args.data), args.sim, args.alt, args.per_class)
+
+    def progress(p):
+        print(f"[{p.index}/{p.total}] {p.scan.name}: {p.samples} samples, {p.positives} on wrinkles", file=sys.stderr)
+
+    model, summary = train_on_scans(dirs, [None] * len(dirs), sift_source=args.sift_source, progress=progress,
+                                    C=args.C, n_components=args.components)
     model.save(args.out)
-    n = sum(len(s.y) for s in samples)
-    print(json.dumps({"scenes": len(dirs), "samples": n, "positives": int(sum(s.y.sum() for s in samples)),
-                      "candidate_threshold": model.candidate_threshold, "features_s": round(t1 - t0, 2),
-                      "fit_s": round(time.perf_counter() - t1, 2), "model": args.out}))
+    print(json.dumps({**summary, "model": args.out}))
     return 0
 
 

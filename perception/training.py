@@ -1,8 +1,10 @@
 """Training the wrinkle classifier from labelled scans (``ironing train-classifier`` and ``bench/train_classifier.py``).
 
-A label is a mask over the light images' pixels (PNG, wrinkle pixels non-zero), or a list of true wrinkle
-segments in the table frame. Per scan the samples are, on the rectified grid (as in the paper: labelled
-pixels positive, pixels scattered over the image mostly negative):
+A label is a PNG mask over the light images' pixels (``label.png`` in a scan directory: same size as the
+light images, non-zero on wrinkle pixels; ``ironing sim render`` writes one, see docs/perception.md).
+:func:`train_on_scans` is the whole training, for the command and the bench alike. Per scan the samples are,
+on the rectified grid (as in the paper: labelled pixels positive, pixels scattered over the image mostly
+negative):
 
 - positives: labelled cells on the cloth (at most ``n_pos``);
 - negatives: ``n_random`` cells scattered over the valid area plus ``n_hard`` cells drawn in proportion to
@@ -12,8 +14,10 @@ pixels positive, pixels scattered over the image mostly negative):
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import cv2
 import numpy as np
@@ -23,13 +27,14 @@ from .config import AnalysisConfig
 from .discontinuity import cloth_mask, discontinuity_scan, projection_maps
 from .errors import TrainingError
 from .fusion import HeightMap, fuse_height_map
-from .scan import Scan
+from .scan import Scan, load_scan
 
 # descriptor size 12 cells (1.8 cm) read at full resolution. Reading it from a coarser octave is 3-9x faster
 # but generalised worse across renderers (measured: alt_render F1 0.58 at octave 2, 0.17 for size 8 at
 # octave 1, against 0.96 here, with the simulator's F1 unchanged).
 SIFT_SIZE = 12.0
 SIFT_OCTAVE = 0
+DEFAULT_SIFT_SOURCE = "combined"
 
 
 @dataclass
@@ -37,6 +42,8 @@ class Samples:
     X: np.ndarray
     y: np.ndarray
     ridge_pos: np.ndarray  # ridge strength of the positives (sets the candidate threshold)
+    rows: np.ndarray  # the cells sampled (height-map grid)
+    cols: np.ndarray
 
 
 def label_from_image(mask: np.ndarray, hm: HeightMap, scan: Scan) -> np.ndarray:
@@ -75,7 +82,7 @@ def prepare(scan: Scan, cfg: AnalysisConfig | None = None):
 def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, rng: np.random.Generator,
                       n_pos: int = 600, n_random: int = 600, n_hard: int = 900, exclusion: float = 0.006,
                       sift_size: float = SIFT_SIZE, sift_octave: int = SIFT_OCTAVE,
-                      sift_source: str = "combined") -> Samples:
+                      sift_source: str = DEFAULT_SIFT_SOURCE) -> Samples:
     valid = disc.valid & cloth
     pos = label_cells & valid
     k = int(round(2 * exclusion / hm.cell)) | 1
@@ -99,11 +106,11 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
     y = np.zeros(len(r), np.int32)
     y[:len(pr)] = 1
     X = features_at(fm, r, c, sift_size, sift_octave=sift_octave, sift_source=sift_source)
-    return Samples(X, y, fm.ridge[pr, pc])
+    return Samples(X, y, fm.ridge[pr, pc], r, c)
 
 
 def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: float = SIFT_SIZE,
-                       sift_octave: int = SIFT_OCTAVE, sift_source: str = "combined", **kw) -> PixelClassifier:
+                       sift_octave: int = SIFT_OCTAVE, sift_source: str = DEFAULT_SIFT_SOURCE, **kw) -> PixelClassifier:
     """Fit the classifier on pooled samples; the candidate threshold keeps ``recall`` of the positives."""
     X = np.concatenate([s.X for s in samples])
     y = np.concatenate([s.y for s in samples])
@@ -133,11 +140,61 @@ def load_label_png(path: Path, shape) -> np.ndarray:
     return m
 
 
-def find_label_file(label_arg: Path, scan_dir: Path) -> Path:
-    """A label argument is a PNG file, or a directory holding ``<scan name>.png`` or ``label.png``."""
+LABEL_FILE = "label.png"
+
+
+def find_label_file(label_arg: Path | None, scan_dir: Path) -> Path:
+    """A label argument is a PNG file, or a directory holding ``<scan name>.png`` or ``label.png``; None means
+    the scan directory's own ``label.png``."""
+    if label_arg is None:
+        if (scan_dir / LABEL_FILE).is_file():
+            return scan_dir / LABEL_FILE
+        raise TrainingError(scan_dir, f"no {LABEL_FILE} in the scan directory (give --labels)")
     if label_arg.is_file():
         return label_arg
-    for cand in (label_arg / f"{scan_dir.name}.png", label_arg / "label.png"):
+    for cand in (label_arg / f"{scan_dir.name}.png", label_arg / LABEL_FILE):
         if cand.is_file():
             return cand
-    raise TrainingError(label_arg, f"no label for scan {scan_dir.name} (expected {scan_dir.name}.png or label.png)")
+    raise TrainingError(label_arg, f"no label for scan {scan_dir.name} (expected {scan_dir.name}.png or {LABEL_FILE})")
+
+
+@dataclass
+class ScanProgress:
+    """Reported after each scan is read: ``index`` of ``total``, its samples and how long it took (s)."""
+
+    index: int
+    total: int
+    scan: Path
+    samples: int
+    positives: int
+    seconds: float
+
+
+def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 0,
+                   sift_source: str | None = None, progress: Callable[[ScanProgress], None] | None = None,
+                   **fit) -> tuple[PixelClassifier, dict]:
+    """Train a classifier on labelled scans (``labels[i]`` for ``scans[i]``, see :func:`find_label_file`).
+
+    Returns the model and a summary (scans, samples, positives, seconds per stage). Raises TrainingError,
+    ScanError or ModelError naming the file at fault.
+    """
+    rng = np.random.default_rng(seed)
+    src = sift_source or DEFAULT_SIFT_SOURCE
+    samples = []
+    t0 = time.perf_counter()
+    for i, (scan_dir, lab) in enumerate(zip(scans, labels)):
+        t = time.perf_counter()
+        scan = load_scan(scan_dir)
+        mask = load_label_png(find_label_file(lab, Path(scan_dir)), scan.image_shape)
+        hm, disc, cloth, fm = prepare(scan)
+        s = samples_from_scan(scan, label_from_image(mask, hm, scan), hm, disc, cloth, fm, rng, sift_source=src)
+        samples.append(s)
+        if progress:
+            progress(ScanProgress(i + 1, len(scans), Path(scan_dir), len(s.y), int(s.y.sum()),
+                                  time.perf_counter() - t))
+    t1 = time.perf_counter()
+    model = train_from_samples(samples, seed=seed, sift_source=src, **fit)
+    return model, {"scans": len(scans), "samples": int(sum(len(s.y) for s in samples)),
+                   "positives": int(sum(int(s.y.sum()) for s in samples)),
+                   "candidate_threshold": model.candidate_threshold, "sift_source": src,
+                   "features_s": round(t1 - t0, 2), "fit_s": round(time.perf_counter() - t1, 2)}
