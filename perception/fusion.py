@@ -82,7 +82,10 @@ def fuse_height_map(depth_frames, work_area, cell: float = 0.0015, voxel: float 
         K = o3d.core.Tensor(np.asarray(f.K, np.float64))
         extr = o3d.core.Tensor(np.linalg.inv(f.T_table_camera))
         dmax = float(d.max()) + 0.1
-        blocks = vbg.compute_unique_block_coordinates(depth, K, extr, 1.0, dmax, trunc_voxels)
+        # blocks are 8 voxels wide: every other pixel finds the same ones, at a quarter of the cost
+        half = o3d.t.geometry.Image(o3d.core.Tensor(np.ascontiguousarray(d[::2, ::2])))
+        Kh = np.asarray(f.K, np.float64) * np.array([[0.5], [0.5], [1.0]])
+        blocks = vbg.compute_unique_block_coordinates(half, o3d.core.Tensor(Kh), extr, 1.0, dmax, trunc_voxels)
         vbg.integrate(blocks, depth, K, extr, 1.0, dmax, trunc_voxels)
     if used == 0:
         raise ScanError(getattr(depth_frames[0], "source", "<memory>"),
@@ -135,21 +138,37 @@ def _surface_from_columns(vbg, voxel: float, weight_threshold: float):
     return z.astype(np.float32), has, lo[0] * voxel, lo[1] * voxel
 
 
+_RAYS: dict = {}
+
+
+def _rays(K: np.ndarray, shape) -> tuple[np.ndarray, np.ndarray]:
+    """Normalised image coordinates ((u - cx) / fx, (v - cy) / fy) of every pixel, cached per camera."""
+    key = (tuple(np.asarray(K, float).ravel()), tuple(shape))
+    if key not in _RAYS:
+        h, w = shape
+        xn = ((np.arange(w, dtype=np.float32) - K[0, 2]) / K[0, 0])[None, :]
+        yn = ((np.arange(h, dtype=np.float32) - K[1, 2]) / K[1, 1])[:, None]
+        _RAYS[key] = (xn.astype(np.float32), yn.astype(np.float32))
+    return _RAYS[key]
+
+
 def _clip_to_area(f, work_area, margin) -> np.ndarray:
-    """The frame's depth with readings off the work area set to 0 (a hole)."""
-    d = f.depth_m
-    h, w = d.shape
-    K, T = np.asarray(f.K), np.asarray(f.T_table_camera)
-    u, v = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
-    xc = (u - K[0, 2]) / K[0, 0] * d
-    yc = (v - K[1, 2]) / K[1, 1] * d
+    """The frame's depth with readings off the work area set to 0 (a hole).
+
+    A pixel's table point is ``t + d * (R @ ray)``; the ray's table-frame components are rank-one sums of the
+    cached pixel grid, so each coordinate costs a few float32 operations on the image.
+    """
+    d = np.asarray(f.depth_m, np.float32)
+    K, T = np.asarray(f.K, float), np.asarray(f.T_table_camera, float)
+    xn, yn = _rays(K, d.shape)
     R, t = T[:3, :3].astype(np.float32), T[:3, 3].astype(np.float32)
-    X = R[0, 0] * xc + R[0, 1] * yc + R[0, 2] * d + t[0]
-    Y = R[1, 0] * xc + R[1, 1] * yc + R[1, 2] * d + t[1]
-    Z = R[2, 0] * xc + R[2, 1] * yc + R[2, 2] * d + t[2]
     (x0, y0), (x1, y1) = work_area
-    keep = (d > 0) & (X > x0 - margin) & (X < x1 + margin) & (Y > y0 - margin) & (Y < y1 + margin) & (Z > -0.05)
-    return np.where(keep, d, 0).astype(np.float32)
+    keep = d > 0
+    for axis, lo, hi in ((0, x0 - margin, x1 + margin), (1, y0 - margin, y1 + margin), (2, -0.05, np.inf)):
+        c = d * (R[axis, 0] * xn + R[axis, 1] * yn + R[axis, 2])
+        c += t[axis]
+        keep &= (c > lo) & (c < hi)
+    return np.where(keep, d, np.float32(0))
 
 
 def fill_invalid(height: np.ndarray, valid: np.ndarray, max_iter: int = 8) -> np.ndarray:
