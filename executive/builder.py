@@ -91,11 +91,13 @@ class _Builder:
         self.paths: dict[int, str] = {}
         self.used: set[str] = set()
         self.key_uses: dict[str, list[tuple[Any, str, NodeSpec, str]]] = {}  # key -> (type, label, node, port)
+        self.skill_specs: list[tuple[Skill, NodeSpec]] = []
 
     def build(self) -> BuiltTree:
         main = self.doc.trees[self.doc.main]
         root = self.node(main.root, main.name, _Scope("", {}), None)
-        problems = unused_problems(self.substitutions, [n.path for n in self.nodes]) + self.type_conflicts()
+        problems = unused_problems(self.substitutions, [n.path for n in self.nodes]) + self.type_conflicts() + \
+            self.tree_problems()
         if problems:
             raise ConfigError(problems)
         behaviours = list(root.iterate())
@@ -197,6 +199,18 @@ class _Builder:
                                         f"{type_name(first[0])} for {first[1]} ({first[2].file}:{first[2].line})"))
         return problems
 
+    def tree_problems(self) -> list[Problem]:
+        """What a skill finds wrong in how it meets the other skills of the tree: its class's
+        ``tree_problems(skill, others) -> [(port, message)]``, at that port's line."""
+        skills = [skill for skill, _ in self.skill_specs]
+        problems = []
+        for skill, spec in self.skill_specs:
+            check = getattr(type(skill), "tree_problems", None)
+            for port, message in (check(skill, skills) if check is not None else ()):
+                line, col = spec.port_lines.get(port, (spec.line, spec.col))
+                problems.append(Problem(spec.file, line, col, format_path(spec.yaml_path + ("ports", port)), message))
+        return problems
+
     def policy(self, spec: NodeSpec, children: list[Behaviour]) -> Any:
         if spec.policy == "one":
             return ParallelPolicy.SuccessOnOne()
@@ -229,6 +243,7 @@ class _Builder:
                                        f"cannot create {spec.type}: {type(e).__name__}: {e}")]) from None
         skill.path = path
         skill.errors = self.errors
+        self.skill_specs.append((skill, spec))
         object.__setattr__(skill.blackboard, "name", path)  # activity shows the node's path
         return skill
 
