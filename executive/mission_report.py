@@ -44,12 +44,14 @@ def mission_summary(result, report_dir: Path | None) -> dict:
     bb = result.blackboard or {}
     records = bb.get("/iterations") or []
     if not records:  # not a mission, or stopped in its first iteration: the cloth's state is still news
-        return {"ground_truth": ground_truth(result.world)} if result.world is not None else {}
+        early = {"planned_contacts": int(bb.get("/planned_contacts") or 0)} if "/planned_contacts" in bb else {}
+        return {**early, "ground_truth": ground_truth(result.world)} if result.world is not None else early
     summary = {
         "iterations": len(records),
         "robot_time_s": round(sum(r.get("robot_time_s", 0.0) for r in records), 3),
         "travel_m": round(sum(r.get("travel_m", 0.0) for r in records), 4),
         "mission_outcome": bb.get("/outcome"),
+        "planned_contacts": int(bb.get("/planned_contacts") or 0),  # the iron's planned contacts with the cloth
         "per_iteration": records,
     }
     if result.world is not None:
