@@ -2,7 +2,9 @@
 
 Read from the ``rig:`` section of a hardware profile. Defaults describe the
 simulated rig: Baxter standing at the near edge of the table (table -y side)
-facing +y, the iron in the right hand, the left gripper free to pull.
+facing +y, the iron in the right hand, the left gripper free to pull, an iron
+rest beside the work area on the iron arm's side (where the hot iron is set
+down so that its arm can pull, and taken back), and where each arm waits.
 """
 
 from __future__ import annotations
@@ -42,6 +44,23 @@ RIG_SCHEMA = {
             },
         },
         "foam_stiffness": {"type": "number", "exclusiveMinimum": 0},
+        "table": {
+            "type": "object", "additionalProperties": False,
+            "properties": {
+                "min": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+                "max": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+            },
+        },
+        "iron_rest": {
+            "oneOf": [
+                {"type": "null"},
+                {"type": "object", "additionalProperties": False, "required": ["xyz"],
+                 "properties": {"xyz": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                                "yaw": {"type": "number"}}},
+            ],
+        },
+        "iron_park": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+        "pull_park": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
     },
 }
 
@@ -72,6 +91,27 @@ class IronTool:
         T[:3, 3] = self.offset
         return T
 
+    def footprint(self) -> np.ndarray:
+        """The soleplate's outline in the sole frame, counter-clockwise (5, 2): ``length`` x ``width`` with its
+        front third narrowing to the point of the V-shaped head at +x."""
+        L, W = self.length, self.width
+        return np.array([(-L / 2, -W / 2), (L / 6, -W / 2), (L / 2, 0.0), (L / 6, W / 2), (-L / 2, W / 2)])
+
+
+@dataclass(frozen=True)
+class IronRest:
+    """Where the iron can be set down: the soleplate centre at ``xyz`` (table frame) lying flat, its V-point at
+    ``yaw``. Off the cloth and raised, so a hot iron there is safe."""
+
+    xyz: tuple[float, float, float] = (0.45, -0.10, 0.06)
+    yaw: float = float(np.pi / 2)
+
+    def T_table_sole(self) -> np.ndarray:
+        T = np.eye(4)
+        T[:3, :3] = rot_z(self.yaw)
+        T[:3, 3] = self.xyz
+        return T
+
 
 @dataclass(frozen=True)
 class Rig:
@@ -85,10 +125,36 @@ class Rig:
     work_area_min: tuple[float, float] = (-0.30, -0.25)
     work_area_max: tuple[float, float] = (0.30, 0.25)
     foam_stiffness: float = 1500.0  # N/m: the foam pad as a linear spring (paper: position control on foam)
+    # The table top around the work area: a pull's path and end point stay on it.
+    table_min: tuple[float, float] = (-0.45, -0.35)
+    table_max: tuple[float, float] = (0.45, 0.40)
+    iron_rest: IronRest | None = field(default_factory=IronRest)  # None: the rig has no rest (the iron arm never pulls)
+    # Where the arms wait between actions (table frame): the iron's sole flat, V-point away from the robot, and
+    # the pulling gripper pointing down; None: see iron_park_point / pull_park_point.
+    iron_park: tuple[float, float, float] | None = None
+    pull_park: tuple[float, float, float] | None = None
 
     @property
     def pull_arm(self) -> str:
         return "left" if self.iron.arm == "right" else "right"
+
+    @property
+    def iron_park_point(self) -> tuple[float, float, float]:
+        """``iron_park``, by default 5 cm inside the work area's edge on the iron arm's side, mid-depth, 15 cm up
+        (the pulling arm can still reach the middle of the cloth)."""
+        if self.iron_park is not None:
+            return self.iron_park
+        x = self.work_area_max[0] - 0.05 if self.iron.arm == "right" else self.work_area_min[0] + 0.05
+        return (x, 0.5 * (self.work_area_min[1] + self.work_area_max[1]), 0.15)
+
+    @property
+    def pull_park_point(self) -> tuple[float, float, float]:
+        """``pull_park``, by default 20 cm outside the work area's edge on the pulling arm's side, 25 cm up (5 cm
+        between the arms while the iron works the near corner on that side; 10 cm out left 3.3 cm of overlap)."""
+        if self.pull_park is not None:
+            return self.pull_park
+        x = self.work_area_min[0] - 0.20 if self.pull_arm == "left" else self.work_area_max[0] + 0.20
+        return (x, 0.5 * (self.work_area_min[1] + self.work_area_max[1]), 0.25)
 
     def T_table_base(self) -> np.ndarray:
         T = np.eye(4)
@@ -105,6 +171,8 @@ class Rig:
         area = params.get("work_area", {})
         iron_defaults = {f.name: getattr(IronTool(), f.name) for f in fields(IronTool)}
         iron_defaults.update({k: tuple(v) if isinstance(v, list) else v for k, v in iron.items()})
+        table = params.get("table", {})
+        rest = params.get("iron_rest", {})
         return cls(
             robot_base_xyz=tuple(base.get("xyz", cls.robot_base_xyz)),
             robot_base_yaw=float(base.get("yaw", cls.robot_base_yaw)),
@@ -112,4 +180,10 @@ class Rig:
             work_area_min=tuple(area.get("min", cls.work_area_min)),
             work_area_max=tuple(area.get("max", cls.work_area_max)),
             foam_stiffness=float(params.get("foam_stiffness", cls.foam_stiffness)),
+            table_min=tuple(table.get("min", cls.table_min)),
+            table_max=tuple(table.get("max", cls.table_max)),
+            iron_rest=None if rest is None else IronRest(tuple(rest.get("xyz", IronRest.xyz)),
+                                                         float(rest.get("yaw", IronRest.yaw))),
+            iron_park=tuple(params["iron_park"]) if "iron_park" in params else None,
+            pull_park=tuple(params["pull_park"]) if "pull_park" in params else None,
         )
