@@ -344,7 +344,10 @@ class SimRobot(Robot):
         if side not in SIDES:
             raise CommandRefused(self.name, f"gripper side is left or right, not {side!r}")
         self._check_estop()
-        self.world.set_gripper(side, closed)
+        try:
+            self.world.set_gripper(side, closed)
+        except ValueError as e:
+            raise CommandRefused(self.name, f"{side} gripper: {e}") from None
 
     def enable(self) -> None:
         self._check_estop()

@@ -9,6 +9,14 @@ position range, exceeds its velocity limit between consecutive points (or
 in given velocities), is not time-ordered, or starts away from where the arm
 is. Nothing is clipped. Between points positions are interpolated linearly,
 which is what the velocity check assumes.
+
+The iron and its rest: the iron hand holds the iron until its gripper opens
+with the soleplate on the rig's iron rest (:func:`on_rest`: within
+``REST_TOLERANCE`` / ``REST_ANGLE_DEG`` of the rest's pose); the iron then
+stays there (``ArmState.iron_on_rest``), hot and harmless, off the cloth,
+until the gripper closes again with the bare hand where the sole would be
+on the rest. Opening the iron hand anywhere else is refused: it would drop
+the iron (:func:`iron_hand_change`).
 """
 
 from __future__ import annotations
@@ -25,6 +33,8 @@ SIDES = ("left", "right")
 JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 ARM_JOINTS = tuple(f"{side}_{j}" for side in SIDES for j in JOINTS)
 START_TOLERANCE = 1e-3  # rad: a trajectory's first point must be this close to the arm, if it starts at t = 0
+REST_TOLERANCE = 0.01  # m: a sole this close to the iron rest's pose (and turned at most REST_ANGLE_DEG) is on it
+REST_ANGLE_DEG = 5.0
 # A ready posture on the default rig: the iron's sole (right hand) flat, 12 cm above (0.10, 0) in the
 # table frame, its long axis along +y; the left gripper pointing down 15 cm above (-0.20, -0.10).
 # Found by least squares (tests/sim/test_robot.py checks these poses).
@@ -75,6 +85,26 @@ class BaxterKinematics:
             pin.updateFramePlacement(self.model, self.data, fid)
             out.append(self.data.oMf[fid].homogeneous.copy())
         return out
+
+
+def on_rest(T_sole: np.ndarray, T_rest: np.ndarray) -> bool:
+    """Whether a soleplate at ``T_sole`` lies on the rest at ``T_rest`` (both 4x4, table frame)."""
+    R = T_sole[:3, :3].T @ T_rest[:3, :3]
+    angle = np.degrees(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+    return bool(np.linalg.norm(T_sole[:3, 3] - T_rest[:3, 3]) <= REST_TOLERANCE and angle <= REST_ANGLE_DEG)
+
+
+def iron_hand_change(iron_on_rest: bool, closed: bool, T_hand_sole: np.ndarray, rest) -> tuple[bool, str]:
+    """What the iron hand's gripper opening or closing does: (iron on its rest afterwards, event or "").
+
+    Raises ValueError when opening it would drop the iron (held away from the rest, or no rest)."""
+    if not closed and not iron_on_rest:
+        if rest is None or not on_rest(T_hand_sole, rest.T_table_sole()):
+            raise ValueError("the iron hand opens only with the iron on its rest: here it would drop the hot iron")
+        return True, "iron set on its rest"
+    if closed and iron_on_rest and on_rest(T_hand_sole, rest.T_table_sole()):
+        return False, "iron taken from its rest"
+    return iron_on_rest, ""
 
 
 def check_trajectory(traj: JointTrajectory, q_now: dict[str, float], limits: JointLimits,
@@ -160,6 +190,7 @@ class ArmState:
     q: np.ndarray = field(default_factory=lambda: np.array([READY_POSTURE[n] for n in ARM_JOINTS]))
     grippers: dict = field(default_factory=lambda: {"left": False, "right": False})  # True = closed
     enabled: bool = False
+    iron_on_rest: bool = False  # the iron lies on the rig's iron rest (else the iron hand holds it)
     trajectory: RunningTrajectory | None = None
     status: TrajectoryStatus = field(default_factory=lambda: TrajectoryStatus(TrajectoryState.IDLE))
     moved_at: float = 0.0  # sim time of the last change of q or a gripper

@@ -27,7 +27,7 @@ from .cloth import Cloth
 from .faults import FaultSchedule
 from .mount import Lamps, MountMechanics
 from .physics import ClothPhysics, IronContact
-from .robot import ArmState, BaxterKinematics
+from .robot import SIDES, ArmState, BaxterKinematics, iron_hand_change
 from .scan import SceneRenderer, cloth_truth
 from .scenario import Scenario
 
@@ -55,17 +55,33 @@ class World:
         self._t = clock.now()
         self._T_table_base = self.rig.T_table_base()
         self._T_hand_sole = self.rig.iron.T_hand_sole()
-        self._frames = (self.rig.iron.hand_frame, f"{self.rig.pull_arm}_gripper")
+        self._frames = (self.rig.iron.hand_frame,) + tuple(f"{side}_gripper" for side in SIDES)
+        self._grip_side = self.rig.pull_arm  # the free gripper the cloth physics follows
         self._update_poses()
-        self.physics.step(self._t, self._t, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self.rig.pull_arm],
-                          self.iron_hot)
+        self._step_physics(self._t, self._t)
         self._unsubscribe = clock.subscribe(self._on_tick)
 
     # ------------------------------------------------------------ stepping
     def _update_poses(self) -> None:
-        hand, tip = self.kinematics.poses(self.arms.q, self._frames)
-        self.sole_pose = self._T_table_base @ hand @ self._T_hand_sole
-        self.tip_pose = self._T_table_base @ tip
+        hand, *tips = self.kinematics.poses(self.arms.q, self._frames)
+        self.hand_sole_pose = self._T_table_base @ hand @ self._T_hand_sole  # where the sole is when held
+        rest = self.rig.iron_rest
+        self.sole_pose = rest.T_table_sole() if self.arms.iron_on_rest and rest is not None else self.hand_sole_pose
+        self.tip_poses = {side: self._T_table_base @ tip for side, tip in zip(SIDES, tips)}
+        self.tip_pose = self.tip_poses[self._grip_side]
+
+    def _free_side(self) -> str:
+        """The gripper the cloth physics follows: a closed gripper not holding the iron (the current one first),
+        else the pulling arm's."""
+        free = [s for s in SIDES if s != self.rig.iron.arm or self.arms.iron_on_rest]
+        closed = [s for s in free if self.arms.grippers[s]]
+        if self._grip_side in closed:
+            return self._grip_side
+        return closed[0] if closed else self.rig.pull_arm
+
+    def _step_physics(self, t0: float, t1: float) -> None:
+        self.physics.step(t0, t1, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self._grip_side],
+                          self.iron_hot)
 
     def _on_tick(self, t: float) -> None:
         with self._lock:
@@ -94,16 +110,29 @@ class World:
         if self.arms.running():
             self.arms.advance(t1)
             self._update_poses()
-        self.physics.step(t0, t1, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self.rig.pull_arm],
-                          self.iron_hot)
+        self._step_physics(t0, t1)
 
     def set_gripper(self, side: str, closed: bool) -> None:
-        """Open/close a gripper now (the physics sees the change at once)."""
+        """Open/close a gripper now (the physics sees the change at once). The iron hand sets the iron on its
+        rest by opening there and takes it back by closing there (:func:`drivers.sim.robot.iron_hand_change`);
+        ValueError when opening it would drop the iron."""
         with self._lock:
-            self.arms.grippers[side] = bool(closed)
             t = self.clock.now()
-            self.physics.step(t, t, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self.rig.pull_arm],
-                              self.iron_hot)
+            if side == self.rig.iron.arm:
+                on_rest, event = iron_hand_change(self.arms.iron_on_rest, bool(closed), self.hand_sole_pose,
+                                                  self.rig.iron_rest)
+                self.arms.iron_on_rest = on_rest
+                if event:
+                    self.physics.events.append({"t": t, "event": event})
+            self.arms.grippers[side] = bool(closed)
+            side_now = self._free_side()
+            if side_now != self._grip_side:  # the physics follows another gripper: from where that one is
+                self._step_physics(t, t)
+                self._grip_side = side_now
+                self._update_poses()
+                self.physics.step(t, t, self.sole_pose, self.tip_pose[:3, 3], False, self.iron_hot)
+            self._update_poses()
+            self._step_physics(t, t)
 
     def set_joints(self, q: dict[str, float]) -> None:
         """Place the arms (tests and set-up only: no limit checks, no motion in between)."""
@@ -114,8 +143,7 @@ class World:
                 self.arms.q[ARM_JOINTS.index(n)] = float(v)
             self._update_poses()
             t = self.clock.now()
-            self.physics.step(t, t, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self.rig.pull_arm],
-                              self.iron_hot)
+            self._step_physics(t, t)
 
     def close(self) -> None:
         """Stop following the clock."""
@@ -189,4 +217,5 @@ class World:
                 "faults": self.faults.fired(),
                 "estop": self.estop,
                 "iron_hot": self.iron_hot,
+                "iron_on_rest": self.arms.iron_on_rest,
             }
