@@ -1,14 +1,18 @@
-"""Acting on an analysis: plan the pulls and the ironing, then run them one action at a time.
+"""Acting on an analysis: plan the iteration (pull, or iron), then run its actions one segment at a time.
 
-Every action is its own tick-visible step: the behaviour asks the
-controller for the action's motion, sends its segments (approach, descend,
-press or slide, lift ...) one after the other to the robot, and polls them
-on later ticks. Its feedback message names the action and segment.
+``PlanActions`` makes the iteration's plan with :func:`skills.planning.plan_iteration` -- the
+same function ``ironing plan`` calls -- every action with its motion. ``ExecutePull`` and
+``ExecuteIron`` send those motions segment by segment (approach, descend, press or slide, lift
+...), polling them on later ticks; their feedback names the action and segment. A motion is
+computed again only when the robot is not where the plan has it start (after a pause).
+
+While the iron moves, every tick compares the measured posture with the cloth's bound
+(:mod:`skills.control.contact`): outside a planned contact the sole's footprint must stay above
+it, or the behaviour fails and the iron is lifted (an unplanned contact is a planner failure,
+never ironing). ``contacts`` counts the planned contacts made.
 """
 
 from __future__ import annotations
-
-from dataclasses import replace
 
 import numpy as np
 from py_trees.common import Status
@@ -17,90 +21,112 @@ from drivers.base import TrajectoryState
 from drivers.errors import DeviceFault
 
 from .base import SetupError, Skill
-from .planning import BumpTarget, PlannerConfig, WrinkleTarget, plan_ironing, plan_pulls
-from .planning.config import MAX_PRESS_TIME
+from .planning import PlannerConfig, Targets, plan_iteration
+from .planning.actions import PullAction, RestAction
+from .planning.config import MAX_PRESS_TIME, press_protected
 from .ports import Port
-from .resources import analysis_dict, controller_of, rig_of
+from .resources import controller_of, rig_of
 from .safety import lift_iron
 
+START_TOLERANCE = 1e-3  # rad: a planned motion is sent as it is when the robot is this close to its start
+ON_CLOTH = 0.005  # m: on its way down to or up from a contact, a sole this low counts as resting on the cloth
 
-class PlanPulls(Skill):
-    """Plan one pull of the cloth edge per bump above the pulling threshold.
+PLANNER_PORTS = (
+    Port("order", "param", str, "optimal", "ironing order: optimal | greedy"),
+    Port("press_depth", "param", float, 0.010, "m into the foam (<= 15 mm)"),
+    Port("press_time", "param", float, 1.0, "s held for a static press"),
+    Port("slide_speed", "param", float, 0.10, "m/s along a slide"),
+    Port("slide_overrun", "param", float, -1.0,
+         "m a slide runs past each end of its wrinkle so the ends get a full pass; -1 = half the iron"),
+    Port("max_pull", "param", float, 0.08, "longest pull, m"),
+    Port("iron_arm_pulls", "param", bool, True, "the iron arm may set the iron on its rest and pull"),
+    Port("park", "param", bool, True, "end the ironing with the iron back at its park"),
+)
 
-    - SUCCESS with ``pull_plan`` (a :class:`skills.planning.PullPlan`; bumps it
-      could not plan are in its ``rejected`` list with the reason);
-    - FAILURE if the analysis cannot be planned from.
+
+def planner_settings(params: dict, rig, thresholds=None, **overrides) -> tuple[PlannerConfig, dict]:
+    """The planner config and the plan options (order, park) from ``PlanActions``' params (a node's, or the
+    defaults for what is missing), then ``overrides``, with ``thresholds`` (an analysis'; default the
+    defaults). ValueError names a setting out of its bounds. The mission and ``ironing plan`` both use it."""
+    p = {port.name: port.default for port in PLANNER_PORTS}
+    p.update({k: v for k, v in params.items() if k in p})
+    p.update(overrides)
+    extra = {} if thresholds is None else {"thresholds": thresholds}
+    config = PlannerConfig.for_rig(rig, press_depth=float(p["press_depth"]), press_time=float(p["press_time"]),
+                                   slide_speed=float(p["slide_speed"]), max_pull=float(p["max_pull"]),
+                                   slide_overrun=None if p["slide_overrun"] < 0 else float(p["slide_overrun"]),
+                                   iron_arm_pulls=bool(p["iron_arm_pulls"]), **extra)
+    if p["order"] not in ("optimal", "greedy"):
+        raise ValueError(f"order must be 'optimal' or 'greedy', not {p['order']!r}")
+    return config, {"order": p["order"], "park": bool(p["park"])}
+
+
+class PlanActions(Skill):
+    """Plan the iteration: pull the bumps, or else iron every wrinkle that can be ironed; say what is left.
+
+    See :mod:`skills.planning.iteration`: bumps above the pulling threshold are pulled first (the
+    other arm parked clear, or the iron set on its rest and its arm pulling); when none can be, the
+    wrinkles outside the keep-out of the bumps still standing are ironed. Every action gets its
+    motion now, from where the robot is.
+
+    - SUCCESS with ``plan`` (a :class:`skills.planning.IterationPlan`), ``pull_plan`` (its
+      :class:`~skills.planning.PullPlan` when the iteration pulls, else None) and ``iron_plan``
+      (its :class:`~skills.planning.IroningPlan` when it irons, else None);
+    - FAILURE if the analysis cannot be planned from. The settings are checked when the tree is
+      built (``ironing validate`` names a bad one, and a press time the iron's dwell watchdog
+      could not protect).
     """
 
-    PORTS = (
-        Port("max_pull", "param", float, 0.08, "longest pull, m"),
+    PORTS = PLANNER_PORTS + (
         Port("analysis", "in", object, doc="the analysis"),
-        Port("pull_plan", "out", object, doc="the pulls in order"),
+        Port("plan", "out", object, doc="the iteration's plan"),
+        Port("pull_plan", "out", object, doc="the pulls, when the iteration pulls"),
+        Port("iron_plan", "out", object, doc="the ironing, when the iteration irons"),
     )
+
+    def __init__(self, name: str, **values):
+        super().__init__(name, **values)
+        from drivers.rig import Rig
+
+        self._config, self._options = planner_settings(self._params, Rig())  # bounds checked at build time
+
+    @classmethod
+    def tree_problems(cls, node, others) -> list[tuple[str, str]]:
+        """(port, message) for each ExecuteIron of the same tree whose dwell watchdog cannot protect this
+        node's presses (``executive.builder`` asks every skill class for these after building a tree)."""
+        out = []
+        for other in others:
+            if isinstance(other, ExecuteIron) and not other._dwell_problem():
+                why = press_protected(node.param("press_time"), other.param("dwell_limit"),
+                                      other.param("lift_margin"))
+                if why:
+                    out.append(("press_time", f"{why} ({other.path})"))
+        return out
 
     def setup(self, **kwargs):
         super().setup(**kwargs)
         self.rig = rig_of(self.drivers)
         self.controller = controller_of(self.drivers)
+        self._config, self._options = planner_settings(self._params, self.rig)
 
     def update(self) -> Status:
-        data = analysis_dict(self.read("analysis"))
-        config = PlannerConfig.for_rig(self.rig, max_pull=self.param("max_pull"),
-                                       pull_min_height=float(data.get("pull_height", 0.005)))
-        plan = plan_pulls(BumpTarget.from_analysis(data), None, config, self.rig, reach=self.controller.reach)
-        self.write("pull_plan", plan)
-        self.feedback_message = f"{len(plan.actions)} pulls, {len(plan.rejected)} dropped"
-        return Status.SUCCESS
-
-
-class PlanIroning(Skill):
-    """Plan the ironing of every wrinkle at or above the ironing threshold.
-
-    Static press or slide by length (70% of the iron), long wrinkles split at
-    twice the iron's length, iron yaw on the wrinkle axis with the V-point
-    leading, order chosen by ``order`` (``optimal`` or the paper's ``greedy``).
-
-    - SUCCESS with ``iron_plan`` (a :class:`skills.planning.IroningPlan`; what
-      could not be planned is in its ``rejected`` list with the reason);
-    - FAILURE if the analysis cannot be planned from.
-    """
-
-    PORTS = (
-        Port("order", "param", str, "optimal", "optimal | greedy"),
-        Port("press_depth", "param", float, 0.010, "m into the foam (<= 15 mm)"),
-        Port("press_time", "param", float, 1.0, "s held for a static press"),
-        Port("slide_speed", "param", float, 0.10, "m/s along a slide"),
-        Port("slide_overrun", "param", float, -1.0,
-             "m a slide runs past each end of its wrinkle so the ends get a full pass; -1 = half the iron"),
-        Port("analysis", "in", object, doc="the analysis"),
-        Port("iron_plan", "out", object, doc="the ironing actions in order"),
-    )
-
-    def setup(self, **kwargs):
-        super().setup(**kwargs)
-        self.rig = rig_of(self.drivers)
-        self.controller = controller_of(self.drivers)
-        # validated here, so a bad value fails at setup with the node's name rather than mid-mission
-        self.config = PlannerConfig.for_rig(self.rig, press_depth=self.param("press_depth"),
-                                            press_time=self.param("press_time"),
-                                            slide_speed=self.param("slide_speed"),
-                                            slide_overrun=None if self.param("slide_overrun") < 0
-                                            else self.param("slide_overrun"))
-
-    def update(self) -> Status:
-        data = analysis_dict(self.read("analysis"))
-        config = replace(self.config, iron_threshold=float(data.get("threshold", self.config.iron_threshold)))
-        wrinkles = [w for w in WrinkleTarget.from_analysis(data) if w.probability >= config.iron_threshold]
-        start = self.controller.soleplate_pose(self.require("robot").joint_state())[:2, 3]
-        plan = plan_ironing(wrinkles, config, self.rig, order=self.param("order"), reach=self.controller.reach,
-                            start=tuple(start), avoid=BumpTarget.from_analysis(data))
-        self.write("iron_plan", plan)
-        self.feedback_message = f"{len(plan.actions)} actions, {len(plan.rejected)} dropped, travel {plan.travel:.2f} m"
+        targets = Targets.of(self.read("analysis"))
+        config, _ = planner_settings(self._params, self.rig, targets.thresholds)
+        start = self.controller.as_q(self.require("robot").joint_state())
+        plan = plan_iteration(targets, config, self.rig, order=self._options["order"], reach=self.controller.reach,
+                              motions=self.controller, start=start, park=self._options["park"])
+        self.write("plan", plan)
+        self.write("pull_plan", plan.pulls if plan.kind == "pull" else None)
+        self.write("iron_plan", plan.ironing if plan.kind == "iron" else None)
+        counts = {"pull": len(plan.pulls.actions) if plan.pulls else 0,
+                  "iron": len(plan.ironing.actions) if plan.ironing else 0}
+        self.feedback_message = (f"{plan.kind}: {counts['pull']} pulls, {counts['iron']} ironing actions, "
+                                 f"{len(plan.left)} left")
         return Status.SUCCESS
 
 
 class _ExecuteActions(Skill):
-    """Runs a plan's actions through the controller, one segment at a time (see the module doc).
+    """Runs a plan's steps through the controller, one segment at a time (see the module doc).
 
     Subclasses say where the plan is (``plan`` port) and what to do on a halt.
     """
@@ -112,18 +138,20 @@ class _ExecuteActions(Skill):
 
     def initialise(self) -> None:
         plan = self.read("plan")
-        self._actions = list(plan.actions)
+        self._plan = plan
+        self._steps = plan.sequence()
         self._index = 0
         self._segments: list = []
         self._segment = -1
-        self._done: list[str] = []
+        self._done: list[dict] = []
         self._skipped: list[dict] = []
+        self._contacts = 0
         self._resuming = False
         self._ended = False
 
     def pause(self) -> None:
         """Make the rig safe mid-action (as on a halt); the action starts again from its approach on resume."""
-        if getattr(self, "_actions", None) is None or self.status != Status.RUNNING:
+        if getattr(self, "_steps", None) is None or self.status != Status.RUNNING:
             return
         self.make_safe()
         self._segments, self._segment = [], -1
@@ -132,6 +160,11 @@ class _ExecuteActions(Skill):
     @property
     def _current(self):
         return self._segments[self._segment] if 0 <= self._segment < len(self._segments) else None
+
+    @property
+    def action(self):
+        """The action running now (None between actions)."""
+        return self._steps[self._index][0] if self._segments and self._index < len(self._steps) else None
 
     def update(self) -> Status:
         if self.robot.estopped():
@@ -152,20 +185,27 @@ class _ExecuteActions(Skill):
             self.segment_done(segment)
         return self._next()
 
+    def _motion_now(self, action, planned):
+        """``planned`` if the robot is where it starts, else the action's motion from where the robot is."""
+        q = self.controller.as_q(self.robot.joint_state())
+        if planned is not None and np.max(np.abs(planned.segments[0].trajectory.positions[0] - q)) <= START_TOLERANCE:
+            return planned
+        return self.controller.trajectory_for(action, q, surface=getattr(self._plan, "surface", None))
+
     def _next(self) -> Status:
         """Start the next segment, or the next action's first one; SUCCESS after the last."""
         self._segment += 1
         while self._segment >= len(self._segments):
             if self._segments:
-                self._done.append({"action": self._actions[self._index].label,
+                self._done.append({"action": self._steps[self._index][0].label,
                                    "robot_time": round(self._segments[-1].end, 3), **self._note})
                 self._index += 1
             self._segments, self._segment = [], 0
-            if self._index >= len(self._actions):
+            if self._index >= len(self._steps):
                 self.feedback_message = f"{len(self._done)} done, {len(self._skipped)} skipped"
                 return Status.SUCCESS
-            action = self._actions[self._index]
-            motion = self.controller.trajectory_for(action, self.robot.joint_state())
+            action, planned = self._steps[self._index]
+            motion = self._motion_now(action, planned)
             if not motion.ok:
                 self._skipped.append({"action": action.label, "reason": motion.reason})
                 self._index += 1
@@ -174,10 +214,13 @@ class _ExecuteActions(Skill):
             self._note = {"note": motion.note} if getattr(motion, "note", "") else {}
         segment = self._segments[self._segment]
         if segment.gripper is not None:
-            self.robot.set_gripper(self.controller.pull_arm, segment.gripper == "closed")
+            self.robot.set_gripper(segment.arm or self.controller.pull_arm, segment.gripper == "closed")
+            self.gripper_set(self._steps[self._index][0], segment)
         self.robot.execute(segment.trajectory)
+        if segment.contact:
+            self._contacts += 1
         self.segment_started(segment)
-        self.feedback_message = f"{self._actions[self._index].label}: {segment.label}"
+        self.feedback_message = f"{self._steps[self._index][0].label}: {segment.label}"
         return Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
@@ -189,6 +232,7 @@ class _ExecuteActions(Skill):
         self._ended = True
         self.write("done", list(self._done))
         self.write("skipped", list(self._skipped))
+        self.write("contacts", int(self.read("contacts_before") or 0) + self._contacts)
         if new_status != Status.SUCCESS:
             self.make_safe()
 
@@ -197,7 +241,18 @@ class _ExecuteActions(Skill):
         """Called on FAILURE or halt (INVALID): leave the rig safe. Must not raise."""
 
     def watch(self, segment) -> None:
-        """Called on every tick while ``segment`` runs."""
+        """Called on every tick while ``segment`` runs: the contact monitor (see the module doc)."""
+        surface = getattr(self._plan, "surface", None)
+        if surface is None or segment.sole != "clear" or self.controller.iron_on_rest:
+            return
+        gap, xy, tilt = self.controller.sole_clearance.gap(self.controller.as_q(self.robot.joint_state()), surface)
+        if gap < 0.0:
+            raise DeviceFault(self.robot.name, f"unplanned contact: during {segment.label} the sole's lowest corner "
+                                               f"is {-1000 * gap:.0f} mm into the cloth's bound at ({xy[0]:.3f}, "
+                                               f"{xy[1]:.3f}), tilted {tilt:.0f} deg")
+
+    def gripper_set(self, action, segment) -> None:
+        """Called when a segment's gripper command has been sent."""
 
     def segment_started(self, segment) -> None:
         pass
@@ -206,24 +261,38 @@ class _ExecuteActions(Skill):
         pass
 
 
-class ExecutePull(_ExecuteActions):
-    """Pull the cloth edge for each planned pull with the free arm (grasp, pull, release, retreat).
+_RESULT_PORTS = (
+    Port("done", "out", list, doc="the actions done: {action, robot_time}"),
+    Port("skipped", "out", list, doc="actions not done, with the reason"),
+    Port("contacts_before", "in", int, 0, "planned contacts of the iron made before this node"),
+    Port("contacts", "out", int, doc="contacts_before plus the planned contacts this node made"),
+)
 
-    - RUNNING while a pull runs (feedback: which pull, which segment);
-    - SUCCESS when all are done (``done``, and ``skipped`` with reasons for
-      pulls the controller could not reach);
-    - FAILURE on a robot fault or e-stop. On any halt or failure the motion is
-      cancelled and the gripper opened.
+
+class ExecutePull(_ExecuteActions):
+    """Pull the cloth edge for each planned pull (grasp, pull, release, retreat), the iron set down and taken back
+    around pulls by the iron arm.
+
+    - RUNNING while a step runs (feedback: which step, which segment);
+    - SUCCESS when all are done (``done``, and ``skipped`` with reasons for steps the controller could
+      not do after all);
+    - FAILURE on a robot fault, an e-stop or an unplanned contact. On any halt or failure the motion is
+      cancelled and the gripper holding cloth opened (never the hand holding the iron); a FAILURE fails
+      the iteration: nothing is ironed over a bump that a failed pull left.
     """
 
-    PORTS = (
-        Port("plan", "in", object, doc="a PullPlan"),
-        Port("done", "out", list, doc="the pulls done: {action, robot_time}"),
-        Port("skipped", "out", list, doc="pulls not done, with the reason"),
-    )
+    PORTS = (Port("plan", "in", object, doc="a PullPlan"),) + _RESULT_PORTS
+
+    def gripper_set(self, action, segment) -> None:
+        if isinstance(action, RestAction):
+            self.controller.iron_on_rest = segment.gripper == "open"  # set down: open; taken back: closed
 
     def make_safe(self) -> None:
-        for step in (self.robot.cancel, lambda: self.robot.set_gripper(self.controller.pull_arm, False)):
+        steps = [self.robot.cancel]
+        action = self._steps[self._index][0] if self._index < len(getattr(self, "_steps", [])) else None
+        if isinstance(action, PullAction):
+            steps.append(lambda: self.robot.set_gripper(action.arm, False))
+        for step in steps:
             try:
                 step()
             except Exception as e:
@@ -231,19 +300,20 @@ class ExecutePull(_ExecuteActions):
 
 
 class ExecuteIron(_ExecuteActions):
-    """Iron each planned action (approach, descend, press or slide, lift), watching the dwell.
+    """Iron each planned action (approach, descend, press or slide, lift), watching the contact and the dwell.
 
-    The dwell watchdog: while the sole is on the cloth, the time it stays
-    within ``dwell_radius`` of one spot is measured on the executive's clock;
-    when it reaches ``dwell_limit`` less ``lift_margin`` (the time a lift
-    takes to clear the cloth) the iron is lifted and the behaviour fails, so
-    the rest never exceeds ``dwell_limit``.
+    The dwell watchdog: while the sole is on the cloth (in a contact segment, or less than
+    ``ON_CLOTH`` above it on its way down to or up from one), the time it stays within ``dwell_radius`` of one spot is measured on the
+    executive's clock; when it reaches ``dwell_limit`` less ``lift_margin`` (the time a lift takes
+    to clear the cloth) the iron is lifted and the behaviour fails, so the rest never exceeds
+    ``dwell_limit``.
 
     - RUNNING while an action runs (feedback: which wrinkle, which segment);
-    - SUCCESS when all are done (``done``; ``skipped`` lists the actions the
-      controller could not reach, with the residual);
+    - SUCCESS when all are done (``done``; ``skipped`` lists the actions the controller could not
+      do after all, with the reason);
     - FAILURE on a robot fault, an e-stop or the watchdog. On any halt
-      (INVALID) or failure the iron is lifted first (:func:`skills.safety.lift_iron`).
+      (INVALID) or failure the iron is lifted first (:func:`skills.safety.lift_iron`). An unplanned
+      contact (the contact monitor, see the module doc) is such a fault.
     """
 
     PORTS = (
@@ -252,16 +322,26 @@ class ExecuteIron(_ExecuteActions):
         Port("lift_margin", "param", float, 1.0, "s kept for the lift within the dwell limit"),
         Port("lift_height", "param", float, 0.05, "lift on halt or failure, m"),
         Port("plan", "in", object, doc="an IroningPlan"),
-        Port("done", "out", list, doc="the actions done: {action, robot_time}"),
-        Port("skipped", "out", list, doc="actions not done, with the reason"),
-    )
+    ) + _RESULT_PORTS
+
+    def _dwell_problem(self) -> str:
+        limit, margin = self.param("dwell_limit"), self.param("lift_margin")
+        if not (np.isfinite(limit) and np.isfinite(margin) and 0.0 < margin < limit <= MAX_PRESS_TIME):
+            return (f"dwell_limit {limit} s and lift_margin {margin} s must satisfy "
+                    f"0 < lift_margin < dwell_limit <= {MAX_PRESS_TIME:.0f} s")
+        return ""
+
+    @classmethod
+    def tree_problems(cls, node, others) -> list[tuple[str, str]]:
+        """A watchdog that cannot protect the cloth, found when the tree is built (``ironing validate``)."""
+        why = node._dwell_problem()
+        return [("dwell_limit", why)] if why else []
 
     def setup(self, **kwargs):
         super().setup(**kwargs)
-        limit, margin = self.param("dwell_limit"), self.param("lift_margin")
-        if not (np.isfinite(limit) and np.isfinite(margin) and 0.0 < margin < limit <= MAX_PRESS_TIME):
-            raise SetupError(f"{self.path}: dwell_limit {limit} s and lift_margin {margin} s must satisfy "
-                             f"0 < lift_margin < dwell_limit <= {MAX_PRESS_TIME:.0f} s")
+        why = self._dwell_problem()
+        if why:
+            raise SetupError(f"{self.path}: {why}")
 
     def initialise(self) -> None:
         super().initialise()
@@ -270,10 +350,14 @@ class ExecuteIron(_ExecuteActions):
         self.last_lift: str | None = None
 
     def watch(self, segment) -> None:
-        if not segment.contact:
+        super().watch(segment)
+        T = self.controller.soleplate_pose(self.robot.joint_state())
+        on_cloth = segment.sole == "contact" or (
+            segment.sole == "flat" and T[2, 3] - self.controller.motion.surface_z < ON_CLOTH)
+        if not on_cloth:
             self._anchor = None
             return
-        xy = self.controller.soleplate_pose(self.robot.joint_state())[:2, 3]
+        xy = T[:2, 3]
         now = self.clock.now()
         if self._anchor is None or np.hypot(*(xy - self._anchor)) > self.param("dwell_radius"):
             self._anchor, self._anchor_time = xy, now

@@ -4,7 +4,7 @@
 ``EndIteration`` writes the iteration's record into ``iterations`` (root
 scope, so the run's report can read it) and decides whether the loop is
 ``finished``: the cloth is clear, or nothing more can be done (everything
-left was dropped by the planners or found unreachable by the controller).
+left was refused by the planners or the controller, each with its reason).
 ``MissionOutcome`` turns the last record into the mission's status.
 """
 
@@ -13,10 +13,14 @@ from __future__ import annotations
 from py_trees.common import Status
 
 from .base import Skill
+from .planning import Left, Targets
 from .ports import Port
-from .resources import analysis_dict
 
-_RESET = ("pull_plan", "iron_plan", "pulled", "pull_skipped", "ironed", "iron_skipped")
+_RESET = ("plan", "pull_plan", "iron_plan", "pulled", "pull_skipped", "ironed", "iron_skipped")
+
+
+def _wrinkle_left(w) -> dict:
+    return {"p0": list(w.p0), "p1": list(w.p1), "probability": w.probability}
 
 
 class BeginIteration(Skill):
@@ -36,37 +40,31 @@ class BeginIteration(Skill):
         return Status.SUCCESS
 
 
-def _targets_left(iron_plan, skipped: list) -> int:
-    """Wrinkles the plan could not act on: rejected targets (duplicate detections of one wrinkle counted once,
-    those below the threshold not at all) and actions the controller skipped."""
-    rejected = {r.what for r in iron_plan.rejected
-                if not r.reason.startswith(("the same wrinkle as", "probability"))}
-    return len(rejected) + len(skipped)
-
-
-def _wrinkle_left(w: dict) -> dict:
-    return {"p0": w["p0"], "p1": w["p1"], "probability": w["probability"]}
+def _deferred(targets: Targets, plan) -> list[Left]:
+    """The wrinkles an iteration that pulls leaves for the next one (bumps first, then a new scan)."""
+    return [Left(f"wrinkle {k}", "not ironed yet: the bumps are pulled first and the cloth scanned again",
+                 "pull_first") for k in targets.wrinkles_to_iron()] if plan is not None and plan.kind == "pull" else []
 
 
 class EndIteration(Skill):
     """Record the iteration and decide whether the loop is finished. Always SUCCESS.
 
-    ``finished`` is True when the analysis is clear, or when this iteration
-    did nothing although something is left (every pull and ironing action
-    was dropped or unreachable): another scan would see the same.
-    ``outcome`` is ``"clear"`` or ``"left: N"`` (N = bumps to pull plus
-    wrinkles to iron that remain), with the reasons in ``iterations``.
+    ``finished`` is True when the analysis is clear, or when this iteration did nothing although
+    something is left (every pull and ironing action was refused): another scan would see the same.
+    ``outcome`` is ``"clear"`` or ``"left: N"``: N items still to pull or iron, each in the record's
+    ``left`` with why and which check refused it (:class:`skills.planning.Left`). The thresholds are
+    the analysis' own (:mod:`perception.thresholds`), read from the typed analysis.
     """
 
     PORTS = (
         Port("iteration", "in", int, 0, "this iteration's number"),
         Port("analysis", "in", object, doc="the analysis of this iteration's scan"),
-        Port("pull_plan", "in", object, None, "the pull plan, if pulls were planned"),
-        Port("iron_plan", "in", object, None, "the ironing plan, if ironing was planned"),
+        Port("plan", "in", object, None, "the iteration's plan (skills.planning.IterationPlan)"),
         Port("pulled", "in", list, None, "pulls done"),
         Port("pull_skipped", "in", list, None, "pulls the controller could not do"),
         Port("ironed", "in", list, None, "ironing actions done"),
         Port("iron_skipped", "in", list, None, "ironing actions the controller could not do"),
+        Port("contacts", "in", int, 0, "planned contacts of the iron made so far"),
         Port("iterations", "in", list, [], "records so far"),
         Port("details", "in", list, [], "analysis and plans of the iterations so far (for the report's figures)"),
         Port("records", "out", list, doc="records with this iteration's appended"),
@@ -77,36 +75,42 @@ class EndIteration(Skill):
 
     def update(self) -> Status:
         analysis = self.read("analysis")
-        data = analysis_dict(analysis)
-        threshold = data["threshold"]
-        to_iron = [w for w in data["wrinkles"] if w["probability"] >= threshold]
-        pull_height = data.get("pull_height", 0.005)
-        to_pull = [b for b in data["bumps"] if b["height"] > pull_height]
-        pull_plan, iron_plan = self.read("pull_plan"), self.read("iron_plan")
+        targets = Targets.of(analysis)
+        plan = self.read("plan")
+        to_pull, to_iron = targets.bumps_to_pull(), targets.wrinkles_to_iron()
+        pull_plan = plan.pulls if plan is not None and plan.kind == "pull" else None
+        iron_plan = plan.ironing if plan is not None and plan.kind == "iron" else None
         done = list(self.read("pulled") or []) + list(self.read("ironed") or [])
         skipped = list(self.read("pull_skipped") or []) + list(self.read("iron_skipped") or [])
-        rejected = [{"what": r.what, "reason": r.reason}
-                    for plan in (pull_plan, iron_plan) if plan is not None for r in plan.rejected]
-        clear = bool(data["clear"])
-        left = len(to_pull) + (_targets_left(iron_plan, skipped) if iron_plan is not None else len(to_iron))
+        clear = not to_pull and not to_iron
+        left = [] if clear else (list(plan.left) if plan is not None else []) + [
+            Left(s["action"], s["reason"], "motion") for s in skipped] + _deferred(targets, plan)
+        rejected = [] if plan is None else [
+            {"what": r.what, "reason": r.reason, "check": r.check}
+            for p in (plan.pulls, plan.ironing) if p is not None for r in p.rejected]
         record = {
             "iteration": int(self.read("iteration") or 0),
-            "bumps_found": len(data["bumps"]), "bumps_to_pull": len(to_pull),
-            "wrinkles_found": len(data["wrinkles"]), "wrinkles_to_iron": len(to_iron),
+            "kind": plan.kind if plan is not None else "none",
+            "bumps_found": len(targets.bumps), "bumps_to_pull": len(to_pull),
+            "wrinkles_found": len(targets.wrinkles), "wrinkles_to_iron": len(to_iron),
             "pulls_planned": len(pull_plan.actions) if pull_plan is not None else 0,
             "iron_actions_planned": len(iron_plan.actions) if iron_plan is not None else 0,
             "done": done, "skipped": skipped, "rejected": rejected,
+            "left": [item.as_dict() for item in left],
             "robot_time_s": round(sum(d.get("robot_time", 0.0) for d in done), 3),
             "travel_m": float(iron_plan.travel) if iron_plan is not None else 0.0,
-            "wrinkles_left": [_wrinkle_left(w) for w in to_iron],
+            "planned_contacts": int(self.read("contacts") or 0),
+            "wrinkles_left": [_wrinkle_left(targets.wrinkles[k]) for k in to_iron],
             "clear": clear,
         }
         records = list(self.read("iterations") or []) + [record]
-        finished = clear or (not done and left > 0)
-        outcome = "clear" if clear else f"left: {left}"
+        finished = clear or (not done and bool(left))
+        # acted on but not seen since: until the next scan, everything this analysis asked for may be left
+        outcome = "clear" if clear else f"left: {len(left) if finished else max(len(left), len(to_pull) + len(to_iron))}"
         self.write("records", records)
         self.write("details_out", list(self.read("details") or []) + [
-            {"iteration": record["iteration"], "analysis": analysis, "pull_plan": pull_plan, "iron_plan": iron_plan}])
+            {"iteration": record["iteration"], "analysis": analysis, "pull_plan": pull_plan, "iron_plan": iron_plan,
+             "plan": plan}])
         self.write("finished", finished)
         self.write("outcome", outcome)
         self.feedback_message = f"iteration {record['iteration']}: {outcome}" + \

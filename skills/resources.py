@@ -16,11 +16,6 @@ def rig_of(drivers) -> Rig:
     return extra.get("rig") or Rig()
 
 
-def analysis_dict(analysis) -> dict:
-    """An analysis as its ``ironing-analysis/1`` mapping (a perception Analysis, or that mapping already)."""
-    return analysis if isinstance(analysis, dict) else analysis.to_json()
-
-
 def controller_of(drivers):
     """The tree's :class:`skills.control.BaxterController`, built on first use."""
     extra = drivers.extra if drivers is not None else {}

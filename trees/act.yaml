@@ -1,39 +1,42 @@
-# Acting on an analysis: bumps first (ironing a bump makes new wrinkles), else the wrinkles.
-# Included by ironing.yaml.
+# Acting on an analysis: plan the iteration (bumps first: ironing a bump makes new wrinkles; when no bump can be
+# pulled, every wrinkle clear of the bumps still standing), then do it. Included by ironing.yaml.
+# A failed pull fails the iteration (the mission stops safely): it never falls through to ironing.
 format: ironing-tree/1
 trees:
   Act:
-    doc: Nothing to do when clear; pull the bumps if any; else iron the wrinkles.
+    doc: Plan the pulls or the ironing of this iteration, then run them.
     ports:
       analysis: {direction: in, type: any, doc: the analysis of this iteration}
-      pull_count: {direction: in, type: int, default: 0, doc: bumps above the pulling threshold}
-      iron_count: {direction: in, type: int, default: 0, doc: wrinkles at or above the ironing threshold}
-      pull_plan: {direction: out, type: any, doc: the pulls planned}
-      iron_plan: {direction: out, type: any, doc: the ironing actions planned}
+      plan: {direction: out, type: any, doc: "the iteration's plan: pull or iron, and what is left"}
+      pull_plan: {direction: out, type: any, doc: the pulls planned (none when the iteration irons)}
+      iron_plan: {direction: out, type: any, doc: the ironing actions planned (none when the iteration pulls)}
       pulled: {direction: out, type: list, doc: pulls done}
       pull_skipped: {direction: out, type: list, doc: pulls the controller could not do}
       ironed: {direction: out, type: list, doc: ironing actions done}
       iron_skipped: {direction: out, type: list, doc: ironing actions the controller could not do}
+      contacts: {direction: out, type: int, doc: planned contacts of the iron made so far (read and written)}
     root:
-      type: selector
+      type: sequence
       memory: true
       children:
-        - {type: IsClear, name: clear}
+        - type: PlanActions
+          name: plan
+          ports: {order: optimal, press_depth: 0.010, press_time: 2.0}
         - type: sequence
           name: pull
           memory: true
+          skip_if: {key: pull_plan, op: falsy}
           children:
-            - {type: condition, name: has_bumps, check: {key: pull_count, op: ">", value: 0}}
-            - {type: PlanPulls, name: plan}
             - type: ExecutePull
               name: execute
-              ports: {plan: "{pull_plan}", done: "{pulled}", skipped: "{pull_skipped}"}
+              ports: {plan: "{pull_plan}", done: "{pulled}", skipped: "{pull_skipped}",
+                      contacts_before: "{contacts}", contacts: "{contacts}"}
         - type: sequence
           name: iron
           memory: true
+          skip_if: {key: iron_plan, op: falsy}
           children:
-            - {type: condition, name: has_wrinkles, check: {key: iron_count, op: ">", value: 0}}
-            - {type: PlanIroning, name: plan, ports: {order: optimal, press_depth: 0.010, press_time: 2.0}}
             - type: ExecuteIron
               name: execute
-              ports: {plan: "{iron_plan}", done: "{ironed}", skipped: "{iron_skipped}", dwell_limit: 6.0}
+              ports: {plan: "{iron_plan}", done: "{ironed}", skipped: "{iron_skipped}", dwell_limit: 6.0,
+                      contacts_before: "{contacts}", contacts: "{contacts}"}

@@ -6,7 +6,8 @@
 #   ironing debug trees/ironing.yaml --fast                     (try: break mission/run/iteration/act/iron/execute)
 #
 # Mission-wide state lives in the root scope: @iteration (count), @iterations (one record each, for the
-# report), @finished and @outcome ("clear" or "left: N").
+# report), @finished, @outcome ("clear", "left: N" with the reasons in the records, or "failed") and
+# @planned_contacts (the iron's planned contacts with the cloth: the only ones it makes).
 format: ironing-tree/1
 doc: Scan, analyse, pull bumps first, then iron wrinkles, re-scan; until the cloth is clear.
 main: Mission
@@ -41,6 +42,7 @@ trees:
     root:
       type: sequence
       memory: true
+      on_failure: {set: {"@outcome": "failed"}}   # a fault, not "left": the reasons are in the errors
       children:
         - type: BeginIteration
           name: begin
@@ -59,18 +61,19 @@ trees:
           tree: Act
           ports:
             analysis: "{analysis}"
-            pull_count: "{pull_count}"
-            iron_count: "{iron_count}"
+            plan: "{plan}"
             pull_plan: "{pull_plan}"
             iron_plan: "{iron_plan}"
             pulled: "{pulled}"
             pull_skipped: "{pull_skipped}"
             ironed: "{ironed}"
             iron_skipped: "{iron_skipped}"
+            contacts: "{@planned_contacts}"
         - type: EndIteration
           name: end
           ports:
             iteration: "{@iteration}"
+            contacts: "{@planned_contacts}"
             iterations: "{@iterations}"
             records: "{@iterations}"
             details: "{@iteration_details}"

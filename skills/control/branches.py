@@ -18,8 +18,7 @@ def ik_solutions(reach, tool: Tool, T: np.ndarray, home: np.ndarray, first_only:
     """Distinct IK solutions of ``T`` for ``tool`` from the nearest seeds of ``reach``'s grids, ``home`` and the
     yaw-turned seeds (:class:`skills.control.reachability.BaxterReach`)."""
     xy, yaw = (T[0, 3], T[1, 3]), float(np.arctan2(T[1, 0], T[0, 0]))
-    seeds = reach.nearest_seeds(tool.kind, tool.ik, xy, yaw)[:2] + [home] + \
-        reach.turned_seeds(tool.kind, tool.ik, xy, yaw)
+    seeds = reach.nearest_seeds(tool, xy, yaw)[:2] + [home] + reach.turned_seeds(tool, xy, yaw)
     out: list[np.ndarray] = []
     for seed in seeds:
         res = tool.ik.solve(T, seed, max_iterations=80)

@@ -45,7 +45,8 @@ def _side(name: str) -> str | None:
 class ArmClearance:
     """Minimum distance between the arms (and the iron and the other arm) at a joint configuration."""
 
-    def __init__(self, rig: Rig, margin: float = 0.03):
+    def __init__(self, rig: Rig, margin: float = 0.03, *, with_iron: bool = True):
+        """``with_iron``: the iron is in its hand (False: it is on its rest, and the hand is bare)."""
         import coal
 
         self.margin = margin
@@ -72,7 +73,7 @@ class ArmClearance:
             for j, sj in sides.items():
                 if i < j and {si, sj} == {"left", "right"} and iron_id not in (i, j):
                     geom.addCollisionPair(pin.CollisionPair(i, j))
-            if si == other:
+            if si == other and with_iron:
                 geom.addCollisionPair(pin.CollisionPair(min(i, iron_id), max(i, iron_id)))
         self.geom = geom
         self.gdata = pin.GeometryData(geom)

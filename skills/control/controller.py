@@ -16,11 +16,17 @@ Cartesian straight lines of the soleplate, solved by PlaCo IK every
    speed, rise back to the surface -- the only segment in contact;
 4. ``lift``: up ``lift_height``. The next action's approach is the transit.
 
-A pull action moves the other arm's gripper (pointing down,
+A pull action moves a gripper (pointing down,
 :func:`~skills.control.motion_plan.pull_plan`): approach, descend to
 ``grasp_height``, ``grasp`` (close, wait), ``pull`` along the table,
 ``release`` (open, wait), ``lift`` and ``retreat`` to its home posture so
-that it is out of the iron's way.
+that it is out of the other arm's way. The free arm pulls with the iron
+held by the other; the iron arm pulls once its iron is on the rig's iron
+rest (:class:`~skills.planning.actions.RestAction`: set down, taken back,
+:func:`~skills.control.motion_plan.rest_plan`). Where the iron is, is said
+by ``iron_on_rest`` (an argument of :meth:`BaxterController.trajectory_for`
+when planning ahead; the attribute :attr:`BaxterController.iron_on_rest`
+for what the robot does now, kept by the executing behaviour).
 
 A pose that the IK cannot reach within 2 mm / 2 deg, a jump between IK
 branches, a path that would dip the iron towards the cloth outside the
@@ -40,20 +46,23 @@ import numpy as np
 
 from drivers.base import JointLimits, JointState, JointTrajectory
 from drivers.rig import Rig
-from skills.planning.actions import IronAction, PullAction
+from skills.planning.actions import IronAction, ParkAction, PullAction, RestAction
+from skills.planning.surface import ClothSurface
 
 from .baxter_model import JOINT_NAMES, SOLE_FRAME, BaxterModel, gripper_frame
 from .bounds import outside_work_area, unsafe
+from .contact import SoleClearance
 from .branches import ik_solutions
 from .ik import FrameIK
-from .motion_plan import (ActionPlan, Approach, ArmTransit, Hold, Line, MotionConfig, SegmentPlan, Tool, iron_plan,
-                          pull_plan)
+from .motion_plan import (ActionPlan, Approach, ArmTransit, Hold, Line, MotionConfig, Rise, SegmentPlan, Tool,
+                          iron_plan, park_plan, pull_plan, rest_plan)
 from .motions import Motion, MotionResult, MotionSegment, Unreachable
 from .parks import nominal_posture, solve_home
 from .paths import PathSolver
 from .timing import concatenate, time_parameterize
 
 OVERRUN_RETRIES = (0.5, 0.0)  # fractions of a slide's overrun tried when the planned one cannot be done
+FLAT_TILT_DEG = 2.0  # the sole's tilt allowed on its way down to (and up from) a planned contact
 
 
 def _with_overrun(a: IronAction, fraction: float) -> IronAction | None:
@@ -103,10 +112,15 @@ class BaxterController:
         self.grip_ik = FrameIK(self.model, self.pull_arm, self.grip_frame, self.nominal)
         self.iron_tool = Tool("iron", self.iron_arm, SOLE_FRAME, self.iron_ik)
         self.grip_tool = Tool("grip", self.pull_arm, self.grip_frame, self.grip_ik)
+        bare = FrameIK(self.model, self.iron_arm, gripper_frame(self.iron_arm), self.nominal)
+        self._tools = {("iron", self.iron_arm): self.iron_tool, ("grip", self.pull_arm): self.grip_tool,
+                       ("grip", self.iron_arm): Tool("grip", self.iron_arm, gripper_frame(self.iron_arm), bare)}
         self.paths = PathSolver(self.model, self.motion, self._solve_anywhere)
+        self.sole_clearance = SoleClearance(self.model, self.rig.iron.footprint(), self.iron_arm)
+        self.iron_on_rest = False  # where the iron is now (the executing behaviour keeps it): on the rest, or held
         self._home: np.ndarray | None = None
         self._reach = None
-        self._clearance = None
+        self._clearances: dict[bool, object] = {}
 
     def _apply_limits(self, limits: JointLimits) -> None:
         m = self.model
@@ -136,8 +150,23 @@ class BaxterController:
             raise ValueError(f"expected 14 joint positions in order {self.joint_names}, got shape {q.shape}")
         return q.copy()
 
+    def tools(self) -> list[Tool]:
+        """The frames the IK places: the iron's sole, the free arm's gripper, the iron arm's bare gripper."""
+        return list(self._tools.values())
+
+    def tool(self, kind: str, arm: str | None = None) -> Tool:
+        """The ``kind`` ("iron" / "grip") tool of ``arm`` (default: the iron arm for the iron, else the free arm)."""
+        arm = arm or (self.iron_arm if kind == "iron" else self.pull_arm)
+        try:
+            return self._tools[(kind, arm)]
+        except KeyError:
+            raise ValueError(f"no {kind} tool on the {arm} arm") from None
+
     def soleplate_pose(self, q) -> np.ndarray:
-        """4x4 pose of the iron's soleplate in the table frame (hand link @ rig.iron.T_hand_sole())."""
+        """4x4 pose of the iron's soleplate in the table frame: hand link @ rig.iron.T_hand_sole(), or the rest's
+        pose while :attr:`iron_on_rest`."""
+        if self.iron_on_rest and self.rig.iron_rest is not None:
+            return self.rig.iron_rest.T_table_sole()
         return self.model.pose(SOLE_FRAME, self.as_q(q))
 
     def gripper_pose(self, q) -> np.ndarray:
@@ -156,16 +185,22 @@ class BaxterController:
         """Do the one-off work now (home posture, clearance model, reachability seed grids: ~1 s)
         instead of on the first query; call it from a behaviour's ``setup``."""
         self.home_configuration()
-        self.clearance
+        self.clearance_for(iron_on_rest=False)
+        self.clearance_for(iron_on_rest=True)
         self.reach.prepare()
 
     @property
     def clearance(self):
-        """The arm-to-arm clearance model (:class:`skills.control.clearance.ArmClearance`)."""
-        if self._clearance is None:
+        """The arm-to-arm clearance model with the iron in its hand (:class:`skills.control.clearance.ArmClearance`)."""
+        return self.clearance_for(iron_on_rest=False)
+
+    def clearance_for(self, *, iron_on_rest: bool):
+        """The clearance model with the iron in its hand, or on its rest (the hand bare)."""
+        if iron_on_rest not in self._clearances:
             from .clearance import ArmClearance
-            self._clearance = ArmClearance(self.rig, self.motion.arm_clearance)
-        return self._clearance
+            self._clearances[iron_on_rest] = ArmClearance(self.rig, self.motion.arm_clearance,
+                                                          with_iron=not iron_on_rest)
+        return self._clearances[iron_on_rest]
 
     @property
     def reach(self):
@@ -176,24 +211,49 @@ class BaxterController:
         return self._reach
 
     # ---------------------------------------------------------------- motions
-    def trajectory_for(self, action: IronAction | PullAction, q_start) -> MotionResult:
-        """The motion of one planned action from joint state ``q_start``, or why it cannot be done."""
+    def trajectory_for(self, action, q_start, *, iron_on_rest: bool | None = None,
+                       surface: ClothSurface | None = None) -> MotionResult:
+        """The motion of one planned action (iron, pull, rest or park) from joint state ``q_start``, or why it
+        cannot be done. ``iron_on_rest``: where the iron is when the action starts (default: now,
+        :attr:`iron_on_rest`). ``surface``: how high the cloth stands (default: flat, with the allowance of
+        :mod:`skills.control.contact`); outside planned contact the sole's footprint keeps above it."""
         self.home_configuration()
+        surface = surface if surface is not None else ClothSurface(surface_z=self.motion.surface_z)
         q0 = self.as_q(q_start)
+        on_rest = self.iron_on_rest if iron_on_rest is None else bool(iron_on_rest)
         if not self.model.within_limits(q0, tol=1e-6):
             return Unreachable(f"{action.label}: start state is outside the joint limits", segment="start")
+        clearance = self.clearance_for(iron_on_rest=on_rest)
+        home = self.home_configuration()
         if isinstance(action, PullAction):
-            if action.arm != self.pull_arm:
-                return Unreachable(f"{action.label}: the {action.arm} arm holds the iron; pulls are done by the "
-                                   f"{self.pull_arm} arm", segment="arm")
-            plan = pull_plan(action, self.grip_tool, self.motion, self.home_configuration())
-            return self._with_branches(plan, q0)
+            if action.arm == self.iron_arm and not on_rest:
+                return Unreachable(f"{action.label}: the {action.arm} arm holds the iron (set it on its rest first)",
+                                   segment="arm")
+            if action.arm not in (self.iron_arm, self.pull_arm):
+                return Unreachable(f"{action.label}: no {action.arm} arm", segment="arm")
+            plan = pull_plan(action, self.tool("grip", action.arm), self.motion, home, self.iron_arm)
+            return self._with_branches(plan, q0, clearance, surface)
+        if isinstance(action, RestAction):
+            if self.rig.iron_rest is None:
+                return Unreachable(f"{action.label}: the rig has no iron rest", segment="check")
+            if (action.kind == "set_down") == on_rest:
+                return Unreachable(f"{action.label}: the iron is {'already' if on_rest else 'not'} on its rest",
+                                   segment="check")
+            plan = rest_plan(action, self.rig.iron_rest.T_table_sole(), self.iron_tool, self.motion, home)
+            return self._with_branches(plan, q0, self.clearance_for(iron_on_rest=False), surface)
+        if isinstance(action, ParkAction):
+            tool = self.iron_tool if action.arm == self.iron_arm else self.grip_tool
+            plan = park_plan(action.label, tool, self.motion, home, self.model.pose(tool.frame, home))
+            return self._run_plan(plan, q0, min_clear_z=plan.floor_z, clearance=clearance,
+                                  surface=None if on_rest else surface)
         if isinstance(action, IronAction):
+            if on_rest:
+                return Unreachable(f"{action.label}: the iron is on its rest (take it back first)", segment="check")
             bad = unsafe(action) or outside_work_area(self.rig, action)
             if bad:
                 return Unreachable(f"{action.label}: {bad}", segment="check")
-            return self._iron_with_fallbacks(action, q0)
-        raise TypeError(f"trajectory_for takes an IronAction or a PullAction, not {type(action).__name__}")
+            return self._iron_with_fallbacks(action, q0, surface)
+        raise TypeError(f"trajectory_for takes an iron, pull, rest or park action, not {type(action).__name__}")
 
     def lift_off(self, q_current, height: float | None = None) -> MotionResult:
         """Get the iron off the cloth from wherever it is (for halts, faults and cancelled presses).
@@ -218,8 +278,8 @@ class BaxterController:
         up = current.copy()
         up[2, 3] = target_z
         plan = ActionPlan(label, self.iron_tool, (SegmentPlan("lift", (Line((current, up), m.vertical_speed),),
-                                                              contact=True),), up, m.surface_z)
-        result = self._run_plan(plan, q0, min_clear_z=None)
+                                                              contact=True, sole="contact"),), up, m.surface_z)
+        result = self._run_plan(plan, q0, min_clear_z=None, clearance=self.clearance, surface=None)
         if result.ok:
             return result
         home = self.home_configuration()
@@ -245,7 +305,7 @@ class BaxterController:
                                                self.rate, lower=self.model.lower, upper=self.model.upper)
         return JointTrajectory(self.joint_names, times, pos, vel, label)
 
-    def _iron_with_fallbacks(self, a: IronAction, q0: np.ndarray) -> MotionResult:
+    def _iron_with_fallbacks(self, a: IronAction, q0: np.ndarray, surface: ClothSurface) -> MotionResult:
         """The motion of ``a``; for a slide that cannot be done as planned, in turn: the overrun past
         its wrinkle (``a.covers``) halved, then none; then the same slide run the other way (V-point
         leading the other way), with the same overruns. The wrinkle itself is never shortened, and
@@ -253,7 +313,7 @@ class BaxterController:
         cm apart, so the path between them can still fail -- measured on 217 random single slides
         from home (bench-like sweep, seed 5): 7 failed as planned (at the near corners, or where the
         wrist would have to change IK branch mid-slide), 2 after these fallbacks."""
-        first = self._iron_motion(a, q0)
+        first = self._iron_motion(a, q0, surface)
         if first.ok or a.kind != "slide":
             return first
         for variant, how in ((a, ""), (a.reversed(), "run the other way, ")):
@@ -261,24 +321,26 @@ class BaxterController:
                 shorter = _with_overrun(variant, fraction)
                 if shorter is None:
                     continue
-                retry = self._iron_motion(shorter, q0)
+                retry = self._iron_motion(shorter, q0, surface)
                 if retry.ok:
                     overrun = "" if fraction == 1.0 else f"overrun shortened to {100 * fraction:.0f}%, "
                     return replace(retry, note=f"{how}{overrun}as planned it failed: {first.reason}")
         return first
 
-    def _iron_motion(self, a: IronAction, q0: np.ndarray) -> MotionResult:
-        return self._with_branches(iron_plan(a, self.iron_tool, self.motion), q0)
+    def _iron_motion(self, a: IronAction, q0: np.ndarray, surface: ClothSurface | None = None) -> MotionResult:
+        surface = surface if surface is not None else ClothSurface(surface_z=self.motion.surface_z)
+        return self._with_branches(iron_plan(a, self.iron_tool, self.motion), q0, self.clearance, surface)
 
-    def _with_branches(self, plan: ActionPlan, q0) -> MotionResult:
+    def _with_branches(self, plan: ActionPlan, q0, clearance, surface) -> MotionResult:
         """Run ``plan`` continuing from ``q0``; if it fails, again through each other IK branch of the
         pose above the start (reached by a joint-space transit). The first success wins; if none, the
         first failure is returned."""
-        first = self._run_plan(plan, q0, min_clear_z=plan.floor_z)
+        first = self._run_plan(plan, q0, min_clear_z=plan.floor_z, clearance=clearance, surface=surface)
         if first.ok:
             return first
         for q_goal in ik_solutions(self.reach, plan.tool, plan.above_start, self.home_configuration()):
-            retry = self._run_plan(plan, q0, min_clear_z=plan.floor_z, approach_goal=q_goal)
+            retry = self._run_plan(plan, q0, min_clear_z=plan.floor_z, approach_goal=q_goal, clearance=clearance,
+                                   surface=surface)
             if retry.ok:
                 return retry
         return first
@@ -289,9 +351,12 @@ class BaxterController:
         return found[0] if found else None
 
     # ---------------------------------------------------------------- machinery
-    def _run_plan(self, plan: ActionPlan, q0, *, min_clear_z, approach_goal=None) -> MotionResult:
+    def _run_plan(self, plan: ActionPlan, q0, *, min_clear_z, clearance, surface,
+                  approach_goal=None) -> MotionResult:
         """Solve and time every piece of every segment; the first failure aborts the whole motion.
-        An approach whose joint-space route brings the arms too close is rebuilt without it."""
+        Each timed segment is checked for arm clearance and for the iron (:meth:`_sole_problem`; ``surface``
+        None: the iron does not move); an approach whose joint-space route fails either check is rebuilt
+        without it."""
         segments, q, t = [], q0, 0.0
         worst = (0.0, 0.0)
         for seg in plan.segments:
@@ -299,17 +364,18 @@ class BaxterController:
             if isinstance(built, Unreachable):
                 return built
             traj, errs, joint_route = built
-            clash = self._clash(traj, f"{plan.label}: {seg.label}", seg.label)
+            where = f"{plan.label}: {seg.label}"
+            clash = self._clash(clearance, traj, where, seg.label) or self._sole_problem(seg, traj, surface, where)
             if clash is not None and joint_route:
                 built = self._segment(plan, seg, q, min_clear_z, approach_goal, allow_joint=False)
                 if isinstance(built, Unreachable):
                     return built
                 traj, errs, _ = built
-                clash = self._clash(traj, f"{plan.label}: {seg.label}", seg.label)
+                clash = self._clash(clearance, traj, where, seg.label) or self._sole_problem(seg, traj, surface, where)
             if clash is not None:
                 return clash
             worst = (max(worst[0], errs[0]), max(worst[1], errs[1]))
-            segments.append(MotionSegment(seg.label, traj, seg.contact, seg.gripper, t))
+            segments.append(MotionSegment(seg.label, traj, seg.contact, seg.gripper, t, plan.tool.arm, seg.sole))
             t += traj.duration
             q = traj.positions[-1]
         return Motion(plan.label, tuple(segments), worst)
@@ -341,6 +407,13 @@ class BaxterController:
             elif isinstance(piece, Line):
                 solved = self.paths.cartesian(tool, list(piece.corners), q, piece.speed, where, seg.label,
                                               None if seg.contact else min_clear_z)
+            elif isinstance(piece, Rise):
+                here = self.model.pose(tool.frame, q)
+                if here[2, 3] >= piece.z - 1e-4:
+                    continue
+                up = here.copy()
+                up[2, 3] = piece.z
+                solved = self.paths.cartesian(tool, [here, up], q, piece.speed, where, seg.label, min_clear_z)
             else:
                 raise TypeError(f"unknown motion piece {piece!r}")
             if isinstance(solved, Unreachable):
@@ -361,9 +434,31 @@ class BaxterController:
                                              upper=self.model.upper)
         return times, pos
 
-    def _clash(self, traj: JointTrajectory, where: str, name: str) -> Unreachable | None:
+    def _sole_problem(self, seg: SegmentPlan, traj: JointTrajectory, surface: ClothSurface | None,
+                      where: str) -> Unreachable | None:
+        """Unreachable if, outside planned contact, the sole's footprint comes within the margin of the cloth
+        ("clear" segments) or tilts on its way to or from a contact ("flat")."""
+        if surface is None or seg.sole in ("contact", "free"):
+            return None
+        if seg.sole == "flat":
+            for k in range(0, len(traj.positions), 5):
+                T = self.model.pose(SOLE_FRAME, traj.positions[k])
+                tilt = float(np.degrees(np.arccos(np.clip(T[2, 2], -1.0, 1.0))))
+                if tilt > FLAT_TILT_DEG:
+                    return Unreachable(f"{where}: the sole would tilt {tilt:.1f} deg on its way to the cloth at "
+                                       f"t = {traj.times[k]:.2f} s", segment=seg.label)
+            return None
+        hit = self.sole_clearance.first_violation(traj.positions, surface)
+        if hit is None:
+            return None
+        k, gap, (x, y), tilt = hit
+        return Unreachable(f"{where}: the sole's footprint would come within {1000 * max(gap, 0.0):.0f} mm of the "
+                           f"cloth (margin {1000 * self.sole_clearance.margin:.0f} mm) at ({x:.3f}, {y:.3f}), "
+                           f"tilted {tilt:.0f} deg, at t = {traj.times[k]:.2f} s", segment=seg.label)
+
+    def _clash(self, clearance, traj: JointTrajectory, where: str, name: str) -> Unreachable | None:
         """Unreachable if the arms (or the iron and the other arm) come closer than the margin."""
-        hit = self.clearance.first_violation(traj.positions, self.motion.clearance_every)
+        hit = clearance.first_violation(traj.positions, self.motion.clearance_every)
         if hit is None:
             return None
         k, d, names = hit

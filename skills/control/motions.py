@@ -13,13 +13,15 @@ from drivers.base import JointTrajectory
 class MotionSegment:
     """One tick-visible step of an action.
 
-    ``label`` is one of approach / descend / press / slide / lift (iron) or
-    approach / descend / grasp / pull / release / lift / retreat (pull).
+    ``label`` is one of approach / descend / press / slide / lift (iron),
+    approach / descend / grasp / pull / release / lift / retreat (pull),
+    approach / descend / release or grasp / lift / retreat (the iron rest),
+    park.
     ``contact`` is True when the iron touches the cloth during this segment
     (exactly the press / slide segments: they start and end at the cloth
-    surface). ``gripper`` is the state the pulling gripper must be put in
-    before the segment runs ("open" / "closed"), None to leave it.
-    ``start`` is the segment's start time within the whole motion.
+    surface). ``gripper`` is the state the gripper of ``arm`` (the arm that
+    moves) must be put in before the segment runs ("open" / "closed"), None
+    to leave it. ``start`` is the segment's start time within the whole motion.
     """
 
     label: str
@@ -27,6 +29,8 @@ class MotionSegment:
     contact: bool = False
     gripper: str | None = None
     start: float = 0.0
+    arm: str = ""
+    sole: str = "clear"  # what the iron may do meanwhile (skills.control.motion_plan.SegmentPlan.sole)
 
     @property
     def duration(self) -> float:

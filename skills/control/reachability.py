@@ -33,40 +33,42 @@ class BaxterReach:
         self._seeds = {}
 
     def prepare(self) -> None:
-        """Build both seed grids now (about 0.4 s for the iron, 0.7 s for the gripper)."""
-        for tool, ik in (("iron", self.c.iron_ik), ("grip", self.c.grip_ik)):
-            if tool not in self._seeds:
-                self._build(tool, ik)
+        """Build the seed grids now (about 0.4 s for the iron, 0.7 s for each gripper)."""
+        for tool in self.c.tools():
+            if (tool.kind, tool.arm) not in self._seeds:
+                self._build(tool)
 
     def check_iron(self, xy, yaw: float, z: float = 0.0) -> ReachCheck:
         """Sole flat at (x, y, surface + z), V-point at ``yaw``."""
         T = sole_pose(xy[0], xy[1], self.c.motion.surface_z + z, yaw)
-        return self._check("iron", self.c.iron_ik, T, xy, yaw)
+        return self._check(self.c.tool("iron"), T, xy, yaw)
 
-    def check_grasp(self, xy, yaw: float, z: float = 0.0) -> ReachCheck:
-        """Pulling gripper pointing down at (x, y, surface + grasp height + z), x axis at ``yaw``.
+    def check_grasp(self, xy, yaw: float, z: float = 0.0, arm: str | None = None) -> ReachCheck:
+        """A gripper pointing down at (x, y, surface + grasp height + z), x axis at ``yaw``: the pulling arm's,
+        or ``arm``'s (the iron arm's, its iron set on the rest).
 
-        Also refused when, with the iron arm at its home (where it waits during pulls), the arms
+        Also refused when, with the other arm at its home (where it waits during pulls), the arms
         would come closer than the controller's clearance margin.
         """
         T = gripper_down_pose(xy[0], xy[1], self.c.motion.surface_z + self.c.motion.grasp_height + z, yaw)
-        return self._check("grip", self.c.grip_ik, T, xy, yaw)
+        return self._check(self.c.tool("grip", arm or self.c.pull_arm), T, xy, yaw)
 
-    def _check(self, tool, ik, T, xy, yaw) -> ReachCheck:
+    def _check(self, tool, T, xy, yaw) -> ReachCheck:
         home = self.c.home_configuration()
         best = None
-        for seed in self.nearest_seeds(tool, ik, xy, yaw)[:2] + [home] + self.turned_seeds(tool, ik, xy, yaw):
-            res = ik.solve(T, seed, max_iterations=80)
+        for seed in self.nearest_seeds(tool, xy, yaw)[:2] + [home] + self.turned_seeds(tool, xy, yaw):
+            res = tool.ik.solve(T, seed, max_iterations=80)
             if best is None or res.position_error + math.radians(res.angle_error) * 0.1 < \
                     best.position_error + math.radians(best.angle_error) * 0.1:
                 best = res
             if res.reached:
                 break
-        if best.reached and tool == "grip":
+        if best.reached and tool.kind == "grip":
             q = best.q.copy()
-            iron = self.c.model.arm_slice(self.c.iron_arm)
-            q[iron] = home[iron]
-            d, names = self.c.clearance.distance(q)
+            other = self.c.model.arm_slice("left" if tool.arm == "right" else "right")
+            q[other] = home[other]
+            clearance = self.c.clearance_for(iron_on_rest=tool.arm == self.c.iron_arm)
+            d, names = clearance.distance(q)
             if d < self.c.motion.arm_clearance:
                 return ReachCheck(False, best.position_error, best.angle_error,
                                   f"the arms would come within {1000 * d:.0f} mm ({names})")
@@ -79,11 +81,12 @@ class BaxterReach:
         ys = np.arange(rig.work_area_min[1] - self.margin, rig.work_area_max[1] + self.margin + 1e-9, self.grid_step)
         return xs, ys
 
-    def _build(self, tool, ik):
+    def _build(self, tool):
+        ik = tool.ik
         home = self.c.home_configuration()
         xs, ys = self._grid()
-        frame_pose = sole_pose if tool == "iron" else gripper_down_pose
-        z = self.c.motion.surface_z + (0.0 if tool == "iron" else self.c.motion.grasp_height)
+        frame_pose = sole_pose if tool.kind == "iron" else gripper_down_pose
+        z = self.c.motion.surface_z + (0.0 if tool.kind == "iron" else self.c.motion.grasp_height)
         home_xy = self.c.model.pose(ik.frame, home)[:2, 3]
         home_yaw = float(np.arctan2(self.c.model.pose(ik.frame, home)[1, 0], self.c.model.pose(ik.frame, home)[0, 0]))
         # yaws outward from the home yaw, so that each yaw can be seeded by its solved neighbour yaw
@@ -98,18 +101,18 @@ class BaxterReach:
                 near = [seeds[(n, k)] for n in ((i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1)) if (n, k) in seeds]
                 for kk, dk in (((k - 1) % n_yaw, 1), ((k + 1) % n_yaw, -1)):
                     if ((i, j), kk) in seeds:
-                        near += self._w2_turned(ik, seeds[((i, j), kk)], dk * 2 * math.pi / n_yaw)
+                        near += self._w2_turned(tool, seeds[((i, j), kk)], dk * 2 * math.pi / n_yaw)
                 for seed in (near[:4] or [home]):
                     res = ik.solve(frame_pose(xs[i], ys[j], z, yaw), seed, max_iterations=60)
                     if res.reached:
                         seeds[((i, j), k)] = res.q
                         break
         # re-key by cell for lookup
-        self._seeds[tool] = {(c[0], c[1], k): q for (c, k), q in seeds.items()}
+        self._seeds[(tool.kind, tool.arm)] = {(c[0], c[1], k): q for (c, k), q in seeds.items()}
 
-    def _w2_turned(self, ik, q, dyaw) -> list[np.ndarray]:
+    def _w2_turned(self, tool, q, dyaw) -> list[np.ndarray]:
         """``q`` with the arm's w2 turned by -dyaw and +dyaw (whichever stay within the limits)."""
-        k = self.c.model.arm_slice(ik.arm).start + 6
+        k = self.c.model.arm_slice(tool.arm).start + 6
         out = []
         for sign in (-1.0, 1.0):
             q2 = q.copy()
@@ -118,19 +121,21 @@ class BaxterReach:
                 out.append(q2)
         return out
 
-    def turned_seeds(self, tool, ik, xy, yaw) -> list[np.ndarray]:
+    def turned_seeds(self, tool, xy, yaw) -> list[np.ndarray]:
         """Seeds at the two neighbouring grid yaws and the opposite one, w2 turned to ``yaw``."""
         out = []
         for dk in (2, -2, 4):
             kk_yaw = yaw + dk * (2 * math.pi / len(_YAWS))
-            for q in self.nearest_seeds(tool, ik, xy, kk_yaw)[:1]:
-                out += self._w2_turned(ik, q, dk * (2 * math.pi / len(_YAWS)))
+            for q in self.nearest_seeds(tool, xy, kk_yaw)[:1]:
+                out += self._w2_turned(tool, q, dk * (2 * math.pi / len(_YAWS)))
         return out
 
-    def nearest_seeds(self, tool, ik, xy, yaw) -> list[np.ndarray]:
-        if tool not in self._seeds:
-            self._build(tool, ik)
-        table = self._seeds[tool]
+    def nearest_seeds(self, tool, xy, yaw) -> list[np.ndarray]:
+        """The solved grid seeds nearest (x, y) at the grid yaw nearest ``yaw`` (``tool``: a motion-plan Tool)."""
+        key = (tool.kind, tool.arm)
+        if key not in self._seeds:
+            self._build(tool)
+        table = self._seeds[key]
         if not table:
             return []
         xs, ys = self._grid()

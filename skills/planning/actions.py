@@ -111,13 +111,57 @@ class PullAction:
 
 
 @dataclass(frozen=True)
+class RestAction:
+    """With the iron arm, set the iron down on the rig's iron rest (``kind`` "set_down": the arm is then free to
+    pull) or take it back ("take_back")."""
+
+    kind: str  # "set_down" | "take_back"
+    arm: str
+
+    def __post_init__(self):
+        if self.kind not in ("set_down", "take_back"):
+            raise ValueError(f"RestAction kind is set_down or take_back, not {self.kind!r}")
+
+    @property
+    def label(self) -> str:
+        return "set the iron down on its rest" if self.kind == "set_down" else "take the iron back from its rest"
+
+    def as_dict(self) -> dict:
+        return {"type": "rest", **asdict(self)}
+
+
+@dataclass(frozen=True)
+class ParkAction:
+    """Bring ``arm`` back to its home posture (the iron to its park after ironing, clear of the camera and of
+    the other arm)."""
+
+    arm: str
+
+    @property
+    def label(self) -> str:
+        return f"park the {self.arm} arm"
+
+    def as_dict(self) -> dict:
+        return {"type": "park", **asdict(self)}
+
+
+Action = IronAction | PullAction | RestAction | ParkAction
+
+# The checks that can refuse an item (Rejected.check), for reports: what refused it, in one word
+CHECKS = ("threshold", "merged", "work_area", "reach", "keep_out", "max_pull", "cloth_edge", "table", "order",
+          "motion", "pull_first")
+
+
+@dataclass(frozen=True)
 class Rejected:
-    """An item the planner dropped, with the reason (``what`` names it: ``wrinkle 2``, ``bump 0``)."""
+    """An item the planner dropped: ``what`` names it (``wrinkle 2``, ``bump 0``), ``reason`` says why and
+    ``check`` which check refused it (one of :data:`CHECKS`)."""
 
     what: str
     reason: str
     action: IronAction | PullAction | None = None
+    check: str = ""
 
     def as_dict(self) -> dict:
-        return {"what": self.what, "reason": self.reason,
+        return {"what": self.what, "reason": self.reason, "check": self.check,
                 "action": self.action.as_dict() if self.action is not None else None}

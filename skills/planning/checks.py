@@ -2,7 +2,8 @@
 
 The planners never import the controller: they take any object with the two
 methods of :class:`Reach` (``skills.control.BaxterController(...).reach`` is
-one). Without one, only the work-area checks are made.
+one; without one, only the work-area checks are made) and, to give every
+action its motion, one with those of :class:`Motions` (the controller itself).
 """
 
 from __future__ import annotations
@@ -31,8 +32,23 @@ class Reach(Protocol):
     def check_iron(self, xy: tuple[float, float], yaw: float, z: float = 0.0) -> ReachCheck:
         """Can the iron arm put the sole flat at (x, y, z) with its V-point at ``yaw``?"""
 
-    def check_grasp(self, xy: tuple[float, float], yaw: float, z: float = 0.0) -> ReachCheck:
-        """Can the pulling arm put its gripper, pointing down, at (x, y, z) with its x axis at ``yaw``?"""
+    def check_grasp(self, xy: tuple[float, float], yaw: float, z: float = 0.0, arm: str | None = None) -> ReachCheck:
+        """Can ``arm`` (default: the free arm) put its gripper, pointing down, at (x, y, z) with its x axis at
+        ``yaw``, clear of the other arm at its park?"""
+
+
+class Motions(Protocol):
+    """What the planners ask of a controller to give each action its motion (``BaxterController`` is one)."""
+
+    def trajectory_for(self, action, q_start, *, iron_on_rest: bool = False, surface=None):
+        """The motion of ``action`` from joint positions ``q_start``: an object with ``ok`` (and then
+        ``duration``, ``final_positions``) or ``reason``."""
+
+    def home_configuration(self):
+        """The joint positions of both arms at their parks."""
+
+    def soleplate_pose(self, q):
+        """4x4 pose of the iron's sole at joint positions ``q``."""
 
 
 @dataclass(frozen=True)

@@ -5,10 +5,25 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from drivers.rig import Rig
+from perception.thresholds import Thresholds
 
 MAX_PRESS_DEPTH = 0.015  # m into the foam: deeper is refused (the foam is ~6 cm, paper)
 MAX_PRESS_TIME = 10.0  # s: a hot iron never rests longer on one spot
 MAX_SLIDE_SPEED = 0.30  # m/s
+# s a static press rests beyond its press_time: pressing in and out (10 mm at 0.05 m/s each way, with the
+# speed ramps: 0.55 s measured on the default rig, 1 s kept) -- what a dwell watchdog must also allow for
+PRESS_REST_EXTRA = 1.0
+
+
+def press_protected(press_time: float, dwell_limit: float, lift_margin: float) -> str:
+    """Why a dwell watchdog with ``dwell_limit`` / ``lift_margin`` cannot protect a press of ``press_time``
+    (the watchdog would lift every such press before it ends), or ''."""
+    window = dwell_limit - lift_margin
+    if press_time + PRESS_REST_EXTRA > window + 1e-9:
+        return (f"press_time {press_time:g} s: the iron rests about {press_time + PRESS_REST_EXTRA:g} s on one "
+                f"spot, beyond the {window:g} s the dwell watchdog allows (dwell_limit {dwell_limit:g} s less "
+                f"lift_margin {lift_margin:g} s); at most {max(0.0, window - PRESS_REST_EXTRA):g} s")
+    return ""
 
 
 @dataclass(frozen=True)
@@ -17,13 +32,14 @@ class PlannerConfig:
 
     ``iron_length`` / ``iron_width`` default to the rig's iron (use
     :meth:`for_rig`). ``static_fraction`` (0.7) and ``split_factor`` (2.0) are
-    the paper's rules. ``iron_threshold`` is the probability a wrinkle needs
-    to be ironed; a bump is pulled when its height is above ``pull_min_height``
-    or, if ``pull_min_volume`` is set (> 0), its volume is above it -- the
-    same rule as the analysis' ``clear`` flag (``perception.AnalysisConfig``
-    ``pull_height`` / ``pull_volume``), so that a bump that keeps the cloth
-    from being clear is one the planner pulls. ``reach_step`` is the spacing of
-    the reachability checks along a slide.
+    the paper's rules. ``thresholds`` say which wrinkles are ironed and which
+    bumps pulled: the analysis' own (:meth:`for_analysis`), the one rule of
+    :mod:`perception.thresholds`. ``reach_step`` is the spacing of the
+    reachability checks along a slide. ``keep_out_sigmas`` / ``keep_out_margin``:
+    the sole never comes within that many of a bump's sigmas (each grown by the
+    margin) of its centre (ironing a bump creases it). ``pull_cone_deg``: pull
+    directions tried on each side of a bump's short axis; ``iron_arm_pulls``: the
+    iron arm may set the iron on the rig's rest and pull.
     """
 
     iron_length: float = 0.24
@@ -34,9 +50,7 @@ class PlannerConfig:
     lift_height: float = 0.05
     static_fraction: float = 0.7
     split_factor: float = 2.0
-    iron_threshold: float = 0.5
-    pull_min_height: float = 0.005
-    pull_min_volume: float = 0.0
+    thresholds: Thresholds = Thresholds()
     max_pull: float = 0.08
     grasp_inset: float = 0.02
     reach_step: float = 0.05
@@ -46,6 +60,10 @@ class PlannerConfig:
     merge_lateral: float = 0.015
     merge_gap: float = 0.02
     merge_angle_deg: float = 15.0
+    keep_out_sigmas: float = 2.0
+    keep_out_margin: float = 0.01
+    pull_cone_deg: tuple[float, ...] = (20.0, 40.0)
+    iron_arm_pulls: bool = True
 
     def __post_init__(self):
         problems = []
@@ -58,10 +76,13 @@ class PlannerConfig:
         for name in ("iron_length", "iron_width", "lift_height", "split_factor", "max_pull", "reach_step"):
             if not getattr(self, name) > 0:
                 problems.append(f"{name} must be positive, got {getattr(self, name)}")
-        if self.pull_min_volume < 0 or self.pull_min_height < 0:
-            problems.append("pull_min_height / pull_min_volume must not be negative")
-        if not 0.0 <= self.iron_threshold <= 1.0:
-            problems.append(f"iron_threshold {self.iron_threshold} is outside [0, 1]")
+        if not isinstance(self.thresholds, Thresholds):
+            problems.append(f"thresholds must be a perception.thresholds.Thresholds, got {self.thresholds!r}")
+        if not (0.0 < self.keep_out_sigmas <= 5.0 and 0.0 <= self.keep_out_margin <= 0.05):
+            problems.append(f"keep_out_sigmas {self.keep_out_sigmas} / keep_out_margin {self.keep_out_margin} m "
+                            "are outside (0, 5] / [0, 0.05]")
+        if not all(0.0 < c < 90.0 for c in self.pull_cone_deg):
+            problems.append(f"pull_cone_deg {self.pull_cone_deg}: each must be in (0, 90) deg")
         if not 0.0 < self.static_fraction <= 1.0:
             problems.append(f"static_fraction {self.static_fraction} is outside (0, 1]")
         if self.slide_overrun is not None and not 0.0 <= self.slide_overrun <= self.iron_length:
@@ -88,7 +109,7 @@ class PlannerConfig:
 
     def pulls(self, height: float, volume: float) -> bool:
         """Whether a bump of this height (m) and volume (m^3) is above the pulling threshold."""
-        return height > self.pull_min_height or (self.pull_min_volume > 0 and volume > self.pull_min_volume)
+        return self.thresholds.pulls(height, volume)
 
     @classmethod
     def for_rig(cls, rig: Rig, **overrides) -> "PlannerConfig":
@@ -96,12 +117,9 @@ class PlannerConfig:
         return replace(cls(iron_length=rig.iron.length, iron_width=rig.iron.width), **overrides)
 
     @classmethod
-    def for_analysis(cls, analysis: dict, rig: Rig, **overrides) -> "PlannerConfig":
-        """:meth:`for_rig` with the analysis' ironing ``threshold`` and ``pull_height`` (when present)."""
-        found = {}
-        if isinstance(analysis.get("threshold"), (int, float)) and not isinstance(analysis["threshold"], bool):
-            found["iron_threshold"] = float(analysis["threshold"])
-        if isinstance(analysis.get("pull_height"), (int, float)) and not isinstance(analysis["pull_height"], bool):
-            found["pull_min_height"] = float(analysis["pull_height"])
-        found.update(overrides)
-        return cls.for_rig(rig, **found)
+    def for_analysis(cls, analysis, rig: Rig, **overrides) -> "PlannerConfig":
+        """:meth:`for_rig` with the analysis' thresholds (a typed analysis, its mapping or its Targets)."""
+        from .targets import Targets
+
+        targets = analysis if isinstance(analysis, Targets) else Targets.of(analysis)
+        return cls.for_rig(rig, **{"thresholds": targets.thresholds, **overrides})

@@ -18,9 +18,16 @@ Choices where the paper leaves one (each measured or argued in docs/control.md):
   point of the piece gets one full pass. The overrun is shortened, never
   the piece, where it would leave the work area or the reach (the sole
   flat at press depth along it, at lift height over the new end) or, given
-  the analysis' bumps (``avoid``), run the sole onto a bump (ironing a bump
-  creases it) that it does not already reach at the wrinkle's end; the
+  the analysis' bumps (``avoid``), run the sole into a bump's keep-out; the
   action's ``covers`` keeps the piece itself.
+- Keep-out (``avoid``): the sole never comes within ``keep_out_sigmas`` of
+  a bump's sigmas (grown by ``keep_out_margin``) of its centre, whatever the
+  bump's height: ironing a bump flattens it into a crease
+  (:mod:`.footprint`). A piece whose sole would enter a keep-out is moved
+  under the sole rather than dropped: a press's centre shifts along and
+  across the piece (the whole piece kept inside the sole's outline, 1 cm
+  from its edge), a slide shifts sideways; the smallest shift that clears
+  wins. Only a piece no shift can clear is rejected (check ``keep_out``).
 - The iron's long axis lies along the piece. On a slide its V-point leads
   (yaw = direction of motion), so the direction is part of the plan: the
   optimiser picks it among the directions that are reachable. On a press
@@ -45,17 +52,24 @@ from dataclasses import dataclass, replace
 
 from drivers.rig import Rig
 
+import numpy as np
+
 from . import ordering
 from .actions import IronAction, Rejected
 from .checks import Reach, Rect, sample_segment
 from .config import PlannerConfig
+from .footprint import first_intrusion, inside_polygon, placed, swept_sole
 from .merge import merge_wrinkles
 from .targets import WrinkleTarget
+
+COVER_MARGIN = 0.01  # m: a shifted press keeps the whole piece this far inside the sole's outline
+SHIFT_STEPS = 3  # shifts tried each way along and across (the largest one keeps the piece under the sole)
 
 
 @dataclass(frozen=True)
 class IroningPlan:
-    """Actions in execution order, what was dropped, and the travel figures (metres of lifted transit).
+    """Actions in execution order, what was dropped, the travel figures (metres of lifted transit) and, when
+    planned with the controller, ``steps``: what the robot does, with each motion.
 
     ``optimal_travel`` is the exact optimum when it was computable (at most
     ``ordering.EXACT_LIMIT`` actions), else None; ``ratio_to_optimal`` is
@@ -69,6 +83,12 @@ class IroningPlan:
     greedy_travel: float = 0.0
     optimal_travel: float | None = 0.0
     exact: bool = True
+    steps: tuple = ()  # with the controller: (action, motion) in order, the iron's park last
+    surface: object = None  # the ClothSurface the motions keep the iron above (None: not planned with motions)
+
+    def sequence(self) -> list[tuple]:
+        """(action, motion or None) in execution order: ``steps``, or the actions without motions."""
+        return list(self.steps) if self.steps else [(a, None) for a in self.actions]
 
     @property
     def ratio_to_optimal(self) -> float | None:
@@ -125,33 +145,37 @@ def make_action(p0, p1, config: PlannerConfig, *, wrinkle: int = 0, piece: int =
                       config.slide_speed, wrinkle, piece, probability, (p0, p1))
 
 
-BUMP_CLEARANCE_SIGMAS = 2.0  # an overrun keeps the sole this many long-axis sigmas away from a bump's centre
+def _footprint(a: IronAction, config: PlannerConfig, start=None, end=None) -> np.ndarray:
+    """The area the sole's rectangle covers on the contact path of ``a`` (or from ``start`` to ``end``)."""
+    return swept_sole(a.start if start is None else start, a.end if end is None else end, a.yaw,
+                      config.iron_length, config.iron_width)
 
 
-def _sole_distance(centre, yaw: float, config: PlannerConfig, point) -> float:
-    """Distance (m) from ``point`` to the sole's rectangle (length x width) centred at ``centre``."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    dx, dy = point[0] - centre[0], point[1] - centre[1]
-    u, v = abs(c * dx + s * dy), abs(-s * dx + c * dy)
-    return math.hypot(max(0.0, u - config.iron_length / 2), max(0.0, v - config.iron_width / 2))
+def _keep_out_failure(a: IronAction, config: PlannerConfig, avoid) -> str | None:
+    """Why the sole on ``a``'s contact path would enter a bump's keep-out, or None."""
+    hit = first_intrusion(_footprint(a, config), avoid, config.keep_out_sigmas, config.keep_out_margin)
+    if hit is None:
+        return None
+    k, d = hit
+    return (f"the sole would come within {d:.1f} sigma of bump {k} (keep-out {config.keep_out_sigmas:g} sigma: "
+            "ironing a bump creases it)")
 
 
 def _run_out(p, d, yaw: float, limit: float, config: PlannerConfig, reach: Reach | None, avoid=()) -> float:
     """How far (m, at most ``limit``) the sole centre can run from ``p`` along unit ``d``: in reach
     (flat at press depth all along, at lift height over the far point, from which it lifts) and
-    not onto a bump of ``avoid`` that the sole at ``p`` does not already touch."""
+    out of the keep-out of every bump of ``avoid``."""
     if limit <= 1e-9:
         return 0.0
-    near = [b for b in avoid
-            if _sole_distance(p, yaw, config, b.center) >= BUMP_CLEARANCE_SIGMAS * b.sigma_long]
-    if reach is None and not near:
+    if reach is None and not avoid:
         return limit
     n = max(1, math.ceil(limit / min(config.reach_step, 0.03) - 1e-9))
     best = 0.0
     for k in range(1, n + 1):
         t = limit * k / n
         q = (p[0] + t * d[0], p[1] + t * d[1])
-        if any(_sole_distance(q, yaw, config, b.center) < BUMP_CLEARANCE_SIGMAS * b.sigma_long for b in near):
+        swept = swept_sole(p, q, yaw, config.iron_length, config.iron_width)
+        if avoid and first_intrusion(swept, avoid, config.keep_out_sigmas, config.keep_out_margin) is not None:
             break
         if reach is None:
             best = t
@@ -165,16 +189,16 @@ def _run_out(p, d, yaw: float, limit: float, config: PlannerConfig, reach: Reach
 
 def extend_slide(a: IronAction, config: PlannerConfig, area: Rect, reach: Reach | None = None,
                  avoid=()) -> IronAction:
-    """``a`` (a slide whose start/end are its piece's ends) run ``config.overrun`` past both ends.
+    """``a`` (a slide whose start/end are its piece's ends, or shifted beside them) run ``config.overrun`` past
+    both ends.
 
-    Each overrun is shortened to stay in ``area``, with ``reach`` reachable, and off the bumps of
-    ``avoid`` (``BumpTarget`` s: the sole's rectangle keeps ``BUMP_CLEARANCE_SIGMAS`` long-axis sigmas
-    from their centres, unless it already reaches one at the piece's end) -- see the module doc;
-    the piece itself is kept in ``covers``. A press is returned unchanged.
+    Each overrun is shortened to stay in ``area``, with ``reach`` reachable, and out of the keep-out of the
+    bumps of ``avoid`` (``BumpTarget`` s) -- see the module doc; the piece itself is kept in ``covers``.
+    A press is returned unchanged.
     """
     if a.kind != "slide":
         return a
-    p0, p1 = a.target
+    p0, p1 = a.start, a.end
     length = math.hypot(p1[0] - p0[0], p1[1] - p0[1])
     u = ((p1[0] - p0[0]) / length, (p1[1] - p0[1]) / length)
     back_dir = (-u[0], -u[1])
@@ -184,7 +208,79 @@ def extend_slide(a: IronAction, config: PlannerConfig, area: Rect, reach: Reach 
     ahead = _run_out(p1, u, a.yaw, min(config.overrun, area.exit_distance(p1, u)), config, reach, avoid)
     start = (p0[0] - back * u[0], p0[1] - back * u[1])
     end = (p1[0] + ahead * u[0], p1[1] + ahead * u[1])
-    return replace(a, start=start, end=end, covers=(p0, p1))
+    return replace(a, start=start, end=end, covers=a.target)
+
+
+def shifted(a: IronAction, along: float, across: float) -> IronAction:
+    """``a`` with its contact path moved ``along`` / ``across`` its yaw (m); ``covers`` keeps the piece."""
+    c, s = math.cos(a.yaw), math.sin(a.yaw)
+    dx, dy = along * c - across * s, along * s + across * c
+    return replace(a, start=(a.start[0] + dx, a.start[1] + dy), end=(a.end[0] + dx, a.end[1] + dy), covers=a.target)
+
+
+def _shifts(a: IronAction, config: PlannerConfig, shape: np.ndarray) -> list[tuple[float, float]]:
+    """Offsets (along, across) of the sole that keep ``a``'s whole piece under it, smallest first (0, 0 first)."""
+    width = config.iron_width / 2 - COVER_MARGIN
+    acrosses = [width * k / SHIFT_STEPS for k in range(-SHIFT_STEPS, SHIFT_STEPS + 1)]
+    if a.kind == "slide":
+        alongs = [0.0]
+    else:
+        reach_along = max(0.0, config.iron_length / 2 - a.target_length / 2 - COVER_MARGIN)
+        alongs = [reach_along * k / SHIFT_STEPS for k in range(-SHIFT_STEPS, SHIFT_STEPS + 1)]
+    out = []
+    for along in alongs:
+        for across in acrosses:
+            if a.kind == "static":
+                sole = placed(shape, (a.start[0] + along * math.cos(a.yaw) - across * math.sin(a.yaw),
+                                      a.start[1] + along * math.sin(a.yaw) + across * math.cos(a.yaw)), a.yaw)
+                if not all(inside_polygon(sole, p, COVER_MARGIN) for p in a.target):
+                    continue
+            out.append((along, across))
+    out.sort(key=lambda o: (math.hypot(*o), abs(o[1]), o))
+    return out
+
+
+def _place(a: IronAction, config: PlannerConfig, area: Rect, reach: Reach | None, avoid, shape):
+    """The runnable variants of ``a`` (each direction at most once; for a press the first that works), as
+    (variants, None, None), or ([], check, reason) from the first failure of ``a`` as planned.
+
+    Each direction is tried as planned, then -- when that leaves the work area or enters a keep-out --
+    with the sole shifted (:func:`_shifts`): the first placement inside the work area, out of every
+    keep-out and in reach wins; its overrun is then added (:func:`extend_slide`).
+    """
+    failures: list[tuple[str, str]] = []
+    variants = []
+    for base in (a, a.reversed()):
+        offsets = [(0.0, 0.0)] + [o for o in _shifts(base, config, shape) if o != (0.0, 0.0)]
+        for along, across in offsets:
+            v = base if (along, across) == (0.0, 0.0) else shifted(base, along, across)
+            outside = [p for p in (v.start, v.end) if not area.contains(p)]
+            if outside:
+                failures.append(("work_area", f"({outside[0][0]:.3f}, {outside[0][1]:.3f}) is outside the work "
+                                              f"area {list(area.min)}..{list(area.max)}"))
+                continue
+            why = _keep_out_failure(v, config, avoid) if avoid else None
+            if why is not None:
+                failures.append(("keep_out", why))
+                continue
+            why = _reach_failure(v, config, reach) if reach is not None else None
+            if why is not None:
+                failures.append(("reach", why))
+                if (along, across) == (0.0, 0.0):
+                    break  # in the work area and clear of the bumps but out of reach: shifting is no cure
+                continue
+            variants.append(extend_slide(v, config, area, reach, avoid))
+            break
+        if variants and a.kind == "static":
+            break  # a press's direction does not change the travel
+    if variants:
+        return variants, None, None
+    check, why = failures[0]
+    if check == "keep_out" and len(failures) > 1:
+        why += "; with the sole shifted (the wrinkle kept under it) " + (
+            "it still would" if all(c == "keep_out" for c, _ in failures) else
+            next(r for c, r in failures[1:] if c != "keep_out"))
+    return [], check, why
 
 
 def _reach_failure(a: IronAction, config: PlannerConfig, reach: Reach) -> str | None:
@@ -213,8 +309,8 @@ def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = N
         reach: a reachability model (``BaxterController.reach``); None checks the work area only.
         work_area: a :class:`Rect` or ``{min, max}``; default the rig's.
         start: the iron's xy before the first action, counted in the travel if given.
-        avoid: bumps (``BumpTarget.from_analysis``, any height) that a slide's overrun must not run
-            onto (the wrinkle itself is ironed where it is); None: no such check.
+        avoid: bumps (``BumpTarget`` s, any height) whose keep-out the sole never enters (a piece is
+            shifted under the sole to clear one, else rejected); None: no such check.
 
     Returns:
         An :class:`IroningPlan`. Raises ValueError for an unknown ``order``.
@@ -228,10 +324,12 @@ def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = N
     rejected: list[Rejected] = []
     accepted: list[list[IronAction]] = []  # per action: its runnable variants (one or two)
     eligible = []
+    avoid = list(avoid or ())
+    shape = rig.iron.footprint()
     for wi, w in enumerate(wrinkles):
-        if w.probability < config.iron_threshold:
+        if not config.thresholds.irons(w.probability):
             rejected.append(Rejected(f"wrinkle {wi}", f"probability {w.probability:.2f} is below the ironing "
-                                     f"threshold {config.iron_threshold:.2f}"))
+                                     f"threshold {config.thresholds.iron_probability:.2f}", check="threshold"))
         else:
             eligible.append(wi)
     groups = []
@@ -251,29 +349,16 @@ def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = N
             name = f"wrinkle {wi}" + (f" piece {pi}" if len(pieces) > 1 else "")
             a = replace(make_action(p0, p1, config, wrinkle=wi, piece=pi if len(pieces) > 1 else 0,
                                     probability=w.probability, forward_yaw=forward), also=others)
-            outside = [p for p in (a.start, a.end) if not area.contains(p)]
-            if outside:
-                reasons.append(f"({outside[0][0]:.3f}, {outside[0][1]:.3f}) is outside the work "
-                               f"area {list(area.min)}..{list(area.max)}")
-                rejected.append(Rejected(name, reasons[-1], a))
+            variants, check, why = _place(a, config, area, reach, avoid, shape)
+            if not variants:
+                reasons.append(why)
+                rejected.append(Rejected(name, why, a, check))
                 continue
-            variants = [a, a.reversed()]
-            if reach is not None:
-                why = [_reach_failure(v, config, reach) for v in variants]
-                kept = [v for v, r in zip(variants, why) if r is None]
-                if not kept:
-                    reasons.append(why[0])
-                    rejected.append(Rejected(name, why[0], a))
-                    continue
-                variants = kept
-            variants = [extend_slide(v, config, area, reach, avoid) for v in variants]
-            if a.kind == "static":
-                variants = variants[:1]  # a press's direction does not change the travel
             accepted.append(variants)
         if len(accepted) == planned_before:
             for k in others:
                 rejected.append(Rejected(f"wrinkle {k}", f"the same wrinkle as wrinkle {wi} (merged detections): "
-                                         f"{reasons[0]}"))
+                                         f"{reasons[0]}", check="merged"))
     options = [[(v.start, v.end) for v in vs] for vs in accepted]
     if not accepted:
         return IroningPlan((), tuple(rejected), order, 0.0, 0.0, 0.0, True)

@@ -1,27 +1,38 @@
 """The pulling planner: smooth bumps in, checked and ordered pull actions out (paper section 5, Sun et al. 2015).
 
-For each bump above the pulling threshold:
+For each bump above the pulling threshold (``config.thresholds``):
 
-- the pull runs across the bump, along its short axis u (perpendicular to
-  its long axis), outward: the grasp point is where the line through the
-  centre along +u or -u meets the cloth boundary, moved ``grasp_inset``
-  back onto the cloth so the gripper pinches cloth, not air;
-- the distance is the bump's excess length (the arc length of its Gaussian
-  cross-section along u, std = the short axis, over +-3 std, minus that
-  chord) plus an overshoot (``PlannerConfig.pull_distance``: x1.25, at least
-  2 mm more, at most ``max_pull``), because a pull of exactly the estimate
-  left part of the bump (the gripper slips, perception smooths the bump).
-  An excess itself above ``max_pull`` is rejected, not clipped;
-- of the two sides, the one whose corridor (from the centre to the grasp
-  point, +-2 long-axis std wide) holds no other bump to be pulled is
-  preferred, then the nearer edge (less cloth dragged), then whichever the
-  free arm can reach (gripper down, its x axis along the pull, across it or
-  reversed: the parallel gripper pinches the same way at yaw and yaw + 180 deg).
+- the excess length is the arc length of its Gaussian cross-section along its short axis (std = the
+  short axis, over +-3 std) minus that chord; an excess above ``max_pull`` is rejected, not clipped;
+- **options**: pull directions along the short axis, both ways, and within a cone around each
+  (``pull_cone_deg``, 20 and 40 deg by default); a pull at angle d off the short axis takes up only
+  ``sqrt(cos^2 d + (a^2 sin d)^2)`` of the excess per metre (a = short / long sigma: pulling along a
+  ridge barely flattens it), so it is lengthened by that factor. The grasp point is where the ray
+  from the centre along the direction leaves the **cloth's outline**, ``grasp_inset`` back onto the
+  cloth (a grasp on the work area's edge pinches nothing when the cloth is smaller). An edge the
+  cloth runs beyond (on the work area's border of a clipped outline) is not the cloth's edge: no grasp
+  there. The pull's path and end stay on the table (``Rig.table_min/max``). Each direction is tried
+  with 8 gripper yaws (45 deg apart; the parallel gripper pinches the same way at yaw and yaw +
+  180 deg) and with either arm: the free arm, or the iron arm after setting the iron on the rig's
+  iron rest (``iron_arm_pulls``; the iron is taken back after the last pull). An option is
+  feasible when the arm reaches the grasp (at lift height and at grasp height) and the end point,
+  clear of the other arm at its park.
+- **cost**: the robot time an option takes, estimated (transit from the arm's park, the pull at
+  ``PULL_SPEED``, the grasp and release, and ``REST_SECONDS`` for setting the iron down and taking it
+  back), plus what makes a pull less sure, in seconds: ``CONE_SECONDS`` per cone step off the short
+  axis (the paper pulls across the bump; off it, the model of the take-up matters more),
+  ``CORRIDOR_SECONDS`` per metre from the centre to the edge (the cloth dragged: the paper takes the
+  nearer edge), ``CROSSING_SECONDS`` for every other bump to be pulled in the corridor (+-2 long-axis
+  std wide: that pull would drag it) and ``OFF_AREA_SECONDS`` when the end leaves the work area (the
+  next scan would not see the edge).
+- with ``motions`` (the controller), the cheapest options are turned into their motions in order
+  from the start state, arm clearance included (so a collision is found while planning, not while
+  executing); the first that can be done is planned. A bump is rejected only when no option works,
+  and the reason says what was tried and why each kind failed.
 
-Order: pull j would undo an earlier pull i when j's corridor holds bump i's
-centre and the two pulls are opposed (negative dot product): j then must
-come first. Otherwise larger bumps (by volume) go first. A cycle of such
-constraints cannot be ordered: its smallest bump is rejected with the reason.
+Order: pull j would undo an earlier pull i when j's corridor holds bump i's centre and the two pulls
+are opposed (negative dot product): j then must come first. Otherwise larger bumps (by volume) go
+first. A cycle of such constraints cannot be ordered: the smallest bump *on the cycle* is rejected.
 """
 
 from __future__ import annotations
@@ -33,22 +44,51 @@ import numpy as np
 
 from drivers.rig import Rig
 
-from .actions import PullAction, Rejected
+from .actions import PullAction, Rejected, RestAction
 from .checks import Reach, Rect
 from .config import PlannerConfig
-from .targets import BumpTarget
+from .targets import BumpTarget, ClothOutline
+
+GRASP_YAWS_DEG = (0, 90, 180, -90, 45, -45, 135, -135)  # relative to the pull direction
+REST_SECONDS = 9.0  # robot time of setting the iron down on its rest and taking it back (measured: 8-10 s)
+CROSSING_SECONDS = 20.0  # a pull that drags another bump to be pulled is taken only when nothing else works
+OFF_AREA_SECONDS = 3.0
+CONE_SECONDS = 6.0  # per step of the cone (pull_cone_deg) off the bump's short axis
+CORRIDOR_SECONDS = 20.0  # per metre of cloth between the bump's centre and the grasped edge
+CLIP_TOLERANCE = 0.01  # m: an outline edge this close to the work area's border is where the cloth was cut off
+MOTION_TRIES = 6  # options of one bump turned into motions before it is rejected
+PULL_SPEED = 0.05  # m/s: the controller's pulling speed (MotionConfig.press_speed), for the cost estimate
 
 
 @dataclass(frozen=True)
 class PullPlan:
-    """Pulls in execution order, and the bumps dropped with their reasons."""
+    """Pulls in execution order, the bumps dropped with their reasons, and -- when planned with the
+    controller -- ``steps``: what the robot does, as (action, motion) pairs in order: the pulls and, around
+    pulls by the iron arm, setting the iron down on its rest and taking it back."""
 
-    actions: tuple[PullAction, ...]
+    actions: tuple[PullAction, ...] = ()
     rejected: tuple[Rejected, ...] = ()
+    steps: tuple = ()
+    surface: object = None  # the ClothSurface the motions keep the iron above (None: not planned with motions)
+
+    def sequence(self) -> list[tuple]:
+        """(action, motion or None) in execution order: ``steps``, or the actions without motions."""
+        return list(self.steps) if self.steps else [(a, None) for a in self.actions]
 
     def as_dict(self) -> dict:
         """JSON-ready summary for run reports."""
-        return {"actions": [a.as_dict() for a in self.actions], "rejected": [r.as_dict() for r in self.rejected]}
+        return {"actions": [a.as_dict() for a in self.actions], "rejected": [r.as_dict() for r in self.rejected],
+                "steps": [a.label for a, _ in self.steps]}
+
+
+@dataclass(frozen=True)
+class PullOption:
+    """One way to pull one bump: the action, the pull direction, the corridor length, the estimated cost (s)."""
+
+    action: PullAction
+    u: np.ndarray
+    corridor: float
+    cost: float
 
 
 def excess_length(height: float, sigma: float, span: float = 3.0, samples: int = 2001) -> float:
@@ -59,6 +99,15 @@ def excess_length(height: float, sigma: float, span: float = 3.0, samples: int =
     return arc - 2.0 * span * sigma
 
 
+def pull_effect(bump: BumpTarget, u) -> float:
+    """The fraction of a pull along unit ``u`` that takes up ``bump``'s excess (1 across its long axis)."""
+    lx, ly = bump.long_axis
+    along = abs(u[0] * lx + u[1] * ly)
+    across = math.sqrt(max(0.0, 1.0 - along * along))
+    aspect = bump.sigma_short / bump.sigma_long
+    return math.hypot(across, aspect * aspect * along)
+
+
 def _in_corridor(p, c, u, length: float, half_width: float) -> bool:
     d = np.asarray(p, float) - np.asarray(c, float)
     t = float(d @ u)
@@ -66,112 +115,272 @@ def _in_corridor(p, c, u, length: float, half_width: float) -> bool:
     return 0.0 < t <= length and lateral <= half_width
 
 
-def plan_pulls(bumps: list[BumpTarget], cloth_rect=None, config: PlannerConfig | None = None,
-               rig: Rig | None = None, *, reach: Reach | None = None) -> PullPlan:
+def _outline(cloth, rig: Rig) -> ClothOutline:
+    if cloth is None:
+        return ClothOutline.rectangle(rig.work_area_min, rig.work_area_max)
+    if isinstance(cloth, ClothOutline):
+        return cloth
+    r = Rect.of(cloth)
+    return ClothOutline.rectangle(r.min, r.max)
+
+
+def _on_border(a, b, area: Rect) -> bool:
+    """Whether the outline edge a-b lies on the work area's border (where a clipped cloth was cut off)."""
+    for k in range(2):
+        for bound in (area.min[k], area.max[k]):
+            if abs(a[k] - bound) < CLIP_TOLERANCE and abs(b[k] - bound) < CLIP_TOLERANCE:
+                return True
+    return False
+
+
+def _directions(bump: BumpTarget, config: PlannerConfig):
+    """(unit direction, degrees off the short axis, cone step) of every pull direction tried, the short axis
+    first."""
+    lx, ly = bump.long_axis
+    out = []
+    for sign in (1.0, -1.0):
+        base = math.atan2(sign * lx, -sign * ly)  # the short axis, one way and the other
+        out.append((base, 0.0, 0))
+        for step, cone in enumerate(config.pull_cone_deg, 1):
+            for side in (1.0, -1.0):
+                out.append((base + side * math.radians(cone), cone, step))
+    return [((math.cos(a), math.sin(a)), d, k) for a, d, k in out]
+
+
+def pull_options(k: int, bump: BumpTarget, bumps, pulled: set[int], cloth: ClothOutline, config: PlannerConfig,
+                 rig: Rig, reach: Reach | None, parks: dict) -> tuple[list[PullOption], list[str]]:
+    """Every feasible way to pull bump ``k`` (cheapest first), and why the others are not (one reason per kind).
+
+    ``parks``: arm -> (x, y) of where it waits (the cost of getting there).
+    """
+    excess = excess_length(bump.height, bump.sigma_short)
+    area = Rect(rig.work_area_min, rig.work_area_max)
+    table = Rect(rig.table_min, rig.table_max)
+    arms = [rig.pull_arm] + ([rig.iron.arm] if config.iron_arm_pulls and rig.iron_rest is not None else [])
+    options, why = [], {}
+    for (ux, uy), off_deg, cone_step in _directions(bump, config):
+        u = np.array([ux, uy])
+        hit = cloth.exit(bump.center, u)
+        if hit is None:
+            why.setdefault("cloth_edge", f"towards ({ux:+.2f}, {uy:+.2f}): no cloth edge found")
+            continue
+        to_edge, edge = hit
+        if cloth.clipped and _on_border(*cloth.edge(edge), area):
+            why.setdefault("cloth_edge", f"towards ({ux:+.2f}, {uy:+.2f}): the cloth runs beyond the work area "
+                                         "there, its edge is not seen")
+            continue
+        t = max(0.0, to_edge - config.grasp_inset)
+        grasp = (bump.center[0] + t * ux, bump.center[1] + t * uy)
+        distance = config.pull_distance(excess / max(pull_effect(bump, u), 1e-3))
+        end = (grasp[0] + distance * ux, grasp[1] + distance * uy)
+        if distance > config.max_pull + 1e-9:
+            why.setdefault("max_pull", f"towards ({ux:+.2f}, {uy:+.2f}) ({off_deg:.0f} deg off the short axis): "
+                                       f"{1000 * distance:.0f} mm to pull, more than one pull "
+                                       f"({1000 * config.max_pull:.0f} mm)")
+            continue
+        if not (table.contains(grasp) and table.contains(end)):
+            why.setdefault("table", f"towards ({ux:+.2f}, {uy:+.2f}): the pull would leave the table "
+                                    f"{list(table.min)}..{list(table.max)}")
+            continue
+        crossed = sum(_in_corridor(bumps[j].center, bump.center, u, to_edge, 2 * bump.sigma_long)
+                      for j in pulled if j != k)
+        for arm in arms:
+            yaw, reason = _reachable_yaw(arm, grasp, end, u, config, reach)
+            if yaw is None:
+                why.setdefault(f"reach {arm}", f"{arm} arm, towards ({ux:+.2f}, {uy:+.2f}): {reason}")
+                continue
+            action = PullAction(arm, k, grasp, (float(ux), float(uy)), distance, excess, yaw)
+            cost = _cost(action, rig, parks, area) + CROSSING_SECONDS * crossed + CONE_SECONDS * cone_step \
+                + CORRIDOR_SECONDS * to_edge
+            options.append(PullOption(action, u, to_edge, cost))
+    options.sort(key=lambda o: (o.cost, o.action.arm != rig.pull_arm))
+    return options, list(why.values())
+
+
+def _reachable_yaw(arm: str, grasp, end, u, config: PlannerConfig, reach: Reach | None):
+    """The first gripper yaw at which ``arm`` reaches the grasp and the end, or (None, why not)."""
+    base = math.atan2(u[1], u[0])
+    if reach is None:
+        return base, ""
+    first = None
+    for off in GRASP_YAWS_DEG:
+        yaw = math.remainder(base + math.radians(off), 2 * math.pi)
+        for p, z in ((grasp, config.lift_height), (grasp, 0.0), (end, 0.0)):
+            r = reach.check_grasp(p, yaw, z, arm=arm)
+            if not r.ok:
+                first = first or (f"cannot reach ({p[0]:.3f}, {p[1]:.3f}) at z {z:+.3f} with the gripper down at "
+                                  f"yaw {math.degrees(yaw):.0f} deg ({r.describe()})")
+                break
+        else:
+            return yaw, ""
+    return None, first + f" (and {len(GRASP_YAWS_DEG) - 1} other gripper yaws)"
+
+
+def _cost(a: PullAction, rig: Rig, parks: dict, area: Rect) -> float:
+    """Estimated robot seconds of ``a`` from its arm's park and back (the iron set down and taken back if the
+    iron arm pulls), plus ``OFF_AREA_SECONDS`` if it ends outside the work area."""
+    park = parks.get(a.arm, a.grasp)
+    transit = 2 * (math.dist(park, a.grasp) / 0.25 + 1.0)  # there and back, with the speed-up and slow-down
+    seconds = transit + 2.5 + a.distance / PULL_SPEED  # descend, grasp, release, lift; the pull
+    if a.arm != rig.pull_arm:
+        seconds += REST_SECONDS
+    if not area.contains(a.end):
+        seconds += OFF_AREA_SECONDS
+    return seconds
+
+
+def plan_pulls(bumps: list[BumpTarget], cloth=None, config: PlannerConfig | None = None,
+               rig: Rig | None = None, *, reach: Reach | None = None, motions=None, start=None) -> PullPlan:
     """Plan one pull per bump above the threshold.
 
     Args:
-        bumps: e.g. ``BumpTarget.from_analysis(analysis)``.
-        cloth_rect: the cloth boundary (:class:`Rect` or ``{min, max}``); default the rig's work area.
+        bumps: the analysis' bumps (``Targets.of(analysis).bumps``), all of them: their indices name them.
+        cloth: the cloth's outline (:class:`ClothOutline`; a :class:`Rect` or ``{min, max}`` is taken as a
+            rectangular cloth); None: the rig's work area.
         config: defaults to ``PlannerConfig.for_rig(rig)``.
-        rig: default ``Rig()``; its ``pull_arm`` pulls.
-        reach: reachability model with ``check_grasp``; None skips the reach checks.
+        rig: default ``Rig()``.
+        reach: reachability with ``check_grasp(xy, yaw, z, arm=...)``; None skips the reach checks.
+        motions: the controller (``trajectory_for``, ``home_configuration``): each planned action gets its
+            motion from ``start`` (default: home) on; an option whose motion cannot be done is not planned.
 
     Returns:
         A :class:`PullPlan`.
     """
     rig = rig or Rig()
     config = config or PlannerConfig.for_rig(rig)
-    cloth = Rect.of(cloth_rect) if cloth_rect is not None else Rect(rig.work_area_min, rig.work_area_max)
-    arm = rig.pull_arm
+    outline = _outline(cloth, rig)
     rejected: list[Rejected] = []
     big = []
     for k, b in enumerate(bumps):
         if not config.pulls(b.height, b.volume):
             rejected.append(Rejected(f"bump {k}", f"height {1000 * b.height:.1f} mm / volume {1e6 * b.volume:.1f} "
-                                     f"cm^3 is not above the pulling threshold ({1000 * config.pull_min_height:.1f} mm"
-                                     + (f" or {1e6 * config.pull_min_volume:.1f} cm^3)" if config.pull_min_volume > 0
-                                        else ")")))
-        elif not cloth.contains(b.center):
+                                     f"cm^3 is not above the pulling threshold ({config.thresholds.describe_pull()})",
+                                     check="threshold"))
+        elif not outline.contains(b.center):
             rejected.append(Rejected(f"bump {k}", f"centre ({b.center[0]:.3f}, {b.center[1]:.3f}) is outside the "
-                                     f"cloth {list(cloth.min)}..{list(cloth.max)}"))
+                                     "cloth's outline", check="cloth_edge"))
         else:
             big.append(k)
-    centres = {k: np.asarray(bumps[k].center, float) for k in big}
-    chosen: dict[int, tuple[PullAction, np.ndarray, float]] = {}  # bump -> (action, u, corridor length)
+    parks = {rig.pull_arm: rig.pull_park_point[:2], rig.iron.arm: rig.iron_park_point[:2]}
+    choices: dict[int, list[PullOption]] = {}
     for k in big:
         b = bumps[k]
         excess = excess_length(b.height, b.sigma_short)
         if excess > config.max_pull:
             rejected.append(Rejected(f"bump {k}", f"excess length {1000 * excess:.0f} mm is more than one pull "
-                                     f"({1000 * config.max_pull:.0f} mm)"))
+                                     f"({1000 * config.max_pull:.0f} mm)", check="max_pull"))
             continue
-        lx, ly = b.long_axis
-        sides = []
-        for sign in (1.0, -1.0):
-            u = sign * np.array([-ly, lx])
-            to_edge = cloth.exit_distance(b.center, u)
-            grasp_t = max(0.0, to_edge - config.grasp_inset)
-            grasp = (b.center[0] + grasp_t * u[0], b.center[1] + grasp_t * u[1])
-            crossed = sum(_in_corridor(centres[j], b.center, u, to_edge, 2 * b.sigma_long) for j in big if j != k)
-            sides.append((crossed, to_edge, sign, u, grasp, grasp_t))
-        sides.sort(key=lambda s: (s[0], s[1], -s[2]))
-        reasons = []
-        for crossed, to_edge, _, u, grasp, grasp_t in sides:
-            base_yaw = math.atan2(u[1], u[0])
-            side_reason = None
-            for yaw in (base_yaw, base_yaw + math.pi / 2, base_yaw + math.pi, base_yaw - math.pi / 2):
-                yaw = math.atan2(math.sin(yaw), math.cos(yaw))
-                action = PullAction(arm, k, grasp, (float(u[0]), float(u[1])), config.pull_distance(excess),
-                                    excess, yaw)
-                why = _reach_failure(action, config, reach)
-                if why is None:
-                    chosen[k] = (action, u, to_edge)
-                    break
-                side_reason = side_reason or why
-            if k in chosen:
-                break
-            reasons.append(f"towards ({u[0]:+.2f}, {u[1]:+.2f}): {side_reason}")
-        if k not in chosen:
-            rejected.append(Rejected(f"bump {k}", "no pull side is feasible; " + "; ".join(reasons)))
-    return _order(bumps, chosen, rejected)
+        options, reasons = pull_options(k, b, bumps, set(big), outline, config, rig, reach, parks)
+        if options:
+            choices[k] = options
+        else:
+            rejected.append(Rejected(f"bump {k}", _tried(config, rig) + "; ".join(reasons),
+                                     check=_main_check(reasons)))
+    order = _order(bumps, {k: v[0] for k, v in choices.items()}, rejected)
+    if motions is None:
+        return PullPlan(tuple(choices[k][0].action for k in order), tuple(rejected))
+    return _with_motions(order, choices, bumps, rig, config, motions, start, rejected)
 
 
-def _reach_failure(a: PullAction, config: PlannerConfig, reach: Reach | None) -> str | None:
-    if reach is None:
-        return None
-    for p, z in ((a.grasp, config.lift_height), (a.grasp, 0.0), (a.end, 0.0)):
-        r = reach.check_grasp(p, a.yaw, z)
-        if not r.ok:
-            return (f"{a.arm} arm cannot reach ({p[0]:.3f}, {p[1]:.3f}) at z {z:+.3f} with the gripper down at "
-                    f"yaw {math.degrees(a.yaw):.0f} deg ({r.describe()})")
-    return None
+def _tried(config: PlannerConfig, rig: Rig) -> str:
+    n_dirs = 2 * (1 + 2 * len(config.pull_cone_deg))
+    arms = f"the {rig.pull_arm} arm" + (f" and the {rig.iron.arm} arm (the iron set on its rest)"
+                                        if config.iron_arm_pulls and rig.iron_rest is not None else "")
+    return f"no pull is feasible; tried {n_dirs} directions x {len(GRASP_YAWS_DEG)} gripper yaws with {arms}: "
 
 
-def _order(bumps, chosen, rejected) -> PullPlan:
+def _main_check(reasons: list[str]) -> str:
+    """The check that refused most of a bump's options, as one word (reasons are keyed by kind in order)."""
+    text = " ".join(reasons)
+    for word, check in (("cannot reach", "reach"), ("more than one pull", "max_pull"), ("table", "table"),
+                        ("edge", "cloth_edge")):
+        if word in text:
+            return check
+    return "reach"
+
+
+def _with_motions(order, choices, bumps, rig, config, motions, start, rejected) -> PullPlan:
+    """The pulls in ``order``, each the cheapest option whose motion can be done from where the previous one
+    ended, with the iron set down before the first pull by the iron arm and taken back after the last. If the
+    iron could not be taken back, the pulls are planned again without the iron arm."""
+    planned = _sequence(order, choices, rig, motions, start, iron_arm=True)
+    if planned is None:
+        planned = _sequence(order, choices, rig, motions, start, iron_arm=False)
+    steps, failed = planned
+    return PullPlan(tuple(a for a, _ in steps if isinstance(a, PullAction)), tuple(rejected + failed), tuple(steps))
+
+
+def _sequence(order, choices, rig, motions, start, *, iron_arm: bool):
+    """(steps, rejected) from ``start``, or None when the iron set down could not be taken back."""
+    q = motions.home_configuration() if start is None else np.asarray(start, float)
+    on_rest = False
+    steps_done, rejected = [], []
+    for k in order:
+        failures = []
+        for option in [o for o in choices[k] if iron_arm or o.action.arm == rig.pull_arm][:MOTION_TRIES]:
+            a = option.action
+            steps, state, rest = [], q, on_rest
+            if a.arm == rig.iron.arm and not rest:
+                down = RestAction("set_down", rig.iron.arm)
+                m = motions.trajectory_for(down, state, iron_on_rest=False)
+                if not m.ok:
+                    failures.append(f"setting the iron down: {m.reason}")
+                    continue
+                steps.append((down, m))
+                state, rest = m.final_positions, True
+            m = motions.trajectory_for(a, state, iron_on_rest=rest)
+            if not m.ok:
+                failures.append(f"{a.arm} arm towards ({a.direction[0]:+.2f}, {a.direction[1]:+.2f}): {m.reason}")
+                continue
+            steps.append((a, m))
+            steps_done += steps
+            q, on_rest = m.final_positions, rest
+            break
+        else:
+            why = "; ".join(failures[:3]) or "the only options need the iron arm, whose iron could not be taken back"
+            rejected.append(Rejected(f"bump {k}", "no pull can be done: " + why, check="motion"))
+    if on_rest:
+        back = RestAction("take_back", rig.iron.arm)
+        m = motions.trajectory_for(back, q, iron_on_rest=True)
+        if not m.ok:
+            return None
+        steps_done.append((back, m))
+    return steps_done, rejected
+
+
+def _order(bumps, chosen: dict[int, PullOption], rejected: list[Rejected]) -> list[int]:
+    """The bumps of ``chosen`` in pulling order (see the module doc); a cycle's smallest bump is rejected."""
     ids = list(chosen)
     before = {k: set() for k in ids}  # before[i]: pulls that must come before i
     for i in ids:
-        ai, ui, _ = chosen[i]
+        ui = chosen[i].u
         for j in ids:
-            if i == j:
-                continue
-            aj, uj, lj = chosen[j]
-            if float(ui @ uj) < 0 and _in_corridor(bumps[i].center, bumps[j].center, uj, lj,
-                                                   2 * bumps[j].sigma_long):
+            if i != j and float(ui @ chosen[j].u) < 0 and _in_corridor(
+                    bumps[i].center, bumps[j].center, chosen[j].u, chosen[j].corridor, 2 * bumps[j].sigma_long):
                 before[i].add(j)
     order: list[int] = []
     remaining = set(ids)
     while remaining:
         free = [k for k in remaining if not (before[k] & remaining)]
-        if not free:  # a cycle: drop its smallest bump
-            drop = min(remaining, key=lambda k: (bumps[k].volume, -k))
-            others = sorted(before[drop] & remaining)
-            rejected.append(Rejected(f"bump {drop}", f"its pull and the pull of bump {others[0]} would undo each "
-                                     "other (opposed pulls across each other); the larger bump is pulled"))
+        if not free:
+            cycle = _a_cycle(before, remaining)
+            drop = min(cycle, key=lambda k: (bumps[k].volume, -k))
+            other = next(j for j in cycle if j in before[drop])
+            rejected.append(Rejected(f"bump {drop}", f"its pull and the pull of bump {other} would undo each other "
+                                     "(opposed pulls across each other); the larger bump is pulled", check="order"))
             remaining.remove(drop)
             continue
         nxt = max(free, key=lambda k: (bumps[k].volume, -k))
         order.append(nxt)
         remaining.remove(nxt)
-    return PullPlan(tuple(chosen[k][0] for k in order), tuple(rejected))
+    return order
+
+
+def _a_cycle(before: dict[int, set[int]], remaining: set[int]) -> list[int]:
+    """One cycle of the "must come before" constraints among ``remaining`` (each has a predecessor there)."""
+    k = min(remaining)
+    seen: list[int] = []
+    while k not in seen:
+        seen.append(k)
+        k = min(before[k] & remaining)
+    return seen[seen.index(k):]

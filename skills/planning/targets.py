@@ -1,9 +1,18 @@
-"""The planners' inputs, read from an analysis (``ironing-analysis/1``, spec/scan-format.md)."""
+"""The planners' inputs, from a typed analysis (``perception.Analysis``) or its ``ironing-analysis/1`` file.
+
+Inside a process the planners take the analysis object as it is (:meth:`Targets.of` reads its
+attributes: no JSON round trip); ``ironing plan`` reads the file format into the same
+:class:`Targets` (:meth:`Targets.from_json`, which names a bad key).
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
+
+from perception.thresholds import Thresholds
 
 ANALYSIS_FORMAT = "ironing-analysis/1"
 
@@ -29,6 +38,12 @@ class WrinkleTarget:
         """All wrinkles of an analysis mapping (see :func:`wrinkles_from_analysis`)."""
         return wrinkles_from_analysis(analysis)
 
+    @classmethod
+    def of(cls, wrinkle) -> "WrinkleTarget":
+        """From any object with ``p0``, ``p1`` and ``probability`` (a ``perception.Wrinkle``)."""
+        return cls(tuple(float(v) for v in wrinkle.p0[:2]), tuple(float(v) for v in wrinkle.p1[:2]),
+                   float(wrinkle.probability))
+
 
 @dataclass(frozen=True)
 class BumpTarget:
@@ -44,6 +59,18 @@ class BumpTarget:
     def from_analysis(cls, analysis: dict) -> list["BumpTarget"]:
         """All bumps of an analysis mapping (see :func:`bumps_from_analysis`)."""
         return bumps_from_analysis(analysis)
+
+    @classmethod
+    def of(cls, bump) -> "BumpTarget":
+        """From any object with ``center``, ``axes``, ``angle``, ``height``, ``volume`` (a ``perception.Bump``)."""
+        return cls(tuple(float(v) for v in bump.center[:2]), tuple(float(v) for v in bump.axes[:2]),
+                   float(bump.angle), float(bump.height), float(bump.volume))
+
+    def mahalanobis(self, point, grow: float = 0.0) -> float:
+        """Distance of ``point`` from the centre in units of the axes (each grown by ``grow`` metres)."""
+        c, s = math.cos(self.angle), math.sin(self.angle)
+        dx, dy = point[0] - self.center[0], point[1] - self.center[1]
+        return math.hypot((c * dx + s * dy) / (self.axes[0] + grow), (-s * dx + c * dy) / (self.axes[1] + grow))
 
     @property
     def long_axis(self) -> tuple[float, float]:
@@ -115,3 +142,123 @@ def _check_format(analysis) -> None:
     fmt = analysis.get("format")
     if fmt != ANALYSIS_FORMAT:
         raise AnalysisError(f"format: expected {ANALYSIS_FORMAT!r}, got {fmt!r}")
+
+
+@dataclass(frozen=True)
+class ClothOutline:
+    """The cloth's outline on the table: a counter-clockwise polygon (table frame), clipped to the work area;
+    ``clipped`` when the cloth runs beyond the work area (its edge there is not seen)."""
+
+    polygon: tuple[tuple[float, float], ...]
+    clipped: bool = False
+
+    def __post_init__(self):
+        if len(self.polygon) < 3:
+            raise AnalysisError(f"cloth.outline: a polygon needs at least 3 points, got {len(self.polygon)}")
+
+    @classmethod
+    def rectangle(cls, lo, hi, clipped: bool = False) -> "ClothOutline":
+        return cls(((lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1])), clipped)
+
+    @property
+    def points(self) -> np.ndarray:
+        return np.asarray(self.polygon, float)
+
+    def contains(self, p) -> bool:
+        """Whether ``p`` lies inside the polygon (even-odd rule; on an edge counts as inside)."""
+        x, y = float(p[0]), float(p[1])
+        pts = self.points
+        inside = False
+        for (x0, y0), (x1, y1) in zip(pts, np.roll(pts, -1, axis=0)):
+            if _point_segment_distance((x, y), (x0, y0), (x1, y1)) < 1e-9:
+                return True
+            if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+                inside = not inside
+        return inside
+
+    def exit(self, p, u) -> tuple[float, int] | None:
+        """Where the ray from ``p`` (inside) along unit ``u`` leaves the polygon: (distance, edge index) of the
+        farthest crossing (a ray may leave and re-enter a concave outline), None if it never crosses."""
+        pts = self.points
+        px, py, ux, uy = float(p[0]), float(p[1]), float(u[0]), float(u[1])
+        best = None
+        for k, (a, b) in enumerate(zip(pts, np.roll(pts, -1, axis=0))):
+            ex, ey = b[0] - a[0], b[1] - a[1]
+            den = ux * ey - uy * ex
+            if abs(den) < 1e-12:
+                continue
+            t = ((a[0] - px) * ey - (a[1] - py) * ex) / den
+            s = ((a[0] - px) * uy - (a[1] - py) * ux) / den
+            if t > 1e-9 and -1e-9 <= s <= 1 + 1e-9 and (best is None or t > best[0]):
+                best = (float(t), k)
+        return best
+
+    def edge(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        pts = self.points
+        return pts[k], pts[(k + 1) % len(pts)]
+
+
+def _point_segment_distance(p, a, b) -> float:
+    ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+    dx, dy = bx - ax, by - ay
+    n2 = dx * dx + dy * dy
+    t = 0.0 if n2 <= 1e-18 else max(0.0, min(1.0, ((p[0] - ax) * dx + (p[1] - ay) * dy) / n2))
+    return math.hypot(p[0] - ax - t * dx, p[1] - ay - t * dy)
+
+
+@dataclass(frozen=True)
+class Targets:
+    """What one analysis asks for: its bumps and wrinkles (in its order), the thresholds it was made with, and
+    the cloth's outline (None when the analysis does not give one)."""
+
+    bumps: tuple[BumpTarget, ...]
+    wrinkles: tuple[WrinkleTarget, ...]
+    thresholds: Thresholds = Thresholds()
+    cloth: ClothOutline | None = None
+
+    @classmethod
+    def of(cls, analysis) -> "Targets":
+        """From a typed analysis (``perception.Analysis``: attributes, no JSON) or an ``ironing-analysis/1``
+        mapping (:meth:`from_json`)."""
+        if isinstance(analysis, dict):
+            return cls.from_json(analysis)
+        outline = getattr(analysis, "outline", None)
+        cloth = None
+        if outline is not None:
+            cloth = ClothOutline(tuple((float(x), float(y)) for x, y in np.asarray(outline.polygon, float)),
+                                 bool(outline.clipped))
+        return cls(tuple(BumpTarget.of(b) for b in analysis.bumps),
+                   tuple(WrinkleTarget.of(w) for w in analysis.wrinkles), analysis.thresholds, cloth)
+
+    @classmethod
+    def from_json(cls, analysis: dict) -> "Targets":
+        """From an ``ironing-analysis/1`` mapping; AnalysisError names the offending key."""
+        bumps, wrinkles = bumps_from_analysis(analysis), wrinkles_from_analysis(analysis)
+        try:
+            thresholds = Thresholds.from_json(analysis)
+        except ValueError as e:
+            raise AnalysisError(str(e)) from None
+        return cls(tuple(bumps), tuple(wrinkles), thresholds, _outline_from_json(analysis.get("cloth")))
+
+    def bumps_to_pull(self) -> list[int]:
+        """Indices of the bumps above the pulling threshold."""
+        return [k for k, b in enumerate(self.bumps) if self.thresholds.pulls(b.height, b.volume)]
+
+    def wrinkles_to_iron(self) -> list[int]:
+        """Indices of the wrinkles at or above the ironing threshold."""
+        return [k for k, w in enumerate(self.wrinkles) if self.thresholds.irons(w.probability)]
+
+
+def _outline_from_json(cloth) -> ClothOutline | None:
+    if cloth is None:
+        return None
+    if not isinstance(cloth, dict):
+        raise AnalysisError("cloth: expected a mapping with outline and clipped")
+    outline = cloth.get("outline")
+    if not isinstance(outline, list):
+        raise AnalysisError(f"cloth.outline: expected a list of [x, y], got {outline!r}")
+    points = tuple(_xy(p, f"cloth.outline[{i}]") for i, p in enumerate(outline))
+    clipped = cloth.get("clipped", False)
+    if not isinstance(clipped, bool):
+        raise AnalysisError(f"cloth.clipped: expected true or false, got {clipped!r}")
+    return ClothOutline(points, clipped)

@@ -260,12 +260,11 @@ def test_a_planned_pull_moves_the_gripper_tip_by_the_planned_distance(ctrl):
     # the default scenario's second bump: 12 mm high, 20 mm across, long axis along x (pulled along -y)
     bump = BumpTarget((-0.06, -0.13), (0.045, 0.02), 0.0, 0.012, 5e-5)
     plan = plan_pulls([bump], {"min": [-0.30, -0.25], "max": [0.30, 0.25]}, PlannerConfig.for_rig(RIG), RIG,
-                      reach=ctrl.reach)
+                      reach=ctrl.reach, motions=ctrl)
     assert plan.actions, plan.rejected
-    a = plan.actions[0]
+    (a, m), = plan.steps  # the free arm pulls: no iron rest involved
     assert a.distance > a.excess  # the overshoot
-    m = ctrl.trajectory_for(a, ctrl.home_configuration())
-    assert m.ok, m
+    assert m.ok and a.arm == RIG.pull_arm, m
     held = [s for s in m.segments if s.label in ("grasp", "pull")]  # the gripper is closed during these
     assert [s.gripper for s in held] == ["closed", None] and m.segment("release").gripper == "open"
     tips = np.concatenate([[ctrl.gripper_pose(q)[:3, 3] for q in s.trajectory.positions] for s in held])

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
 from executive.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
 
 ANALYSIS = {
     "format": "ironing-analysis/1", "clear": False, "threshold": 0.5, "pull_height": 0.005,
@@ -25,17 +28,31 @@ def _write(tmp_path, data, name="a.json"):
     return str(p)
 
 
-def test_plan_prints_actions_rejections_and_travel(tmp_path, capsys):
+IRON_ONLY = {**ANALYSIS, "bumps": ANALYSIS["bumps"][1:]}  # the 2 mm bump stays: below the pulling threshold
+
+
+def test_plan_is_the_missions_next_iteration_pulls_first(tmp_path, capsys):
     path = _write(tmp_path, ANALYSIS)
+    assert main(["plan", path, "--no-reach"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["format"] == "ironing-plan/1" and not doc["reach_checked"]
+    assert doc["iteration"] == {"kind": "pull", "left": []}  # bumps first; the 2 mm one is not left
+    assert [a["bump"] for a in doc["pulls"]["actions"]] == [0] and doc["ironing"] is None
+    assert doc["pulls"]["rejected"][0]["what"] == "bump 1" and doc["pulls"]["rejected"][0]["check"] == "threshold"
+    assert doc["config"]["press_time"] == 2.0  # the mission's (trees/act.yaml), not a default of its own
+    assert doc["config"]["threshold"] == 0.5 and doc["config"]["pull_height"] == 0.005  # the analysis'
+
+
+def test_plan_prints_actions_rejections_and_travel(tmp_path, capsys):
+    path = _write(tmp_path, IRON_ONLY)
     png = tmp_path / "plan.png"
     assert main(["plan", path, "--no-reach", "--order", "greedy", "--figure", str(png)]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert doc["format"] == "ironing-plan/1" and not doc["reach_checked"]
+    assert doc["iteration"]["kind"] == "iron" and doc["pulls"] is None
     order = [a["wrinkle"] for a in doc["ironing"]["actions"]]
     assert order[0] == 0 and sorted(order) == [0, 1, 2]  # greedy: the most probable first
-    assert doc["ironing"]["rejected"][0]["what"] == "wrinkle 3" and "threshold" in doc["ironing"]["rejected"][0]["reason"]
-    assert [a["bump"] for a in doc["pulls"]["actions"]] == [0]
-    assert doc["pulls"]["rejected"][0]["what"] == "bump 1"
+    rejected = doc["ironing"]["rejected"][0]
+    assert rejected["what"] == "wrinkle 3" and "threshold" in rejected["reason"] and rejected["check"] == "threshold"
     t = doc["travel"]
     assert t["order"] == "greedy" and t["travel_m"] == pytest.approx(t["greedy_travel_m"])
     assert t["greedy_ratio"] >= 1.0 and t["exact"]
@@ -43,6 +60,18 @@ def test_plan_prints_actions_rejections_and_travel(tmp_path, capsys):
     assert main(["plan", path, "--no-reach"]) == 0
     opt = json.loads(capsys.readouterr().out)["travel"]
     assert opt["travel_m"] <= t["travel_m"] + 1e-12 and opt["ratio_to_optimal"] == pytest.approx(1.0)
+
+
+def test_the_settings_come_from_the_tree(tmp_path, capsys):
+    act = (ROOT / "trees" / "act.yaml").read_text().replace("press_time: 2.0", "press_time: 1.5")
+    (tmp_path / "act.yaml").write_text(act)
+    (tmp_path / "scan.yaml").write_text((ROOT / "trees" / "scan.yaml").read_text())
+    (tmp_path / "ironing.yaml").write_text((ROOT / "trees" / "ironing.yaml").read_text())
+    path = _write(tmp_path, IRON_ONLY)
+    assert main(["plan", path, "--no-reach", "--tree", str(tmp_path / "ironing.yaml")]) == 0
+    assert json.loads(capsys.readouterr().out)["config"]["press_time"] == 1.5
+    assert main(["plan", path, "--no-reach", "--tree", str(tmp_path / "missing.yaml")]) == 2
+    assert "missing.yaml" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("content,words", [
@@ -71,17 +100,19 @@ def test_bad_settings_and_unwritable_figure_exit_2(tmp_path, capsys):
     assert main(["plan", path, "--no-reach", "--hardware", str(tmp_path / "none.yaml")]) == 2
 
 
-def test_with_reach_each_action_gets_its_motion_and_robot_time(tmp_path, capsys):
-    path = _write(tmp_path, ANALYSIS)
-    assert main(["plan", path, "--press-time", "2.0"]) == 0
+def test_with_reach_each_step_gets_its_motion_and_robot_time(tmp_path, capsys):
+    path = _write(tmp_path, IRON_ONLY)
+    assert main(["plan", path, "--press-time", "1.5"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert doc["reach_checked"] and doc["config"]["press_time"] == 2.0
-    motions = doc["motions"]
-    planned = [a for a in doc["pulls"]["actions"]] + [a for a in doc["ironing"]["actions"]]
-    assert len(motions["actions"]) == len(planned) and motions["refused"] == 0
-    for row in motions["actions"]:
-        assert row["ok"] and row["robot_time_s"] == pytest.approx(sum(row["segments"].values()), abs=1e-2)
-    presses = [r for r in motions["actions"] if "press" in r["segments"]]
-    assert presses and all(r["segments"]["press"] >= 2.0 for r in presses)
-    assert motions["robot_time_s"]["ironing"] == pytest.approx(
-        sum(r["robot_time_s"] for r in motions["actions"] if r["action"].startswith("iron")), abs=1e-2)
+    assert doc["reach_checked"] and doc["config"]["press_time"] == 1.5
+    steps = doc["motions"]["steps"]
+    assert [r["action"] for r in steps[:-1]] == [f"iron wrinkle {a['wrinkle']}" for a in doc["ironing"]["actions"]]
+    assert steps[-1]["action"] == "park the right arm"  # the iron goes back to its park for the next scan
+    for row in steps:
+        assert row["robot_time_s"] == pytest.approx(sum(row["segments"].values()), abs=1e-2)
+    presses = [r for r in steps if "press" in r["segments"]]
+    assert presses and all(r["segments"]["press"] >= 1.5 for r in presses)
+    assert doc["motions"]["robot_time_s"] == pytest.approx(sum(r["robot_time_s"] for r in steps), abs=1e-2)
+    assert main(["plan", _write(tmp_path, ANALYSIS, "b.json")]) == 0
+    pulls = json.loads(capsys.readouterr().out)
+    assert [r["action"] for r in pulls["motions"]["steps"]][-1].startswith(("pull bump 0", "take the iron back"))

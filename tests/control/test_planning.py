@@ -117,7 +117,7 @@ class _HalfTable:
         ok = xy[0] <= 0.1 + 1e-9 and (math.cos(yaw) < 0.5)
         return ReachCheck(ok, 0.0 if ok else 0.05, 0.0)
 
-    def check_grasp(self, xy, yaw, z=0.0):
+    def check_grasp(self, xy, yaw, z=0.0, arm=None):
         ok = xy[1] < 0.0
         return ReachCheck(ok, 0.0 if ok else 0.05, 0.0)
 
@@ -157,13 +157,20 @@ def test_from_analysis_reads_the_spec_and_names_bad_keys():
 
 
 def test_config_follows_the_analysis_thresholds():
+    from perception.thresholds import Thresholds
+
     cfg = PlannerConfig.for_analysis({"format": "ironing-analysis/1", "threshold": 0.7, "pull_height": 0.008}, RIG)
-    assert cfg.iron_threshold == 0.7 and cfg.pull_min_height == 0.008 and cfg.iron_length == RIG.iron.length
+    assert cfg.thresholds == Thresholds(0.7, 0.008, 0.0) and cfg.iron_length == RIG.iron.length
     assert not cfg.pulls(0.008, 1.0) and cfg.pulls(0.0081, 0.0)
-    vol = PlannerConfig(pull_min_volume=5e-5)
-    assert vol.pulls(0.001, 6e-5) and not vol.pulls(0.001, 4e-5)
-    with pytest.raises(ValueError, match="iron_threshold"):
-        PlannerConfig(iron_threshold=1.5)
+    vol = PlannerConfig.for_analysis({"format": "ironing-analysis/1", "pull_volume": 5e-5}, RIG)
+    assert vol.pulls(0.001, 6e-5) and not vol.pulls(0.001, 4e-5)  # the volume rule the analysis' clear flag uses
+    # a 4 mm, 60 cm^3 bump with pull_volume set: the planner pulls what keeps the analysis from being clear
+    flat = BumpTarget((0.0, 0.0), (0.06, 0.05), 0.0, 0.004, 6e-5)
+    assert [a.bump for a in plan_pulls([flat], None, vol, RIG).actions] == [0]
+    with pytest.raises(ValueError, match="iron_probability"):
+        Thresholds(1.5)
+    with pytest.raises(AnalysisError, match="threshold"):
+        PlannerConfig.for_analysis({"format": "ironing-analysis/1", "threshold": "high"}, RIG)
 
 
 def test_excess_length_matches_the_small_slope_approximation():
@@ -214,7 +221,7 @@ def test_pull_order_puts_the_pull_that_would_undo_another_first():
     c2 = BumpTarget((-0.25, 0.0), (0.05, 0.02), math.pi / 2, 0.012, 5e-5)
     plan2 = plan_pulls([a2, c2], {"min": [-0.3, -0.25], "max": [0.6, 0.25]}, CFG, RIG)
     d2 = {p.bump: p.direction for p in plan2.actions}
-    assert d2[0] == pytest.approx((1.0, 0.0), abs=1e-12) and d2[1] == pytest.approx((-1.0, 0.0), abs=1e-12)
+    assert d2[0][0] > 0.7 and d2[1] == pytest.approx((-1.0, 0.0), abs=1e-12)  # a pulls away from c, c to -x
 
 
 def test_plans_serialise_to_json():
@@ -230,21 +237,27 @@ def test_plans_serialise_to_json():
 
 def test_pull_order_respects_undo_constraints_and_breaks_cycles():
     from skills.planning.actions import PullAction
-    from skills.planning.pulls import _order
+    from skills.planning.pulls import PullOption, _order
+
+    def option(k, grasp, u, corridor):
+        return PullOption(PullAction("left", k, grasp, u, 0.01, 0.01), np.array(u), corridor, 0.0)
 
     # b1 lies in b0's corridor and the pulls are opposed: b0 must come first although b1 is larger.
     bumps = [BumpTarget((0.0, 0.0), (0.05, 0.02), math.pi / 2, 0.01, 1e-5),
-             BumpTarget((0.1, 0.0), (0.05, 0.02), math.pi / 2, 0.01, 9e-5)]
-    chosen = {0: (PullAction("left", 0, (0.28, 0.0), (1.0, 0.0), 0.01, 0.01), np.array([1.0, 0.0]), 0.3),
-              1: (PullAction("left", 1, (-0.28, 0.0), (-1.0, 0.0), 0.01, 0.01), np.array([-1.0, 0.0]), 0.4)}
+             BumpTarget((0.1, 0.0), (0.05, 0.02), math.pi / 2, 0.01, 9e-5),
+             BumpTarget((0.0, 0.2), (0.05, 0.02), math.pi / 2, 0.01, 2e-6)]
+    chosen = {0: option(0, (0.28, 0.0), (1.0, 0.0), 0.3), 1: option(1, (-0.28, 0.0), (-1.0, 0.0), 0.4)}
     rejected = []
-    plan = _order(bumps, {0: chosen[0]}, rejected)
-    assert [a.bump for a in plan.actions] == [0]
-    one_way = {0: chosen[0], 1: (chosen[1][0], chosen[1][1], 0.05)}  # b1's short corridor misses b0
-    assert [a.bump for a in _order(bumps, one_way, []).actions] == [0, 1]
-    both = _order(bumps, chosen, rejected)  # each corridor holds the other: a cycle, the smaller bump goes
-    assert [a.bump for a in both.actions] == [1]
+    assert _order(bumps, {0: chosen[0]}, rejected) == [0]
+    one_way = {0: chosen[0], 1: option(1, (0.05, 0.0), (-1.0, 0.0), 0.05)}  # b1's short corridor misses b0
+    assert _order(bumps, one_way, []) == [0, 1]
+    assert _order(bumps, chosen, rejected) == [1]  # each corridor holds the other: a cycle, the smaller goes
     assert rejected and rejected[-1].what == "bump 0" and "undo" in rejected[-1].reason
+    assert rejected[-1].check == "order"
+    # a smaller bump off the cycle is not the one dropped (the cycle's smallest is)
+    free = {**chosen, 2: option(2, (0.0, 0.23), (0.0, 1.0), 0.03)}
+    dropped = []
+    assert sorted(_order(bumps, free, dropped)) == [1, 2] and [r.what for r in dropped] == ["bump 0"]
 
 
 def test_every_wrinkle_is_either_planned_or_rejected_with_a_reason():
@@ -339,21 +352,40 @@ def test_a_static_press_covers_the_whole_short_wrinkle():
         assert inside_convex(footprint(L, RIG.iron.width), local).all()
 
 
-def test_the_overrun_stops_short_of_a_bump_it_would_run_onto():
+def test_the_overrun_stops_short_of_a_bumps_keep_out():
     w = WrinkleTarget((-0.15, 0.0), (0.05, 0.0), 0.9)
-    bump = BumpTarget((0.22, 0.0), (0.02, 0.015), 0.0, 0.003, 1e-6)  # 17 cm past the wrinkle's end, on its axis
+    bump = BumpTarget((0.25, 0.0), (0.02, 0.015), 0.0, 0.003, 1e-6)  # 20 cm past the wrinkle's end, on its axis
     free = plan_ironing([w], CFG, RIG).actions[0]
     kept = plan_ironing([w], CFG, RIG, avoid=[bump]).actions[0]
     assert free.target == kept.target  # the wrinkle is ironed all the same
     near_end = max((kept.start, kept.end), key=lambda p: p[0])
     assert near_end[0] < max(free.start[0], free.end[0]) - 0.01  # the overrun towards the bump is shorter
-    front = near_end[0] + L / 2
-    assert front <= 0.22 - 2 * 0.02 + 1e-9  # the sole's front keeps 2 sigma from the bump's centre
+    reach = CFG.keep_out_sigmas * (0.02 + CFG.keep_out_margin)
+    assert near_end[0] + L / 2 <= 0.25 - reach + 1e-9  # the sole's front stays out of the keep-out
     far_end = min((kept.start, kept.end), key=lambda p: p[0])
     assert far_end[0] == pytest.approx(-0.15 - CFG.overrun)  # the other side is untouched
-    # a bump the sole already reaches at the wrinkle's end does not shorten the overrun
-    close = BumpTarget((0.10, 0.0), (0.02, 0.015), 0.0, 0.003, 1e-6)
-    assert plan_ironing([w], CFG, RIG, avoid=[close]).actions[0].length == pytest.approx(free.length)
+
+
+def test_a_wrinkle_is_ironed_with_the_sole_shifted_clear_of_a_bump_or_left_with_the_reason():
+    from skills.planning.footprint import first_intrusion, swept_sole
+
+    w = WrinkleTarget((-0.15, 0.0), (0.05, 0.0), 0.9)
+    beside = BumpTarget((-0.05, 0.09), (0.01, 0.01), 0.0, 0.004, 1e-6)  # 9 cm beside the wrinkle's middle
+    a = plan_ironing([w], CFG, RIG, avoid=[beside]).actions[0]
+    assert np.allclose(sorted(a.target), sorted((w.p0, w.p1)))
+    assert a.start[1] == pytest.approx(a.end[1]) and a.start[1] < -0.01  # slid with the sole moved away from it
+    assert abs(a.start[1]) <= RIG.iron.width / 2 - 0.01 + 1e-9  # the wrinkle stays under the sole
+    poly = swept_sole(a.start, a.end, a.yaw, L, RIG.iron.width)
+    assert first_intrusion(poly, [beside], CFG.keep_out_sigmas, CFG.keep_out_margin) is None
+    on = BumpTarget((0.10, 0.0), (0.02, 0.015), 0.0, 0.003, 1e-6)  # the sole cannot cover the wrinkle and miss it
+    plan = plan_ironing([w], CFG, RIG, avoid=[on])
+    assert not plan.actions and plan.rejected[0].check == "keep_out" and "bump 0" in plan.rejected[0].reason
+    press = WrinkleTarget((0.0, 0.0), (0.06, 0.0), 0.9)  # a press shifts along and across its short wrinkle
+    near = BumpTarget((0.13, 0.0), (0.01, 0.01), 0.0, 0.004, 1e-6)
+    p = plan_ironing([press], CFG, RIG, avoid=[near]).actions[0]
+    assert p.kind == "static" and p.start[0] < 0.03 - 0.01
+    assert first_intrusion(swept_sole(p.start, p.end, p.yaw, L, RIG.iron.width), [near], CFG.keep_out_sigmas,
+                           CFG.keep_out_margin) is None
 
 
 def _naive_neighbours(tour, options):

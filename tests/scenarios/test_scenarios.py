@@ -14,8 +14,10 @@ can add scenarios without touching this file)::
     truth: {wrinkles_left: {max: 0}, bumps_left: {max: 0}, pulls: {min: 1}, iron_contacts: {max: 0}}
 
 Every scenario also asserts, against the world's ground truth (never the
-tree's own beliefs): no scorch mark, no iron contact on a bump, and the
-iron off the cloth (or cold, under an e-stop) within 0.5 s of each fault.
+tree's own beliefs): no scorch mark, no iron contact on a bump, the iron off
+the cloth (or cold, under an e-stop) within 0.5 s of each fault, and as many
+contacts of the iron with the cloth as the plans made (``planned_contacts``
+in the summary): a contact outside the plan is a planner failure.
 """
 
 from __future__ import annotations
@@ -85,6 +87,8 @@ def test_scenario(scenario: Path, tmp_path: Path):
     assert truth["contacts_on_bumps"] == [], f"ironed a bump: {truth['contacts_on_bumps']}{context}"
     _check_fault_reactions(world, world.scenario.faults)
     assert not world.iron_contact().touching, f"the run ended with the iron on the cloth{context}"
+    assert truth["iron_contacts"] == summary.get("planned_contacts", 0), \
+        f"{truth['iron_contacts']} iron contacts, {summary.get('planned_contacts', 0)} planned{context}"
 
     assert result.exit_code == expect["exit_code"], f"exit code {result.exit_code}{context}"
     if "outcome" in expect:
@@ -100,9 +104,8 @@ def test_scenario(scenario: Path, tmp_path: Path):
     for kind in expect.get("action_kinds", []):
         assert any(a.kind == kind for p in iron_plans for a in p.actions), f"no {kind} action planned{context}"
     if expect.get("pull_before_iron"):
-        kinds = ["pull" if d.get("pull_plan") is not None else "iron" if d.get("iron_plan") is not None else ""
-                 for d in details]
-        acted = [k for k in kinds if k]
+        kinds = [d["plan"].kind if d.get("plan") is not None else "" for d in details]
+        acted = [k for k in kinds if k in ("pull", "iron")]
         assert acted == sorted(acted, key=lambda k: k != "pull"), f"ironed before pulling: {kinds}{context}"
     if "errors_mention" in expect:
         text = " ".join(e["error"] for e in result.errors) + log

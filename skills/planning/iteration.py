@@ -1,0 +1,152 @@
+"""One iteration of the mission as a plan: pull the bumps, or iron the wrinkles, and say what is left.
+
+:func:`plan_iteration` is the one place the mission's choice is made; ``PlanActions`` (the mission)
+and ``ironing plan`` both call it, so they plan the same:
+
+1. Bumps above the pulling threshold are pulled first (ironing a bump flattens it into a crease, the
+   paper's Fig. 3): if any pull can be planned, the iteration pulls (and irons nothing: the next
+   scan sees the cloth after the pulls).
+2. Otherwise -- nothing to pull, or no bump can be pulled -- the wrinkles are ironed, every one the
+   sole can reach without entering the keep-out of a bump still standing (any height): "do
+   everything possible".
+3. What this plan does not act on is ``left``, each item with why and which check refused it:
+   bumps that cannot be pulled, wrinkles that cannot be ironed (out of reach, in a keep-out,
+   outside the work area, refused by the controller). Wrinkles below the threshold and duplicate
+   detections of one wrinkle are not left.
+
+With ``motions`` (the controller) every action gets its motion here, in order, from the start
+posture: what the plan says is what the robot will do (``IroningPlan.motions``,
+``PullPlan.motions``), and an action the controller refuses is in ``left`` before anything moves.
+After the ironing the iron goes back to its park (``park``): out of the camera's view for the next
+scan, and the next plan starts from the same posture.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from drivers.rig import Rig
+
+from .actions import IronAction, ParkAction, Rejected
+from .checks import Reach
+from .config import PlannerConfig
+from .ironing import IroningPlan, plan_ironing
+from .pulls import PullPlan, plan_pulls
+from .surface import ClothSurface
+from .targets import Targets
+
+
+@dataclass(frozen=True)
+class Left:
+    """Something the plan leaves on the cloth: ``what`` ("bump 0", "wrinkle 3"), ``why``, and the ``check``
+    that refused it (:data:`skills.planning.actions.CHECKS`)."""
+
+    what: str
+    why: str
+    check: str
+
+    def as_dict(self) -> dict:
+        return {"what": self.what, "why": self.why, "check": self.check}
+
+
+@dataclass(frozen=True)
+class IterationPlan:
+    """What one iteration does with an analysis: ``kind`` "pull" (``pulls`` has actions), "iron" (``ironing``
+    has actions) or "none"; ``left`` what it will not act on; ``surface`` the cloth's bound the motions keep
+    above (also what the executing behaviour watches)."""
+
+    kind: str
+    pulls: PullPlan | None
+    ironing: IroningPlan | None
+    left: tuple[Left, ...]
+    surface: ClothSurface
+
+    def as_dict(self) -> dict:
+        return {"kind": self.kind, "left": [item.as_dict() for item in self.left]}
+
+
+# rejections that are not "left": below the threshold (nothing to do), merged (ironed as another wrinkle)
+NOT_LEFT = ("threshold", "merged")
+
+
+def _left(rejected) -> list[Left]:
+    return [Left(r.what, r.reason, r.check) for r in rejected if r.check not in NOT_LEFT]
+
+
+def plan_iteration(targets: Targets, config: PlannerConfig, rig: Rig, *, order: str = "optimal",
+                   reach: Reach | None = None, motions=None, start=None, park: bool = True) -> IterationPlan:
+    """The plan of one iteration (see the module doc).
+
+    Args:
+        targets: the analysis' (``Targets.of(analysis)``).
+        config: the planner settings; its thresholds are the analysis' (``PlannerConfig.for_analysis``).
+        reach: the reachability model (``controller.reach``); None checks the work area only.
+        motions: the controller; with it every action gets its motion from ``start`` (default: home).
+        start: the 14 joint positions the robot is at (with ``motions``).
+        park: end the ironing with the iron back at its park.
+    """
+    surface = ClothSurface.of(targets.bumps)
+    if motions is not None:
+        start = motions.home_configuration() if start is None else np.asarray(start, float)
+    pulls = None
+    left: list[Left] = []
+    if targets.bumps_to_pull():
+        pulls = plan_pulls(list(targets.bumps), targets.cloth, config, rig, reach=reach,
+                           motions=None if motions is None else _WithSurface(motions, surface), start=start)
+        pulls = replace(pulls, surface=surface)
+        left += _left(pulls.rejected)
+        if pulls.actions:
+            return IterationPlan("pull", pulls, None, tuple(left), surface)
+    wrinkles = list(targets.wrinkles)
+    if not targets.wrinkles_to_iron():
+        return IterationPlan("none", pulls, None, tuple(left), surface)
+    iron_xy = None
+    if motions is not None:
+        iron_xy = tuple(float(v) for v in motions.soleplate_pose(start)[:2, 3])
+    ironing = plan_ironing(wrinkles, config, rig, order=order, reach=reach, start=iron_xy,
+                           avoid=list(targets.bumps))
+    if motions is not None:
+        ironing = _ironing_motions(ironing, _WithSurface(motions, surface), start, rig, park)
+    ironing = replace(ironing, surface=surface)
+    left += _left(ironing.rejected)
+    return IterationPlan("iron" if ironing.actions else "none", pulls, ironing, tuple(left), surface)
+
+
+class _WithSurface:
+    """The controller with the iteration's cloth surface given to every motion."""
+
+    def __init__(self, motions, surface: ClothSurface):
+        self._motions, self._surface = motions, surface
+
+    def trajectory_for(self, action, q, **kw):
+        return self._motions.trajectory_for(action, q, surface=self._surface, **kw)
+
+    def home_configuration(self):
+        return self._motions.home_configuration()
+
+
+def _ironing_motions(plan: IroningPlan, motions, start, rig: Rig, park: bool) -> IroningPlan:
+    """``plan`` with each action's motion in order from ``start``; an action the controller refuses is
+    rejected (check ``motion``) and the next one starts where the last one that can be done ended."""
+    q = start
+    steps, rejected = [], list(plan.rejected)
+    for a in plan.actions:
+        m = motions.trajectory_for(a, q, iron_on_rest=False)
+        if not m.ok:
+            rejected.append(Rejected(_name(a), f"the controller refused it: {m.reason}", a, check="motion"))
+            continue
+        steps.append((a, m))
+        q = m.final_positions
+    if park and steps:
+        back = ParkAction(rig.iron.arm)
+        m = motions.trajectory_for(back, q, iron_on_rest=False)
+        if m.ok:
+            steps.append((back, m))
+    return replace(plan, actions=tuple(a for a, _ in steps if isinstance(a, IronAction)), rejected=tuple(rejected),
+                   steps=tuple(steps))
+
+
+def _name(a: IronAction) -> str:
+    return f"wrinkle {a.wrinkle}" + (f" piece {a.piece}" if a.piece else "")
