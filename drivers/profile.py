@@ -14,10 +14,20 @@
 :func:`load_profile` validates the whole file and reports every problem as
 ``file:line:col: path: message``; :func:`build_drivers` instantiates the
 drivers (unconfigured) into a :class:`~drivers.base.DriverSet`.
+
+Beyond each schema: every number in the file is finite (JSON Schema lets NaN
+and infinity through every bound), the rig's numbers are in the ranges of
+:data:`drivers.rig.RIG_SCHEMA` and agree with each other
+(:func:`drivers.rig.rig_problems`), no two devices on one bus (the same
+``interface`` and ``channel``) use the same ``node_id``, and a driver class
+may refuse contradictions in its own params with a classmethod
+``param_problems(params) -> [(key path, message)]``. Each problem is
+reported at its line.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,8 +37,8 @@ import jsonschema
 from . import registry
 from .base import ROLES, DriverSet
 from .clock import Clock, SimClock, WallClock
-from .rig import RIG_SCHEMA, Rig
-from .yamlsource import ConfigError, Locator, Problem, load
+from .rig import RIG_SCHEMA, Rig, rig_problems
+from .yamlsource import ConfigError, Locator, Problem, format_path, load
 
 FORMAT = "ironing-hardware/1"
 PROFILE_DIR = Path(__file__).resolve().parent.parent / "trees" / "hardware"
@@ -73,6 +83,46 @@ def _schema_problems(schema: dict, value: Any, base: tuple, where: Locator) -> l
     return out
 
 
+def _non_finite(value: Any, path: tuple, where: Locator) -> list[Problem]:
+    """A problem for every NaN or infinite number in ``value`` (a YAML ``.nan``, ``.inf`` or ``1e999``)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return [where.problem(path, f"{value} is not a finite number")]
+    if isinstance(value, dict):
+        return [p for k, v in value.items() for p in _non_finite(v, path + (k,), where)]
+    if isinstance(value, list):
+        return [p for i, v in enumerate(value) for p in _non_finite(v, path + (i,), where)]
+    return []
+
+
+def _node_ids(value: Any, path: tuple) -> list[tuple[tuple, Any]]:
+    """Every ``node_id`` in a device's params, with its key path."""
+    out: list[tuple[tuple, Any]] = []
+    if isinstance(value, dict):
+        for k, v in value.items():
+            out += [(path + (k,), v)] if k == "node_id" else _node_ids(v, path + (k,))
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            out += _node_ids(v, path + (i,))
+    return out
+
+
+def _bus_problems(specs: dict[str, DeviceSpec], where: Locator) -> list[Problem]:
+    """The same node id twice on one bus (devices naming the same ``interface`` and ``channel``)."""
+    seen: dict[tuple, tuple] = {}
+    out = []
+    for role, spec in specs.items():
+        if not isinstance(spec.params, dict):
+            continue  # its schema problem is reported
+        bus = (spec.params.get("interface"), str(spec.params.get("channel")))
+        for path, node_id in _node_ids(spec.params, ("devices", role, "params")):
+            first = seen.setdefault((bus, node_id), path)
+            if first is not path:
+                line = where.where(first)[0]
+                out.append(where.problem(path, f"node id {node_id} is already used on this bus by "
+                                               f"{format_path(first)} (line {line})"))
+    return out
+
+
 def load_profile(path: str | Path) -> Profile:
     """Read and validate a profile; ConfigError listing every problem."""
     named = path
@@ -93,8 +143,14 @@ def load_profile(path: str | Path) -> Profile:
     clock = data.get("clock", "wall")
     if clock not in ("sim", "wall"):
         problems.append(where.problem(("clock",), f"clock is sim or wall, not {clock!r}"))
+    non_finite = _non_finite(data, (), where)
+    problems += non_finite
+    said = {p.path for p in non_finite}  # "nan is not a finite number" says enough: no "nan is not <= 2" too
     rig_params = data.get("rig") or {}
-    problems += _schema_problems(RIG_SCHEMA, rig_params, ("rig",), where)
+    rig_schema = [p for p in _schema_problems(RIG_SCHEMA, rig_params, ("rig",), where) if p.path not in said]
+    problems += rig_schema
+    if not rig_schema and not problems:
+        problems += [where.problem(("rig",) + at, message) for at, message in rig_problems(rig_params)]
     devices = data.get("devices")
     specs: dict[str, DeviceSpec] = {}
     if not isinstance(devices, dict):
@@ -124,8 +180,14 @@ def load_profile(path: str | Path) -> Profile:
                                           f"driver {entry['driver']!r} is a {getattr(cls, 'role', '?')} driver, not {role}"))
             continue
         params = entry.get("params") or {}
-        problems += _schema_problems(getattr(cls, "PARAMS", {"type": "object"}), params, at + ("params",), where)
+        param_schema = [p for p in _schema_problems(getattr(cls, "PARAMS", {"type": "object"}), params,
+                                                    at + ("params",), where) if p.path not in said]
+        problems += param_schema
+        check = getattr(cls, "param_problems", None)
+        if check is not None and not param_schema and not _non_finite(params, (), where):
+            problems += [where.problem(at + ("params",) + tuple(p), message) for p, message in check(params)]
         specs[role] = DeviceSpec(role, entry["driver"], params, cls)
+    problems += _bus_problems(specs, where)
     if problems:
         raise ConfigError(problems)
     return Profile(path=path, clock=clock, rig=Rig.from_params(rig_params), devices=specs)

@@ -13,6 +13,17 @@ import numpy as np
 
 from .mount_model import rot_z, rpy_matrix
 
+def _number(lo: float, hi: float) -> dict:
+    return {"type": "number", "minimum": lo, "maximum": hi}
+
+
+def _vector(n: int, lo: float, hi: float) -> dict:
+    return {"type": "array", "items": _number(lo, hi), "minItems": n, "maxItems": n}
+
+
+TWO_PI = 2 * float(np.pi)
+# The ranges of the rig's numbers (docs/mission.md, "Hardware profiles"): a table-top rig, metres and radians.
+# Beyond them a number is a typo, and some would make setup spin (the planners' reach grids cover the work area).
 RIG_SCHEMA = {
     "type": "object",
     "additionalProperties": False,
@@ -20,30 +31,51 @@ RIG_SCHEMA = {
         "robot_base": {
             "type": "object", "additionalProperties": False,
             "properties": {
-                "xyz": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
-                "yaw": {"type": "number"},
+                "xyz": {"type": "array", "minItems": 3, "maxItems": 3,
+                        "prefixItems": [_number(-3.0, 3.0), _number(-3.0, 3.0), _number(-1.0, 2.0)]},
+                "yaw": _number(-TWO_PI, TWO_PI),
             },
         },
         "iron": {
             "type": "object", "additionalProperties": False,
             "properties": {
                 "arm": {"enum": ["left", "right"]},
-                "offset": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
-                "rpy": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
-                "length": {"type": "number", "exclusiveMinimum": 0},
-                "width": {"type": "number", "exclusiveMinimum": 0},
+                "offset": _vector(3, -0.5, 0.5),
+                "rpy": _vector(3, -TWO_PI, TWO_PI),
+                "length": _number(0.05, 0.5),
+                "width": _number(0.03, 0.3),
             },
         },
         "work_area": {
             "type": "object", "additionalProperties": False,
             "properties": {
-                "min": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
-                "max": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+                "min": _vector(2, -2.0, 2.0),
+                "max": _vector(2, -2.0, 2.0),
             },
         },
-        "foam_stiffness": {"type": "number", "exclusiveMinimum": 0},
+        "foam_stiffness": _number(10.0, 1e6),
     },
 }
+MIN_WORK_AREA = 0.1  # m: the smallest side of a work area (the iron is 24 cm long)
+
+
+def rig_problems(params: dict) -> list[tuple[tuple, str]]:
+    """Contradictions in a ``rig:`` mapping that passed RIG_SCHEMA: (key path, message) for each."""
+    out = []
+    area = params.get("work_area") or {}
+    lo = area.get("min", Rig.work_area_min)
+    hi = area.get("max", Rig.work_area_max)
+    for k, axis in enumerate("xy"):
+        if hi[k] - lo[k] < MIN_WORK_AREA:
+            at = ("work_area", "max" if "max" in area else "min", k)
+            out.append((at, f"the work area's {axis} range [{lo[k]}, {hi[k]}] m is inverted or narrower than "
+                            f"{MIN_WORK_AREA} m"))
+    iron = params.get("iron") or {}
+    length, width = iron.get("length", IronTool.length), iron.get("width", IronTool.width)
+    if width > length:
+        at = ("iron", "width" if "width" in iron else "length")
+        out.append((at, f"the iron's width {width} m exceeds its length {length} m (x is its long axis)"))
+    return out
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,17 @@ where it stands, so that every validator can report
 ``file:line:col: path: message``. Duplicate mapping keys, which PyYAML
 accepts silently, are reported as problems. The executive's tree loader, the
 hardware profile and the scenario loader all read YAML through here.
+
+Bounds, so that no file can make a reader spin or run out of memory: YAML
+aliases (``*name``) are refused at their line (a few lines of anchors expand
+to billions of nodes, and a configuration never needs them: write the value
+out), nesting deeper than :data:`MAX_DEPTH` is refused at the line where it
+goes too deep, and a file larger than :data:`MAX_BYTES` is not read.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
@@ -17,6 +24,8 @@ from typing import Any, Iterable
 import yaml
 
 PathKey = tuple  # tuple of str | int
+MAX_DEPTH = 64  # nested mappings and sequences; the deepest file here has 12
+MAX_BYTES = 4 * 1024 * 1024  # the largest file here is a few kB
 
 
 @dataclass(frozen=True)
@@ -86,7 +95,13 @@ def _build(node: yaml.Node, path: tuple, marks: dict, problems: list, file: str)
     return _scalar(node)
 
 
+# YAML 1.2 reads 1e-3 as a number; PyYAML (YAML 1.1) wants a dot (1.0e-3) and gives the string '1e-3'
+_EXPONENT_FLOAT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
+
+
 def _scalar(node: yaml.ScalarNode) -> Any:
+    if node.tag == "tag:yaml.org,2002:str" and node.style is None and _EXPONENT_FLOAT.match(node.value):
+        return float(node.value)  # a plain (unquoted) 1e-3 is the number a user means
     loader = yaml.SafeLoader("")
     try:
         return loader.construct_object(node, deep=True)
@@ -98,9 +113,32 @@ def _code(character: int | str) -> int:
     return character if isinstance(character, int) else ord(character)
 
 
+def _bounds_problem(text: str, file: str) -> Problem | None:
+    """The first alias or too deep a nesting, from the parser's events (iterative: no recursion, no expansion)."""
+    depth = 0
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        mark = event.start_mark
+        if isinstance(event, yaml.AliasEvent):
+            return Problem(file, mark.line + 1, mark.column + 1, "",
+                           f"YAML alias *{event.anchor} refused: write the value out (aliases can expand "
+                           "without bound)")
+        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            depth += 1
+            if depth > MAX_DEPTH:
+                return Problem(file, mark.line + 1, mark.column + 1, "",
+                               f"nested more than {MAX_DEPTH} levels deep")
+        elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            depth -= 1
+    return None
+
+
 def loads(text: str, file: str = "<string>") -> tuple[Any, Locator]:
-    """Parse YAML text; raise ConfigError (with the parser's line) on malformed YAML or duplicate keys."""
+    """Parse YAML text; raise ConfigError (with the parser's line) on malformed YAML, duplicate keys,
+    aliases or too deep a nesting."""
     try:
+        bounds = _bounds_problem(text, file)
+        if bounds is not None:
+            raise ConfigError([bounds])
         node = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
@@ -128,6 +166,10 @@ def load(path: str | Path) -> tuple[Any, Locator]:
     """Read and parse a YAML file; a missing or unreadable file is a ConfigError naming it."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise ConfigError([Problem(str(path), 0, 0, "", f"{size} bytes: larger than the {MAX_BYTES} bytes a "
+                                                            "configuration file may have")])
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError([Problem(str(path), 0, 0, "", "no such file")]) from None
