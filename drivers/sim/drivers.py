@@ -32,7 +32,8 @@ from ..mount_model import MountModel
 from .render import DEFAULT_COLOR_INTRINSICS, DEFAULT_DEPTH_INTRINSICS
 from .robot import ARM_JOINTS, SIDES, check_trajectory
 
-_RANGE = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
+_ANGLES = {"type": "array", "items": {"type": "number", "minimum": -3.1416, "maximum": 3.1416},
+           "minItems": 2, "maxItems": 2}
 _XYZ = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
 _INTRINSICS = {
     "type": "object", "additionalProperties": False,
@@ -58,13 +59,24 @@ class SimMount(Mount):
     PARAMS: ClassVar[dict] = {
         "type": "object", "additionalProperties": False,
         "properties": {
-            "velocity": {"type": "number", "exclusiveMinimum": 0},
-            "acceleration": {"type": "number", "exclusiveMinimum": 0},
+            "velocity": {"type": "number", "exclusiveMinimum": 0, "maximum": 10.0},  # rad/s
+            "acceleration": {"type": "number", "exclusiveMinimum": 0, "maximum": 100.0},  # rad/s^2
             "limits": {"type": "object", "additionalProperties": False,
-                       "properties": {"pan": _RANGE, "tilt": _RANGE}},
-            "home": _RANGE,
+                       "properties": {"pan": _ANGLES, "tilt": _ANGLES}},
+            "home": _ANGLES,
         },
     }
+
+    @classmethod
+    def param_problems(cls, params: dict) -> list[tuple[tuple, str]]:
+        """Inverted soft limits, and a home pose outside them (drivers.profile reports each at its line)."""
+        limits = {"pan": (-0.5, 0.5), "tilt": (-0.5, 0.5), **(params.get("limits") or {})}
+        out = [(("limits", axis), f"{axis} limits [{lo}, {hi}] are inverted") for axis, (lo, hi) in limits.items()
+               if lo >= hi]
+        home = params.get("home", (0.0, 0.0))
+        out += [(("home", k), f"home {axis} {home[k]} rad is outside its limits {list(limits[axis])}")
+                for k, axis in enumerate(("pan", "tilt")) if not limits[axis][0] <= home[k] <= limits[axis][1]]
+        return out
 
     def __init__(self, name: str, world, velocity: float = 1.0, acceleration: float = 4.0,
                  limits: dict | None = None, home: tuple[float, float] = (0.0, 0.0)) -> None:
