@@ -10,6 +10,19 @@ from .run import add_run_options, substitutions_of
 
 
 def debug(args: argparse.Namespace) -> int:
+    if args.serve is None:
+        return _debug(args, None, sys.stdout)
+    from ..live import LiveView
+
+    view = LiveView(args.serve, mode="debug")
+    view.announce()
+    try:
+        return _debug(args, view, view.tee(sys.stdout))
+    finally:
+        view.close()
+
+
+def _debug(args: argparse.Namespace, view, out) -> int:
     from py_trees.common import Status
 
     from .._cli_util import read_commands
@@ -17,8 +30,8 @@ def debug(args: argparse.Namespace) -> int:
     from ..runner import Session
 
     session = Session(args.tree, scenario=args.scenario, hardware=args.hardware, rate=args.rate or 10.0,
-                      fast=args.fast, log_path=args.log, report_dir=args.report, out=sys.stdout, activity=True,
-                      substitutions=substitutions_of(args))
+                      fast=args.fast, log_path=args.log, report_dir=args.report, out=out, activity=True,
+                      substitutions=substitutions_of(args), observers=[view] if view else None)
     interactive = sys.stdin.isatty()
 
     def on_term(signum, frame):
@@ -28,10 +41,13 @@ def debug(args: argparse.Namespace) -> int:
     debugger = None
     try:
         session.start()
-        debugger = Debugger(session, sys.stdout, max_ticks=args.max_ticks)
+        debugger = Debugger(session, out, max_ticks=args.max_ticks)
         if interactive:
             print(f"debugging {args.tree}: {len(session.built.nodes)} nodes; `help` lists the commands")
-        debugger.run(read_commands(sys.stdin, interactive), echo=not interactive)
+        commands = read_commands(sys.stdin, interactive)
+        if view is not None:  # the browser's commands join the terminal's
+            commands = view.commands(commands, debugger, out, echo=not interactive)
+        debugger.run(commands, echo=not interactive)
         finished = debugger.finished
         outcome = finished.name if finished in (Status.SUCCESS, Status.FAILURE) else "QUIT"
     except KeyboardInterrupt:

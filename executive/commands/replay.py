@@ -1,4 +1,4 @@
-"""``ironing replay FILE [--tick N]``: the tree as it stood at a tick of a tick log; step through it like the debugger."""
+"""``ironing replay FILE [--tick N] [--serve [HOST:]PORT]``: the tree as it stood at a tick of a tick log; step through it like the debugger."""
 
 from __future__ import annotations
 
@@ -10,12 +10,29 @@ from .._cli_util import read_commands
 
 def replay(args: argparse.Namespace) -> int:
     from ..errors import UsageError
-    from ..replay import Replay
     from ..ticklog import read_log
 
     log = read_log(args.file)
+    if args.serve is None:
+        return _replay(args, log, None, sys.stdout)
+    if not log.header.get("yaml"):
+        raise UsageError(f"{args.file}: this tick log has no YAML node list (an older format): the live view "
+                         "cannot draw its tree")
+    from ..live import LiveView
+
+    view = LiveView(args.serve, mode="replay")
     try:
-        r = Replay(log, sys.stdout)
+        return _replay(args, log, view, view.tee(sys.stdout))
+    finally:
+        view.close()
+
+
+def _replay(args: argparse.Namespace, log, view, out) -> int:
+    from ..errors import UsageError
+    from ..replay import Replay
+
+    try:
+        r = Replay(log, out)
     except (KeyError, TypeError, ValueError) as e:
         raise UsageError(f"{args.file}: not a readable tick log header ({type(e).__name__}: {e})") from None
     end = log.end
@@ -32,7 +49,11 @@ def replay(args: argparse.Namespace) -> int:
         print(f"at {r.where()} (ticks 1..{r.last_tick()}); commands: step [N], continue, break PATH [on=STATUS], "
               "tick N, tree, bb [KEY], activity, changes, why, quit")
     interactive = sys.stdin.isatty()
-    r.run(read_commands(sys.stdin, interactive), echo=not interactive)
+    commands = read_commands(sys.stdin, interactive)
+    if view is not None:  # the browser's commands (and its timeline slider) join the terminal's
+        view.announce()
+        commands = view.commands(commands, r, out, echo=not interactive)
+    r.run(commands, echo=not interactive)
     return 0
 
 
@@ -45,4 +66,7 @@ def register(subparsers) -> None:
                                    epilog=commands)
     parser.add_argument("file", help="a tick log (ironing run --log FILE)")
     parser.add_argument("--tick", type=int, default=None, help="show the tree as it stood after tick N")
+    parser.add_argument("--serve", metavar="[HOST:]PORT", default=None,
+                        help="serve the replay on a web page there, with a timeline slider (host 127.0.0.1 "
+                             "unless given); see docs/live.md")
     parser.set_defaults(func=replay)

@@ -1,9 +1,10 @@
-"""``ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE]``."""
+"""``ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE] [--serve [HOST:]PORT] [--record FILE.mcap]``."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 
 def positive_int(text: str) -> int:
@@ -40,6 +41,9 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
                              "(repeatable)")
     parser.add_argument("--substitutions", metavar="FILE",
                         help="replace nodes as a substitutions file says (format ironing-substitutions/1)")
+    parser.add_argument("--serve", metavar="[HOST:]PORT", default=None,
+                        help="serve a live view of the session on a web page there (host 127.0.0.1 unless given; "
+                             "port 0 picks a free one); see docs/live.md")
 
 
 def substitutions_of(args: argparse.Namespace):
@@ -53,13 +57,34 @@ def substitutions_of(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     from ..runner import run_tree
 
-    result = run_tree(args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
-                      rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
-                      substitutions=substitutions_of(args))
+    observers, out, view = [], sys.stdout, None
+    if args.record:
+        from ..recording import McapRecorder
+
+        recorder = McapRecorder(args.record)
+        observers.append(recorder)
+        out = recorder.tee(out)
+    if args.serve is not None:
+        from ..live import LiveView
+
+        view = LiveView(args.serve, mode="run")
+        view.announce()
+        observers.append(view)
+        out = view.tee(out)
+    try:
+        result = run_tree(args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
+                          rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
+                          substitutions=substitutions_of(args), out=out, observers=observers)
+    finally:
+        if view is not None:
+            view.close()
     return result.exit_code
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("run", help="run a behaviour tree", description=__doc__)
     add_run_options(parser)
+    parser.add_argument("--record", metavar="FILE.mcap", default=None,
+                        help="record the run as MCAP for Foxglove: scans, detections, plans, poses, joint "
+                             "states, the tree's status per tick, the log (see docs/live.md)")
     parser.set_defaults(func=run)

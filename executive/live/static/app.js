@@ -1,0 +1,500 @@
+// The live view's page: follows /events (server-sent events, format ironing-live/1 in docs/live.md)
+// and sends the buttons' commands to /command. Plain JavaScript, no libraries, nothing from the internet.
+"use strict";
+
+const SVG = "http://www.w3.org/2000/svg";
+const NODE_W = 150, NODE_H = 32, COL = 174, ROW = 40, PAD = 12, MIN_SCALE = 0.62;
+const PX_PER_M = 1000;  // cloth drawing scale: 1 px per mm
+const MARGIN = 0.06;  // m shown around the work area (pulls end outside it)
+
+const state = {
+  tree: null,        // the tree event
+  nodes: new Map(),  // path -> {entry, g, children}
+  frame: null,
+  selected: null,
+  consoleNext: 0,
+  consoleWanted: 0,
+  consoleBusy: false,
+  bbSignature: "",
+  clothSignature: "",
+  ended: false,
+};
+
+const $ = (id) => document.getElementById(id);
+
+function el(tag, attrs, parent) {
+  const e = document.createElementNS(SVG, tag);
+  for (const [k, v] of Object.entries(attrs || {})) e.setAttribute(k, v);
+  if (parent) parent.appendChild(e);
+  return e;
+}
+
+function fmt(x, digits = 3) {
+  return (typeof x === "number" && isFinite(x)) ? x.toFixed(digits) : "-";
+}
+
+// ------------------------------------------------------------------ the tree
+function buildTree(tree) {
+  state.tree = tree;
+  state.nodes.clear();
+  $("mode").textContent = tree.mode;
+  $("tree-name").textContent = tree.tree || "";
+  $("debug-bar").hidden = tree.mode !== "debug";
+  $("replay-bar").hidden = tree.mode !== "replay";
+  if (tree.records) {
+    const t = $("timeline");
+    t.max = String(tree.records.length - 1);
+  }
+  const svg = $("tree");
+  svg.replaceChildren();
+  const roots = [];
+  for (const entry of tree.nodes) {
+    state.nodes.set(entry.path, { entry, children: [] });
+  }
+  for (const entry of tree.nodes) {
+    const parent = entry.parent && state.nodes.get(entry.parent);
+    if (parent) parent.children.push(state.nodes.get(entry.path)); else roots.push(state.nodes.get(entry.path));
+  }
+  // left to right: x by depth, y by leaf order (parents centred on their children)
+  let nextRow = 0;
+  const place = (n, depth) => {
+    n.depth = depth;
+    if (!n.children.length) { n.row = nextRow++; return n.row; }
+    const rows = n.children.map((c) => place(c, depth + 1));
+    n.row = (rows[0] + rows[rows.length - 1]) / 2;
+    return n.row;
+  };
+  roots.forEach((r) => place(r, 0));
+  let maxDepth = 0;
+  const edges = el("g", { class: "edges" }, svg);
+  const layer = el("g", { class: "nodes" }, svg);
+  for (const n of state.nodes.values()) {
+    maxDepth = Math.max(maxDepth, n.depth);
+    n.x = PAD + n.depth * COL;
+    n.y = PAD + n.row * ROW;
+  }
+  for (const n of state.nodes.values()) {
+    for (const c of n.children) {
+      const x0 = n.x + NODE_W, y0 = n.y + NODE_H / 2, x1 = c.x, y1 = c.y + NODE_H / 2, mx = (x0 + x1) / 2;
+      c.edge = el("path", { class: "edge", d: `M${x0},${y0} C${mx},${y0} ${mx},${y1} ${x1},${y1}` }, edges);
+    }
+    const g = el("g", { class: "node" + (n.entry.trivial ? " trivial" : ""), transform: `translate(${n.x},${n.y})`,
+      "data-path": n.entry.path, "data-status": "INVALID" }, layer);
+    el("rect", { width: NODE_W, height: NODE_H, rx: 4 }, g);
+    el("circle", { class: "bp-dot", cx: -6, cy: NODE_H / 2, r: 5 }, g);
+    const name = el("text", { x: 7, y: 13 }, g);
+    name.textContent = n.entry.name + (n.entry.wrappers.length ? "  @" + n.entry.wrappers.join(" @") : "");
+    const type = el("text", { class: "type", x: 7, y: 26 }, g);
+    type.textContent = shorten(n.entry.type, 30);
+    const title = el("title", {}, g);
+    title.textContent = n.entry.path;
+    n.g = g;
+    n.title = title;
+    g.addEventListener("click", () => onNodeClick(n.entry.path));
+  }
+  const rows = Math.max(1, nextRow);
+  state.treeSize = [PAD * 2 + maxDepth * COL + NODE_W + 10, PAD * 2 + (rows - 1) * ROW + NODE_H];
+  svg.setAttribute("viewBox", `0 0 ${state.treeSize[0]} ${state.treeSize[1]}`);
+  fitTree();
+}
+
+// the whole tree in the panel's width, shrunk down to MIN_SCALE (then it scrolls)
+function fitTree() {
+  if (!state.treeSize) return;
+  const [w, h] = state.treeSize;
+  const room = $("tree-panel").querySelector(".scroll").clientWidth - 4;
+  const scale = Math.min(1, Math.max(MIN_SCALE, room / w));
+  $("tree").setAttribute("width", Math.round(w * scale));
+  $("tree").setAttribute("height", Math.round(h * scale));
+}
+
+function shorten(text, n) {
+  return text.length > n ? text.slice(0, n - 1) + "…" : text;
+}
+
+function updateTree(frame) {
+  const onPath = new Set(frame.chain);
+  const bps = new Map();
+  for (const bp of (frame.debug && frame.debug.breakpoints) || []) {
+    if (!bps.has(bp.path)) bps.set(bp.path, []);
+    bps.get(bp.path).push(bp);
+  }
+  const stopped = frame.debug && frame.debug.stopped_at ? frame.debug.stopped_at.path : null;
+  for (const [path, n] of state.nodes) {
+    const status = frame.statuses[path] || "INVALID";
+    if (n.g.getAttribute("data-status") !== status) n.g.setAttribute("data-status", status);
+    n.g.classList.toggle("on-path", onPath.has(path) || (status === "RUNNING" && frame.running.includes(path)));
+    n.g.classList.toggle("has-bp", bps.has(path));
+    n.g.classList.toggle("stopped", path === stopped);
+    n.g.classList.toggle("selected", path === state.selected);
+    if (n.edge) n.edge.classList.toggle("on-path", status === "RUNNING");
+    const msg = frame.messages[path];
+    n.title.textContent = `${path} [${n.entry.type}] ${status}` + (msg ? `: ${msg}` : "") +
+      (bps.has(path) ? `\nbreakpoint ${bps.get(path).map((b) => b.id).join(", ")}` : "");
+  }
+  showDetail();
+}
+
+function showDetail() {
+  const f = state.frame, path = state.selected;
+  if (!f || !path || !state.nodes.has(path)) { $("node-detail").textContent = ""; return; }
+  const n = state.nodes.get(path);
+  const msg = f.messages[path] || "";
+  $("node-detail").textContent = `${path}  [${n.entry.type}]  ${f.statuses[path] || "INVALID"}${msg ? ": " + msg : ""}`;
+}
+
+function onNodeClick(path) {
+  state.selected = path;
+  const mode = state.tree && state.tree.mode;
+  if (mode === "debug" || mode === "replay") {
+    const bps = ((state.frame && state.frame.debug && state.frame.debug.breakpoints) || []).filter((b) => b.path === path);
+    if (bps.length) bps.forEach((b) => send(`delete ${b.id}`)); else send(`break ${path}`);
+  }
+  if (state.frame) updateTree(state.frame);
+}
+
+// ------------------------------------------------------------------ header, why, end
+function updateHeader(frame) {
+  const mid = frame.debug && frame.debug.mid_tick;
+  $("tick").textContent = mid ? `${frame.tick + 1} (stopped in it)` : frame.tick;
+  $("clock").textContent = fmt(frame.time, 2);
+  const root = $("root-status");
+  root.textContent = frame.root;
+  root.className = "status " + frame.root;
+  const s = $("state");
+  s.textContent = frame.state;
+  s.className = "state " + frame.state;
+  $("chain").textContent = frame.chain.map((p) => p.split("/").pop()).join(" › ");
+  $("feedback").textContent = frame.feedback ? "— " + frame.feedback : "";
+  $("why").textContent = (frame.why || []).join("\n");
+  if (frame.replay && state.tree && state.tree.records) {
+    const t = $("timeline");
+    if (document.activeElement !== t) t.value = String(frame.replay.index);
+    timelineLabel(frame.replay.index);
+  }
+  if (frame.end) showEnd(frame.end);
+}
+
+function timelineLabel(index) {
+  const recs = state.tree.records;
+  const r = index >= 0 ? recs[index] : null;
+  $("timeline-label").textContent = r ? `${r[2] === "tick" ? "tick " + r[0] : "halt"} · t=${fmt(r[1], 2)} s · record ${index + 1}/${recs.length}`
+    : `before the first tick · ${recs.length} records`;
+}
+
+function showEnd(end) {
+  const b = $("end-banner");
+  b.hidden = false;
+  b.className = end.outcome;
+  b.textContent = `run ended: ${end.outcome} (exit ${end.exit_code})` +
+    (end.ticks !== undefined ? ` after ${end.ticks} ticks, ${fmt(end.sim_time, 2)} s clock, ${fmt(end.wall_time, 2)} s wall` : "");
+}
+
+// ------------------------------------------------------------------ blackboard
+function updateBlackboard(frame) {
+  const filter = $("bb-filter").value.trim().toLowerCase();
+  const changedOnly = $("bb-changed").checked;
+  const rows = frame.blackboard.filter((r) => (!changedOnly || r.changed === frame.tick) &&
+    (!filter || r.key.toLowerCase().includes(filter) || r.value.toLowerCase().includes(filter)));
+  const signature = JSON.stringify([rows, frame.tick, filter, changedOnly]);
+  if (signature === state.bbSignature) return;
+  state.bbSignature = signature;
+  const body = document.querySelector("#bb tbody");
+  body.replaceChildren();
+  for (const r of rows) {
+    const tr = document.createElement("tr");
+    if (r.changed === frame.tick && frame.tick > 0) tr.className = "changed";
+    else if (frame.tick - r.changed <= 10 && r.changed > 0) tr.className = "recent";
+    tr.dataset.key = r.key;
+    for (const text of [r.key, r.value, r.changed ? String(r.changed) : "", r.by || ""]) {
+      const td = document.createElement("td");
+      td.textContent = text;
+      tr.appendChild(td);
+    }
+    tr.addEventListener("click", () => showValue(r.key));
+    body.appendChild(tr);
+  }
+}
+
+async function showValue(key) {
+  const pre = $("bb-value");
+  pre.hidden = false;
+  pre.textContent = `${key}: loading…`;
+  try {
+    const reply = await (await fetch("/value?key=" + encodeURIComponent(key))).json();
+    pre.textContent = reply.error ? `${key}: ${reply.error}` : `${key} =\n` + JSON.stringify(reply.value, null, 2);
+  } catch (e) {
+    pre.textContent = `${key}: ${e}`;
+  }
+}
+
+// ------------------------------------------------------------------ the cloth
+function updateCloth(frame) {
+  const c = frame.cloth;
+  const signature = JSON.stringify([c.work_area, c.analysis, c.height_map, c.pulls, c.irons, c.truth, c.lights, c.iron, c.gripper]);
+  if (signature === state.clothSignature) return;
+  state.clothSignature = signature;
+  const [x0, y0] = c.work_area[0].map((v) => v - MARGIN), [x1, y1] = c.work_area[1].map((v) => v + MARGIN);
+  const W = (x1 - x0) * PX_PER_M, H = (y1 - y0) * PX_PER_M;
+  const X = (x) => (x - x0) * PX_PER_M, Y = (y) => (y1 - y) * PX_PER_M;
+  const svg = $("cloth");
+  svg.replaceChildren();
+  const empty = !c.analysis && !c.lights.length && !c.pulls && !c.irons && !c.iron && !c.gripper && !c.truth;
+  $("cloth-empty").hidden = !empty;
+  svg.toggleAttribute("hidden", empty);
+  document.querySelector(".cloth-legend").hidden = empty;
+  svg.setAttribute("viewBox", `0 0 ${W} ${H}`);
+  const defs = el("defs", {}, svg);
+  const marker = el("marker", { id: "arrow", viewBox: "0 0 10 10", refX: 9, refY: 5, markerWidth: 5, markerHeight: 5, orient: "auto-start-reverse" }, defs);
+  el("path", { d: "M0,0 L10,5 L0,10 z", fill: "#00e5ff" }, marker);
+  const [[ax0, ay0], [ax1, ay1]] = c.work_area;
+  el("rect", { class: "work-area", x: X(ax0), y: Y(ay1), width: (ax1 - ax0) * PX_PER_M, height: (ay1 - ay0) * PX_PER_M }, svg);
+  if (c.height_map) {
+    const [hx0, hy0, hx1, hy1] = c.height_map.extent;
+    el("image", { href: "/image/" + c.height_map.image, x: X(hx0), y: Y(hy1), width: (hx1 - hx0) * PX_PER_M,
+      height: (hy1 - hy0) * PX_PER_M, preserveAspectRatio: "none", class: "height-map" }, svg);
+    $("colorbar").hidden = false;
+    $("range-lo").textContent = fmt(c.height_map.range[0] * 1000, 1) + " mm";
+    $("range-hi").textContent = fmt(c.height_map.range[1] * 1000, 1) + " mm";
+  } else {
+    $("colorbar").hidden = true;
+  }
+  const truth = c.truth;
+  if (truth) {
+    const g = el("g", { class: "truth-layer" }, svg);
+    if (truth.cloth && truth.cloth.min) {
+      const [a, b] = [truth.cloth.min, truth.cloth.max];
+      el("rect", { class: "truth", x: X(a[0]), y: Y(b[1]), width: (b[0] - a[0]) * PX_PER_M, height: (b[1] - a[1]) * PX_PER_M }, g);
+    }
+    for (const w of truth.wrinkles) {
+      el("line", { class: "truth truth-wrinkle", x1: X(w.p0[0]), y1: Y(w.p0[1]), x2: X(w.p1[0]), y2: Y(w.p1[1]) }, g)
+        .appendChild(titled(`truth: ${w.origin || "wrinkle"}, ${fmt(w.max_height * 1000, 1)} mm high`));
+    }
+    for (const b of truth.bumps) {
+      if (!b.sigma) continue;
+      el("ellipse", { class: "truth", cx: X(b.center[0]), cy: Y(b.center[1]), rx: 2 * b.sigma[0] * PX_PER_M,
+        ry: 2 * b.sigma[1] * PX_PER_M, transform: `rotate(${-deg(b.angle)} ${X(b.center[0])} ${Y(b.center[1])})` }, g);
+    }
+  }
+  const a = c.analysis;
+  const facts = [];
+  if (a) {
+    const g = el("g", { class: "detections" }, svg);
+    for (const b of a.bumps) {
+      const cx = X(b.center[0]), cy = Y(b.center[1]);
+      const e = el("ellipse", { class: "bump" + (b.pull ? " pull" : ""), cx, cy, rx: 2 * b.axes[0] * PX_PER_M,
+        ry: 2 * b.axes[1] * PX_PER_M, transform: `rotate(${-deg(b.angle)} ${cx} ${cy})` }, g);
+      e.appendChild(titled(`bump ${b.index}: ${fmt(b.height * 1000, 1)} mm high, ${b.pull ? "to pull" : "left"}`));
+      text(g, cx, cy + 7, `B${b.index}`, "middle");
+    }
+    for (const w of a.wrinkles) {
+      const ln = el("line", { class: "wrinkle" + (w.iron ? "" : " weak"), x1: X(w.p0[0]), y1: Y(w.p0[1]),
+        x2: X(w.p1[0]), y2: Y(w.p1[1]) }, g);
+      ln.appendChild(titled(`wrinkle ${w.index}: P = ${fmt(w.P, 2)} (R ${fmt(w.R, 2)}, Q ${fmt(w.Q, 2)}), ${fmt(w.length * 100, 1)} cm`));
+      text(g, X((w.p0[0] + w.p1[0]) / 2) + 8, Y((w.p0[1] + w.p1[1]) / 2) - 8, `W${w.index} P=${fmt(w.P, 2)}`);
+    }
+    facts.push(`${a.bumps.length} bumps (${a.bumps.filter((b) => b.pull).length} to pull)`,
+      `${a.wrinkles.length} wrinkles (${a.wrinkles.filter((w) => w.iron).length} to iron, P ≥ ${fmt(a.threshold, 2)})`);
+  }
+  const plans = el("g", { class: "plans" }, svg);
+  if (c.pulls) {
+    for (const p of c.pulls.actions) {
+      if (!p.grasp || !p.end) continue;
+      el("line", { class: "pull", x1: X(p.grasp[0]), y1: Y(p.grasp[1]), x2: X(p.end[0]), y2: Y(p.end[1]),
+        "marker-end": "url(#arrow)" }, plans).appendChild(titled(`${p.order}. ${p.label}`));
+      // the number beyond the arrow's head, where it hides nothing
+      const dx = p.end[0] - p.grasp[0], dy = p.end[1] - p.grasp[1], n = Math.hypot(dx, dy) || 1;
+      order(plans, X(p.end[0] + 0.02 * dx / n), Y(p.end[1] + 0.02 * dy / n), p.order);
+    }
+  }
+  if (c.irons) {
+    for (const p of c.irons.actions) {
+      if (!p.start || !p.end) continue;
+      el("line", { class: "iron-action", x1: X(p.start[0]), y1: Y(p.start[1]), x2: X(p.end[0]), y2: Y(p.end[1]) }, plans)
+        .appendChild(titled(`${p.order}. ${p.label} (${p.kind})`));
+      order(plans, X(p.start[0]), Y(p.start[1]), p.order);
+    }
+  }
+  if (c.gripper) {
+    el("circle", { class: "gripper" + (c.gripper.closed ? " closed" : ""), cx: X(c.gripper.xy[0]), cy: Y(c.gripper.xy[1]), r: 12 }, svg)
+      .appendChild(titled(`gripper ${c.gripper.closed ? "closed" : "open"}, z = ${fmt(c.gripper.z * 100, 1)} cm`));
+  }
+  if (c.iron) {
+    const i = c.iron, cx = X(i.xy[0]), cy = Y(i.xy[1]);
+    const cls = "sole" + (i.pressed ? " pressed" : i.touching ? " touching" : "");
+    // the sole as an arrow-shaped plate pointing along its yaw (V-point first)
+    const sole = el("path", { class: cls, d: "M 45 0 L 15 -22 L -45 -22 L -45 22 L 15 22 Z",
+      transform: `translate(${cx} ${cy}) rotate(${-deg(i.yaw)})` }, svg);
+    sole.appendChild(titled(`iron: ${i.pressed ? "pressed" : i.touching ? "touching" : "lifted"}, z = ${fmt(i.z * 100, 1)} cm` +
+      (i.hot === false ? ", heater off" : "")));
+    facts.push(`iron ${i.pressed ? "pressed" : i.touching ? "touching" : "lifted"} at (${fmt(i.xy[0], 3)}, ${fmt(i.xy[1], 3)}) z ${fmt(i.z * 100, 1)} cm`);
+  }
+  $("cloth-facts").textContent = facts.join(" · ");
+  updateLights(c);
+  updatePlan(c);
+}
+
+function deg(rad) { return (rad || 0) * 180 / Math.PI; }
+
+function titled(text) {
+  const t = document.createElementNS(SVG, "title");
+  t.textContent = text;
+  return t;
+}
+
+function text(parent, x, y, s, anchor) {
+  const t = el("text", { x, y, "text-anchor": anchor || "start" }, parent);
+  t.textContent = s;
+  return t;
+}
+
+function order(parent, x, y, n) {
+  el("circle", { class: "order", cx: x, cy: y, r: 14 }, parent);
+  const t = el("text", { class: "order-text", x, y: y + 6, "text-anchor": "middle" }, parent);
+  t.textContent = String(n);
+}
+
+function updateLights(c) {
+  const box = $("lights");
+  box.replaceChildren();
+  for (const l of c.lights) {
+    const div = document.createElement("div");
+    div.className = "light";
+    const img = document.createElement("img");
+    img.src = "/image/" + l.image;
+    img.alt = `lamp ${l.lamp}`;
+    div.appendChild(img);
+    const svg = el("svg", { viewBox: `0 0 ${l.width} ${l.height}`, preserveAspectRatio: "none" }, div);
+    for (const s of l.wrinkles_px || []) {
+      if (s) el("line", { x1: s[0], y1: s[1], x2: s[2], y2: s[3] }, svg);
+    }
+    for (const p of l.bumps_px || []) {
+      if (p) el("circle", { cx: p[0], cy: p[1], r: 10 }, svg);
+    }
+    const cap = document.createElement("div");
+    cap.className = "caption";
+    cap.textContent = `lamp ${l.lamp}: the detections projected into the colour camera`;
+    div.appendChild(cap);
+    box.appendChild(div);
+  }
+}
+
+function updatePlan(c) {
+  const box = $("plan");
+  box.replaceChildren();
+  for (const [title, plan] of [["pulls", c.pulls], ["ironing", c.irons]]) {
+    if (!plan) continue;
+    const h = document.createElement("div");
+    h.textContent = `${title}: ${plan.actions.length} in this order` + (plan.travel !== undefined ? `, travel ${fmt(plan.travel, 2)} m` : "");
+    box.appendChild(h);
+    const ol = document.createElement("ol");
+    for (const a of plan.actions) {
+      const li = document.createElement("li");
+      li.textContent = a.label + (a.kind ? ` (${a.kind})` : "");
+      ol.appendChild(li);
+    }
+    box.appendChild(ol);
+    for (const r of plan.rejected) {
+      const d = document.createElement("div");
+      d.className = "rejected";
+      d.textContent = `dropped ${r.what}: ${r.reason}`;
+      box.appendChild(d);
+    }
+  }
+}
+
+// ------------------------------------------------------------------ console
+async function fetchConsole() {
+  if (state.consoleBusy || state.consoleNext >= state.consoleWanted) return;
+  state.consoleBusy = true;
+  try {
+    const reply = await (await fetch("/console?since=" + state.consoleNext)).json();
+    const pre = $("console");
+    const atBottom = pre.scrollTop + pre.clientHeight >= pre.scrollHeight - 4;
+    if (reply.from > state.consoleNext) pre.textContent += `… ${reply.from - state.consoleNext} lines not kept …\n`;
+    if (reply.lines.length) pre.textContent += reply.lines.join("\n") + "\n";
+    if (pre.textContent.length > 400000) pre.textContent = pre.textContent.slice(-300000);
+    state.consoleNext = reply.next;
+    if (atBottom) pre.scrollTop = pre.scrollHeight;
+  } catch (e) {
+    // the server is gone; the banner says so
+  } finally {
+    state.consoleBusy = false;
+  }
+  if (state.consoleNext < state.consoleWanted) fetchConsole();
+}
+
+// ------------------------------------------------------------------ commands
+async function send(line) {
+  try {
+    const r = await fetch("/command", { method: "POST", headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ line }) });
+    const reply = await r.json();
+    if (reply.error) $("node-detail").textContent = `${line}: ${reply.error}`;
+  } catch (e) {
+    $("node-detail").textContent = `${line}: the session is gone (${e})`;
+  }
+}
+
+function wireControls() {
+  document.querySelectorAll("[data-cmd]").forEach((b) => b.addEventListener("click", () => send(b.dataset.cmd)));
+  $("command-form").addEventListener("submit", (ev) => {
+    ev.preventDefault();
+    const line = $("command").value.trim();
+    if (line) send(line);
+    $("command").value = "";
+  });
+  document.querySelectorAll("[data-goto]").forEach((b) => b.addEventListener("click", () => {
+    const index = state.frame && state.frame.replay ? state.frame.replay.index : -1;
+    send(`goto ${b.dataset.goto === "first" ? -1 : Math.max(-1, index - 1)}`);
+  }));
+  let pending = null;
+  $("timeline").addEventListener("input", (ev) => {
+    timelineLabel(Number(ev.target.value));
+    clearTimeout(pending);
+    pending = setTimeout(() => send(`goto ${ev.target.value}`), 40);
+  });
+  for (const id of ["bb-filter", "bb-changed"]) {
+    $(id).addEventListener("input", () => state.frame && updateBlackboard(state.frame));
+  }
+}
+
+// ------------------------------------------------------------------ the stream
+function onFrame(frame) {
+  state.frame = frame;
+  document.body.dataset.tick = frame.tick;
+  document.body.dataset.seq = frame.seq;
+  document.body.dataset.state = frame.state;
+  if (frame.replay) document.body.dataset.index = frame.replay.index;
+  updateHeader(frame);
+  updateTree(frame);
+  updateBlackboard(frame);
+  updateCloth(frame);
+  state.consoleWanted = frame.console || 0;
+  fetchConsole();
+}
+
+function connect() {
+  const source = new EventSource("/events");
+  const conn = $("connection");
+  source.addEventListener("open", () => { conn.textContent = "live"; conn.className = "connection"; });
+  source.addEventListener("tree", (ev) => buildTree(JSON.parse(ev.data)));
+  source.addEventListener("frame", (ev) => onFrame(JSON.parse(ev.data)));
+  source.addEventListener("end", (ev) => {
+    state.ended = true;
+    showEnd(JSON.parse(ev.data));
+  });
+  source.addEventListener("error", () => {
+    if (state.ended) {
+      source.close();
+      conn.textContent = "server closed";
+    } else {
+      conn.textContent = "reconnecting…";
+    }
+    conn.className = "connection lost";
+  });
+}
+
+wireControls();
+window.addEventListener("resize", fitTree);
+connect();
