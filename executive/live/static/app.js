@@ -196,7 +196,9 @@ function updateBlackboard(frame) {
   const changedOnly = $("bb-changed").checked;
   const rows = frame.blackboard.filter((r) => (!changedOnly || r.changed === frame.tick) &&
     (!filter || r.key.toLowerCase().includes(filter) || r.value.toLowerCase().includes(filter)));
-  const signature = JSON.stringify([rows, frame.tick, filter, changedOnly]);
+  const now = rows.filter((r) => r.changed === frame.tick).map((r) => r.key);
+  const recent = rows.filter((r) => frame.tick - r.changed <= 10).map((r) => r.key);
+  const signature = JSON.stringify([rows, now, recent, filter, changedOnly]);
   if (signature === state.bbSignature) return;
   state.bbSignature = signature;
   const body = document.querySelector("#bb tbody");
@@ -229,11 +231,21 @@ async function showValue(key) {
 }
 
 // ------------------------------------------------------------------ the cloth
+// the cloth is redrawn when what is on it changes (a scan, a plan, the truth to 0.1 mm); the iron and the
+// gripper, which move on every frame, only move their own layer
 function updateCloth(frame) {
   const c = frame.cloth;
-  const signature = JSON.stringify([c.work_area, c.analysis, c.height_map, c.pulls, c.irons, c.truth, c.lights, c.iron, c.gripper]);
-  if (signature === state.clothSignature) return;
-  state.clothSignature = signature;
+  const round = (k, v) => (typeof v === "number" ? Math.round(v * 1e4) / 1e4 : v);
+  const signature = JSON.stringify([c.work_area, c.analysis, c.height_map, c.pulls, c.irons, c.truth, c.lights,
+    !!c.iron, !!c.gripper], round);
+  if (signature !== state.clothSignature) {
+    state.clothSignature = signature;
+    drawCloth(c);
+  }
+  drawRig(c);
+}
+
+function drawCloth(c) {
   const [x0, y0] = c.work_area[0].map((v) => v - MARGIN), [x1, y1] = c.work_area[1].map((v) => v + MARGIN);
   const W = (x1 - x0) * PX_PER_M, H = (y1 - y0) * PX_PER_M;
   const X = (x) => (x - x0) * PX_PER_M, Y = (y) => (y1 - y) * PX_PER_M;
@@ -315,8 +327,21 @@ function updateCloth(frame) {
       order(plans, X(p.start[0]), Y(p.start[1]), p.order);
     }
   }
+  state.clothXY = [X, Y];
+  state.clothFacts = facts;
+  el("g", { id: "rig-layer" }, svg);
+  updateLights(c);
+  updatePlan(c);
+}
+
+function drawRig(c) {
+  const layer = document.getElementById("rig-layer");
+  if (!layer) return;
+  const [X, Y] = state.clothXY;
+  const facts = [...state.clothFacts];
+  layer.replaceChildren();
   if (c.gripper) {
-    el("circle", { class: "gripper" + (c.gripper.closed ? " closed" : ""), cx: X(c.gripper.xy[0]), cy: Y(c.gripper.xy[1]), r: 12 }, svg)
+    el("circle", { class: "gripper" + (c.gripper.closed ? " closed" : ""), cx: X(c.gripper.xy[0]), cy: Y(c.gripper.xy[1]), r: 12 }, layer)
       .appendChild(titled(`gripper ${c.gripper.closed ? "closed" : "open"}, z = ${fmt(c.gripper.z * 100, 1)} cm`));
   }
   if (c.iron) {
@@ -324,14 +349,12 @@ function updateCloth(frame) {
     const cls = "sole" + (i.pressed ? " pressed" : i.touching ? " touching" : "");
     // the sole as an arrow-shaped plate pointing along its yaw (V-point first)
     const sole = el("path", { class: cls, d: "M 45 0 L 15 -22 L -45 -22 L -45 22 L 15 22 Z",
-      transform: `translate(${cx} ${cy}) rotate(${-deg(i.yaw)})` }, svg);
+      transform: `translate(${cx} ${cy}) rotate(${-deg(i.yaw)})` }, layer);
     sole.appendChild(titled(`iron: ${i.pressed ? "pressed" : i.touching ? "touching" : "lifted"}, z = ${fmt(i.z * 100, 1)} cm` +
       (i.hot === false ? ", heater off" : "")));
     facts.push(`iron ${i.pressed ? "pressed" : i.touching ? "touching" : "lifted"} at (${fmt(i.xy[0], 3)}, ${fmt(i.xy[1], 3)}) z ${fmt(i.z * 100, 1)} cm`);
   }
   $("cloth-facts").textContent = facts.join(" · ");
-  updateLights(c);
-  updatePlan(c);
 }
 
 function deg(rad) { return (rad || 0) * 180 / Math.PI; }

@@ -1,0 +1,163 @@
+"""What the live view and the recorder cost a run: the default mission's tick rate with and without them; prints JSON.
+
+In one process, ``--repeat`` rounds of three runs each, interleaved so that
+the machine's drift hits every configuration alike (after one warm-up run):
+
+- ``baseline``: ``run_tree(trees/ironing.yaml, fast=True)`` (the default scenario, the sim profile);
+- ``serve_3_clients``: the same with a :class:`executive.live.LiveView` and three
+  clients open on it all the time: three pages in Debian's headless Chromium
+  (``--clients chromium``, the default) or three bare event-stream readers (``--clients sse``);
+- ``record``: the same with an :class:`executive.recording.McapRecorder`.
+
+Per configuration: ``tick_rate`` = ticks / the tick loop's wall time (median
+and runs), ``cpu_ms_per_tick`` = this process's CPU time per tick (every
+thread: the publisher's and the writer's work is in it; Chromium's is not),
+and the slowdown of the median tick rate against the baseline's.
+Targets (issue 16): <= 5 % slower with the view and 3 clients, <= 10 % with the recording.
+Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients chromium|sse]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import http.client
+import io
+import json
+import os
+import shutil
+import statistics
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+from _project import ROOT  # noqa: E402  (first: bench/executive.py must not shadow the package)
+
+from executive.live import LiveView  # noqa: E402
+from executive.recording import McapRecorder  # noqa: E402
+from executive.runner import run_tree  # noqa: E402
+
+MISSION = ROOT / "trees" / "ironing.yaml"
+CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+class SSEClients:
+    """Bare event-stream readers (threads), each reading every byte the server sends."""
+
+    def __init__(self, url_port: int, n: int):
+        self.bytes = [0] * n
+        self.stop = threading.Event()
+        self.threads = [threading.Thread(target=self._read, args=(url_port, i), daemon=True) for i in range(n)]
+        for t in self.threads:
+            t.start()
+
+    def _read(self, port: int, i: int) -> None:
+        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+        conn.request("GET", "/events")
+        resp = conn.getresponse()
+        while not self.stop.is_set():
+            chunk = resp.fp.read1(65536)
+            if not chunk:
+                break
+            self.bytes[i] += len(chunk)
+
+    def close(self) -> None:
+        self.stop.set()
+
+
+class ChromiumClients:
+    """Pages of one headless Chromium, each following the live view as a user's browser does."""
+
+    def __init__(self, url: str, n: int):
+        from playwright.sync_api import sync_playwright
+
+        self._pw = sync_playwright().start()
+        self.browser = self._pw.chromium.launch(executable_path=shutil.which("chromium") or "/usr/bin/chromium",
+                                                args=CHROMIUM_FLAGS)
+        self.pages = []
+        for _ in range(n):
+            page = self.browser.new_page(viewport={"width": 1400, "height": 1000})
+            page.goto(url)
+            self.pages.append(page)
+
+    def frames_seen(self) -> list[int]:
+        return [int(p.evaluate("() => Number(document.body.dataset.seq || 0)")) for p in self.pages]
+
+    def close(self) -> None:
+        self.browser.close()
+        self._pw.stop()
+
+
+def one_run(config: str, clients: str, workdir: Path) -> dict:
+    observers, view, watchers, recorder = [], None, None, None
+    if config == "serve_3_clients":
+        view = LiveView("127.0.0.1:0")
+        observers.append(view)
+        watchers = ChromiumClients(view.url, 3) if clients == "chromium" else SSEClients(view.server.port, 3)
+        deadline = time.monotonic() + 30
+        while view.server.clients < 3 and time.monotonic() < deadline:
+            time.sleep(0.05)
+    elif config == "record":
+        recorder = McapRecorder(workdir / "run.mcap")
+        observers.append(recorder)
+    out = io.StringIO()
+    if view is not None:
+        out = view.tee(out)
+    if recorder is not None:
+        out = recorder.tee(out)
+    cpu0 = time.process_time()
+    result = run_tree(MISSION, fast=True, max_ticks=20000, out=out, observers=observers)
+    cpu = time.process_time() - cpu0
+    row = {"ticks": result.ticks, "wall_s": result.wall_time, "tick_rate": result.ticks / result.wall_time,
+           "cpu_ms_per_tick": 1000 * cpu / result.ticks, "outcome": result.outcome}
+    if view is not None:
+        view.flush()
+        row["frames_built"] = view.frames_built
+        row["clients"] = view.server.clients
+        if isinstance(watchers, ChromiumClients):
+            row["frames_shown_by_each_page"] = watchers.frames_seen()
+        view.close()
+        watchers.close()
+    if recorder is not None:
+        row["mcap_bytes"] = (workdir / "run.mcap").stat().st_size
+        row["mcap_messages"] = recorder.messages
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--clients", choices=("chromium", "sse"), default="chromium")
+    args = parser.parse_args()
+    configs = ("baseline", "serve_3_clients", "record")
+    runs: dict[str, list[dict]] = {c: [] for c in configs}
+    with tempfile.TemporaryDirectory() as tmp:
+        workdir = Path(tmp)
+        run_tree(MISSION, fast=True, max_ticks=75, out=io.StringIO())  # warm-up: imports, model, caches
+        for _ in range(args.repeat):
+            for c in configs:
+                runs[c].append(one_run(c, args.clients, workdir))
+    base_rate = statistics.median(r["tick_rate"] for r in runs["baseline"])
+    base_cpu = statistics.median(r["cpu_ms_per_tick"] for r in runs["baseline"])
+    report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat, "clients": args.clients,
+              "cores": os.cpu_count(), "load_average_at_end": round(os.getloadavg()[0], 2)}
+    for c in configs:
+        rate = statistics.median(r["tick_rate"] for r in runs[c])
+        cpu = statistics.median(r["cpu_ms_per_tick"] for r in runs[c])
+        entry = {"tick_rate_median": round(rate, 2), "tick_rate_runs": [round(r["tick_rate"], 2) for r in runs[c]],
+                 "cpu_ms_per_tick_median": round(cpu, 3), "ticks": runs[c][0]["ticks"],
+                 "outcomes": sorted({r["outcome"] for r in runs[c]})}
+        if c != "baseline":
+            entry["slowdown_pct"] = round(100 * (1 - rate / base_rate), 2)
+            entry["cpu_overhead_pct"] = round(100 * (cpu / base_cpu - 1), 2)
+        for extra in ("frames_built", "frames_shown_by_each_page", "mcap_bytes", "mcap_messages"):
+            if extra in runs[c][-1]:
+                entry[extra] = runs[c][-1][extra]
+        report[c] = entry
+    report["targets"] = {"serve_3_clients_slowdown_pct": 5.0, "record_slowdown_pct": 10.0}
+    print(json.dumps(report, indent=2))
+
+
+if __name__ == "__main__":
+    main()
