@@ -110,7 +110,7 @@ SCHEMAS: dict[str, dict] = {s["title"]: s for s in [
 LOG_LEVELS = {n["title"]: n["const"] for n in LOG_LEVEL["oneOf"]}
 NUMERIC = {"UINT8": 1, "FLOAT32": 7}
 POINTS_LINE_LIST, POINTS_LINE_STRIP = 4, 3
-LINE_LIST = 2
+LINE_STRIP, LINE_LOOP, LINE_LIST = 0, 1, 2
 
 
 # ------------------------------------------------------------ message parts

@@ -314,6 +314,9 @@ class McapRecorder:
                                       lines=[fx.line([(x0, y0, top), (x1, y1, top)], rgba, 0.004)],
                                       texts=[fx.text3((x0 + x1) / 2, (y0 + y1) / 2, top + 0.01,
                                                       f"wrinkle {w['index']} P={w['P']:.2f}", rgba)]))
+        if len(det["outline"]) > 2:
+            entities.append(fx.entity(ns, "table", "cloth outline", lines=[
+                fx.line([(x, y, top) for x, y in det["outline"]], WHITE, 0.002, kind=fx.LINE_LOOP)]))
         self._scene("/scene/detections", ns, entities)
 
     def _annotations(self, topic: str, ns: int, det: dict, wrinkle_px: list, bump_px: list, sizes: list) -> None:
@@ -369,11 +372,16 @@ class McapRecorder:
     def _truth(self, ns: int, truth: dict) -> None:
         entities = []
         for i, w in enumerate(truth.get("wrinkles", [])):
-            (x0, y0), (x1, y1) = w["p0"][:2], w["p1"][:2]
+            path = w["polyline"]
+            (x0, y0), (x1, y1) = path[0][:2], path[-1][:2]
             entities.append(fx.entity(ns, "table", f"truth wrinkle {i}", lines=[
-                fx.line([(x0, y0, 0.002), (x1, y1, 0.002)], GREEN, 0.002)], texts=[
+                fx.line([(p[0], p[1], 0.002) for p in path], GREEN, 0.002, kind=fx.LINE_STRIP)], texts=[
                 fx.text3((x0 + x1) / 2, (y0 + y1) / 2, 0.02,
                          f"truth {w.get('origin', '')} {1000 * (w.get('max_height') or 0):.1f} mm", GREEN)]))
+        outline = (truth.get("cloth") or {}).get("outline")
+        if outline:
+            entities.append(fx.entity(ns, "table", "truth cloth", lines=[
+                fx.line([(p[0], p[1], 0.0) for p in outline], GREEN, 0.002, kind=fx.LINE_LOOP)]))
         self._scene("/scene/truth", ns, entities)
 
     def _scene(self, topic: str, ns: int, entities: list) -> None:

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .values import document
+from ..jsondata import jsonable
 
 DEFAULT_WORK_AREA = ((-0.30, -0.25), (0.30, 0.25))
 
@@ -86,13 +86,17 @@ def find(storage: dict, changed: dict[str, int]) -> dict[str, Found]:
 
 # ------------------------------------------------------------ analysis
 def analysis_json(value: Any) -> dict | None:
-    """Bumps (with ``pull``) and wrinkles (with P and ``iron``) of an analysis, typed or a JSON rendering."""
+    """Bumps (with ``pull``), wrinkles (with P and ``iron``) and the cloth's outline of an analysis, typed or a
+    JSON rendering; what must be acted on is perception's one rule (:class:`perception.thresholds.Thresholds`)."""
+    from perception.thresholds import Thresholds
+
     try:
-        data = document(value) if not isinstance(value, dict) else value
+        data = jsonable(value) if not isinstance(value, dict) else value
         config = data.get("config") if isinstance(data.get("config"), dict) else {}
-        threshold = _num(data.get("threshold", config.get("threshold")), 0.5)
-        pull_height = _num(data.get("pull_height", config.get("pull_height")), 0.005)
-        pull_volume = _num(data.get("pull_volume", config.get("pull_volume")), 0.0)
+        try:
+            rule = Thresholds.from_json({**config, **data})
+        except (TypeError, ValueError):
+            rule = Thresholds()
         bumps = []
         for i, b in enumerate(data.get("bumps") or []):
             center, axes = _pair(b.get("center")), _pair(b.get("axes"))
@@ -101,7 +105,7 @@ def analysis_json(value: Any) -> dict | None:
             height, volume = _num(b.get("height"), 0.0), _num(b.get("volume"), 0.0)
             bumps.append({"index": i, "center": center, "axes": axes or [0.0, 0.0],
                           "angle": _num(b.get("angle"), 0.0), "height": height, "volume": volume,
-                          "pull": height > pull_height or (pull_volume > 0 and volume > pull_volume)})
+                          "pull": rule.pulls(height, volume)})
         wrinkles = []
         for i, w in enumerate(data.get("wrinkles") or []):
             p0, p1 = _pair(w.get("p0")), _pair(w.get("p1"))
@@ -110,10 +114,13 @@ def analysis_json(value: Any) -> dict | None:
             R, Q = _num(w.get("R"), None), _num(w.get("Q"), None)
             P = _num(w.get("probability"), R * Q if R is not None and Q is not None else 0.0)
             wrinkles.append({"index": i, "p0": p0, "p1": p1, "P": P, "R": R, "Q": Q,
-                             "length": math.dist(p0, p1), "iron": P >= threshold})
-        return {"threshold": threshold, "clear": bool(data.get("clear", not any(b["pull"] for b in bumps)
-                                                               and not any(w["iron"] for w in wrinkles))),
-                "bumps": bumps, "wrinkles": wrinkles}
+                             "length": math.dist(p0, p1), "iron": rule.irons(P)})
+        cloth = data.get("cloth") if isinstance(data.get("cloth"), dict) else {}
+        outline = [p for p in (_pair(q) for q in cloth.get("outline") or []) if p is not None]
+        return {"threshold": rule.iron_probability,
+                "clear": bool(data.get("clear", not any(b["pull"] for b in bumps)
+                                   and not any(w["iron"] for w in wrinkles))),
+                "bumps": bumps, "wrinkles": wrinkles, "outline": outline}
     except Exception:
         return None
 
@@ -151,7 +158,7 @@ def plan_json(value: Any) -> dict | None:
     try:
         actions = []
         for i, a in enumerate(_get(value, "actions") or []):
-            d = document(a) if not isinstance(a, dict) else dict(a)
+            d = jsonable(a) if not isinstance(a, dict) else dict(a)
             label = getattr(a, "label", None) or _label(d)
             entry = {"order": i + 1, "label": label}
             for k in ("kind", "arm", "bump", "wrinkle", "piece", "yaw", "probability", "distance"):
@@ -262,9 +269,11 @@ def truth_json(world: Any) -> dict | None:
         t = world.truth()
     except Exception:
         return None
-    return {"cloth": {k: t.get("cloth", {}).get(k) for k in ("min", "max")},
-            "wrinkles": [{"p0": w["p0"], "p1": w["p1"], "max_height": w.get("max_height"),
-                          "origin": w.get("origin")} for w in t.get("wrinkles", [])],
+    cloth = t.get("cloth", {})
+    return {"cloth": {"min": cloth.get("min"), "max": cloth.get("max"), "outline": cloth.get("outline")},
+            "wrinkles": [{"p0": w["p0"], "p1": w["p1"], "polyline": w.get("polyline") or [w["p0"], w["p1"]],
+                          "max_height": w.get("max_height"), "origin": w.get("origin")}
+                         for w in t.get("wrinkles", [])],
             "bumps": [{"center": b["center"], "sigma": b.get("sigma"), "angle": b.get("angle", 0.0),
                        "height": b.get("height")} for b in t.get("bumps", [])],
             "scorch_marks": t.get("scorch_marks", [])[:50]}

@@ -1,10 +1,8 @@
-"""Blackboard values as the page shows them: a one-line preview, and the whole value as JSON on request.
+"""Blackboard values as the page shows them: a one-line preview (the whole value is :func:`executive.jsondata.jsonable`).
 
-Typed objects are converted here, at the edge: an object with ``to_json()``
-or ``as_dict()`` (an analysis, a plan) is shown as that document; arrays and
-frames are summarised by shape; anything else goes through the tick log's
-:func:`~executive.ticklog.jsonable`. Nothing here raises: a value that cannot
-be rendered says why.
+Arrays are summarised by dtype, shape and range, lists of one kind of object
+by their count, objects by their scalar fields; the rest is its JSON on one
+line. Nothing here raises: a value that cannot be looked at says so.
 """
 
 from __future__ import annotations
@@ -15,27 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from ..ticklog import jsonable
+from ..jsondata import jsonable
 
 PREVIEW = 140  # characters of a value's one-line preview
-
-
-def document(value: Any) -> Any:
-    """A JSON-able rendering of ``value``: its own document when it has one, else the tick log's summary."""
-    for method in ("to_json", "as_dict"):
-        f = getattr(value, method, None)
-        if callable(f) and not isinstance(value, type):
-            try:
-                return jsonable(f())
-            except Exception:
-                break
-    if isinstance(value, (list, tuple)) and value and all(_has_document(v) for v in value[:50]):
-        return [document(v) for v in value[:50]]
-    return jsonable(value)
-
-
-def _has_document(value: Any) -> bool:
-    return callable(getattr(value, "to_json", None)) or callable(getattr(value, "as_dict", None))
 
 
 def preview(value: Any) -> str:

@@ -25,7 +25,7 @@ from typing import IO, Any, Callable, Iterable
 from .frames import FORMAT, FrameBuilder, LiveSource, ReplaySource, Snapshot, tree_nodes
 from .images import colorbar_png
 from .server import LiveServer, parse_address
-from .values import document
+from ..jsondata import jsonable
 
 MAX_RATE = 15.0  # frames per second with a browser open
 IDLE_RATE = 2.0  # frames per second with none (the latest frame is ready for the next one that opens)
@@ -274,7 +274,7 @@ class LiveView:
         if key not in storage:
             return {"key": key, "error": "not on the blackboard"}
         try:
-            return {"key": key, "value": document(storage[key])}
+            return {"key": key, "value": jsonable(storage[key])}
         except Exception as e:
             return {"key": key, "error": f"cannot render it: {type(e).__name__}: {e}"}
 

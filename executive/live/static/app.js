@@ -274,12 +274,11 @@ function drawCloth(c) {
   const truth = c.truth;
   if (truth) {
     const g = el("g", { class: "truth-layer" }, svg);
-    if (truth.cloth && truth.cloth.min) {
-      const [a, b] = [truth.cloth.min, truth.cloth.max];
-      el("rect", { class: "truth", x: X(a[0]), y: Y(b[1]), width: (b[0] - a[0]) * PX_PER_M, height: (b[1] - a[1]) * PX_PER_M }, g);
+    if (truth.cloth && truth.cloth.outline) {
+      el("polygon", { class: "truth", points: truth.cloth.outline.map((p) => `${X(p[0])},${Y(p[1])}`).join(" ") }, g);
     }
     for (const w of truth.wrinkles) {
-      el("line", { class: "truth truth-wrinkle", x1: X(w.p0[0]), y1: Y(w.p0[1]), x2: X(w.p1[0]), y2: Y(w.p1[1]) }, g)
+      el("polyline", { class: "truth truth-wrinkle", points: w.polyline.map((p) => `${X(p[0])},${Y(p[1])}`).join(" ") }, g)
         .appendChild(titled(`truth: ${w.origin || "wrinkle"}, ${fmt(w.max_height * 1000, 1)} mm high`));
     }
     for (const b of truth.bumps) {
@@ -292,6 +291,10 @@ function drawCloth(c) {
   const facts = [];
   if (a) {
     const g = el("g", { class: "detections" }, svg);
+    if (a.outline && a.outline.length > 2) {
+      el("polygon", { class: "outline", points: a.outline.map((p) => `${X(p[0])},${Y(p[1])}`).join(" ") }, g)
+        .appendChild(titled("the cloth's outline as the analysis found it"));
+    }
     for (const b of a.bumps) {
       const cx = X(b.center[0]), cy = Y(b.center[1]);
       const e = el("ellipse", { class: "bump" + (b.pull ? " pull" : ""), cx, cy, rx: 2 * b.axes[0] * PX_PER_M,
