@@ -18,6 +18,7 @@ Two steps, in two threads:
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import itertools
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -84,6 +85,7 @@ class LiveSource:
         self.changed: dict[str, int] = {}
         self.writers: dict[str, str] = {}
         self.target: Any = None  # a Debugger, for breakpoints
+        self._rig: scene.RigState | None = None
         self.note(None)
 
     def yaml_entries(self) -> list[dict]:
@@ -108,6 +110,7 @@ class LiveSource:
                 self.writers[w["key"]] = w["by"]
 
     def capture(self, state: str, end: dict | None = None) -> Snapshot:
+        """A snapshot now; the rig is not read once the run has ended (its drivers are shut down)."""
         s = self.session
         root = live_view(self.built, s.ticker.message)
         debug = None
@@ -116,7 +119,11 @@ class LiveSource:
             debug = {"breakpoints": breakpoints_of(self.target), "mid_tick": bool(s.ticker.mid_tick),
                      "stopped_at": {"when": stopped[0], "path": stopped[1]} if stopped else None,
                      "finished": getattr(getattr(self.target, "finished", None), "name", None)}
-        rig = scene.rig_state(s.drivers, s.world, s.clock.now()) if self.rig and s.up else None
+        rig = None
+        if self.rig and end is None and s.up:
+            rig = self._rig = scene.rig_state(s.drivers, s.world, s.clock.now())
+        elif self.rig and self._rig is not None:  # the drivers are down: the last poses, the cloth's truth now
+            rig = dataclasses.replace(self._rig, truth=scene.truth_json(s.world) if s.world is not None else None)
         return Snapshot(s.ticker.count, s.clock.now(), root, dict(self._last), dict(self.changed),
                         dict(self.writers), state, rig, debug, None, end)
 
