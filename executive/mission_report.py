@@ -153,7 +153,10 @@ def mission_summary(result, report_dir: Path | None) -> dict:
     summary = overview(bb)
     if summary is None:  # not a mission, or stopped in its first iteration: the cloth's state is still news
         summary = {"ground_truth": ground_truth(result.world)} if result.world is not None else {}
+        if "/planned_contacts" in bb:
+            summary["planned_contacts"] = int(bb.get("/planned_contacts") or 0)
     else:
+        summary["planned_contacts"] = int(bb.get("/planned_contacts") or 0)  # the iron's planned contacts
         details = {d.get("iteration"): d for d in bb.get("/iteration_details") or []}
         per_iteration = []
         for record in bb.get("/iterations") or []:
