@@ -8,10 +8,12 @@ accepts silently, are reported as problems. The executive's tree loader, the
 hardware profile and the scenario loader all read YAML through here.
 
 Bounds, so that no file can make a reader spin or run out of memory: YAML
-aliases (``*name``) are refused at their line (a few lines of anchors expand
-to billions of nodes, and a configuration never needs them: write the value
-out), nesting deeper than :data:`MAX_DEPTH` is refused at the line where it
-goes too deep, and a file larger than :data:`MAX_BYTES` is not read.
+aliases (``*name``, which other writers such as PyYAML's dump use for shared
+values) are expanded only up to :data:`MAX_NODES` values in all (a few lines
+of anchors can expand to billions of nodes: such a file is refused at the
+alias that crosses the bound), nesting deeper than :data:`MAX_DEPTH` is
+refused at the line where it goes too deep, and a file larger than
+:data:`MAX_BYTES` is not read.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import yaml
 
 PathKey = tuple  # tuple of str | int
 MAX_DEPTH = 64  # nested mappings and sequences; the deepest file here has 12
+MAX_NODES = 200_000  # values once aliases are expanded; the largest file here has a few thousand
 MAX_BYTES = 4 * 1024 * 1024  # the largest file here is a few kB
 
 
@@ -114,27 +117,53 @@ def _code(character: int | str) -> int:
 
 
 def _bounds_problem(text: str, file: str) -> Problem | None:
-    """The first alias or too deep a nesting, from the parser's events (iterative: no recursion, no expansion)."""
+    """The first place where the file would grow past :data:`MAX_NODES` once its aliases are expanded, or nest
+    deeper than :data:`MAX_DEPTH`, from the parser's events (iterative: no recursion, no expansion)."""
     depth = 0
+    total = 0
+    sizes: dict[str, int] = {}  # anchor -> the number of nodes its value expands to
+    open_: list[list] = []  # per open collection: [expanded nodes so far, its anchor]
     for event in yaml.parse(text, Loader=yaml.SafeLoader):
         mark = event.start_mark
+        grown = 0
         if isinstance(event, yaml.AliasEvent):
-            return Problem(file, mark.line + 1, mark.column + 1, "",
-                           f"YAML alias *{event.anchor} refused: write the value out (aliases can expand "
-                           "without bound)")
-        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            grown = sizes.get(event.anchor, 1)
+        elif isinstance(event, yaml.ScalarEvent):
+            grown = 1
+            if event.anchor:
+                sizes[event.anchor] = 1
+        elif isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
             depth += 1
             if depth > MAX_DEPTH:
                 return Problem(file, mark.line + 1, mark.column + 1, "",
                                f"nested more than {MAX_DEPTH} levels deep")
+            open_.append([1, event.anchor])
+            total += 1
+            continue
         elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
             depth -= 1
+            size, anchor = open_.pop()
+            if anchor:
+                sizes[anchor] = size
+            if open_:
+                open_[-1][0] += size
+            continue
+        if not grown:
+            continue
+        total += grown
+        if open_:
+            open_[-1][0] += grown
+        if total > MAX_NODES:
+            what = f"YAML alias *{event.anchor}" if isinstance(event, yaml.AliasEvent) else "this value"
+            return Problem(file, mark.line + 1, mark.column + 1, "",
+                           f"{what} makes the file expand to more than {MAX_NODES} values "
+                           "(aliases that multiply: write the values out)")
     return None
 
 
 def loads(text: str, file: str = "<string>") -> tuple[Any, Locator]:
     """Parse YAML text; raise ConfigError (with the parser's line) on malformed YAML, duplicate keys,
-    aliases or too deep a nesting."""
+    aliases that expand without bound or too deep a nesting."""
     try:
         bounds = _bounds_problem(text, file)
         if bounds is not None:

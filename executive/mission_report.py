@@ -67,6 +67,11 @@ def ground_truth(world) -> dict:
     }
 
 
+def _analysis_json(analysis) -> dict:
+    """An analysis as its ``ironing-analysis/1`` mapping: the report is an edge, where objects become JSON."""
+    return analysis if isinstance(analysis, dict) else analysis.to_json()
+
+
 def _acted_on(done: list[dict]) -> tuple[set[int], set[str]]:
     """Bumps pulled and action labels done, from an iteration's ``done`` records."""
     bumps = set()
@@ -88,9 +93,10 @@ def left_after(record: dict, detail: dict | None) -> dict:
     """
     if detail is None or detail.get("analysis") is None:
         return {"bumps": [], "wrinkles": []}
-    from skills.resources import analysis_dict
+    from perception.thresholds import Thresholds
 
-    data = analysis_dict(detail["analysis"])
+    data = _analysis_json(detail["analysis"])
+    rule = Thresholds.from_json(data)
     pull_plan, iron_plan = detail.get("pull_plan"), detail.get("iron_plan")
     pulled, labels = _acted_on(record.get("done") or [])
     reasons: dict[str, str] = {}
@@ -100,7 +106,7 @@ def left_after(record: dict, detail: dict | None) -> dict:
     skipped = {s.get("action"): s.get("reason", "") for s in record.get("skipped") or []}
     bumps = []
     for i, b in enumerate(data["bumps"]):
-        if b["height"] <= data.get("pull_height", BUMP_LEFT) or i in pulled:
+        if not rule.pulls(b["height"], b["volume"]) or i in pulled:
             continue
         action = next((a for a in getattr(pull_plan, "actions", ()) if a.bump == i), None)
         why = reasons.get(f"bump {i}") or (skipped.get(action.label) if action is not None else None) or \
@@ -109,7 +115,7 @@ def left_after(record: dict, detail: dict | None) -> dict:
     wrinkles = []
     actions = list(getattr(iron_plan, "actions", ()))
     for i, w in enumerate(data["wrinkles"]):
-        if w["probability"] < data["threshold"]:
+        if not rule.irons(w["probability"]):
             continue
         mine = [a for a in actions if a.wrinkle == i or i in a.also]
         if mine and all(a.label in labels for a in mine):
@@ -209,10 +215,8 @@ def save_iteration_figure(detail: dict, path: Path, truth: dict | None = None) -
 
     from skills.planning import BumpTarget, Rect, WrinkleTarget
     from skills.planning.figure import draw_plan
-    from skills.resources import analysis_dict
-
     analysis = detail["analysis"]
-    data = analysis_dict(analysis)
+    data = _analysis_json(analysis)
     hm = analysis.height_map
     h, w = hm.shape
     x0, y0 = hm.origin

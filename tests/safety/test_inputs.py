@@ -88,11 +88,20 @@ BOMB = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
     f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join([f'*{chr(97 + i)}'] * 10)}]\n" for i in range(8))
 
 
-def test_yaml_aliases_are_refused_at_their_line_before_anything_expands():
+def test_an_alias_bomb_is_refused_at_the_alias_that_crosses_the_bound_before_anything_expands():
     t0 = time.process_time()
-    with pytest.raises(ConfigError, match=r"^f.yaml:2:\d+: YAML alias \*a refused"):
+    with pytest.raises(ConfigError, match=r"^f.yaml:6:\d+: YAML alias \*e makes the file expand to more than"):
         loads(BOMB, "f.yaml")  # 10^9 nodes once expanded
     assert time.process_time() - t0 < 1.0
+
+
+def test_shared_values_written_as_aliases_by_other_writers_are_read():
+    import yaml
+
+    pose = [[1.0, 0.0], [0.0, 1.0]]
+    text = yaml.safe_dump({"frames": [{"T": pose}, {"T": pose}]})  # PyYAML writes the shared list once
+    assert "*id001" in text
+    assert loads(text, "f.yaml")[0] == {"frames": [{"T": pose}, {"T": pose}]}
 
 
 def test_deep_nesting_is_refused_at_its_line_not_an_internal_error():
@@ -111,7 +120,7 @@ def test_the_commands_refuse_an_alias_bomb_with_exit_2(tmp_path: Path, capsys, c
     bomb.write_text("format: ironing-scenario/1\n" + BOMB)
     assert main([a.replace("BOMB", str(bomb)).replace("OUT", str(tmp_path / "out")) for a in command]) == 2
     err = capsys.readouterr().err
-    assert "YAML alias *a refused" in err and "Traceback" not in err
+    assert "YAML alias *e makes the file expand" in err and "Traceback" not in err
 
 
 def test_a_work_area_of_100_m_stops_ironing_run_at_once(tmp_path: Path, capsys):
