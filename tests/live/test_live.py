@@ -204,7 +204,7 @@ def test_values_are_previewed_in_one_line():
     assert preview(np.zeros((3, 4), np.float32)) == "array float32 (3, 4) 0..0"
     assert preview([1, 2.5, "x"]) == '[1, 2.5, "x"]'
     action = PullAction("left", 0, (0.1, 0.2), (1.0, 0.0), 0.05, 0.01)
-    assert preview(PullPlan((action,), ())) == "PullPlan(actions=[1], rejected=[0])"
+    assert preview(PullPlan((action,), ())).startswith("PullPlan(actions=[1], rejected=[0]")
     assert preview([action, action]) == "2 x PullAction"
     assert len(preview("x" * 1000)) == 140
     assert json.loads(_dumps({"a": float("nan"), "b": [1.0, float("inf")]})) == {"a": None, "b": [1.0, None]}

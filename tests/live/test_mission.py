@@ -34,7 +34,16 @@ pytestmark = pytest.mark.xdist_group("live-mission")  # one mission run and one 
 MISSION = ROOT / "trees" / "ironing.yaml"
 EARLY, AFTER_PLAN = 5, 72  # the first sweep runs at tick 5; the analysis and the pull plan are done by tick 72
 MAX_TICKS = 80
-NODES = 25  # YAML nodes of trees/ironing.yaml
+
+
+def _yaml_nodes(tree: Path) -> int:
+    from executive.builder import build_tree
+    from executive.loader import load_document
+
+    return len(build_tree(load_document(tree)).nodes)
+
+
+NODES = _yaml_nodes(MISSION)  # YAML nodes of trees/ironing.yaml, as the page must draw them
 
 
 class Gate:

@@ -64,7 +64,8 @@ def broken_copy(scan: Path, target: Path, rng: random.Random, mutations) -> str:
         if kind == "resize":
             img = cv2.resize(img, (img.shape[1] // 2, img.shape[0] // 2))
         elif kind == "8bit":
-            img = (img // 256).astype(np.uint8)
+            # the other bit depth (label.png is 8-bit already)
+            img = (img // 256).astype(np.uint8) if img.dtype == np.uint16 else img.astype(np.uint16) * 257
         else:
             img = cv2.merge([img, img, img])
         cv2.imwrite(str(victim), img)
