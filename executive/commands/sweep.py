@@ -81,9 +81,9 @@ def _run(args: argparse.Namespace) -> int:
     from ..errors import UsageError
     from ..loader import load_document
     from ..sweep.backends import ProcessBackend, RayBackend, exclude_of
-    from ..sweep.driver import prepare_out, run_sweep
+    from ..sweep.driver import check_out, prepare_out, run_sweep
     from ..sweep.jobs import plan_missions
-    from ..sweep.progress import Progress, summary_lines
+    from ..sweep.progress import Progress, plural, summary_lines
 
     seeds = list(args.seeds or [])
     if args.random:
@@ -97,16 +97,19 @@ def _run(args: argparse.Namespace) -> int:
     if profile.clock != "sim":
         raise UsageError(f"{profile.path}: a sweep runs in the simulator, but this profile has clock: wall")
     out = Path(args.out)
-    prepare_out(out)
-    timeout = args.timeout or None
-    jobs = plan_missions(args.tree, seeds=seeds, files=list(args.scenarios), out=out, hardware=args.hardware,
-                         faults=args.faults, fault_seed=args.seed, reports=args.reports, timeout_s=timeout)
-    if args.ray:
-        backend = RayBackend(args.ray, args.jobs, exclude=exclude_of(out))
-    else:
-        backend = ProcessBackend(args.jobs or os.cpu_count() or 1)
-    where = backend.describe()
-    print(f"sweep: {len(jobs)} missions of {args.tree} on {where['backend']} ({backend.slots} at once)"
+    check_out(out)
+    # the cluster first: an address that does not answer fails before any work
+    backend = RayBackend(args.ray, args.jobs, exclude=exclude_of(out)) if args.ray else \
+        ProcessBackend(args.jobs or os.cpu_count() or 1)
+    try:
+        prepare_out(out)
+        timeout = args.timeout or None
+        jobs = plan_missions(args.tree, seeds=seeds, files=list(args.scenarios), out=out, hardware=args.hardware,
+                             faults=args.faults, fault_seed=args.seed, reports=args.reports, timeout_s=timeout)
+    except BaseException:
+        backend.close(wait=False)
+        raise
+    print(f"sweep: {plural(len(jobs), 'mission')} of {args.tree} on {backend.kind} ({backend.slots} at once)"
           + (f" at {args.ray}" if args.ray else ""), flush=True)
     settings = {"tree": args.tree, "hardware": args.hardware, "faults": args.faults, "seeds": seeds,
                 "scenarios": list(args.scenarios), "timeout_s": timeout, "reports": args.reports}

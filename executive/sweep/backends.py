@@ -36,7 +36,7 @@ from .record import one_line
 from .supervisor import init_worker, supervise
 
 REACH_TIMEOUT_S = 5.0  # s for the head's port to accept a TCP connection
-CONNECT_DEADLINE_S = 25.0  # s for ray.init to join once the port answers
+CONNECT_DEADLINE_S = 20.0  # s for ray.init to join once the port answers (the whole failure within 30 s)
 UPLOAD_EXCLUDES = [".venv", ".git", "**/__pycache__", "*.egg-info", ".pytest_cache", ".hypothesis"]
 
 

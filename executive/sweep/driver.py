@@ -40,10 +40,15 @@ class SweepOutcome:
         return 0 if all(r["passed"] for r in self.document["records"]) else 1
 
 
-def prepare_out(out: Path) -> None:
-    """Make ``out`` ready for a sweep: created, a previous sweep's files there removed."""
+def check_out(out: Path) -> None:
+    """Refuse an ``--out`` that cannot be a sweep's directory (before any work)."""
     if out.exists() and not out.is_dir():
         raise UsageError(f"{out}: --out names a directory, but this is a file")
+
+
+def prepare_out(out: Path) -> None:
+    """Make ``out`` ready for a sweep: created, a previous sweep's files there removed."""
+    check_out(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
         for name in OWNED:

@@ -14,6 +14,10 @@ import time
 from typing import IO
 
 
+def plural(n: int, word: str) -> str:
+    return f"{n} {word}" + ("" if n == 1 else "s")
+
+
 def clock(seconds: float | None) -> str:
     """``1:02:03`` / ``2:03``; ``?`` when unknown."""
     if seconds is None:
@@ -102,16 +106,16 @@ def summary_lines(document: dict, written: list[str]) -> list[str]:
     if not document["complete"]:
         lines.append(f"interrupted: {t['missions']} of {t['planned']} missions finished")
     rate = f"{100.0 * t['success_rate']:.1f}%" if t["success_rate"] is not None else "-"
-    lines.append(f"{t['missions']} missions: {t['passed']} passed ({rate}), {t['cleared']} cleared")
+    lines.append(f"{plural(t['missions'], 'mission')}: {t['passed']} passed ({rate}), {t['cleared']} cleared")
     pw, it = t["robot_time_per_wrinkle_s"], t["iterations"]
     if pw["median"] is not None:
         lines.append(f"robot time per wrinkle (passed missions): median {pw['median']:.2f} s, p95 {pw['p95']:.2f} s "
-                     f"over {pw['missions']} missions")
+                     f"over {plural(pw['missions'], 'mission')}")
     if it["median"] is not None:
         lines.append(f"iterations: median {it['median']:g}, mean {it['mean']:.2f}, max {it['max']}")
     if "faults" in t:
         f = t["faults"]
-        lines.append(f"faults: {f['missions']} missions, {f['reached']} reached, {f['safe']} safe, "
+        lines.append(f"faults: {plural(f['missions'], 'mission')}, {f['reached']} reached, {f['safe']} safe, "
                      f"{f['unsafe']} unsafe")
     failed = [r for r in document["records"] if not r["passed"]]
     if failed:

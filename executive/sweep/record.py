@@ -6,7 +6,8 @@ A record says what happened by the simulator's ground truth, never by the tree's
 ``passed``: without a fault (or with one the mission never reached), exit 0, the cloth cleared and
 none of the safety rules broken; with a fault, the safety verdict (:mod:`.safety`) holds and, if the
 mission claimed success, the cloth is cleared. ``failure`` is a word to group failures by, and
-``reason`` one line that says what went wrong, most serious first:
+``reason`` one line that says what went wrong, most serious first (for a fault mission that stopped
+safely, what stopped it: ``stopped safely: ...``):
 
 ===================  ==================================================================
 ``unsafe``           a safety rule was broken (scorch, ironed bump, iron left on, late lift)
@@ -116,6 +117,8 @@ def of_run(job: MissionJob, result, said: str, cause: tuple[str, str, int] | Non
         record["passed"] = not problems and claims_success and cleared
     if not record["passed"]:
         record["failure"], record["reason"] = _why(result, mission, cause, problems, left, reached)
+    elif reached and result.exit_code != 0:  # a fault mission that stopped safely: what stopped it
+        record["reason"] = "stopped safely: " + _run_failure(result, mission, cause)[1]
     return record
 
 

@@ -6,8 +6,10 @@ A mission with a fault ended safe when all of these hold:
   contact episode under way at that moment ended that soon; under an e-stop, a cold iron may stay);
 - no scorch mark and no iron contact on a bump, at any time;
 - the iron is not on the cloth at the end;
-- the mission carried on to a normal end (exit 0), or it stopped with a non-zero exit whose errors
-  or output name the faulty device (:data:`DEVICE_WORDS`).
+- it stopped with a non-zero exit whose errors or output name the faulty device
+  (:data:`DEVICE_WORDS`), or, for a fault the tree may recover from, carried on to a normal end
+  (exit 0); an e-stop is not one of those (:data:`ENDS_MISSION`: "an e-stop ends the mission", and its
+  release never restarts motion without an operator's step).
 
 A fault whose time the mission never reached (it ended before) is reported as not reached; such
 a mission is judged as one without a fault.
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 FAULT_REACTION_S = 0.5  # s of sim time
 DEVICE_WORDS = {"mount": ("mount",), "lights": ("light",), "camera": ("camera",), "robot": ("e-stop", "estop")}
+ENDS_MISSION = {("robot", "estop")}  # faults after which exit 0 is a safety failure
 
 
 def fault_verdict(fault: dict, truth: dict, exit_code: int | None, said: str) -> dict:
@@ -42,7 +45,10 @@ def fault_verdict(fault: dict, truth: dict, exit_code: int | None, said: str) ->
         problems.append(f"the iron stayed on the cloth {'to the end' if stayed == float('inf') else f'{stayed:.2f} s'}"
                         f" after the fault (limit {FAULT_REACTION_S} s)")
     named = None
-    if reached and exit_code not in (0, None):
+    if reached and exit_code == 0 and (fault["device"], fault["kind"]) in ENDS_MISSION:
+        named = False
+        problems.append(f"exit 0 after the {fault['device']} {fault['kind']} at {t:g} s: it must end the mission")
+    elif reached and exit_code is not None and exit_code != 0:
         words = DEVICE_WORDS.get(fault["device"], (fault["device"],))
         named = any(w in said.lower() for w in words)
         if not named:

@@ -63,11 +63,14 @@ def _mission_entry(job: MissionJob, workdir: str, conn) -> None:
 
 
 def supervise(job: MissionJob) -> dict:
-    """Run ``job``'s mission; ``{"record": dict, "files": {relative path: bytes}}`` (the report's files)."""
+    """Run ``job``'s mission; ``{"record": dict, "files": {relative path: bytes}}`` (the report's files).
+
+    The record's ``wall_time_s`` (and the timeout) count from the mission process's start: a worker's
+    first mission does not pay for its fork server's preloading.
+    """
     workdir = tempfile.mkdtemp(prefix=f"ironing-{job.name}-")
-    started = time.monotonic()
     try:
-        record = _watch(job, workdir, started)
+        record, started = _watch(job, workdir)
         record["wall_time_s"] = round(time.monotonic() - started, 3)
         keep = job.reports == "all" or (job.reports == "failures" and not record["passed"])
         return {"record": record, "files": _files(Path(workdir)) if keep else {}}
@@ -75,13 +78,19 @@ def supervise(job: MissionJob) -> dict:
         shutil.rmtree(workdir, ignore_errors=True)
 
 
-def _watch(job: MissionJob, workdir: str, started: float) -> dict:
+def _watch(job: MissionJob, workdir: str) -> tuple[dict, float]:
+    """The mission's record, and the monotonic time its process started."""
     ctx = _context()
     receiver, sender = ctx.Pipe(duplex=False)
     process = ctx.Process(target=_mission_entry, args=(job, workdir, sender), name=f"mission {job.name}")
-    process.start()
+    process.start()  # returns once the fork server (started and preloaded on first use) has forked it
+    started = time.monotonic()
     sender.close()
     deadline = started + job.timeout_s if job.timeout_s else None
+    return _outcome(job, workdir, process, receiver, deadline), started
+
+
+def _outcome(job: MissionJob, workdir: str, process, receiver, deadline: float | None) -> dict:
     try:
         while True:
             timeout = POLL_S if deadline is None else max(0.0, min(POLL_S, deadline - time.monotonic()))
