@@ -37,7 +37,7 @@ from typing import Any
 from .jobs import MissionJob
 
 VOLATILE = ("wall_time_s",)
-_NUMBERS = ("exit_code", "ticks", "sim_time_s", "iterations", "robot_time_s", "wrinkles", "bumps",
+_NUMBERS = ("exit_code", "ticks", "sim_time_s", "iterations", "robot_time_s", "wrinkles", "wrinkles_on_bumps", "bumps",
             "robot_time_per_wrinkle_s", "wrinkles_left", "bumps_left", "scorch_marks", "contacts_on_bumps",
             "iron_contacts", "pulls")
 
@@ -95,8 +95,10 @@ def of_run(job: MissionJob, result, said: str, cause: tuple[str, str, int] | Non
     left: list[str] = []
     if world is not None:
         truth, gt = world.truth(), ground_truth(world)
-        wrinkles, bumps = len(world.scenario.wrinkles), len(world.scenario.bumps)
-        record.update(wrinkles=wrinkles, bumps=bumps, wrinkles_left=len(gt["wrinkles_left"]),
+        own = [w for w in truth.get("wrinkles", []) if w.get("origin", "scenario") == "scenario"]
+        riding = sum(1 for w in own if w.get("on_bump"))  # folds a pull removes: not wrinkles to iron
+        wrinkles, bumps = len(own) - riding, len(world.scenario.bumps)
+        record.update(wrinkles=wrinkles, wrinkles_on_bumps=riding, bumps=bumps, wrinkles_left=len(gt["wrinkles_left"]),
                       bumps_left=len(gt["bumps_left"]), scorch_marks=len(gt["scorch_marks"]),
                       contacts_on_bumps=len(gt["contacts_on_bumps"]), iron_contacts=gt["iron_contacts"],
                       pulls=gt["pulls"], cleared=not gt["wrinkles_left"] and not gt["bumps_left"])

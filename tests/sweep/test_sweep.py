@@ -11,45 +11,33 @@ from __future__ import annotations
 import csv
 import json
 import os
-import secrets
 import shlex
 import signal
 import socket
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import jsonschema
 import pytest
 
-from drivers.sim import load_scenario, random_scenario
+from drivers.sim import load_scenario
 from executive.cli import main
+from executive.sweep.rayhead import LocalHead, free_port, loopback_env
 from executive.sweep.results import identity, load_schema
 
 HERE = Path(__file__).parent
 ROOT = HERE.parent.parent
 TREE = "trees/ironing.yaml"
 PYTHON = sys.executable
-RAY = str(Path(sys.executable).with_name("ray"))
+QUICK_SEEDS = (38, 71, 115, 118)  # random scenarios of one wrinkle and no bump (short missions; any seeds would do)
 LAMP_AND_ESTOP_SEEDS = (554, 1)  # their drawn faults: light 1 dead from 3.67 s, robot estop at 12.66 s for 2.97 s
 
 
 @pytest.fixture(autouse=True)
 def _at_root(monkeypatch):
     monkeypatch.chdir(ROOT)
-
-
-def quick_seeds(n: int) -> list[int]:
-    """The first ``n`` seeds whose random scenario has at most one wrinkle and no bump (short missions)."""
-    seeds, seed = [], 0
-    while len(seeds) < n:
-        sc = random_scenario(seed)
-        if len(sc.wrinkles) <= 1 and not sc.bumps:
-            seeds.append(seed)
-        seed += 1
-    return seeds
 
 
 def sweep(*argv: str) -> tuple[int, dict]:
@@ -159,67 +147,21 @@ def _session_processes(sid: int) -> list[int]:
 
 
 # ----------------------------------------------------------------------------------------------- Ray
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
-def ray_env():
-    """The environment of a Ray head and its drivers on the loopback interface only, with its own token."""
-    tmp = Path(tempfile.mkdtemp(prefix="ray-sweep-", dir="/tmp"))  # short: Ray's socket paths have a limit
-    token = tmp / "auth_token"
-    token.write_text(secrets.token_hex(32))
-    env = dict(os.environ, RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0",  # loopback addresses, not the host's
-               RAY_AUTH_TOKEN_PATH=str(token), RAY_USAGE_STATS_ENABLED="0", RAY_GRACEFUL_SHUTDOWN_DRAIN_TIMEOUT_S="0")
-    yield env, tmp
-    subprocess.run(["rm", "-rf", str(tmp)], check=False)
+def ray_head():
+    """``ray start --head`` on 127.0.0.1 with 2 CPUs and no dashboard, for this module's tests."""
+    with LocalHead(cpus=2) as head:
+        yield head
 
 
-@pytest.fixture(scope="module")
-def ray_head(ray_env):
-    """``ray start --head`` on 127.0.0.1 with 2 CPUs and no dashboard; stopped (its process group) at the end."""
-    env, tmp = ray_env
-    port = _free_port()
-    log = (tmp / "head.log").open("w")
-    head = subprocess.Popen([RAY, "start", "--head", "--block", "--node-ip-address=127.0.0.1", f"--port={port}",
-                             "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats",
-                             f"--temp-dir={tmp}/ray", f"--dashboard-agent-listen-port={_free_port()}",
-                             "--object-store-memory=100000000"], env=env, start_new_session=True, stdout=log,
-                            stderr=subprocess.STDOUT)
-    try:
-        deadline = time.monotonic() + 60
-        while True:
-            assert head.poll() is None, (tmp / "head.log").read_text()[-2000:]
-            assert time.monotonic() < deadline, "the Ray head did not open its port within 60 s"
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=1).close()
-                break
-            except OSError:
-                time.sleep(0.2)
-        yield f"127.0.0.1:{port}"
-    finally:
-        head.terminate()  # ray start --block stops what it started
-        try:
-            head.wait(20)
-        except subprocess.TimeoutExpired:
-            pass
-        try:
-            os.killpg(head.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-        log.close()
-
-
-def test_the_same_seeds_give_the_same_records_locally_and_on_ray(tmp_path, ray_env, ray_head):
-    env, _ = ray_env
-    seeds = ",".join(map(str, quick_seeds(4)))
+def test_the_same_seeds_give_the_same_records_locally_and_on_ray(tmp_path, ray_head):
+    seeds = ",".join(map(str, QUICK_SEEDS))
     out = tmp_path / "out"
     args = [TREE, "--seeds", seeds, "--hardware", "sim_direct", "--reports", "none", "--out", str(out)]
     code, local = sweep(*args, "--jobs", "2")
     assert local["run"]["backend"] == "processes" and local["totals"]["missions"] == 4
-    ray = subprocess.run([PYTHON, "-m", "executive.cli", "sweep", *args, "--ray", ray_head], cwd=ROOT, env=env,
+    ray = subprocess.run([PYTHON, "-m", "executive.cli", "sweep", *args, "--ray", ray_head.address], cwd=ROOT,
+                         env=ray_head.env,
                          capture_output=True, text=True, timeout=400)
     assert ray.returncode == code, ray.stdout + ray.stderr
     remote = json.loads((out / "sweep.json").read_text())
@@ -235,10 +177,10 @@ def test_the_same_seeds_give_the_same_records_locally_and_on_ray(tmp_path, ray_e
         (first["ticks"], first["sim_time_s"], first["robot_time_s"])
 
 
-def test_a_ray_address_that_does_not_answer_fails_at_once_with_one_line(tmp_path, ray_env):
-    env, _ = ray_env
+def test_a_ray_address_that_does_not_answer_fails_at_once_with_one_line(tmp_path):
+    env = loopback_env(tmp_path)
     refused = subprocess.run([PYTHON, "-m", "executive.cli", "sweep", TREE, "--seeds", "1", "--ray",
-                              f"127.0.0.1:{_free_port()}", "--out", str(tmp_path / "a")], cwd=ROOT, env=env,
+                              f"127.0.0.1:{free_port()}", "--out", str(tmp_path / "a")], cwd=ROOT, env=env,
                              capture_output=True, text=True, timeout=30)
     assert refused.returncode == 2 and refused.stderr.splitlines() == [
         refused.stderr.strip()] and "cannot reach a Ray head there: Connection refused" in refused.stderr
