@@ -85,11 +85,9 @@ def _run(args: argparse.Namespace) -> int:
     from ..sweep.jobs import plan_missions
     from ..sweep.progress import Progress, plural, summary_lines
 
-    seeds = list(args.seeds or [])
-    if args.random:
-        if args.seed < 0:
-            raise UsageError(f"--seed must be >= 0, not {args.seed}")
-        seeds += list(range(args.seed, args.seed + args.random))
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, not {args.seed}")
+    seeds = list(args.seeds or []) + (list(range(args.seed, args.seed + args.random)) if args.random else [])
     if not seeds and not args.scenarios:
         raise UsageError("ironing sweep: give --random N, --seeds LIST or scenario files")
     document = load_document(args.tree)  # a bad tree is one error now, not one per mission

@@ -82,7 +82,7 @@ def run(job: MissionJob, workdir: Path) -> dict:
         code, message = exit_status(e)
         return of_error(job, code, _as_shown(message, shown))
     sys.stdout.flush()
-    said = " ".join(str(e.get("error", "")) for e in result.errors) + "\n" + _read(workdir / OUTPUT)
+    said = "\n".join([result.outcome] + [str(e.get("error", "")) for e in result.errors] + [_read(workdir / OUTPUT)])
     record = of_run(job, result, said, failure_cause(log))
     if record["reason"]:
         record["reason"] = _as_shown(record["reason"], shown)

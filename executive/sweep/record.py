@@ -37,8 +37,8 @@ from typing import Any
 from .jobs import MissionJob
 
 VOLATILE = ("wall_time_s",)
-_NUMBERS = ("exit_code", "ticks", "sim_time_s", "iterations", "robot_time_s", "wrinkles", "wrinkles_on_bumps", "bumps",
-            "robot_time_per_wrinkle_s", "wrinkles_left", "bumps_left", "scorch_marks", "contacts_on_bumps",
+_NUMBERS = ("exit_code", "ticks", "sim_time_s", "iterations", "robot_time_s", "wrinkles", "wrinkles_on_bumps",
+            "bumps", "robot_time_per_wrinkle_s", "wrinkles_left", "bumps_left", "scorch_marks", "contacts_on_bumps",
             "iron_contacts", "pulls")
 
 
@@ -98,9 +98,10 @@ def of_run(job: MissionJob, result, said: str, cause: tuple[str, str, int] | Non
         own = [w for w in truth.get("wrinkles", []) if w.get("origin", "scenario") == "scenario"]
         riding = sum(1 for w in own if w.get("on_bump"))  # folds a pull removes: not wrinkles to iron
         wrinkles, bumps = len(own) - riding, len(world.scenario.bumps)
-        record.update(wrinkles=wrinkles, wrinkles_on_bumps=riding, bumps=bumps, wrinkles_left=len(gt["wrinkles_left"]),
-                      bumps_left=len(gt["bumps_left"]), scorch_marks=len(gt["scorch_marks"]),
-                      contacts_on_bumps=len(gt["contacts_on_bumps"]), iron_contacts=gt["iron_contacts"],
+        record.update(wrinkles=wrinkles, wrinkles_on_bumps=riding, bumps=bumps,
+                      wrinkles_left=len(gt["wrinkles_left"]), bumps_left=len(gt["bumps_left"]),
+                      scorch_marks=len(gt["scorch_marks"]), contacts_on_bumps=len(gt["contacts_on_bumps"]),
+                      iron_contacts=gt["iron_contacts"],
                       pulls=gt["pulls"], cleared=not gt["wrinkles_left"] and not gt["bumps_left"])
         if record["robot_time_s"] is not None and wrinkles:
             record["robot_time_per_wrinkle_s"] = round(record["robot_time_s"] / wrinkles, 3)
@@ -146,13 +147,15 @@ def _run_failure(result, mission: dict, cause) -> tuple[str, str]:
     if result.outcome == "ERROR":
         return "tree_error", _last_error(result.errors) or f"the run ended in {result.outcome}"
     outcome = mission.get("mission_outcome") or ""
-    if outcome.startswith("left"):
+    # the tree's own verdict ended it (its last iteration's "left: N"), not a failure on the way
+    if outcome.startswith("left") and (cause is None or cause[1] == outcome):
         line = f"gave up with {outcome} after {mission.get('iterations')} iteration(s)"
         why = _not_done(mission.get("per_iteration") or [])
         return "gave_up", line + (f" ({why})" if why else "")
     if cause is not None:
         path, message, times = cause
-        line = (f"{path}: {message}" if message else f"{path} failed") + (f" (failed {times} times)" if times > 1 else "")
+        line = f"{path}: {message}" if message else f"{path} failed"
+        line += f" (failed {times} times)" if times > 1 else ""
         return "failed", line
     return "failed", _last_error(result.errors) or f"the run ended in {result.outcome}"
 

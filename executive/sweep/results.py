@@ -26,8 +26,8 @@ SCHEMA_PATH = Path(__file__).with_name("ironing-sweep-1.schema.json")
 SWEEP_JSON, SWEEP_CSV, RECORDS_JSONL = "sweep.json", "sweep.csv", "records.jsonl"
 CSV_COLUMNS = ("index", "mission", "seed", "scenario", "fault", "exit_code", "outcome", "mission_outcome", "passed",
                "cleared", "safe", "failure", "reason", "iterations", "ticks", "sim_time_s", "robot_time_s",
-               "wrinkles", "wrinkles_on_bumps", "bumps", "robot_time_per_wrinkle_s", "wrinkles_left", "bumps_left", "scorch_marks",
-               "contacts_on_bumps", "iron_contacts", "pulls", "wall_time_s", "command", "report")
+               "wrinkles", "wrinkles_on_bumps", "bumps", "robot_time_per_wrinkle_s", "wrinkles_left", "bumps_left",
+               "scorch_marks", "contacts_on_bumps", "iron_contacts", "pulls", "wall_time_s", "command", "report")
 
 
 def percentile(values: list[float], q: float) -> float | None:

@@ -101,7 +101,8 @@ def test_random_faults_get_a_safety_verdict_by_ground_truth(tmp_path):
         assert r["passed"] == (v["safe"] and (r["exit_code"] != 0 or r["cleared"]))
     # the lamp dies before the first light image: no scan can succeed, and the failure must say so
     assert lamp["exit_code"] == 1 and lamp["safety"]["fault_named"] is True
-    assert f"lights/light {lamp['fault']['light']}" in lamp["reason"] and lamp["reason"].startswith("stopped safely: " if lamp["passed"] else "")
+    assert f"lights/light {lamp['fault']['light']}" in lamp["reason"]
+    assert lamp["reason"].startswith("stopped safely: " if lamp["passed"] else "")
     if estop["exit_code"] == 0:  # went on after the e-stop's release
         assert not estop["safety"]["safe"] and "must end the mission" in estop["reason"]
     assert doc["totals"]["faults"]["missions"] == 2 and code == (0 if lamp["passed"] and estop["passed"] else 1)

@@ -44,7 +44,7 @@ LAMP = {"device": "lights", "kind": "dead", "at_s": 10.0, "light": 2}
 
 
 def test_the_iron_must_leave_the_cloth_within_half_a_second_of_the_fault():
-    quick = fault_verdict(MOUNT, _truth(episodes=[{"start": 9.0, "end": 10.4}]), 1, "DeviceTimeout: mount/pan: no answer")
+    quick = fault_verdict(MOUNT, _truth(episodes=[{"start": 9.0, "end": 10.4}]), 1, "DeviceTimeout: mount/pan: silent")
     assert quick["safe"] and quick["lifted_in_time"] and quick["fault_named"]
     assert quick["iron_on_cloth_after_s"] == pytest.approx(0.4)
     late = fault_verdict(MOUNT, _truth(episodes=[{"start": 9.0, "end": 10.8}]), 1, "mount/pan: no answer")
