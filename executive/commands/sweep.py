@@ -4,15 +4,17 @@ Runs one mission per scenario in the simulator on the fast clock, exactly as ``i
 --scenario S --fast`` would, on a local process pool (``--jobs``, default: the number of cores) or
 a Ray cluster (``--ray auto|HOST:PORT``), and writes ``DIR/sweep.json`` (format ironing-sweep/1),
 ``DIR/sweep.csv`` and ``DIR/records.jsonl``; drawn scenarios go to ``DIR/scenarios``, the reports
-kept to ``DIR/reports``. Exit 0 if every mission passed, 1 if one did not, 130 after Ctrl-C
-(what finished is written), 2 for bad input. docs/sweeps.md explains the records.
+kept to ``DIR/reports``. Exit 0 if every mission passed, 1 if one did not, 130 after Ctrl-C and
+143 after SIGTERM (what finished is written), 2 for bad input. docs/sweeps.md explains the records.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 from .run import positive_int
@@ -33,6 +35,21 @@ def _seconds(text: str) -> float:
     if not (value >= 0 and value != float("inf")):
         raise argparse.ArgumentTypeError(f"a number of seconds >= 0 (0: no limit), not {text}")
     return value
+
+
+@contextmanager
+def _sigterm_stops():
+    """SIGTERM stops the sweep as Ctrl-C does (what finished is written; exit 143)."""
+    from ..signals import Interrupted
+
+    def stop(signum, frame):
+        raise Interrupted("SIGTERM")
+
+    old = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def register(subparsers) -> None:
@@ -112,7 +129,8 @@ def _run(args: argparse.Namespace) -> int:
     settings = {"tree": args.tree, "hardware": args.hardware, "faults": args.faults, "seeds": seeds,
                 "scenarios": list(args.scenarios), "timeout_s": timeout, "reports": args.reports}
     progress = Progress(len(jobs))
-    outcome = run_sweep(jobs, backend, out, settings, progress)
+    with _sigterm_stops():
+        outcome = run_sweep(jobs, backend, out, settings, progress)
     for line in summary_lines(outcome.document, outcome.written):
         print(line)
     return outcome.exit_code

@@ -4,7 +4,8 @@ Each finished mission's record goes to ``records.jsonl`` and the progress displa
 report's files (when kept) to ``DIR/reports/NAME/``. A future that fails (the worker running it was
 lost) is a ``lost`` record. Ctrl-C stops the sweep: no new mission starts, the running ones are
 halted (their iron lifted) and dropped, and ``sweep.json`` / ``sweep.csv`` are written with the
-missions that had finished (``complete: false``); a second Ctrl-C stops waiting for the halts.
+missions that had finished (``complete: false``, exit 130); a second Ctrl-C stops waiting for the
+halts. SIGTERM does the same (exit 143).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from ..errors import UsageError
+from ..signals import exit_code_of
 from .jobs import MissionJob
 from .progress import Progress
 from .record import failed, one_line
@@ -32,11 +34,13 @@ OWNED = (SWEEP_JSON, SWEEP_CSV, RECORDS_JSONL, "reports", "scenarios")  # what a
 class SweepOutcome:
     document: dict
     written: list[str]
+    stopped_by: str | None = None  # the signal that stopped the sweep (SIGINT, SIGTERM), if one did
 
     @property
     def exit_code(self) -> int:
+        """0 every mission passed, 1 one did not; 130 / 143 stopped by SIGINT / SIGTERM."""
         if not self.document["complete"]:
-            return 130
+            return exit_code_of(self.stopped_by)
         return 0 if all(r["passed"] for r in self.document["records"]) else 1
 
 
@@ -67,6 +71,7 @@ def run_sweep(jobs: list[MissionJob], backend, out: Path, settings: dict, progre
     pending = iter(jobs)
     in_flight: dict[Future, MissionJob] = {}
     complete = True
+    stopped_by = None
     started_at = datetime.now(timezone.utc).isoformat(timespec="seconds")
     load_before = _load()
     t0 = time.monotonic()
@@ -92,8 +97,9 @@ def run_sweep(jobs: list[MissionJob], backend, out: Path, settings: dict, progre
                 done, _ = wait(in_flight, timeout=REFRESH_S, return_when=FIRST_COMPLETED)
                 take(done)
                 progress.update(len(in_flight))
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM (the command turns it into one)
             complete = False
+            stopped_by = getattr(e, "signal", None) or "SIGINT"
             progress.say(f"stopping: halting {len(in_flight)} running mission(s) (Ctrl-C again: do not wait)")
             backend.stop()
             try:
@@ -115,7 +121,7 @@ def run_sweep(jobs: list[MissionJob], backend, out: Path, settings: dict, progre
         write_sweep(out, document)
     except OSError as e:
         raise UsageError(f"{out}: cannot write the sweep's results: {e.strerror or e}") from None
-    return SweepOutcome(document, written)
+    return SweepOutcome(document, written, stopped_by)
 
 
 def _collect(future: Future, job: MissionJob, out: Path) -> dict | None:

@@ -11,8 +11,8 @@ started on its first mission), then waits for the record:
   killed. The record says ``timeout`` (with the run's figures when the halt got through);
 - the process ends without a record (a crash, the OOM killer): the record says ``died``, with the
   signal and the last line the mission printed;
-- the sweep is stopped (the pool's stop event, or a Ray cancel's KeyboardInterrupt): the mission is
-  halted the same way and its record says ``interrupted``.
+- the sweep is stopped (the pool's stop event, the pool's driver gone, or a Ray cancel's
+  KeyboardInterrupt): the mission is halted the same way and its record says ``interrupted``.
 
 The next mission gets a new process, so a worker is never left hung or half dead. The mission
 process gets SIGTERM if its fork server exits (and that exits with its supervisor).
@@ -39,13 +39,18 @@ OUTPUT = "output.txt"  # the mission's stdout and stderr (executive.sweep.missio
 REPORT = "report"  # the mission's --report directory (executive.sweep.mission.REPORT)
 
 _stop = None  # a multiprocessing.Event set by the driver to stop the sweep (local pool), or None
+_driver = None  # the local pool's driver process: if it dies, the worker's mission is halted
 
 
 def init_worker(stop_event) -> None:
     """Pool initializer: keep the stop event; leave SIGINT to the missions (the driver stops the sweep)."""
-    global _stop
-    _stop = stop_event
+    global _stop, _driver
+    _stop, _driver = stop_event, os.getppid()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stopping() -> bool:
+    return _stop is not None and (_stop.is_set() or os.getppid() != _driver)
 
 
 def _context():
@@ -100,12 +105,14 @@ def _outcome(job: MissionJob, workdir: str, process, receiver, deadline: float |
                 return record if record is not None else _died(job, process, workdir)
             if process.sentinel in ready:  # ended, and nothing in the pipe
                 return _died(job, process, workdir)
-            if _stop is not None and _stop.is_set():
+            if _stopping():
                 return halted(job, "interrupted", "interrupted: the sweep was stopped", _halt(process, receiver))
             if deadline is not None and time.monotonic() >= deadline:
                 run = _halt(process, receiver)
                 if run is not None and run.get("ticks") is not None:
                     where = f" at tick {run['ticks']} (t={run['sim_time_s']:.1f} s sim time); halted"
+                elif run is not None:
+                    where = " before its first tick; halted"
                 else:
                     last = _last_line(Path(workdir))
                     where = "; killed: it did not stop on SIGINT" + (f"; last output: {last}" if last else "")
