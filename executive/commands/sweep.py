@@ -56,7 +56,7 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("sweep", help="run a tree on many simulated scenarios (process pool or Ray)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("tree", help="the tree file (format ironing-tree/1)")
-    p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="scenario files to run as they are")
+    p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="scenario files to run as they are (right after TREE)")
     p.add_argument("--random", type=positive_int, metavar="N",
                    help="draw N scenarios from `ironing sim random`'s generator, seeds S..S+N-1")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="the first seed of --random (default 0); "

@@ -31,6 +31,8 @@ and the number of jobs.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -78,7 +80,7 @@ def of_error(job: MissionJob, exit_code: int, message: str) -> dict:
     return failed(job, failure, one_line(message), exit_code=exit_code, outcome=outcome)
 
 
-def of_run(job: MissionJob, result, said: str, cause: tuple[str, str, int] | None) -> dict:
+def of_run(job: MissionJob, result, said: str, cause: Cause | None) -> dict:
     """The record of a finished run (:class:`~executive.runner.RunResult`); ``said``: its errors and
     output (where a fault must be named); ``cause``: :func:`failure_cause` of its tick log."""
     from executive.mission_report import ground_truth, mission_summary
@@ -127,7 +129,7 @@ def of_run(job: MissionJob, result, said: str, cause: tuple[str, str, int] | Non
 
 def _why(result, mission: dict, cause, problems: list[str], left: list[str], fault_reached: bool) -> tuple[str, str]:
     """The failure's word and its line (see the module doc)."""
-    truth = f"ground truth: {_count(left)} left: {', '.join(left)}" if left else "ground truth: the cloth is clear"
+    truth = f"ground truth: {_count(left)} left: {'; '.join(left)}" if left else "ground truth: the cloth is clear"
     if problems:
         what = "; ".join(problems)
         if result.exit_code != 0:
@@ -147,25 +149,39 @@ def _run_failure(result, mission: dict, cause) -> tuple[str, str]:
     if result.outcome == "ERROR":
         return "tree_error", _last_error(result.errors) or f"the run ended in {result.outcome}"
     outcome = mission.get("mission_outcome") or ""
-    # the tree's own verdict ended it (its last iteration's "left: N"), not a failure on the way
-    if outcome.startswith("left") and (cause is None or cause[1] == outcome):
+    why = _not_done(mission.get("per_iteration") or []) if outcome.startswith("left") else ""
+    # the tree's own verdict ended it (its last iteration's "left: N", or its iteration limit), not an error
+    if outcome.startswith("left") and (cause is None or not cause.error):
         line = f"gave up with {outcome} after {mission.get('iterations')} iteration(s)"
-        why = _not_done(mission.get("per_iteration") or [])
+        if cause is not None and cause.message != outcome:
+            line += f": {cause.path}: {cause.message}"
         return "gave_up", line + (f" ({why})" if why else "")
     if cause is not None:
-        path, message, times = cause
-        line = f"{path}: {message}" if message else f"{path} failed"
-        line += f" (failed {times} times)" if times > 1 else ""
+        line = f"{cause.path}: {cause.message}" + (f" (failed {cause.times} times)" if cause.times > 1 else "")
+        if outcome:
+            line += f"; the last iteration ended {outcome}" + (f" ({why})" if why else "")
         return "failed", line
     return "failed", _last_error(result.errors) or f"the run ended in {result.outcome}"
 
 
-def failure_cause(log_path: str | Path) -> tuple[str, str, int] | None:
-    """The leaf whose FAILURE ended the run, from its tick log: ``(path, message, times it failed so)``.
+@dataclass(frozen=True)
+class Cause:
+    """The node whose FAILURE ended a run (from its tick log)."""
 
-    The cause is the first leaf that changed to FAILURE in the tick where a child of the root first
-    did (a recovery branch such as a safe stop may run for ticks after it), else the last leaf that
-    failed at all; None if no leaf failed (or there is no readable log).
+    path: str
+    message: str
+    times: int  # how often it failed with this message during the run (retries)
+    error: bool  # an exception was recorded in that tick (a device fault, a bug), not a verdict of the tree
+
+
+def failure_cause(log_path: str | Path) -> Cause | None:
+    """The cause of a failed run, read from its tick log.
+
+    In the tick where a child of the root first changed to FAILURE (a recovery branch such as a safe
+    stop may run for ticks after it), the first node to change to FAILURE with a message: changes are
+    listed from the leaves up, so that is the leaf that failed, or the decorator that gave up (a
+    repeat limit, a timeout). Without such a tick, the last node that failed with a message. None if
+    nothing failed with a message, or there is no readable log.
     """
     from executive.ticklog import read_log
 
@@ -174,20 +190,22 @@ def failure_cause(log_path: str | Path) -> tuple[str, str, int] | None:
     except Exception:  # noqa: BLE001 - no log, no cause: the record says what else it knows
         return None
     nodes = log.header.get("nodes", [])
-    parents = {n.get("parent") for n in nodes}
     roots = [n["path"] for n in nodes if n.get("parent") is None]
     top = {n["path"] for n in nodes if roots and n.get("parent") == roots[0]}
-    leaves = {n["path"] for n in nodes} - parents
-    failures = []  # (path, message) of each leaf FAILURE, in order
-    cause = None
+    failures: list[tuple[str, str]] = []  # (path, message) of each FAILURE with a message, in order
+    found = None
     for record in log.records:
         changes = [c for c in record.get("changes", []) if c.get("to") == "FAILURE"]
-        leaf = [(c["path"], one_line(c.get("msg") or "")) for c in changes if c.get("path") in leaves]
-        failures += leaf
-        if cause is None and leaf and any(c.get("path") in top for c in changes):
-            cause = leaf[0]
-    cause = cause or (failures[-1] if failures else None)
-    return None if cause is None else (cause[0], cause[1], failures.count(cause))
+        said = [(c["path"], one_line(c.get("msg") or "")) for c in changes if (c.get("msg") or "").strip()]
+        failures += said
+        if found is None and said and any(c.get("path") in top for c in changes):
+            found = (said[0], bool(record.get("errors")))
+    if found is None and failures:
+        found = (failures[-1], False)
+    if found is None:
+        return None
+    (path, message), error = found
+    return Cause(path, message, failures.count((path, message)), error)
 
 
 def _last_error(errors: list[dict]) -> str | None:
@@ -213,13 +231,21 @@ def _not_done(records: list[dict]) -> str:
 
 
 def _wrinkle_left(w: dict) -> str:
+    """``wrinkle 7 at (0.121, -0.050), 9.2 cm, 5.3 mm high``; a crease (from ironing a bump) or a fold on a bump."""
     kind = "crease" if w.get("origin") == "crease" else "wrinkle"
     where = f" on bump {w['bump']}" if w.get("on_bump") else ""
-    return f"{kind} {w.get('index')}{where} ({1000 * float(w.get('max_height', 0.0)):.1f} mm high)"
+    size = []
+    if "p0" in w and "p1" in w:
+        (x0, y0), (x1, y1) = w["p0"][:2], w["p1"][:2]
+        where += f" at ({(x0 + x1) / 2:.3f}, {(y0 + y1) / 2:.3f})"
+        size.append(f"{100 * float(w.get('length', math.hypot(x1 - x0, y1 - y0))):.1f} cm")
+    size.append(f"{1000 * float(w.get('max_height', 0.0)):.1f} mm high")
+    return f"{kind} {w.get('index')}{where}, {', '.join(size)}"
 
 
 def _bump_left(b: dict) -> str:
-    return f"bump {b.get('index')} ({1000 * float(b.get('height', 0.0)):.1f} mm high)"
+    at = f" at ({b['center'][0]:.3f}, {b['center'][1]:.3f})" if len(b.get("center") or ()) >= 2 else ""
+    return f"bump {b.get('index')}{at}, {1000 * float(b.get('height', 0.0)):.1f} mm high"
 
 
 def _count(left: list[str]) -> str:

@@ -139,3 +139,14 @@ def test_an_out_that_is_a_file_is_refused(tmp_path, capsys):
     (tmp_path / "f").write_text("x")
     assert main(["sweep", "trees/ironing.yaml", "--seeds", "1", "--out", str(tmp_path / "f")]) == 2
     assert "--out names a directory" in capsys.readouterr().err
+
+
+def test_the_cause_of_a_failure_is_the_node_that_failed_not_the_safe_stop_after_it(tmp_path):
+    from executive.runner import run_tree
+    from executive.sweep.record import Cause, failure_cause
+
+    log = tmp_path / "ticks.jsonl"
+    result = run_tree("tests/sweep/trees/fails.yaml", fast=True, log_path=log, out=io.StringIO())
+    assert result.exit_code == 1
+    assert failure_cause(log) == Cause("main/run/boom", "DeviceFault: mount/pan: drive in FAULT", 3, False)
+    assert failure_cause(tmp_path / "missing.jsonl") is None
