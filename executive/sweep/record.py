@@ -218,15 +218,28 @@ def _last_error(errors: list[dict]) -> str | None:
 
 
 def _not_done(records: list[dict]) -> str:
-    """What the last iteration could not act on: the planners' rejections and the controller's skips."""
+    """What the iterations did (pulls and ironing actions done of those planned, per iteration), and what
+    the last one could not act on: the planners' rejections, the controller's skips, what it left and why."""
     if not records:
         return ""
+    history = []
+    for r in records:
+        done = [str(d.get("action", "")) for d in r.get("done") or []]
+        acts = [(sum(a.startswith("pull") for a in done), r.get("pulls_planned") or 0, "pulls"),
+                (sum(a.startswith("iron") for a in done), r.get("iron_actions_planned") or 0, "irons")]
+        history.append(", ".join(f"{n}/{of} {what}" for n, of, what in acts if of or n) or "nothing planned")
+    parts = ["done: " + "; ".join(f"{r.get('iteration', i + 1)}: {h}" for i, (r, h) in
+                                  enumerate(zip(records, history)))]
     last = records[-1]
-    parts = [f"rejected {r['what']}: {r['reason']}" for r in last.get("rejected") or []
-             if not str(r.get("reason", "")).startswith(("probability", "the same wrinkle as"))]
+    parts += [f"rejected {r['what']}: {r['reason']}" for r in last.get("rejected") or []
+              if not str(r.get("reason", "")).startswith(("probability", "the same wrinkle as"))]
     parts += [f"skipped {s.get('action')}: {s.get('reason')}" for s in last.get("skipped") or []]
-    if not parts and last.get("wrinkles_left"):
-        parts.append(f"{len(last['wrinkles_left'])} wrinkle(s) still seen")
+    why_left: dict[str, int] = {}
+    for item in last.get("left") or []:
+        if isinstance(item, dict):
+            why = str(item.get("why", "?"))
+            why_left[why] = why_left.get(why, 0) + 1
+    parts += [f"{n} left: {why}" for why, n in why_left.items()]
     return "; ".join(one_line(str(p)) for p in parts)
 
 

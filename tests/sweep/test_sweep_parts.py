@@ -150,3 +150,16 @@ def test_the_cause_of_a_failure_is_the_node_that_failed_not_the_safe_stop_after_
     assert result.exit_code == 1
     assert failure_cause(log) == Cause("main/run/boom", "DeviceFault: mount/pan: drive in FAULT", 3, False)
     assert failure_cause(tmp_path / "missing.jsonl") is None
+
+
+def test_a_mission_that_gave_up_says_what_each_iteration_did_and_why_things_were_left():
+    from executive.sweep.record import _not_done
+
+    pull = {"action": "pull bump 0"}
+    records = [{"iteration": i, "pulls_planned": 3, "iron_actions_planned": 0, "done": [pull] * 3 + [{"action": "rest"}],
+                "rejected": [{"what": "wrinkle 2", "reason": "probability 0.2 below 0.5"}],
+                "skipped": [{"action": "iron wrinkle 4", "reason": "unreachable"}] if i == 2 else [],
+                "left": [{"what": f"wrinkle {k}", "why": "not ironed yet: the bumps are pulled first"} for k in range(2)]}
+               for i in (1, 2)]
+    assert _not_done(records) == ("done: 1: 3/3 pulls; 2: 3/3 pulls; skipped iron wrinkle 4: unreachable; "
+                                  "2 left: not ironed yet: the bumps are pulled first")
