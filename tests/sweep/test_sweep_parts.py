@@ -156,10 +156,11 @@ def test_a_mission_that_gave_up_says_what_each_iteration_did_and_why_things_were
     from executive.sweep.record import _not_done
 
     pull = {"action": "pull bump 0"}
-    records = [{"iteration": i, "pulls_planned": 3, "iron_actions_planned": 0, "done": [pull] * 3 + [{"action": "rest"}],
+    left = [{"what": f"wrinkle {k}", "why": "not ironed yet: the bumps are pulled first"} for k in range(2)]
+    records = [{"iteration": i, "pulls_planned": 3, "iron_actions_planned": 0, "left": left,
+                "done": [pull] * 3 + [{"action": "rest"}],
                 "rejected": [{"what": "wrinkle 2", "reason": "probability 0.2 below 0.5"}],
-                "skipped": [{"action": "iron wrinkle 4", "reason": "unreachable"}] if i == 2 else [],
-                "left": [{"what": f"wrinkle {k}", "why": "not ironed yet: the bumps are pulled first"} for k in range(2)]}
+                "skipped": [{"action": "iron wrinkle 4", "reason": "unreachable"}] if i == 2 else []}
                for i in (1, 2)]
     assert _not_done(records) == ("done: 1: 3/3 pulls; 2: 3/3 pulls; skipped iron wrinkle 4: unreachable; "
                                   "2 left: not ironed yet: the bumps are pulled first")
