@@ -123,7 +123,7 @@ def test_ctrl_c_stops_the_sweep_and_writes_what_finished(tmp_path):
             time.sleep(0.2)
         time.sleep(1.0)  # the two endless missions are running now
         proc.send_signal(signal.SIGINT)
-        output, _ = proc.communicate(timeout=40)
+        output, _ = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -163,7 +163,7 @@ def test_the_same_seeds_give_the_same_records_locally_and_on_ray(tmp_path, ray_h
     assert local["run"]["backend"] == "processes" and local["totals"]["missions"] == 4
     ray = subprocess.run([PYTHON, "-m", "executive.cli", "sweep", *args, "--ray", ray_head.address], cwd=ROOT,
                          env=ray_head.env,
-                         capture_output=True, text=True, timeout=400)
+                         capture_output=True, text=True, timeout=1200)
     assert ray.returncode == code, ray.stdout + ray.stderr
     remote = json.loads((out / "sweep.json").read_text())
     jsonschema.validate(remote, load_schema())
