@@ -11,8 +11,8 @@ started on its first mission), then waits for the record:
   killed. The record says ``timeout`` (with the run's figures when the halt got through);
 - the process ends without a record (a crash, the OOM killer): the record says ``died``, with the
   signal and the last line the mission printed;
-- the sweep is stopped (the pool's stop event, or a Ray cancel's KeyboardInterrupt): the mission is
-  halted the same way and its record says ``interrupted``.
+- the sweep is stopped (the pool's stop event, the pool's driver gone, or a Ray cancel's
+  KeyboardInterrupt): the mission is halted the same way and its record says ``interrupted``.
 
 The next mission gets a new process, so a worker is never left hung or half dead. The mission
 process gets SIGTERM if its fork server exits (and that exits with its supervisor).
@@ -39,13 +39,18 @@ OUTPUT = "output.txt"  # the mission's stdout and stderr (executive.sweep.missio
 REPORT = "report"  # the mission's --report directory (executive.sweep.mission.REPORT)
 
 _stop = None  # a multiprocessing.Event set by the driver to stop the sweep (local pool), or None
+_driver = None  # the local pool's driver process: if it dies, the worker's mission is halted
 
 
 def init_worker(stop_event) -> None:
     """Pool initializer: keep the stop event; leave SIGINT to the missions (the driver stops the sweep)."""
-    global _stop
-    _stop = stop_event
+    global _stop, _driver
+    _stop, _driver = stop_event, os.getppid()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stopping() -> bool:
+    return _stop is not None and (_stop.is_set() or os.getppid() != _driver)
 
 
 def _context():
@@ -63,11 +68,14 @@ def _mission_entry(job: MissionJob, workdir: str, conn) -> None:
 
 
 def supervise(job: MissionJob) -> dict:
-    """Run ``job``'s mission; ``{"record": dict, "files": {relative path: bytes}}`` (the report's files)."""
+    """Run ``job``'s mission; ``{"record": dict, "files": {relative path: bytes}}`` (the report's files).
+
+    The record's ``wall_time_s`` (and the timeout) count from the mission process's start: a worker's
+    first mission does not pay for its fork server's preloading.
+    """
     workdir = tempfile.mkdtemp(prefix=f"ironing-{job.name}-")
-    started = time.monotonic()
     try:
-        record = _watch(job, workdir, started)
+        record, started = _watch(job, workdir)
         record["wall_time_s"] = round(time.monotonic() - started, 3)
         keep = job.reports == "all" or (job.reports == "failures" and not record["passed"])
         return {"record": record, "files": _files(Path(workdir)) if keep else {}}
@@ -75,13 +83,19 @@ def supervise(job: MissionJob) -> dict:
         shutil.rmtree(workdir, ignore_errors=True)
 
 
-def _watch(job: MissionJob, workdir: str, started: float) -> dict:
+def _watch(job: MissionJob, workdir: str) -> tuple[dict, float]:
+    """The mission's record, and the monotonic time its process started."""
     ctx = _context()
     receiver, sender = ctx.Pipe(duplex=False)
     process = ctx.Process(target=_mission_entry, args=(job, workdir, sender), name=f"mission {job.name}")
-    process.start()
+    process.start()  # returns once the fork server (started and preloaded on first use) has forked it
+    started = time.monotonic()
     sender.close()
     deadline = started + job.timeout_s if job.timeout_s else None
+    return _outcome(job, workdir, process, receiver, deadline), started
+
+
+def _outcome(job: MissionJob, workdir: str, process, receiver, deadline: float | None) -> dict:
     try:
         while True:
             timeout = POLL_S if deadline is None else max(0.0, min(POLL_S, deadline - time.monotonic()))
@@ -91,12 +105,14 @@ def _watch(job: MissionJob, workdir: str, started: float) -> dict:
                 return record if record is not None else _died(job, process, workdir)
             if process.sentinel in ready:  # ended, and nothing in the pipe
                 return _died(job, process, workdir)
-            if _stop is not None and _stop.is_set():
+            if _stopping():
                 return halted(job, "interrupted", "interrupted: the sweep was stopped", _halt(process, receiver))
             if deadline is not None and time.monotonic() >= deadline:
                 run = _halt(process, receiver)
                 if run is not None and run.get("ticks") is not None:
                     where = f" at tick {run['ticks']} (t={run['sim_time_s']:.1f} s sim time); halted"
+                elif run is not None:
+                    where = " before its first tick; halted"
                 else:
                     last = _last_line(Path(workdir))
                     where = "; killed: it did not stop on SIGINT" + (f"; last output: {last}" if last else "")
