@@ -14,13 +14,39 @@ iron), a bump at least ``BUMP_LEFT`` high.
 
 from __future__ import annotations
 
+import json
+import re
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
+from .jsondata import jsonable
+
+FORMAT = "ironing-report/1"
+SCHEMA_PATH = Path(__file__).resolve().parent / "ironing-report-1.schema.json"
 WRINKLE_LEFT = 0.001  # m
 WRINKLE_LEFT_LENGTH = 0.01  # m
 BUMP_LEFT = 0.005  # m: the default pulling threshold
+DIGITS = 5  # decimals of the report's lengths (0.01 mm), times (0.01 ms) and probabilities
+_LABEL = re.compile(r"^(pull bump|iron wrinkle) (\d+)")
+
+
+def rounded(value, digits: int = DIGITS):
+    """``value`` (JSON) with every float rounded to ``digits`` decimals."""
+    if isinstance(value, float):
+        return round(value, digits)
+    if isinstance(value, list):
+        return [rounded(v, digits) for v in value]
+    if isinstance(value, dict):
+        return {k: rounded(v, digits) for k, v in value.items()}
+    return value
+
+
+@lru_cache(maxsize=1)
+def schema() -> dict:
+    """The JSON Schema of ``summary.json`` (shipped as ``executive/ironing-report-1.schema.json``)."""
+    return json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
 
 
 def ground_truth(world) -> dict:
@@ -36,55 +62,185 @@ def ground_truth(world) -> dict:
         "iron_contacts": int(contact.get("count", 0)),
         "iron_contact_time_s": float(contact.get("total_time", 0.0)),
         "pulls": len(truth.get("pulls", [])),
+        "wrinkles": [{k: w[k] for k in ("index", "p0", "p1", "height", "max_height", "origin") if k in w}
+                     for w in truth.get("wrinkles", [])],  # every wrinkle: its height at the start and now
+    }
+
+
+def _acted_on(done: list[dict]) -> tuple[set[int], set[str]]:
+    """Bumps pulled and action labels done, from an iteration's ``done`` records."""
+    bumps = set()
+    for d in done:
+        m = _LABEL.match(str(d.get("action", "")))
+        if m and m.group(1) == "pull bump":
+            bumps.add(int(m.group(2)))
+    return bumps, {str(d.get("action")) for d in done}
+
+
+def left_after(record: dict, detail: dict | None) -> dict:
+    """What an iteration's actions left of what it found to pull or iron, each with the reason.
+
+    ``{"bumps": [{bump, center, height, reason}], "wrinkles": [{wrinkle, p0, p1, probability, reason}]}``.
+    A wrinkle is done when every action planned for it (its pieces, or a merged
+    action naming it in ``also``) was done. This is what the executive knows
+    when the iteration ends; the next scan (or the ground truth) says what
+    the cloth really shows.
+    """
+    if detail is None or detail.get("analysis") is None:
+        return {"bumps": [], "wrinkles": []}
+    if "left" in record:  # the iteration's own list (skills.mission.EndIteration): each item, why, which check
+        return _left_of_record(record["left"], detail["analysis"])
+    from skills.resources import analysis_dict
+
+    data = analysis_dict(detail["analysis"])
+    pull_plan, iron_plan = detail.get("pull_plan"), detail.get("iron_plan")
+    pulled, labels = _acted_on(record.get("done") or [])
+    reasons: dict[str, str] = {}
+    for plan in (pull_plan, iron_plan):
+        for r in getattr(plan, "rejected", ()) or ():
+            reasons.setdefault(re.sub(r" piece \d+$", "", r.what), r.reason)
+    skipped = {s.get("action"): s.get("reason", "") for s in record.get("skipped") or []}
+    bumps = []
+    for i, b in enumerate(data["bumps"]):
+        if b["height"] <= data.get("pull_height", BUMP_LEFT) or i in pulled:
+            continue
+        action = next((a for a in getattr(pull_plan, "actions", ()) if a.bump == i), None)
+        why = reasons.get(f"bump {i}") or (skipped.get(action.label) if action is not None else None) or \
+            ("not pulled" if pull_plan is not None else "no pull was planned")
+        bumps.append({"bump": i, "center": b["center"], "height": b["height"], "reason": why})
+    wrinkles = []
+    actions = list(getattr(iron_plan, "actions", ()))
+    for i, w in enumerate(data["wrinkles"]):
+        if w["probability"] < data["threshold"]:
+            continue
+        mine = [a for a in actions if a.wrinkle == i or i in a.also]
+        if mine and all(a.label in labels for a in mine):
+            continue
+        why = next((skipped[a.label] for a in mine if a.label in skipped), None) or reasons.get(f"wrinkle {i}")
+        if why is None:
+            why = ("not ironed in this iteration: the bumps are pulled first" if iron_plan is None and pull_plan
+                   is not None else "not ironed: the ironing did not finish" if mine else "not ironed")
+        wrinkles.append({"wrinkle": i, "p0": w["p0"], "p1": w["p1"], "probability": w["probability"],
+                         "reason": why})
+    return {"bumps": bumps, "wrinkles": wrinkles}
+
+
+def _left_of_record(left: list[dict], analysis) -> dict:
+    """The iteration record's ``left`` items ({what, why, check}) in the report's form, with where each is."""
+    from skills.resources import analysis_dict
+
+    data = analysis_dict(analysis)
+    bumps, wrinkles = [], []
+    for item in left:
+        kind, _, rest = str(item.get("what", "")).partition(" ")
+        index = int(rest.split()[0]) if rest.split() and rest.split()[0].isdigit() else None
+        if kind == "bump" and index is not None and index < len(data["bumps"]):
+            b = data["bumps"][index]
+            bumps.append({"bump": index, "center": b["center"], "height": b["height"], "reason": item["why"],
+                          "check": item.get("check", "")})
+        elif kind == "wrinkle" and index is not None and index < len(data["wrinkles"]):
+            w = data["wrinkles"][index]
+            if not any(x["wrinkle"] == index for x in wrinkles):  # pieces of one wrinkle: one item
+                wrinkles.append({"wrinkle": index, "p0": w["p0"], "p1": w["p1"], "probability": w["probability"],
+                                 "reason": item["why"], "check": item.get("check", "")})
+    return {"bumps": bumps, "wrinkles": wrinkles}
+
+
+def overview(blackboard: dict) -> dict | None:
+    """The mission in figures (None if the blackboard holds no iteration records: not a mission)."""
+    records = blackboard.get("/iterations") or []
+    if not records:
+        return None
+    details = {d.get("iteration"): d for d in blackboard.get("/iteration_details") or []}
+    done = [d for r in records for d in r.get("done") or []]
+    pulls = sum(1 for d in done if str(d.get("action", "")).startswith("pull"))
+    ironed = {(r.get("iteration"), m.group(2)) for r in records for d in r.get("done") or []
+              for m in [_LABEL.match(str(d.get("action", "")))] if m and m.group(1) == "iron wrinkle"}
+    last = records[-1]
+    left = left_after(last, details.get(last.get("iteration")))
+    return {
+        "iterations": len(records),
+        "pulls_done": pulls,
+        "iron_actions_done": len(done) - pulls,
+        "wrinkles_ironed": len(ironed),
+        "robot_time_s": round(sum(r.get("robot_time_s", 0.0) for r in records), 3),
+        "travel_m": round(sum(r.get("travel_m", 0.0) for r in records), 4),
+        "mission_outcome": blackboard.get("/outcome"),
+        "left": left["bumps"] + left["wrinkles"],
     }
 
 
 def mission_summary(result, report_dir: Path | None) -> dict:
-    """Report contributor (``executive.runner``): iterations, robot time, travel, ground truth, figures."""
+    """Report contributor (``executive.runner``): iterations, robot time, travel, ground truth, figures, index.html."""
     bb = result.blackboard or {}
-    records = bb.get("/iterations") or []
-    if not records:  # not a mission, or stopped in its first iteration: the cloth's state is still news
-        early = {"planned_contacts": int(bb.get("/planned_contacts") or 0)} if "/planned_contacts" in bb else {}
-        return {**early, "ground_truth": ground_truth(result.world)} if result.world is not None else early
-    summary = {
-        "iterations": len(records),
-        "robot_time_s": round(sum(r.get("robot_time_s", 0.0) for r in records), 3),
-        "travel_m": round(sum(r.get("travel_m", 0.0) for r in records), 4),
-        "mission_outcome": bb.get("/outcome"),
-        "planned_contacts": int(bb.get("/planned_contacts") or 0),  # the iron's planned contacts with the cloth
-        "per_iteration": records,
-    }
-    if result.world is not None:
-        summary["ground_truth"] = ground_truth(result.world)
+    summary = overview(bb)
+    if summary is None:  # not a mission, or stopped in its first iteration: the cloth's state is still news
+        summary = {"ground_truth": ground_truth(result.world)} if result.world is not None else {}
+        if "/planned_contacts" in bb:
+            summary["planned_contacts"] = int(bb.get("/planned_contacts") or 0)
+    else:
+        summary["planned_contacts"] = int(bb.get("/planned_contacts") or 0)  # the iron's planned contacts
+        details = {d.get("iteration"): d for d in bb.get("/iteration_details") or []}
+        per_iteration = []
+        for record in bb.get("/iterations") or []:
+            entry = jsonable(record)
+            left = left_after(record, details.get(record.get("iteration")))
+            entry["wrinkles_left"], entry["bumps_left"] = left["wrinkles"], left["bumps"]
+            per_iteration.append(entry)
+        summary["per_iteration"] = per_iteration
+        if result.world is not None:
+            summary["ground_truth"] = ground_truth(result.world)
+        if report_dir is not None:
+            start = _scenario_truth(result.world)
+            figures = []
+            for detail in bb.get("/iteration_details") or []:
+                path = Path(report_dir) / f"iteration-{detail['iteration']}.png"
+                save_iteration_figure(detail, path, start)
+                figures.append(path.name)
+            summary["figures"] = figures
+    summary = rounded(jsonable(summary))
     if report_dir is not None:
-        figures = []
-        for detail in bb.get("/iteration_details") or []:
-            path = Path(report_dir) / f"iteration-{detail['iteration']}.png"
-            save_iteration_figure(detail, path)
-            figures.append(path.name)
-        summary["figures"] = figures
+        from .report_html import write_html
+
+        summary["html"] = write_html(Path(report_dir), {**result.summary, **summary}, result.log_path).name
     return summary
 
 
-def save_iteration_figure(detail: dict, path: Path) -> Path:
-    """Left: the fused height map, bumps (GMM at 1 and 2 sigma), wrinkles with P (green at or above the threshold).
-    Right: the plan on the same map: the iron's actions in order with their direction, the pulls (Fig. 6 style)."""
+def _scenario_truth(world) -> dict | None:
+    """The scenario's wrinkles and bumps as they were at the start (a simulated world only)."""
+    scenario = getattr(world, "scenario", None)
+    if scenario is None:
+        return None
+    return {"wrinkles": [{"p0": list(w.p0), "p1": list(w.p1)} for w in getattr(scenario, "wrinkles", [])
+                         if hasattr(w, "p0") and hasattr(w, "p1")],
+            "bumps": [{"center": list(b.center), "sigma": list(b.sigma), "angle_deg": float(np.degrees(b.angle))}
+                      for b in getattr(scenario, "bumps", [])]}
+
+
+def save_iteration_figure(detail: dict, path: Path, truth: dict | None = None) -> Path:
+    """Left: the fused height map, bumps (GMM at 1 and 2 sigma), wrinkles with P (green at or above the threshold),
+    and in simulation the scenario's wrinkles and bumps as they were at the start (``truth``, dashed).
+    Right: the plan on the same map: the iron's actions in order with their direction, each pull as an arrow
+    from its bump to the grasp and on in its direction (drawn 3 cm long at least, labelled with its real
+    distance); "clear" when there is nothing to do."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Ellipse
 
     from skills.planning import BumpTarget, Rect, WrinkleTarget
     from skills.planning.figure import draw_plan
+    from skills.resources import analysis_dict
 
     analysis = detail["analysis"]
-    data = analysis.to_json()
+    data = analysis_dict(analysis)
     hm = analysis.height_map
     h, w = hm.shape
     x0, y0 = hm.origin
     extent = (x0, x0 + w * hm.cell, y0, y0 + h * hm.cell)
-    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(13, 5.2), constrained_layout=True)
+    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(13, 5.4), constrained_layout=True)
     heights = np.asarray(hm.height) * 1000.0
     im = ax_a.imshow(heights, origin="lower", extent=extent, cmap="viridis")
     fig.colorbar(im, ax=ax_a, label="height (mm)")
@@ -98,11 +254,37 @@ def save_iteration_figure(detail: dict, path: Path) -> Path:
         ax_a.plot([wr["p0"][0], wr["p1"][0]], [wr["p0"][1], wr["p1"][1]], "-", lw=2.5 if above else 1.2,
                   color="lime" if above else "orange")
         ax_a.annotate(f"{wr['probability']:.2f}", wr["p1"], color="white", fontsize=8)
+    legend = [Line2D([], [], color="red", lw=1.2, label="bump (1, 2 sigma)"),
+              Line2D([], [], color="lime", lw=2.5, label=f"wrinkle, P >= {data['threshold']:.2f}"),
+              Line2D([], [], color="orange", lw=1.2, label="wrinkle below the threshold")]
+    if truth is not None:
+        for tw in truth.get("wrinkles", []):
+            ax_a.plot([tw["p0"][0], tw["p1"][0]], [tw["p0"][1], tw["p1"][1]], "--", color="white", lw=0.9)
+        for tb in truth.get("bumps", []):
+            ax_a.add_patch(Ellipse(tb["center"], 4 * tb["sigma"][0], 4 * tb["sigma"][1], angle=tb["angle_deg"],
+                                   fill=False, ls="--", color="white", lw=0.9))
+        legend.append(Line2D([], [], color="white", ls="--", lw=0.9, label="scenario at the start (truth)"))
+    ax_a.legend(handles=legend, loc="lower left", fontsize=7, facecolor="0.2", labelcolor="white", framealpha=0.7)
     ax_a.set_aspect("equal")
-    ax_a.set_title(f"iteration {detail['iteration']}: bumps, wrinkles (green: P >= {data['threshold']:.2f})")
+    ax_a.set_xlabel("table x (m)")
+    ax_a.set_ylabel("table y (m)")
+    ax_a.set_title(f"iteration {detail['iteration']}: what the scan shows")
     area = Rect((extent[0], extent[2]), (extent[1], extent[3]))
-    draw_plan(ax_b, WrinkleTarget.from_analysis(data), BumpTarget.from_analysis(data), detail.get("iron_plan"),
-              detail.get("pull_plan"), area, title="plan: iron actions in order, pulls in red")
+    pull_plan, iron_plan = detail.get("pull_plan"), detail.get("iron_plan")
+    draw_plan(ax_b, WrinkleTarget.from_analysis(data), BumpTarget.from_analysis(data), iron_plan, pull_plan, area,
+              title="plan: iron actions in order (blue), pulls (red)")
+    for n, p in enumerate(getattr(pull_plan, "actions", ()), 1):
+        centre = data["bumps"][p.bump]["center"] if p.bump < len(data["bumps"]) else p.grasp
+        ax_b.plot([centre[0], p.grasp[0]], [centre[1], p.grasp[1]], ":", color="red", lw=1.2)
+        shown = max(p.distance, 0.03)
+        tip = (p.grasp[0] + shown * p.direction[0], p.grasp[1] + shown * p.direction[1])
+        ax_b.annotate("", tip, p.grasp, arrowprops={"arrowstyle": "-|>", "color": "red", "lw": 2})
+        ax_b.annotate(f"bump {p.bump}: {1000 * p.distance:.0f} mm", tip, xytext=(4, 4), textcoords="offset points",
+                      color="red", fontsize=8)
+    if not getattr(pull_plan, "actions", ()) and not getattr(iron_plan, "actions", ()):
+        ax_b.text(0.5, 0.5, "clear" if data["clear"] else "nothing could be planned", transform=ax_b.transAxes,
+                  ha="center", va="center", fontsize=22, color="tab:green" if data["clear"] else "tab:red",
+                  bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path

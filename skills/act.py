@@ -125,6 +125,14 @@ class PlanActions(Skill):
         return Status.SUCCESS
 
 
+def _time_by_kind(segments) -> dict[str, float]:
+    """Robot time (s) of an action's segments by their label (approach, press, pull, ...), for the report."""
+    out: dict[str, float] = {}
+    for s in segments:
+        out[s.label] = round(out.get(s.label, 0.0) + s.duration, 3)
+    return out
+
+
 class _ExecuteActions(Skill):
     """Runs a plan's steps through the controller, one segment at a time (see the module doc).
 
@@ -198,7 +206,9 @@ class _ExecuteActions(Skill):
         while self._segment >= len(self._segments):
             if self._segments:
                 self._done.append({"action": self._steps[self._index][0].label,
-                                   "robot_time": round(self._segments[-1].end, 3), **self._note})
+                                   "robot_time": round(self._segments[-1].end, 3),
+                                   "segments": _time_by_kind(self._segments),
+                                   **self._note})
                 self._index += 1
             self._segments, self._segment = [], 0
             if self._index >= len(self._steps):

@@ -129,12 +129,13 @@ def test_drivers_are_brought_up_handed_to_skills_and_shut_down(run_tree_text):
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
-def test_a_signal_halts_every_running_behaviour_then_exits_130(run_tree_text, sig):
+def test_a_signal_halts_every_running_behaviour_then_exits_130_or_143(run_tree_text, sig):
     drivers = drivers_with_lamps()
     extra = f"- {{type: sequence, name: later, memory: true, children: [{{type: Wait, ports: {{seconds: 0.2}}}}, " \
             f"{{type: Interrupter, ports: {{signal: {sig}}}}}]}}"
     result = run_tree_text(lamp_tree(extra), drivers=drivers)
-    assert (result.outcome, result.exit_code) == ("INTERRUPTED", 130)
+    assert (result.outcome, result.exit_code) == ("INTERRUPTED", {"SIGINT": 130, "SIGTERM": 143}[sig])
+    assert result.cause["kind"] == "signal" and sig in result.cause["message"]
     assert result.ticks == 3  # the tick in which the signal came was finished, then the tree halted
     assert result.tree.by_path["main/rec"].inner.calls == ["initialise", "terminate(INVALID)"]
     assert drivers.lights.on == [False, False] and drivers.lights.state is State.FINALIZED
@@ -236,9 +237,9 @@ trees:
     assert first["tick"] == 1 and first["time"] == 0.0 and first["status"] == "RUNNING"
     assert first["visited"] == ["main/set", "main/wait", "main"]
     assert {"path": "main/set", "from": "INVALID", "to": "SUCCESS", "msg": ""} in first["changes"]
-    assert first["writes"] == [{"key": "/pair", "by": "main/set", "op": "INITIALISED", "old": None, "new": [1, 2]}]
+    assert first["writes"] == [{"key": "/pair", "by": "main/set", "op": "INITIALISED", "new": [1, 2]}]
     assert second["time"] == pytest.approx(0.1)
-    assert second["writes"][0]["old"] == [1, 2] and second["writes"][0]["new"] == 3
+    assert second["writes"][0]["new"] == 3
     assert data.end == {"type": "end", "outcome": "SUCCESS", "exit_code": 0, "ticks": 2, "time": pytest.approx(0.1)}
 
 
@@ -268,8 +269,9 @@ trees:
         f.write('{"type": "tick", "tick": 9')  # a line torn by the crash
     data = read_log(log)
     assert [(r["type"], r["tick"]) for r in data.records] == [("tick", 1), ("halt", 0)]
-    assert data.end is None and data.torn
-    assert text.count("\n") == 3  # the header, tick 1 and the halt, each flushed when written
+    assert data.torn
+    assert data.end["outcome"] == "ERROR" and data.end["cause"]["message"] == "SystemExit: crash"  # said on the way out
+    assert text.count("\n") == 4  # the header, tick 1, the halt and the end, each flushed when written
 
 
 def test_blackboard_client_names_are_node_paths(run_tree_text, none_profile):
@@ -277,3 +279,38 @@ def test_blackboard_client_names_are_node_paths(run_tree_text, none_profile):
                            hardware=none_profile)
     names = set(py_trees.blackboard.Blackboard.clients.values())
     assert "main" in names and result.exit_code == 0
+
+
+class _Watcher:
+    """An observer that counts what it is told (as a live view or a recorder would use it)."""
+
+    def __init__(self, fail_on_tick: int | None = None):
+        self.started_tree = self.closed_with = None
+        self.ticks = 0
+        self.fail_on_tick = fail_on_tick
+
+    def started(self, session):
+        self.started_tree = session.built.path_of(session.built.root)
+
+    def record(self, record):
+        self.ticks += record.event == "tick"
+        if self.fail_on_tick is not None and record.tick == self.fail_on_tick:
+            raise RuntimeError("viewer went away")
+
+    def closed(self, result):
+        self.closed_with = result.outcome
+
+
+def test_observers_see_every_tick_and_the_end():
+    watcher = _Watcher()
+    result = run_tree("trees/demo.yaml", hardware="none", out=io.StringIO(), observers=[watcher])
+    assert watcher.started_tree == "main" and watcher.ticks == result.ticks
+    assert watcher.closed_with == result.outcome == "SUCCESS"
+
+
+def test_an_observer_that_raises_is_dropped_and_the_run_goes_on():
+    broken, fine = _Watcher(fail_on_tick=3), _Watcher()
+    result = run_tree("trees/demo.yaml", hardware="none", out=io.StringIO(), observers=[broken, fine])
+    assert result.exit_code == 0 and fine.ticks == result.ticks
+    assert broken.ticks == 3 and broken.closed_with is None
+    assert any("observer" in e["phase"] and "viewer went away" in e["error"] for e in result.errors)
