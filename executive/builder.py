@@ -243,6 +243,7 @@ class _Builder:
                                        f"cannot create {spec.type}: {type(e).__name__}: {e}")]) from None
         skill.path = path
         skill.errors = self.errors
+        skill.tree_file = spec.file  # where the node is written (params naming files are relative to it)
         self.skill_specs.append((skill, spec))
         object.__setattr__(skill.blackboard, "name", path)  # activity shows the node's path
         return skill

@@ -22,6 +22,7 @@ from drivers.errors import DeviceFault
 
 from .base import SetupError, Skill
 from .planning import PlannerConfig, Targets, plan_iteration
+from .planning.iteration import pulls_tried
 from .planning.actions import PullAction, RestAction
 from .planning.config import MAX_PRESS_TIME, press_protected
 from .ports import Port
@@ -79,6 +80,7 @@ class PlanActions(Skill):
 
     PORTS = PLANNER_PORTS + (
         Port("analysis", "in", object, doc="the analysis"),
+        Port("history", "in", list, [], "the earlier iterations' details (a pull that left its bump is not redone)"),
         Port("plan", "out", object, doc="the iteration's plan"),
         Port("pull_plan", "out", object, doc="the pulls, when the iteration pulls"),
         Port("iron_plan", "out", object, doc="the ironing, when the iteration irons"),
@@ -114,7 +116,8 @@ class PlanActions(Skill):
         config, _ = planner_settings(self._params, self.rig, targets.thresholds)
         start = self.controller.as_q(self.require("robot").joint_state())
         plan = plan_iteration(targets, config, self.rig, order=self._options["order"], reach=self.controller.reach,
-                              motions=self.controller, start=start, park=self._options["park"])
+                              motions=self.controller, start=start, park=self._options["park"],
+                              tried=pulls_tried(self.read("history")))
         self.write("plan", plan)
         self.write("pull_plan", plan.pulls if plan.kind == "pull" else None)
         self.write("iron_plan", plan.ironing if plan.kind == "iron" else None)

@@ -57,7 +57,8 @@ class AnalyzeSurface(Skill):
     def setup(self, **kwargs):
         super().setup(**kwargs)
         path = self.param("config")
-        base = Path(kwargs.get("tree_dir", "."))
+        tree_file = getattr(self, "tree_file", "")  # set by the tree builder
+        base = Path(tree_file).parent if tree_file else Path(kwargs.get("tree_dir", "."))
         self._config = AnalysisConfig.from_file(base / path) if path else AnalysisConfig()
         rig = (self.drivers.extra or {}).get("rig") if self.drivers is not None else None
         self._work_area = (tuple(rig.work_area_min), tuple(rig.work_area_max)) if rig else \

@@ -7,6 +7,7 @@ trees:
     doc: Plan the pulls or the ironing of this iteration, then run them.
     ports:
       analysis: {direction: in, type: any, doc: the analysis of this iteration}
+      history: {direction: in, type: list, default: [], doc: the earlier iterations' analyses and plans}
       plan: {direction: out, type: any, doc: "the iteration's plan: pull or iron, and what is left"}
       pull_plan: {direction: out, type: any, doc: the pulls planned (none when the iteration irons)}
       iron_plan: {direction: out, type: any, doc: the ironing actions planned (none when the iteration pulls)}
@@ -21,7 +22,7 @@ trees:
       children:
         - type: PlanActions
           name: plan
-          ports: {order: optimal, press_depth: 0.010, press_time: 2.0}
+          ports: {order: optimal, press_depth: 0.010, press_time: 2.0, history: "{history}"}
         - type: sequence
           name: pull
           memory: true

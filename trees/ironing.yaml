@@ -61,6 +61,7 @@ trees:
           tree: Act
           ports:
             analysis: "{analysis}"
+            history: "{@iteration_details}"
             plan: "{plan}"
             pull_plan: "{pull_plan}"
             iron_plan: "{iron_plan}"

@@ -13,12 +13,12 @@ from .iteration import IterationPlan, Left, plan_iteration
 from .pulls import PullPlan, excess_length, plan_pulls
 from .surface import ClothSurface
 from .targets import (AnalysisError, BumpTarget, ClothOutline, Targets, WrinkleTarget, bumps_from_analysis,
-                      wrinkles_from_analysis)
+                      rectangle_outline, wrinkles_from_analysis)
 
 __all__ = [
     "AnalysisError", "BumpTarget", "CHECKS", "ClothOutline", "ClothSurface", "IronAction", "IroningPlan",
     "IterationPlan", "Left", "MAX_PRESS_DEPTH", "ParkAction", "PlannerConfig", "PullAction", "PullPlan", "Reach",
     "ReachCheck", "Rect", "Rejected", "RestAction", "Targets", "WrinkleTarget", "bumps_from_analysis",
     "excess_length", "extend_slide", "make_action", "plan_ironing", "plan_iteration", "plan_pulls",
-    "press_protected", "split_wrinkle", "wrinkles_from_analysis",
+    "press_protected", "rectangle_outline", "split_wrinkle", "wrinkles_from_analysis",
 ]

@@ -148,8 +148,8 @@ class ParkAction:
 Action = IronAction | PullAction | RestAction | ParkAction
 
 # The checks that can refuse an item (Rejected.check), for reports: what refused it, in one word
-CHECKS = ("threshold", "merged", "work_area", "reach", "keep_out", "max_pull", "cloth_edge", "table", "order",
-          "motion", "pull_first")
+CHECKS = ("threshold", "merged", "work_area", "reach", "keep_out", "max_pull", "cloth_edge", "table", "tried",
+          "order", "motion", "pull_first")
 
 
 @dataclass(frozen=True)

@@ -76,7 +76,8 @@ def _left(rejected) -> list[Left]:
 
 
 def plan_iteration(targets: Targets, config: PlannerConfig, rig: Rig, *, order: str = "optimal",
-                   reach: Reach | None = None, motions=None, start=None, park: bool = True) -> IterationPlan:
+                   reach: Reach | None = None, motions=None, start=None, park: bool = True,
+                   tried=()) -> IterationPlan:
     """The plan of one iteration (see the module doc).
 
     Args:
@@ -86,6 +87,7 @@ def plan_iteration(targets: Targets, config: PlannerConfig, rig: Rig, *, order: 
         motions: the controller; with it every action gets its motion from ``start`` (default: home).
         start: the 14 joint positions the robot is at (with ``motions``).
         park: end the ironing with the iron back at its park.
+        tried: (bump as it was, pull done) of the earlier iterations (:func:`pulls_tried`).
     """
     surface = ClothSurface.of(targets.bumps)
     if motions is not None:
@@ -94,7 +96,8 @@ def plan_iteration(targets: Targets, config: PlannerConfig, rig: Rig, *, order: 
     left: list[Left] = []
     if targets.bumps_to_pull():
         pulls = plan_pulls(list(targets.bumps), targets.cloth, config, rig, reach=reach,
-                           motions=None if motions is None else _WithSurface(motions, surface), start=start)
+                           motions=None if motions is None else _WithSurface(motions, surface), start=start,
+                           tried=tried)
         pulls = replace(pulls, surface=surface)
         left += _left(pulls.rejected)
         if pulls.actions:
@@ -112,6 +115,19 @@ def plan_iteration(targets: Targets, config: PlannerConfig, rig: Rig, *, order: 
     ironing = replace(ironing, surface=surface)
     left += _left(ironing.rejected)
     return IterationPlan("iron" if ironing.actions else "none", pulls, ironing, tuple(left), surface)
+
+
+def pulls_tried(history) -> list[tuple]:
+    """(bump as the analysis saw it, pull) of every pull planned in earlier iterations, from their details
+    (``{"analysis", "pull_plan"}`` mappings, as ``EndIteration`` keeps them)."""
+    out = []
+    for detail in history or ():
+        plan, analysis = detail.get("pull_plan"), detail.get("analysis")
+        if plan is None or analysis is None:
+            continue
+        bumps = Targets.of(analysis).bumps
+        out += [(bumps[a.bump], a) for a in plan.actions if a.bump < len(bumps)]
+    return out
 
 
 class _WithSurface:

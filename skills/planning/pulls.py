@@ -8,10 +8,13 @@ For each bump above the pulling threshold (``config.thresholds``):
   (``pull_cone_deg``, 20 and 40 deg by default); a pull at angle d off the short axis takes up only
   ``sqrt(cos^2 d + (a^2 sin d)^2)`` of the excess per metre (a = short / long sigma: pulling along a
   ridge barely flattens it), so it is lengthened by that factor. The grasp point is where the ray
-  from the centre along the direction leaves the **cloth's outline**, ``grasp_inset`` back onto the
-  cloth (a grasp on the work area's edge pinches nothing when the cloth is smaller). An edge the
-  cloth runs beyond (on the work area's border of a clipped outline) is not the cloth's edge: no grasp
-  there. The pull's path and end stay on the table (``Rig.table_min/max``). Each direction is tried
+  from the centre along the direction leaves the **cloth's outline** (``perception.outline``),
+  ``grasp_inset`` back onto the cloth (a grasp on the work area's edge pinches nothing when the cloth is
+  smaller). A clipped edge that lies on the work area's border is where the cloth reaches the border:
+  its edge is there or beyond, so it is taken at ``BORDER_SECONDS`` more (a seen edge is surer); a
+  clipped edge inside the work area (nobody saw beyond it) is never grasped. A pull made in an earlier
+  iteration (``tried``) that left the bump standing is not made again at that place, nor at the border
+  if it was made there; after ``MAX_TRIES`` such pulls the bump is left. The pull's path and end stay on the table (``Rig.table_min/max``). Each direction is tried
   with 8 gripper yaws (45 deg apart; the parallel gripper pinches the same way at yaw and yaw +
   180 deg) and with either arm: the free arm, or the iron arm after setting the iron on the rig's
   iron rest (``iron_arm_pulls``; the iron is taken back after the last pull). An option is
@@ -47,7 +50,7 @@ from drivers.rig import Rig
 from .actions import PullAction, Rejected, RestAction
 from .checks import Reach, Rect
 from .config import PlannerConfig
-from .targets import BumpTarget, ClothOutline
+from .targets import BumpTarget, ClothOutline, outline_exit, rectangle_outline
 
 GRASP_YAWS_DEG = (0, 90, 180, -90, 45, -45, 135, -135)  # relative to the pull direction
 REST_SECONDS = 9.0  # robot time of setting the iron down on its rest and taking it back (measured: 8-10 s)
@@ -55,7 +58,11 @@ CROSSING_SECONDS = 20.0  # a pull that drags another bump to be pulled is taken 
 OFF_AREA_SECONDS = 3.0
 CONE_SECONDS = 6.0  # per step of the cone (pull_cone_deg) off the bump's short axis
 CORRIDOR_SECONDS = 20.0  # per metre of cloth between the bump's centre and the grasped edge
-CLIP_TOLERANCE = 0.01  # m: an outline edge this close to the work area's border is where the cloth was cut off
+BORDER_SECONDS = 10.0  # a grasp at an edge on the work area's border: the cloth's edge may lie beyond it
+BORDER_TOLERANCE = 0.01  # m: an outline edge this close to the work area's border lies on it
+TRIED_RADIUS = 0.03  # m: a grasp this close to an earlier one of the same bump is the same pull
+STILL_STANDING = 0.7  # a bump at least this fraction of its height before an earlier pull was not flattened by it
+MAX_TRIES = 2  # a bump still standing after this many pulls is left (the cloth does not behave as modelled)
 MOTION_TRIES = 6  # options of one bump turned into motions before it is rejected
 PULL_SPEED = 0.05  # m/s: the controller's pulling speed (MotionConfig.press_speed), for the cost estimate
 
@@ -117,20 +124,32 @@ def _in_corridor(p, c, u, length: float, half_width: float) -> bool:
 
 def _outline(cloth, rig: Rig) -> ClothOutline:
     if cloth is None:
-        return ClothOutline.rectangle(rig.work_area_min, rig.work_area_max)
+        return rectangle_outline(rig.work_area_min, rig.work_area_max)
     if isinstance(cloth, ClothOutline):
         return cloth
     r = Rect.of(cloth)
-    return ClothOutline.rectangle(r.min, r.max)
+    return rectangle_outline(r.min, r.max)
 
 
 def _on_border(a, b, area: Rect) -> bool:
-    """Whether the outline edge a-b lies on the work area's border (where a clipped cloth was cut off)."""
+    """Whether the outline edge a-b lies on the work area's border (where the cloth reaches the border)."""
     for k in range(2):
         for bound in (area.min[k], area.max[k]):
-            if abs(a[k] - bound) < CLIP_TOLERANCE and abs(b[k] - bound) < CLIP_TOLERANCE:
+            if abs(a[k] - bound) < BORDER_TOLERANCE and abs(b[k] - bound) < BORDER_TOLERANCE:
                 return True
     return False
+
+
+def _still_standing(bump: BumpTarget, tried) -> list[tuple]:
+    """The earlier pulls (bump then, action) of the bump now at ``bump`` that left it standing."""
+    return [(before, action) for before, action in tried
+            if math.dist(before.center, bump.center) <= TRIED_RADIUS and bump.height >= STILL_STANDING * before.height]
+
+
+def _at_border(p, area: Rect, config: PlannerConfig) -> bool:
+    """Whether a grasp at ``p`` was taken at the work area's border (``grasp_inset`` inside it)."""
+    return min(p[0] - area.min[0], area.max[0] - p[0], p[1] - area.min[1], area.max[1] - p[1]) \
+        <= config.grasp_inset + BORDER_TOLERANCE
 
 
 def _directions(bump: BumpTarget, config: PlannerConfig):
@@ -148,29 +167,42 @@ def _directions(bump: BumpTarget, config: PlannerConfig):
 
 
 def pull_options(k: int, bump: BumpTarget, bumps, pulled: set[int], cloth: ClothOutline, config: PlannerConfig,
-                 rig: Rig, reach: Reach | None, parks: dict) -> tuple[list[PullOption], list[str]]:
+                 rig: Rig, reach: Reach | None, parks: dict, tried=()) -> tuple[list[PullOption], list[str]]:
     """Every feasible way to pull bump ``k`` (cheapest first), and why the others are not (one reason per kind).
 
-    ``parks``: arm -> (x, y) of where it waits (the cost of getting there).
+    ``parks``: arm -> (x, y) of where it waits (the cost of getting there); ``tried``: (bump, pull) of earlier
+    iterations.
     """
     excess = excess_length(bump.height, bump.sigma_short)
     area = Rect(rig.work_area_min, rig.work_area_max)
     table = Rect(rig.table_min, rig.table_max)
+    earlier = _still_standing(bump, tried)
+    border_failed = any(_at_border(a.grasp, area, config) for _, a in earlier)
     arms = [rig.pull_arm] + ([rig.iron.arm] if config.iron_arm_pulls and rig.iron_rest is not None else [])
     options, why = [], {}
     for (ux, uy), off_deg, cone_step in _directions(bump, config):
         u = np.array([ux, uy])
-        hit = cloth.exit(bump.center, u)
+        hit = outline_exit(cloth, bump.center, u)
         if hit is None:
             why.setdefault("cloth_edge", f"towards ({ux:+.2f}, {uy:+.2f}): no cloth edge found")
             continue
         to_edge, edge = hit
-        if cloth.clipped and _on_border(*cloth.edge(edge), area):
-            why.setdefault("cloth_edge", f"towards ({ux:+.2f}, {uy:+.2f}): the cloth runs beyond the work area "
-                                         "there, its edge is not seen")
+        border = edge in cloth.clipped_edges
+        if border and not _on_border(*np.asarray(cloth.polygon, float)[[edge, (edge + 1) % len(cloth.polygon)]],
+                                     area):
+            why.setdefault("cloth_edge", f"towards ({ux:+.2f}, {uy:+.2f}): the cloth's edge there was not seen")
+            continue
+        if border and border_failed:
+            why.setdefault("tried", f"towards ({ux:+.2f}, {uy:+.2f}): an earlier pull at the work area's border left "
+                                    "the bump standing: the cloth's edge is not there")
             continue
         t = max(0.0, to_edge - config.grasp_inset)
         grasp = (bump.center[0] + t * ux, bump.center[1] + t * uy)
+        same = next((a for _, a in earlier if math.dist(a.grasp, grasp) <= TRIED_RADIUS), None)
+        if same is not None:
+            why.setdefault("tried", f"towards ({ux:+.2f}, {uy:+.2f}): pulled at ({same.grasp[0]:.3f}, "
+                                    f"{same.grasp[1]:.3f}) before and the bump still stands")
+            continue
         distance = config.pull_distance(excess / max(pull_effect(bump, u), 1e-3))
         end = (grasp[0] + distance * ux, grasp[1] + distance * uy)
         if distance > config.max_pull + 1e-9:
@@ -191,7 +223,7 @@ def pull_options(k: int, bump: BumpTarget, bumps, pulled: set[int], cloth: Cloth
                 continue
             action = PullAction(arm, k, grasp, (float(ux), float(uy)), distance, excess, yaw)
             cost = _cost(action, rig, parks, area) + CROSSING_SECONDS * crossed + CONE_SECONDS * cone_step \
-                + CORRIDOR_SECONDS * to_edge
+                + CORRIDOR_SECONDS * to_edge + (BORDER_SECONDS if border else 0.0)
             options.append(PullOption(action, u, to_edge, cost))
     options.sort(key=lambda o: (o.cost, o.action.arm != rig.pull_arm))
     return options, list(why.values())
@@ -230,7 +262,8 @@ def _cost(a: PullAction, rig: Rig, parks: dict, area: Rect) -> float:
 
 
 def plan_pulls(bumps: list[BumpTarget], cloth=None, config: PlannerConfig | None = None,
-               rig: Rig | None = None, *, reach: Reach | None = None, motions=None, start=None) -> PullPlan:
+               rig: Rig | None = None, *, reach: Reach | None = None, motions=None, start=None,
+               tried=()) -> PullPlan:
     """Plan one pull per bump above the threshold.
 
     Args:
@@ -242,6 +275,8 @@ def plan_pulls(bumps: list[BumpTarget], cloth=None, config: PlannerConfig | None
         reach: reachability with ``check_grasp(xy, yaw, z, arm=...)``; None skips the reach checks.
         motions: the controller (``trajectory_for``, ``home_configuration``): each planned action gets its
             motion from ``start`` (default: home) on; an option whose motion cannot be done is not planned.
+        tried: (bump as it was, pull done) of earlier iterations: the same pull of a bump still standing is
+            not planned again.
 
     Returns:
         A :class:`PullPlan`.
@@ -256,7 +291,9 @@ def plan_pulls(bumps: list[BumpTarget], cloth=None, config: PlannerConfig | None
             rejected.append(Rejected(f"bump {k}", f"height {1000 * b.height:.1f} mm / volume {1e6 * b.volume:.1f} "
                                      f"cm^3 is not above the pulling threshold ({config.thresholds.describe_pull()})",
                                      check="threshold"))
-        elif not outline.contains(b.center):
+        elif len(outline.polygon) < 3:
+            rejected.append(Rejected(f"bump {k}", "the analysis saw no cloth outline to grasp", check="cloth_edge"))
+        elif not outline.contains(*b.center):
             rejected.append(Rejected(f"bump {k}", f"centre ({b.center[0]:.3f}, {b.center[1]:.3f}) is outside the "
                                      "cloth's outline", check="cloth_edge"))
         else:
@@ -270,7 +307,13 @@ def plan_pulls(bumps: list[BumpTarget], cloth=None, config: PlannerConfig | None
             rejected.append(Rejected(f"bump {k}", f"excess length {1000 * excess:.0f} mm is more than one pull "
                                      f"({1000 * config.max_pull:.0f} mm)", check="max_pull"))
             continue
-        options, reasons = pull_options(k, b, bumps, set(big), outline, config, rig, reach, parks)
+        standing = _still_standing(b, tried)
+        if len(standing) >= MAX_TRIES:
+            rejected.append(Rejected(f"bump {k}", f"pulled {len(standing)} times and still standing "
+                                     f"({1000 * b.height:.1f} mm, was {1000 * standing[0][0].height:.1f} mm)",
+                                     check="tried"))
+            continue
+        options, reasons = pull_options(k, b, bumps, set(big), outline, config, rig, reach, parks, tried)
         if options:
             choices[k] = options
         else:
@@ -293,7 +336,7 @@ def _main_check(reasons: list[str]) -> str:
     """The check that refused most of a bump's options, as one word (reasons are keyed by kind in order)."""
     text = " ".join(reasons)
     for word, check in (("cannot reach", "reach"), ("more than one pull", "max_pull"), ("table", "table"),
-                        ("edge", "cloth_edge")):
+                        ("edge", "cloth_edge"), ("before and the bump still stands", "tried")):
         if word in text:
             return check
     return "reach"

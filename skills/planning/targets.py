@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from perception.outline import ClothOutline
 from perception.thresholds import Thresholds
 
 ANALYSIS_FORMAT = "ironing-analysis/1"
@@ -144,72 +145,34 @@ def _check_format(analysis) -> None:
         raise AnalysisError(f"format: expected {ANALYSIS_FORMAT!r}, got {fmt!r}")
 
 
-@dataclass(frozen=True)
-class ClothOutline:
-    """The cloth's outline on the table: a counter-clockwise polygon (table frame), clipped to the work area;
-    ``clipped`` when the cloth runs beyond the work area (its edge there is not seen)."""
-
-    polygon: tuple[tuple[float, float], ...]
-    clipped: bool = False
-
-    def __post_init__(self):
-        if len(self.polygon) < 3:
-            raise AnalysisError(f"cloth.outline: a polygon needs at least 3 points, got {len(self.polygon)}")
-
-    @classmethod
-    def rectangle(cls, lo, hi, clipped: bool = False) -> "ClothOutline":
-        return cls(((lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1])), clipped)
-
-    @property
-    def points(self) -> np.ndarray:
-        return np.asarray(self.polygon, float)
-
-    def contains(self, p) -> bool:
-        """Whether ``p`` lies inside the polygon (even-odd rule; on an edge counts as inside)."""
-        x, y = float(p[0]), float(p[1])
-        pts = self.points
-        inside = False
-        for (x0, y0), (x1, y1) in zip(pts, np.roll(pts, -1, axis=0)):
-            if _point_segment_distance((x, y), (x0, y0), (x1, y1)) < 1e-9:
-                return True
-            if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
-                inside = not inside
-        return inside
-
-    def exit(self, p, u) -> tuple[float, int] | None:
-        """Where the ray from ``p`` (inside) along unit ``u`` leaves the polygon: (distance, edge index) of the
-        farthest crossing (a ray may leave and re-enter a concave outline), None if it never crosses."""
-        pts = self.points
-        px, py, ux, uy = float(p[0]), float(p[1]), float(u[0]), float(u[1])
-        best = None
-        for k, (a, b) in enumerate(zip(pts, np.roll(pts, -1, axis=0))):
-            ex, ey = b[0] - a[0], b[1] - a[1]
-            den = ux * ey - uy * ex
-            if abs(den) < 1e-12:
-                continue
-            t = ((a[0] - px) * ey - (a[1] - py) * ex) / den
-            s = ((a[0] - px) * uy - (a[1] - py) * ux) / den
-            if t > 1e-9 and -1e-9 <= s <= 1 + 1e-9 and (best is None or t > best[0]):
-                best = (float(t), k)
-        return best
-
-    def edge(self, k: int) -> tuple[np.ndarray, np.ndarray]:
-        pts = self.points
-        return pts[k], pts[(k + 1) % len(pts)]
+def outline_exit(outline: ClothOutline, p, u) -> tuple[float, int] | None:
+    """Where the ray from ``p`` (inside ``outline``) along unit ``u`` leaves it: (distance, edge index) of the
+    farthest crossing (a ray may leave and re-enter a concave outline), None if it never crosses."""
+    pts = np.asarray(outline.polygon, float)
+    px, py, ux, uy = float(p[0]), float(p[1]), float(u[0]), float(u[1])
+    best = None
+    for k, (a, b) in enumerate(zip(pts, np.roll(pts, -1, axis=0))):
+        ex, ey = b[0] - a[0], b[1] - a[1]
+        den = ux * ey - uy * ex
+        if abs(den) < 1e-12:
+            continue
+        t = ((a[0] - px) * ey - (a[1] - py) * ex) / den
+        s = ((a[0] - px) * uy - (a[1] - py) * ux) / den
+        if t > 1e-9 and -1e-9 <= s <= 1 + 1e-9 and (best is None or t > best[0]):
+            best = (float(t), k)
+    return best
 
 
-def _point_segment_distance(p, a, b) -> float:
-    ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
-    dx, dy = bx - ax, by - ay
-    n2 = dx * dx + dy * dy
-    t = 0.0 if n2 <= 1e-18 else max(0.0, min(1.0, ((p[0] - ax) * dx + (p[1] - ay) * dy) / n2))
-    return math.hypot(p[0] - ax - t * dx, p[1] - ay - t * dy)
+def rectangle_outline(lo, hi) -> ClothOutline:
+    """A rectangular cloth from ``lo`` to ``hi`` (its every edge seen)."""
+    return ClothOutline(((lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1])))
 
 
 @dataclass(frozen=True)
 class Targets:
     """What one analysis asks for: its bumps and wrinkles (in its order), the thresholds it was made with, and
-    the cloth's outline (None when the analysis does not give one)."""
+    the cloth's outline (``perception.outline.ClothOutline``: the one representation of it; None when the
+    analysis gives none -- a file from before outlines -- and the planners then take the work area)."""
 
     bumps: tuple[BumpTarget, ...]
     wrinkles: tuple[WrinkleTarget, ...]
@@ -222,13 +185,9 @@ class Targets:
         mapping (:meth:`from_json`)."""
         if isinstance(analysis, dict):
             return cls.from_json(analysis)
-        outline = getattr(analysis, "outline", None)
-        cloth = None
-        if outline is not None:
-            cloth = ClothOutline(tuple((float(x), float(y)) for x, y in np.asarray(outline.polygon, float)),
-                                 bool(outline.clipped))
         return cls(tuple(BumpTarget.of(b) for b in analysis.bumps),
-                   tuple(WrinkleTarget.of(w) for w in analysis.wrinkles), analysis.thresholds, cloth)
+                   tuple(WrinkleTarget.of(w) for w in analysis.wrinkles), analysis.thresholds,
+                   getattr(analysis, "cloth", None))
 
     @classmethod
     def from_json(cls, analysis: dict) -> "Targets":
@@ -261,4 +220,8 @@ def _outline_from_json(cloth) -> ClothOutline | None:
     clipped = cloth.get("clipped", False)
     if not isinstance(clipped, bool):
         raise AnalysisError(f"cloth.clipped: expected true or false, got {clipped!r}")
-    return ClothOutline(points, clipped)
+    edges = cloth.get("clipped_edges", [])
+    if not isinstance(edges, list) or not all(isinstance(i, int) and not isinstance(i, bool) and 0 <= i < len(points)
+                                              for i in edges):
+        raise AnalysisError(f"cloth.clipped_edges: expected edge indices below {len(points)}, got {edges!r}")
+    return ClothOutline(points, tuple(edges), clipped)

@@ -464,3 +464,55 @@ def test_a_rejected_merged_wrinkle_lists_every_member():
     assert not plan.actions
     whats = {r.what: r.reason for r in plan.rejected}
     assert "cannot reach" in whats["wrinkle 0"] and "same wrinkle as wrinkle 0" in whats["wrinkle 1"]
+
+
+def test_pulls_grasp_the_cloth_outline_not_the_work_area():
+    from perception.outline import ClothOutline
+    from skills.planning import Targets
+
+    # a 44 x 38 cm cloth in the middle of the 60 x 50 cm work area; the bump's short axis is along y
+    cloth = ClothOutline(((-0.22, -0.19), (0.22, -0.19), (0.22, 0.19), (-0.22, 0.19)))
+    bump = BumpTarget((-0.05, 0.08), (0.05, 0.02), 0.0, 0.015, 1e-4)
+    a = plan_pulls([bump], cloth, CFG, RIG).actions[0]
+    assert a.direction == pytest.approx((0.0, 1.0), abs=1e-9)
+    assert a.grasp == pytest.approx((-0.05, 0.19 - CFG.grasp_inset))  # at the cloth's edge, on the cloth
+    # an edge on the work area's border may hide more cloth: a seen edge is taken first
+    clipped = ClothOutline(((-0.30, -0.19), (0.30, -0.19), (0.30, 0.25), (-0.30, 0.25)), clipped_edges=(2,),
+                           clipped=True)
+    b = plan_pulls([bump], clipped, CFG, RIG).actions[0]
+    assert b.direction[1] < 0 and b.grasp[1] == pytest.approx(-0.19 + CFG.grasp_inset, abs=0.01)
+    # ... but is taken when it is the only one (a cloth as large as the work area reaches its border)
+    full = ClothOutline(((-0.30, -0.25), (0.30, -0.25), (0.30, 0.25), (-0.30, 0.25)), (0, 1, 2, 3), True)
+    assert plan_pulls([bump], full, CFG, RIG).actions[0].grasp[1] == pytest.approx(0.25 - CFG.grasp_inset)
+    # an edge nobody saw beyond, inside the work area, is never grasped
+    unseen = ClothOutline(((-0.22, -0.19), (0.22, -0.19), (0.22, 0.19), (-0.22, 0.19)), (0, 2), True)
+    c = plan_pulls([bump], unseen, CFG, RIG).actions[0]
+    assert abs(c.direction[0]) > 0.5  # sideways, to a seen edge
+    # a pull that left its bump standing in an earlier iteration is not made again
+    again = plan_pulls([bump], cloth, CFG, RIG, tried=[(bump, a)])
+    assert again.actions[0].grasp != pytest.approx(a.grasp, abs=0.03)
+    # the file form carries the same outline; bad keys are named
+    doc = {"format": "ironing-analysis/1", "bumps": [], "wrinkles": [],
+           "cloth": {"outline": [list(p) for p in clipped.polygon], "clipped": True, "clipped_edges": [2]}}
+    assert Targets.from_json(doc).cloth == clipped
+    for bad, key in (({"outline": [[0, 0], [1]]}, "cloth.outline[1]"), ({"outline": "x"}, "cloth.outline"),
+                     ({"outline": [[0, 0], [1, 0], [1, 1]], "clipped_edges": [7]}, "cloth.clipped_edges")):
+        with pytest.raises(AnalysisError, match=key.replace("[", r"\[").replace("]", r"\]")):
+            Targets.from_json({**doc, "cloth": bad})
+    # no cloth seen: nothing to grasp, said as such
+    none = plan_pulls([bump], ClothOutline(()), CFG, RIG)
+    assert not none.actions and none.rejected[0].check == "cloth_edge"
+
+
+def test_a_pull_off_the_short_axis_is_lengthened_by_what_it_takes_up():
+    from skills.planning.pulls import pull_effect
+
+    ridge = BumpTarget((0.0, 0.0), (0.06, 0.015), 0.0, 0.012, 1e-4)  # long axis x
+    assert pull_effect(ridge, (0.0, 1.0)) == pytest.approx(1.0)
+    assert pull_effect(ridge, (1.0, 0.0)) == pytest.approx((0.015 / 0.06) ** 2)
+    assert pull_effect(BumpTarget((0, 0), (0.02, 0.02), 0.0, 0.012, 1e-5), (0.6, 0.8)) == pytest.approx(1.0)
+    only_cone = PlannerConfig.for_rig(RIG, pull_cone_deg=(40.0,))
+    a = plan_pulls([ridge], None, only_cone, RIG, reach=_HalfTable()).actions[0]  # +y unreachable: -y or a cone
+    off = math.degrees(math.acos(abs(a.direction[1])))
+    assert a.distance >= only_cone.pull_distance(a.excess / pull_effect(ridge, a.direction)) - 1e-12
+    assert off in (pytest.approx(0.0, abs=1e-6), pytest.approx(40.0))

@@ -13,6 +13,11 @@ can add scenarios without touching this file)::
     errors_mention: light 2          # some recorded error names this
     truth: {wrinkles_left: {max: 0}, bumps_left: {max: 0}, pulls: {min: 1}, iron_contacts: {max: 0}}
     operator: [reset]                # the operator's commands after an e-stop (reset, then the lift)
+    tree: trees/variant.yaml         # optional mission tree (relative to tests/scenarios), default trees/ironing.yaml
+    done_includes: [set the iron down]   # some action done starts with each of these
+    nothing_skipped: true            # no planned action was refused while executing (found while planning)
+    left_checks: [keep_out]          # the last iteration's left items name these checks (each with its reason)
+    plan_is_the_commands: true       # from the second iteration on, `ironing plan` plans what the mission did
 
 Every scenario also asserts, against the world's ground truth (never the
 tree's own beliefs): no scorch mark, no iron contact on a bump, the iron
@@ -72,6 +77,30 @@ def _check_fault_reactions(world, faults) -> None:
                     f"{fault.kind} fault at {t} s"
 
 
+def _check_plan_command(result, tree: Path, details: list[dict]) -> None:
+    """``ironing plan`` on the analysis of each iteration the robot started at home (the second on) plans what
+    the mission planned: the same kind, steps and left items (issue 11: one rule, one representation)."""
+    from executive.commands.plan import plan_document, tree_planner_params
+
+    controller = result.drivers.extra["controller"]
+    compared = 0
+    for detail in details[1:]:
+        plan = detail.get("plan")
+        if plan is None:
+            continue
+        doc, (_, again) = plan_document(detail["analysis"].to_json(), controller.rig,
+                                        params=tree_planner_params(tree), controller=controller)
+        for mine, theirs in ((plan.pulls, again.pulls), (plan.ironing, again.ironing)):
+            assert (mine is None) == (theirs is None)
+            if mine is not None:
+                assert [a.label for a, _ in mine.sequence()] == [a.label for a, _ in theirs.sequence()]
+                assert [m.duration for _, m in mine.sequence()] == \
+                    pytest.approx([m.duration for _, m in theirs.sequence()], abs=0.05)
+        assert plan.kind == again.kind and plan.left == again.left
+        compared += 1
+    assert compared, "no iteration after the first to compare"
+
+
 @pytest.mark.parametrize("scenario", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_scenario(scenario: Path, tmp_path: Path):
     expect = yaml.safe_load(scenario.with_suffix("").with_suffix(".expect.yaml").read_text())
@@ -79,7 +108,8 @@ def test_scenario(scenario: Path, tmp_path: Path):
     if hardware.endswith(".yaml"):
         hardware = str(HERE / hardware)
     out = io.StringIO()
-    result = run_tree(TREE, scenario=scenario, hardware=hardware, fast=True, max_ticks=20000, out=out,
+    tree = HERE / expect["tree"] if "tree" in expect else TREE
+    result = run_tree(tree, scenario=scenario, hardware=hardware, fast=True, max_ticks=20000, out=out,
                       report_dir=tmp_path, operator=expect.get("operator"))
     log = out.getvalue()
     world = result.world
@@ -118,6 +148,18 @@ def test_scenario(scenario: Path, tmp_path: Path):
     if "errors_mention" in expect:
         text = " ".join(e["error"] for e in result.errors) + log
         assert expect["errors_mention"] in text, f"no error mentions {expect['errors_mention']!r}{context}"
+    done = [d["action"] for r in records for d in r.get("done") or []]
+    for text in expect.get("done_includes", []):
+        assert any(a.startswith(text) for a in done), f"nothing done starts with {text!r}: {done}{context}"
+    if expect.get("nothing_skipped"):
+        skipped = [s for r in records for s in r.get("skipped") or []]
+        assert not skipped, f"refused while executing, not while planning: {skipped}{context}"
+    if "left_checks" in expect:
+        left = records[-1].get("left", []) if records else []
+        assert all(item["why"] for item in left), left
+        assert sorted({item["check"] for item in left}) == sorted(expect["left_checks"]), f"left: {left}{context}"
+    if expect.get("plan_is_the_commands"):
+        _check_plan_command(result, tree, details)
     for key, bound in (expect.get("truth") or {}).items():
         value = truth[key] if isinstance(truth[key], (int, float)) else len(truth[key])
         _bounded(f"truth.{key}", value, bound)

@@ -1,0 +1,7 @@
+exit_code: 0
+outcome: clear
+iterations: {max: 4}
+pull_before_iron: true
+nothing_skipped: true
+plan_is_the_commands: true
+truth: {bumps_left: {max: 0}, wrinkles_left: {max: 0}, pulls: {min: 1}}
