@@ -103,7 +103,7 @@ class IronRest:
     """Where the iron can be set down: the soleplate centre at ``xyz`` (table frame) lying flat, its V-point at
     ``yaw``. Off the cloth and raised, so a hot iron there is safe."""
 
-    xyz: tuple[float, float, float] = (0.45, -0.10, 0.06)
+    xyz: tuple[float, float, float] = (0.42, 0.0, 0.10)
     yaw: float = float(np.pi / 2)
 
     def T_table_sole(self) -> np.ndarray:

@@ -22,7 +22,7 @@ trees:
       children:
         - type: PlanActions
           name: plan
-          ports: {order: optimal, press_depth: 0.010, press_time: 2.0, history: "{history}"}
+          ports: {order: optimal, press_depth: 0.010, press_time: 1.2, history: "{history}"}
         - type: sequence
           name: pull
           memory: true

@@ -19,8 +19,8 @@ Cartesian straight lines of the soleplate, solved by PlaCo IK every
 A pull action moves a gripper (pointing down,
 :func:`~skills.control.motion_plan.pull_plan`): approach, descend to
 ``grasp_height``, ``grasp`` (close, wait), ``pull`` along the table,
-``release`` (open, wait), ``lift`` and ``retreat`` to its home posture so
-that it is out of the other arm's way. The free arm pulls with the iron
+``release`` (open, wait), ``lift``; the planner sends the arm home
+(:class:`~skills.planning.actions.ParkAction`) before the other arm moves. The free arm pulls with the iron
 held by the other; the iron arm pulls once its iron is on the rig's iron
 rest (:class:`~skills.planning.actions.RestAction`: set down, taken back,
 :func:`~skills.control.motion_plan.rest_plan`). Where the iron is, is said
@@ -231,7 +231,7 @@ class BaxterController:
                                    segment="arm")
             if action.arm not in (self.iron_arm, self.pull_arm):
                 return Unreachable(f"{action.label}: no {action.arm} arm", segment="arm")
-            plan = pull_plan(action, self.tool("grip", action.arm), self.motion, home, self.iron_arm)
+            plan = pull_plan(action, self.tool("grip", action.arm), self.motion, self.iron_arm)
             return self._with_branches(plan, q0, clearance, surface)
         if isinstance(action, RestAction):
             if self.rig.iron_rest is None:
@@ -242,7 +242,7 @@ class BaxterController:
             plan = rest_plan(action, self.rig.iron_rest.T_table_sole(), self.iron_tool, self.motion, home)
             return self._with_branches(plan, q0, self.clearance_for(iron_on_rest=False), surface)
         if isinstance(action, ParkAction):
-            tool = self.iron_tool if action.arm == self.iron_arm else self.grip_tool
+            tool = self.iron_tool if action.arm == self.iron_arm else self.tool("grip", action.arm)
             plan = park_plan(action.label, tool, self.motion, home, self.model.pose(tool.frame, home))
             return self._run_plan(plan, q0, min_clear_z=plan.floor_z, clearance=clearance,
                                   surface=None if on_rest else surface)

@@ -22,7 +22,7 @@ from skills.planning.actions import IronAction, PullAction, RestAction
 from .ik import FrameIK
 from .poses import gripper_down_pose, sole_pose
 
-REST_HOVER = 0.08  # m above the iron rest: where the iron (or the bare hand) comes down from and goes back up to
+REST_HOVER = 0.05  # m above the iron rest: where the iron (or the bare hand) comes down from and goes back up to
 
 
 @dataclass(frozen=True)
@@ -164,10 +164,11 @@ def iron_plan(a: IronAction, tool: Tool, m: MotionConfig) -> ActionPlan:
     return ActionPlan(a.label, tool, segments, above, zs)
 
 
-def pull_plan(a: PullAction, tool: Tool, m: MotionConfig, park: np.ndarray, iron_arm: str) -> ActionPlan:
+def pull_plan(a: PullAction, tool: Tool, m: MotionConfig, iron_arm: str) -> ActionPlan:
     """approach (gripper open), descend to ``grasp_height``, grasp (close, wait), pull along the table,
-    release (open, wait), lift, retreat to the arm's joints in ``park``. Pulled by ``iron_arm``, its iron is
-    on the rest ("free"); else the iron stays still in the other hand ("clear")."""
+    release (open, wait), lift; the arm stays there (the next pull starts from there; a ``ParkAction`` takes it
+    home before the other arm moves). Pulled by ``iron_arm``, its iron is on the rest ("free"); else the iron
+    stays still in the other hand ("clear")."""
     sole = "free" if a.arm == iron_arm else "clear"
     zg, zl = m.surface_z + m.grasp_height, m.surface_z + m.grasp_height + m.lift_height
     (gx, gy), (ex, ey) = a.grasp, a.end
@@ -180,7 +181,6 @@ def pull_plan(a: PullAction, tool: Tool, m: MotionConfig, park: np.ndarray, iron
         SegmentPlan("pull", (Line((grasp, pulled), m.press_speed),), sole=sole),
         SegmentPlan("release", (Hold(m.release_time),), gripper="open", sole=sole),
         SegmentPlan("lift", (Line((pulled, pulled_above), m.vertical_speed),), sole=sole),
-        SegmentPlan("retreat", (ArmTransit(tool.arm, park, m.transit_speed),), sole=sole),
     )
     return ActionPlan(a.label, tool, segments, above, zg)
 

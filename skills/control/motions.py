@@ -14,7 +14,7 @@ class MotionSegment:
     """One tick-visible step of an action.
 
     ``label`` is one of approach / descend / press / slide / lift (iron),
-    approach / descend / grasp / pull / release / lift / retreat (pull),
+    approach / descend / grasp / pull / release / lift (pull),
     approach / descend / release or grasp / lift / retreat (the iron rest),
     park.
     ``contact`` is True when the iron touches the cloth during this segment

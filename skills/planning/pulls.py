@@ -47,13 +47,13 @@ import numpy as np
 
 from drivers.rig import Rig
 
-from .actions import PullAction, Rejected, RestAction
+from .actions import ParkAction, PullAction, Rejected, RestAction
 from .checks import Reach, Rect
 from .config import PlannerConfig
 from .targets import BumpTarget, ClothOutline, outline_exit, rectangle_outline
 
 GRASP_YAWS_DEG = (0, 90, 180, -90, 45, -45, 135, -135)  # relative to the pull direction
-REST_SECONDS = 9.0  # robot time of setting the iron down on its rest and taking it back (measured: 8-10 s)
+REST_SECONDS = 7.0  # robot time of setting the iron down on its rest and taking it back (measured: 6.5 s from home)
 CROSSING_SECONDS = 20.0  # a pull that drags another bump to be pulled is taken only when nothing else works
 OFF_AREA_SECONDS = 3.0
 CONE_SECONDS = 6.0  # per step of the cone (pull_cone_deg) off the bump's short axis
@@ -252,7 +252,7 @@ def _cost(a: PullAction, rig: Rig, parks: dict, area: Rect) -> float:
     """Estimated robot seconds of ``a`` from its arm's park and back (the iron set down and taken back if the
     iron arm pulls), plus ``OFF_AREA_SECONDS`` if it ends outside the work area."""
     park = parks.get(a.arm, a.grasp)
-    transit = 2 * (math.dist(park, a.grasp) / 0.25 + 1.0)  # there and back, with the speed-up and slow-down
+    transit = 2 * (math.dist(park, a.grasp) / 0.25 + 1.0)  # there and back (at the latest before the other arm moves)
     seconds = transit + 2.5 + a.distance / PULL_SPEED  # descend, grasp, release, lift; the pull
     if a.arm != rig.pull_arm:
         seconds += REST_SECONDS
@@ -354,41 +354,59 @@ def _with_motions(order, choices, bumps, rig, config, motions, start, rejected) 
 
 
 def _sequence(order, choices, rig, motions, start, *, iron_arm: bool):
-    """(steps, rejected) from ``start``, or None when the iron set down could not be taken back."""
+    """(steps, rejected) from ``start``, or None when the iron set down could not be taken back.
+
+    An arm stays where its pull ended while it pulls again; it is parked (``ParkAction``) before the other
+    arm moves and at the end, so that the idle arm is always clear of the one at work."""
     q = motions.home_configuration() if start is None else np.asarray(start, float)
-    on_rest = False
+    on_rest, away = False, None  # the iron on its rest; the arm not at its park
     steps_done, rejected = [], []
     for k in order:
         failures = []
         for option in [o for o in choices[k] if iron_arm or o.action.arm == rig.pull_arm][:MOTION_TRIES]:
             a = option.action
-            steps, state, rest = [], q, on_rest
-            if a.arm == rig.iron.arm and not rest:
-                down = RestAction("set_down", rig.iron.arm)
-                m = motions.trajectory_for(down, state, iron_on_rest=False)
-                if not m.ok:
-                    failures.append(f"setting the iron down: {m.reason}")
-                    continue
-                steps.append((down, m))
-                state, rest = m.final_positions, True
-            m = motions.trajectory_for(a, state, iron_on_rest=rest)
-            if not m.ok:
-                failures.append(f"{a.arm} arm towards ({a.direction[0]:+.2f}, {a.direction[1]:+.2f}): {m.reason}")
+            plan = []
+            if away is not None and away != a.arm:
+                plan.append(ParkAction(away))
+            if a.arm == rig.iron.arm and not on_rest:
+                plan.append(RestAction("set_down", rig.iron.arm))
+            plan.append(a)
+            steps, why = _motions(plan, q, on_rest, motions)
+            if why:
+                failures.append(f"{a.arm} arm towards ({a.direction[0]:+.2f}, {a.direction[1]:+.2f}): {why}")
                 continue
-            steps.append((a, m))
             steps_done += steps
-            q, on_rest = m.final_positions, rest
+            q, on_rest, away = steps[-1][1].final_positions, on_rest or a.arm == rig.iron.arm, a.arm
             break
         else:
             why = "; ".join(failures[:3]) or "the only options need the iron arm, whose iron could not be taken back"
             rejected.append(Rejected(f"bump {k}", "no pull can be done: " + why, check="motion"))
+    end = []
+    if away is not None and not (on_rest and away == rig.iron.arm):  # taking the iron back ends at its park
+        end.append(ParkAction(away))
     if on_rest:
-        back = RestAction("take_back", rig.iron.arm)
-        m = motions.trajectory_for(back, q, iron_on_rest=True)
-        if not m.ok:
+        end.append(RestAction("take_back", rig.iron.arm))
+    steps, why = _motions(end, q, on_rest, motions)
+    if why:
+        if on_rest:
             return None
-        steps_done.append((back, m))
-    return steps_done, rejected
+        rejected.append(Rejected(f"{away} arm", f"could not be parked after its pulls: {why}", check="motion"))
+    return steps_done + steps, rejected
+
+
+def _motions(actions, q, on_rest: bool, motions):
+    """The motions of ``actions`` in turn from ``q`` (the iron on its rest or not), as ((action, motion) list,
+    "") or ([], why the first that cannot be done cannot)."""
+    steps = []
+    for a in actions:
+        m = motions.trajectory_for(a, q, iron_on_rest=on_rest)
+        if not m.ok:
+            return [], f"{a.label}: {m.reason}"
+        steps.append((a, m))
+        q = m.final_positions
+        if isinstance(a, RestAction):
+            on_rest = a.kind == "set_down"
+    return steps, ""
 
 
 def _order(bumps, chosen: dict[int, PullOption], rejected: list[Rejected]) -> list[int]:

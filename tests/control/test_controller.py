@@ -135,7 +135,7 @@ def test_pull_motion_uses_the_free_arm_and_leaves_the_iron_still(ctrl):
     pull = PullAction(RIG.pull_arm, 0, (-0.25, 0.0), (-1.0, 0.0), 0.02, 0.02, math.pi)
     m = ctrl.trajectory_for(pull, q0)
     assert m.ok, m
-    assert [s.label for s in m.segments] == ["approach", "descend", "grasp", "pull", "release", "lift", "retreat"]
+    assert [s.label for s in m.segments] == ["approach", "descend", "grasp", "pull", "release", "lift"]
     assert m.segment("grasp").gripper == "closed" and m.segment("release").gripper == "open"
     iron = ctrl.model.arm_slice(RIG.iron.arm)
     for s in m.segments:
@@ -262,7 +262,8 @@ def test_a_planned_pull_moves_the_gripper_tip_by_the_planned_distance(ctrl):
     plan = plan_pulls([bump], {"min": [-0.30, -0.25], "max": [0.30, 0.25]}, PlannerConfig.for_rig(RIG), RIG,
                       reach=ctrl.reach, motions=ctrl)
     assert plan.actions, plan.rejected
-    (a, m), = plan.steps  # the free arm pulls: no iron rest involved
+    (a, m), (park, _) = plan.steps  # the free arm pulls (no iron rest involved), then goes back to its park
+    assert park.label == f"park the {RIG.pull_arm} arm"
     assert a.distance > a.excess  # the overshoot
     assert m.ok and a.arm == RIG.pull_arm, m
     held = [s for s in m.segments if s.label in ("grasp", "pull")]  # the gripper is closed during these

@@ -39,7 +39,7 @@ def test_plan_is_the_missions_next_iteration_pulls_first(tmp_path, capsys):
     assert doc["iteration"] == {"kind": "pull", "left": []}  # bumps first; the 2 mm one is not left
     assert [a["bump"] for a in doc["pulls"]["actions"]] == [0] and doc["ironing"] is None
     assert doc["pulls"]["rejected"][0]["what"] == "bump 1" and doc["pulls"]["rejected"][0]["check"] == "threshold"
-    assert doc["config"]["press_time"] == 2.0  # the mission's (trees/act.yaml), not a default of its own
+    assert doc["config"]["press_time"] == 1.2  # the mission's (trees/act.yaml), not a default of its own
     assert doc["config"]["threshold"] == 0.5 and doc["config"]["pull_height"] == 0.005  # the analysis'
 
 
@@ -63,7 +63,7 @@ def test_plan_prints_actions_rejections_and_travel(tmp_path, capsys):
 
 
 def test_the_settings_come_from_the_tree(tmp_path, capsys):
-    act = (ROOT / "trees" / "act.yaml").read_text().replace("press_time: 2.0", "press_time: 1.5")
+    act = (ROOT / "trees" / "act.yaml").read_text().replace("press_time: 1.2", "press_time: 1.5")
     (tmp_path / "act.yaml").write_text(act)
     (tmp_path / "scan.yaml").write_text((ROOT / "trees" / "scan.yaml").read_text())
     (tmp_path / "ironing.yaml").write_text((ROOT / "trees" / "ironing.yaml").read_text())
@@ -115,4 +115,5 @@ def test_with_reach_each_step_gets_its_motion_and_robot_time(tmp_path, capsys):
     assert doc["motions"]["robot_time_s"] == pytest.approx(sum(r["robot_time_s"] for r in steps), abs=1e-2)
     assert main(["plan", _write(tmp_path, ANALYSIS, "b.json")]) == 0
     pulls = json.loads(capsys.readouterr().out)
-    assert [r["action"] for r in pulls["motions"]["steps"]][-1].startswith(("pull bump 0", "take the iron back"))
+    assert [r["action"] for r in pulls["motions"]["steps"]][-1] in ("park the left arm",
+                                                                   "take the iron back from its rest")
