@@ -33,8 +33,9 @@ class BaxterReach:
         self._seeds = {}
 
     def prepare(self) -> None:
-        """Build the seed grids now (about 0.4 s for the iron, 0.7 s for each gripper)."""
-        for tool in self.c.tools():
+        """Build the seed grids of the iron and the free arm's gripper now (about 0.4 s and 0.7 s); the iron
+        arm's bare gripper (pulling with the iron on its rest) gets its grid when first asked."""
+        for tool in (self.c.tool("iron"), self.c.tool("grip")):
             if (tool.kind, tool.arm) not in self._seeds:
                 self._build(tool)
 
