@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from skills.resources import analysis_dict
+
 from .jsondata import jsonable
 
 FORMAT = "ironing-report/1"
@@ -67,11 +69,6 @@ def ground_truth(world) -> dict:
     }
 
 
-def _analysis_json(analysis) -> dict:
-    """An analysis as its ``ironing-analysis/1`` mapping: the report is an edge, where objects become JSON."""
-    return analysis if isinstance(analysis, dict) else analysis.to_json()
-
-
 def _acted_on(done: list[dict]) -> tuple[set[int], set[str]]:
     """Bumps pulled and action labels done, from an iteration's ``done`` records."""
     bumps = set()
@@ -93,9 +90,11 @@ def left_after(record: dict, detail: dict | None) -> dict:
     """
     if detail is None or detail.get("analysis") is None:
         return {"bumps": [], "wrinkles": []}
+    if "left" in record:  # the iteration's own list (skills.mission.EndIteration): each item, why, which check
+        return _left_of_record(record["left"], detail["analysis"])
     from perception.thresholds import Thresholds
 
-    data = _analysis_json(detail["analysis"])
+    data = analysis_dict(detail["analysis"])
     rule = Thresholds.from_json(data)
     pull_plan, iron_plan = detail.get("pull_plan"), detail.get("iron_plan")
     pulled, labels = _acted_on(record.get("done") or [])
@@ -126,6 +125,25 @@ def left_after(record: dict, detail: dict | None) -> dict:
                    is not None else "not ironed: the ironing did not finish" if mine else "not ironed")
         wrinkles.append({"wrinkle": i, "p0": w["p0"], "p1": w["p1"], "probability": w["probability"],
                          "reason": why})
+    return {"bumps": bumps, "wrinkles": wrinkles}
+
+
+def _left_of_record(left: list[dict], analysis) -> dict:
+    """The iteration record's ``left`` items ({what, why, check}) in the report's form, with where each is."""
+    data = analysis_dict(analysis)
+    bumps, wrinkles = [], []
+    for item in left:
+        kind, _, rest = str(item.get("what", "")).partition(" ")
+        index = int(rest.split()[0]) if rest.split() and rest.split()[0].isdigit() else None
+        if kind == "bump" and index is not None and index < len(data["bumps"]):
+            b = data["bumps"][index]
+            bumps.append({"bump": index, "center": b["center"], "height": b["height"], "reason": item["why"],
+                          "check": item.get("check", "")})
+        elif kind == "wrinkle" and index is not None and index < len(data["wrinkles"]):
+            w = data["wrinkles"][index]
+            if not any(x["wrinkle"] == index for x in wrinkles):  # pieces of one wrinkle: one item
+                wrinkles.append({"wrinkle": index, "p0": w["p0"], "p1": w["p1"], "probability": w["probability"],
+                                 "reason": item["why"], "check": item.get("check", "")})
     return {"bumps": bumps, "wrinkles": wrinkles}
 
 
@@ -216,7 +234,7 @@ def save_iteration_figure(detail: dict, path: Path, truth: dict | None = None) -
     from skills.planning import BumpTarget, Rect, WrinkleTarget
     from skills.planning.figure import draw_plan
     analysis = detail["analysis"]
-    data = _analysis_json(analysis)
+    data = analysis_dict(analysis)
     hm = analysis.height_map
     h, w = hm.shape
     x0, y0 = hm.origin

@@ -10,6 +10,8 @@ left was refused by the planners or the controller, each with its reason).
 
 from __future__ import annotations
 
+import re
+
 from py_trees.common import Status
 
 from .base import Skill
@@ -38,6 +40,12 @@ class BeginIteration(Skill):
             self.write(key, None)
         self.feedback_message = f"iteration {n}"
         return Status.SUCCESS
+
+
+def _target_of(label: str) -> str:
+    """The target an action label names ("iron wrinkle 3.1" -> "wrinkle 3", "pull bump 0" -> "bump 0")."""
+    m = re.match(r"^(?:iron (wrinkle)|pull (bump)) (\d+)", label)
+    return f"{m.group(1) or m.group(2)} {m.group(3)}" if m else label
 
 
 def _deferred(targets: Targets, plan) -> list[Left]:
@@ -84,7 +92,7 @@ class EndIteration(Skill):
         skipped = list(self.read("pull_skipped") or []) + list(self.read("iron_skipped") or [])
         clear = not to_pull and not to_iron
         left = [] if clear else (list(plan.left) if plan is not None else []) + [
-            Left(s["action"], s["reason"], "motion") for s in skipped] + _deferred(targets, plan)
+            Left(_target_of(s["action"]), s["reason"], "motion") for s in skipped] + _deferred(targets, plan)
         rejected = [] if plan is None else [
             {"what": r.what, "reason": r.reason, "check": r.check}
             for p in (plan.pulls, plan.ironing) if p is not None for r in p.rejected]
@@ -108,9 +116,10 @@ class EndIteration(Skill):
         # acted on but not seen since: until the next scan, everything this analysis asked for may be left
         outcome = "clear" if clear else f"left: {len(left) if finished else max(len(left), len(to_pull) + len(to_iron))}"
         self.write("records", records)
-        self.write("details_out", list(self.read("details") or []) + [
-            {"iteration": record["iteration"], "analysis": analysis, "pull_plan": pull_plan, "iron_plan": iron_plan,
-             "plan": plan}])
+        self.write("details_out", list(self.read("details") or []) + [  # the plans behind the record, for figures
+            {"iteration": record["iteration"], "analysis": analysis, "plan": plan,
+             "pull_plan": plan.pulls if plan is not None else None,
+             "iron_plan": plan.ironing if plan is not None and plan.kind != "pull" else None}])
         self.write("finished", finished)
         self.write("outcome", outcome)
         self.feedback_message = f"iteration {record['iteration']}: {outcome}" + \
