@@ -82,22 +82,34 @@ class World:
                 self._substep(float(a), float(b))
             self._t = t
 
+    def _estop_since(self, t0: float, t1: float):
+        """The e-stop fault engaged at some time in (t0, t1], however short (a press between two ticks counts)."""
+        for f in self.faults.faults:
+            if f.device == "robot" and f.kind == "estop" and f.at_s <= t1 and f.until > t0:
+                return f
+        return None
+
     def _substep(self, t0: float, t1: float) -> None:
-        fault = self.faults.active("robot", "estop", at=t1)
-        if fault is not None and not self.estop:
+        engaged = self._estop_since(t0, t1)
+        if engaged is not None and not self.estop and not (self.robot_stopped and engaged.at_s <= t0):
             self.estop = self.robot_stopped = True
             self.iron_hot = False
-            self.arms.halt(max(t0, fault.at_s), TrajectoryState.FAILED, "e-stop engaged")
+            self.arms.halt(max(t0, engaged.at_s), TrajectoryState.FAILED, "e-stop engaged")
             self.arms.enabled = False
-            self.physics.events.append({"t": max(t0, fault.at_s), "event": "e-stop", "iron_hot": False})
-        elif fault is None and self.estop:
+            self.physics.events.append({"t": max(t0, engaged.at_s), "event": "e-stop", "iron_hot": False})
+        if self.estop and self.faults.active("robot", "estop", at=t1) is None:
             self.estop = False  # the robot stays stopped and the heater off until the reset
             self.physics.events.append({"t": t1, "event": "e-stop released"})
-        if self.arms.running():
+        moving = self.arms.running()
+        if moving:
             self.arms.advance(t1)
             self._update_poses()
+        events = len(self.physics.events)
         self.physics.step(t0, t1, self.sole_pose, self.tip_pose[:3, 3], self.arms.grippers[self.rig.pull_arm],
                           self.iron_hot)
+        for e in self.physics.events[events:]:  # which motion put the sole on the cloth (ground truth for tests)
+            if e["event"] == "iron down":
+                e["segment"] = self.arms.status.message if moving else ""
 
     def reset_robot(self) -> bool:
         """The operator's reset after an e-stop: the robot may be enabled again and the heater comes back.
