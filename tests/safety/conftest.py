@@ -107,8 +107,8 @@ class Truth:
     def __init__(self, world) -> None:
         self.world = world
         self.samples: list[Sample] = []
-        self.signal_at: tuple[float, int] | None = None  # (time, signal) to send this process
-        self.signalled: float | None = None
+        self.signals: list[tuple[float, int]] = []  # (time, signal) to send this process, in time order
+        self.signalled: list[float] = []  # when each was sent
         world.clock.subscribe(self)
 
     def __call__(self, t: float) -> None:
@@ -118,9 +118,9 @@ class Truth:
                                    w.mount.angles(), (w.lamps.is_on(1), w.lamps.is_on(2)), w.iron_hot,
                                    w.iron_contact().touching,
                                    status.message if status.state.value == "running" else "", w.robot_stopped))
-        if self.signal_at is not None and self.signalled is None and t >= self.signal_at[0] - 1e-9:
-            self.signalled = t
-            os.kill(os.getpid(), self.signal_at[1])
+        if len(self.signalled) < len(self.signals) and t >= self.signals[len(self.signalled)][0]:
+            self.signalled.append(t)
+            os.kill(os.getpid(), self.signals[len(self.signalled) - 1][1])
 
     def after(self, t: float) -> list[Sample]:
         return [s for s in self.samples if s.t >= t]
@@ -242,21 +242,29 @@ def scenario_with(fault: dict | None, at: float) -> str:
     return text + f"faults:\n  - {{{spec}}}\n"
 
 
-def run_case(reference: Reference, kind: str, at: float, window: float = 4.0, report_dir: Path | None = None) -> Case:
-    """The mission with fault ``kind`` at ``at`` s, run until ``window`` s after it (or its end), on the cheap
-    profile with the reference's analyses; then 2 s of the world alone, the drivers down."""
+def cheap_mission(reference: Reference, fault: dict | None, at: float):
+    """The reference mission's world (with ``fault`` at ``at``), its ground-truth recorder and cheap drivers."""
     registry.register("ReplayAnalysis", ReplayAnalysis)
-    fault = FAULTS[kind]
     clock = SimClock()
     world = make_world(parse_scenario(scenario_with(fault, at), "matrix.yaml"), clock, reference.profile.rig)
     truth = Truth(world)
-    if fault is None:
-        truth.signal_at = (at, getattr(signal, kind))
     drivers = build_drivers(reference.profile, clock, world)
     drivers.extra["controller"] = reference.controller
+    return world, truth, drivers
+
+
+def run_case(reference: Reference, kind: str, at: float, window: float = 4.0, report_dir: Path | None = None,
+             signals: tuple = (), operator=None, fault: dict | None = None) -> Case:
+    """The mission with fault ``kind`` at ``at`` s, run until ``window`` s after it (or its end), on the cheap
+    profile with the reference's analyses; then 2 s of the world alone, the drivers down. ``signals``: more
+    (time, signal) to send; ``fault``: the scenario fault instead of ``FAULTS[kind]``."""
+    fault = FAULTS[kind] if fault is None else fault
+    world, truth, drivers = cheap_mission(reference, fault, at)
+    clock = world.clock
+    truth.signals = sorted(([(at, getattr(signal, kind))] if fault is None else []) + list(signals))
     out = io.StringIO()
     result = run_tree(TREE, drivers=drivers, out=out, substitutions={**SWEEP, **REPLAY},
-                      max_ticks=int(math.ceil((at + window) / PERIOD)), report_dir=report_dir)
+                      max_ticks=int(math.ceil((at + window) / PERIOD)), report_dir=report_dir, operator=operator)
     for _ in range(int(SETTLE / PERIOD)):  # the world after the run: nothing may move or heat up by itself
         clock.advance(PERIOD)
     return Case(kind, at, result, world, truth, drivers, out.getvalue(), report_dir)
