@@ -65,6 +65,7 @@ from py_trees.common import Access, Status
 
 from drivers.base import DriverSet, TrajectoryState
 from drivers.errors import DeviceError, ShutdownError
+from drivers.lifecycle import State
 from drivers.yamlsource import ConfigError
 from drivers.clock import SimClock, WallClock
 from drivers.profile import build_drivers, load_profile, make_clock
@@ -470,14 +471,19 @@ class Session:
     def let_motion_finish(self, limit: float = HALT_MOTION_LIMIT) -> float:
         """Let time pass until the robot's trajectory is no longer RUNNING, at most ``limit`` s; the time waited.
 
-        A robot stopped by an e-stop has nothing to wait for (said). A robot
-        whose state cannot be read is asked again until ``limit``, then
-        reported: nobody can say whether the iron is off the cloth. A motion
+        A robot stopped by an e-stop has nothing to wait for (said), nor one
+        that is not active (one in ERROR is reported: nobody can say whether
+        the iron is off the cloth). An active robot whose state cannot be read
+        is asked again until ``limit``, then reported the same way. A motion
         still running after ``limit`` is cancelled. A SimClock is advanced (no
         wall time passes under ``fast``); a real-time run sleeps.
         """
         robot = self.drivers.robot if self.drivers is not None else None
-        if robot is None:
+        if robot is None or robot.state in (State.UNCONFIGURED, State.INACTIVE, State.FINALIZED):
+            return 0.0  # never brought up, or already down: it was sent nothing to finish
+        if robot.state is State.ERROR:  # reads are refused: waiting cannot tell more
+            self.report_error(robot.name, "halt", f"in error ({robot.last_error}): whether the iron is off the "
+                                                  "cloth is unknown")
             return 0.0
         start = self.clock.now()
         step = min(self.period, HALT_MOTION_STEP)
