@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from typing import IO, Iterator
+from .prompt import PROMPT  # noqa: F401
 
-PROMPT = "(ironing) "
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
@@ -25,25 +24,5 @@ def check_figure_path(path: str | None, option: str = "--figure") -> None:
         raise UsageError(f"{path}: {option} names a figure file ending in {', '.join(FIGURE_SUFFIXES)}")
 
 
-def command_lines(commands) -> Iterator[str]:
-    """The commands of a script or prompt, stripped, without blank lines and ``#`` comments."""
-    for line in commands:
-        line = line.strip()
-        if line and not line.startswith("#"):
-            yield line
 
-
-def read_commands(stream: IO[str], interactive: bool) -> Iterator[str]:
-    """Commands from a terminal (with a prompt and line editing) or a pipe, until the end of input."""
-    if interactive:
-        try:
-            import readline  # noqa: F401  (line editing and history for input())
-        except ImportError:
-            pass
-        while True:
-            try:
-                yield input(PROMPT)
-            except EOFError:
-                return
-    else:
-        yield from stream
+from .prompt import command_lines, read_commands  # noqa: E402,F401  (their home is executive.prompt)

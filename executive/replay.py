@@ -2,26 +2,25 @@
 
 The tree is redrawn from the log's header (every behaviour with its parent)
 and the statuses, feedback messages and blackboard writes of the records up
-to the chosen one. Commands, as in the debugger: ``step [N]``, ``continue``,
-``break PATH [on=STATUS]`` (stop at a tick where PATH changes, to STATUS),
-``delete N``, ``breaks``, ``tick N`` (jump), ``tree``, ``bb [KEY]``,
-``activity`` (the writes of the current tick), ``changes``, ``why``, ``quit``.
-Blackboard values are the log's JSON renderings (arrays are summarised).
+to the chosen one. The commands are the debugger's where they make sense
+(``help`` lists them, from :data:`COMMANDS`); blackboard values are the log's
+JSON renderings (large arrays are summarised).
 """
 
 from __future__ import annotations
 
 import difflib
-import shlex
 from typing import IO, Iterable
 
 import py_trees
 from py_trees.common import ParallelPolicy, Status
 
-from ._cli_util import PROMPT, command_lines
-from .debugger import blackboard_lines, format_value
+from .prompt import (LEGEND, PROMPT, CommandSet, Completer, absolute_key, blackboard_lines, command_lines, compact,
+                     split, tree_args, tree_lines)
 from .ticklog import LogData, apply_write
-from .views import logged_view, why
+from .views import backtrace, logged_view, why
+
+COMMANDS = CommandSet()
 
 
 class _StandIn(py_trees.behaviour.Behaviour):
@@ -73,6 +72,7 @@ class Replay:
         self.breaks: dict[int, tuple[str, str | None]] = {}
         self._next_id = 1
         self.quit = False
+        self.last_command = ""
         self.goto(-1)
 
     def say(self, text: str) -> None:
@@ -94,6 +94,8 @@ class Replay:
         for c in record["changes"]:
             self.statuses[c["path"]] = c["to"]
             self.messages[c["path"]] = c.get("msg", "")
+        for f in record.get("feedback", []):
+            self.messages[f["path"]] = f["msg"]
         self.writes = [(w, *apply_write(self.storage, w)) for w in record["writes"]]
         self.index = i
 
@@ -126,15 +128,30 @@ class Replay:
         for e in record.get("errors", []):
             self.say(f"{label} {e['path']}: error in {e.get('phase', 'tick')}: {e['error']}")
 
-    def tree_text(self) -> str:
-        for path, b in self.by_path.items():
-            b.status = Status[self.statuses.get(path, "INVALID")]
-            b.feedback_message = self.messages.get(path, "") if b.status is not Status.INVALID else ""
-        return py_trees.display.unicode_tree(self.root, show_status=True)
+    def view(self):
+        return logged_view(self.yaml, self.statuses, self.messages) if self.yaml else None
+
+    def completer(self) -> Completer:
+        return Completer(COMMANDS, lambda: [e["path"] for e in self.yaml] or list(self.info),
+                         lambda: list(self.storage))
+
+    def complete(self, line: str) -> list[str]:
+        return self.completer().candidates(line)
+
+    def command(self, line: str) -> str:
+        """Run one command; what it printed (for a program driving the replay)."""
+        import io
+
+        out, self.out = self.out, io.StringIO()
+        try:
+            self.execute(line)
+            return self.out.getvalue()
+        finally:
+            self.out = out
 
     # ------------------------------------------------------------ commands
-    def run(self, commands: Iterable[str], echo: bool = False) -> int:
-        for line in command_lines(commands):
+    def run(self, commands: Iterable[str], echo: bool = False, repeat: bool = False) -> int:
+        for line in command_lines(commands, repeat=repeat):
             if echo:
                 self.say(PROMPT + line)
             self.execute(line)
@@ -143,19 +160,22 @@ class Replay:
         return 0
 
     def execute(self, line: str) -> None:
+        if not line.strip():
+            command = COMMANDS.find(self.last_command.split(" ", 1)[0]) if self.last_command else None
+            if command is None or not command.repeatable:
+                return
+            line = self.last_command
         try:
-            words = shlex.split(line)
+            words = split(line)
         except ValueError as e:
             self.say(f"error: {e}")
             return
-        name, args = words[0], words[1:]
-        name = {"s": "step", "c": "continue", "b": "break", "q": "quit", "exit": "quit"}.get(name, name)
-        handler = getattr(self, f"do_{name}", None)
-        if handler is None:
-            self.say(f"unknown command {name!r}; commands: step continue break delete breaks tick tree bb "
-                     "activity changes why quit")
+        command = COMMANDS.find(words[0])
+        if command is None:
+            self.say(COMMANDS.unknown(words[0]))
             return
-        handler(args)
+        self.last_command = line
+        command.handler(self, words[1:])
 
     def _step(self) -> bool:
         """Apply the next record; False at the end of the log."""
@@ -178,6 +198,8 @@ class Replay:
                     return True
         return False
 
+    @COMMANDS.add("step", "step [N]", "apply the next N records (default 1), printing their changes",
+                  aliases=("s", "next", "n"), repeatable=True)
     def do_step(self, args: list[str]) -> None:
         try:
             n = int(args[0]) if args else 1
@@ -189,11 +211,14 @@ class Replay:
                 return
         self.say(f"at {self.where()}")  # ticks without changes print nothing: say where the replay stands
 
+    @COMMANDS.add("continue", "continue", "apply records until a breakpoint or the end of the log",
+                  aliases=("c", "cont"), repeatable=True)
     def do_continue(self, args: list[str]) -> None:
         while self._step():
             if self._hits():
                 return
 
+    @COMMANDS.add("tick", "tick N", "jump to the state after tick N (0: before the first)", aliases=("goto",))
     def do_tick(self, args: list[str]) -> None:
         try:
             tick = int(args[0])
@@ -211,6 +236,8 @@ class Replay:
         ticks = [r["tick"] for r in self.records if r["type"] == "tick"]
         return ticks[-1] if ticks else 0
 
+    @COMMANDS.add("break", "break PATH [on=STATUS]", "stop at a record where PATH changes (to STATUS)",
+                  aliases=("b",))
     def do_break(self, args: list[str]) -> None:
         if not args:
             self.say("usage: break PATH [on=STATUS]")
@@ -231,35 +258,72 @@ class Replay:
         self.say(f"breakpoint {self._next_id}: {path}" + (f" on={on}" if on else ""))
         self._next_id += 1
 
+    @COMMANDS.add("delete", "delete [N...]", "remove breakpoints N (all without N)", aliases=("d",))
     def do_delete(self, args: list[str]) -> None:
         try:
-            path, _ = self.breaks.pop(int(args[0]))
-            self.say(f"deleted breakpoint {args[0]}: {path}")
-        except (IndexError, ValueError, KeyError):
-            self.say("usage: delete N")
+            for i in [int(a) for a in args] if args else list(self.breaks):
+                path, _ = self.breaks.pop(i)
+                self.say(f"deleted breakpoint {i}: {path}")
+        except (ValueError, KeyError):
+            self.say("usage: delete [N...]")
 
+    @COMMANDS.add("breaks", "breaks", "list the breakpoints", aliases=("info",))
     def do_breaks(self, args: list[str]) -> None:
         if not self.breaks:
             self.say("no breakpoints")
         for bid, (path, on) in self.breaks.items():
             self.say(f"breakpoint {bid}: {path}" + (f" on={on}" if on else ""))
 
+    @COMMANDS.add("tree", "tree [PATH] [DEPTH]", "the tree by path as it stood, with statuses and feedback")
     def do_tree(self, args: list[str]) -> None:
+        try:
+            below, depth = tree_args(args)
+        except ValueError as e:
+            self.say(str(e))
+            return
         self.say(f"at {self.where()}")
-        self.out.write(self.tree_text() + "\n")
+        view = self.view()
+        if view is None:
+            self.say("this log has no YAML node list")
+            return
+        marks = {path: "●" for path, _ in self.breaks.values()}
+        for line in tree_lines(view, below, depth, marks):
+            self.say(line)
+        self.say(LEGEND)
 
+    @COMMANDS.add("bt", "bt", "the chain of running nodes from the root down", aliases=("where", "w", "backtrace"))
+    def do_bt(self, args: list[str]) -> None:
+        view = self.view()
+        chain = backtrace(view) if view is not None else []
+        self.say(f"at {self.where()}")
+        if not chain:
+            self.say("nothing is running")
+        for depth, v in enumerate(chain):
+            self.say(f"#{depth} {v.path} [{v.type}] {v.status.name}" + (f": {v.message}" if v.message else ""))
+
+    @COMMANDS.add("bb", "bb [KEY|SCOPE]", "the blackboard as it stood (@x, x and /x are /x)")
     def do_bb(self, args: list[str]) -> None:
         for line in blackboard_lines(self.storage, args[0] if args else None):
             self.say(line)
 
+    @COMMANDS.add("p", "p KEY", "print a key's whole value as logged", aliases=("print",))
+    def do_print(self, args: list[str]) -> None:
+        if len(args) != 1:
+            self.say("usage: p KEY")
+            return
+        key = absolute_key(args[0])
+        self.say(f"{key} = {compact(self.storage[key], 4000)}" if key in self.storage else f"{key}: not set")
+
+    @COMMANDS.add("activity", "activity", "the blackboard writes of this record")
     def do_activity(self, args: list[str]) -> None:
         if self.index < 0 or not self.writes:
             self.say("no blackboard writes at this tick")
             return
         for w, old, new in self.writes:
-            self.say(f"{w.get('op', 'WRITE')} {w['key']} by {w.get('by', '?')}: {format_value(old, 50)} -> "
-                     f"{format_value(new, 50)}")
+            self.say(f"{w.get('op', 'WRITE')} {w['key']} by {w.get('by', '?')}: {compact(old, 50)} -> "
+                     f"{compact(new, 50)}")
 
+    @COMMANDS.add("changes", "changes", "every status change of this record (wrappers too)")
     def do_changes(self, args: list[str]) -> None:
         if self.index < 0:
             self.say("before the first tick")
@@ -267,12 +331,25 @@ class Replay:
         for c in self.records[self.index]["changes"]:
             self.say(f"{c['path']}: {c['from']} -> {c['to']}" + (f": {c['msg']}" if c.get("msg") else ""))
 
+    @COMMANDS.add("why", "why", "the chain of nodes that made the root fail or keep running (the first failure)")
     def do_why(self, args: list[str]) -> None:
-        if not self.yaml:
+        view = self.view()
+        if view is None:
             self.say("this log has no YAML node list")
             return
-        for line in why(logged_view(self.yaml, self.statuses, self.messages)):
+        for line in why(view):
             self.say(line)
 
+    @COMMANDS.add("quit", "quit", "end the replay", aliases=("q", "exit"))
     def do_quit(self, args: list[str]) -> None:
         self.quit = True
+
+    @COMMANDS.add("help", "help [COMMAND]", "the commands, or one of them", aliases=("h", "?"))
+    def do_help(self, args: list[str]) -> None:
+        for line in COMMANDS.help(args[0] if args else None):
+            self.say(line)
+
+
+def help_text() -> str:
+    """The command list, for ``ironing replay --help``."""
+    return "\n".join(COMMANDS.help())

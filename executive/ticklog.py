@@ -37,6 +37,7 @@ from drivers.yamlsource import ConfigError, Problem
 from .builder import BuiltTree
 from .jsondata import jsonable
 from .ticker import TickRecord
+from py_trees.common import Status
 
 FORMAT = "ironing-ticklog/1"
 SCHEMA_PATH = Path(__file__).resolve().parent / "ironing-ticklog-1.schema.json"
@@ -131,14 +132,41 @@ def apply_write(storage: dict, w: dict) -> tuple[Any, Any]:
     return old, new
 
 
-def record_json(record: TickRecord, built: BuiltTree, writes: WriteEncoder) -> dict:
-    return {
+class FeedbackEncoder:
+    """The feedback of RUNNING behaviours that changed without a status change ("pull bump 0: grasp" ->
+    "... lift"), so that a replay shows what the live run showed, not the message of the last status change."""
+
+    def __init__(self, built: BuiltTree) -> None:
+        self.built = built
+        self.last: dict[str, str] = {}
+
+    def encode(self, record: TickRecord) -> list[dict]:
+        for c in record.changes:
+            self.last[c.path] = c.message
+        out = []
+        for b in self.built.behaviours:
+            if b.status is not Status.RUNNING:
+                continue
+            path = self.built.path_of(b)
+            msg = b.feedback_message or ""
+            if self.last.get(path, "") != msg:
+                self.last[path] = msg
+                out.append({"path": path, "msg": msg})
+        return out
+
+
+def record_json(record: TickRecord, built: BuiltTree, writes: WriteEncoder,
+                feedback: FeedbackEncoder | None = None) -> dict:
+    data = {
         "type": record.event, "tick": record.tick, "time": round(record.time, 9), "status": record.status.name,
         "visited": [built.path_of(b) for b in record.visited_nodes],
         "changes": [{"path": c.path, "from": c.old.name, "to": c.new.name, "msg": c.message} for c in record.changes],
         "writes": [writes.encode(w) for w in record.writes],
         "errors": jsonable(record.errors),
     }
+    if feedback is not None:
+        data["feedback"] = feedback.encode(record)
+    return data
 
 
 class TickLog:
@@ -151,6 +179,7 @@ class TickLog:
         self._file: IO[str] | None = self.path.open("w", encoding="utf-8")
         self.built = built
         self.writes = WriteEncoder()
+        self.feedback = FeedbackEncoder(built)
         self._write({"type": "header", "format": FORMAT, "tree": built.document.path, "main": built.document.main,
                      "nodes": tree_nodes(built), "yaml": yaml_nodes(built), "meta": jsonable(meta or {})})
 
@@ -161,7 +190,7 @@ class TickLog:
         self._file.flush()
 
     def write(self, record: TickRecord) -> None:
-        self._write(record_json(record, self.built, self.writes))
+        self._write(record_json(record, self.built, self.writes, self.feedback))
 
     def close(self, end: dict | None = None) -> None:
         if self._file is None:
@@ -220,6 +249,10 @@ def _record_problem(data: dict) -> str | None:
             return f"writes/{n}: not a {{key, by, op, new | append | same}} object"
     if not isinstance(data.get("errors", []), list) or not isinstance(data.get("visited", []), list):
         return "errors and visited must be lists"
+    feedback = data.get("feedback", [])
+    if not isinstance(feedback, list) or not all(isinstance(f, dict) and isinstance(f.get("path"), str)
+                                                 and isinstance(f.get("msg"), str) for f in feedback):
+        return "feedback must be {path, msg} objects"
     if not all(isinstance(e, dict) and isinstance(e.get("path"), str) and isinstance(e.get("error"), str)
                for e in data.get("errors", [])):
         return "errors must be {path, error} objects"

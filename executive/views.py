@@ -61,8 +61,27 @@ def _started(view: View) -> bool:
     return view.status is not Status.INVALID or any(_started(c) for c in view.children)
 
 
+def backtrace(root: View) -> list[View]:
+    """The running nodes from the root down (the first running child at each level)."""
+    chain = []
+    node: Any = root
+    while node is not None and node.status is Status.RUNNING:
+        chain.append(node)
+        node = next((c for c in node.children if c.status is Status.RUNNING), None)
+    return chain
+
+
+def _is_fallback(view: View) -> bool:
+    return view.type.split(": ")[-1].split(" ")[0] in ("selector", "fallback", "ReactiveFallback")
+
+
 def why(root: View) -> list[str]:
-    """The chain of nodes that made the root fail or run, one line each, root first."""
+    """The chain of nodes that made the root fail or run, one line each, root first.
+
+    Under a failed selector the *first* failed child is followed: it is the
+    failure the later children (a safe stop, a fallback) answered; those are
+    named on a line of their own.
+    """
     if root.status is Status.SUCCESS:
         return [f"{root.path} succeeded"]
     if root.status is Status.INVALID and all(c.status is Status.INVALID for c in root.children):
@@ -87,7 +106,10 @@ def why(root: View) -> list[str]:
         if len(nxt) > 1 and node.status is Status.RUNNING:
             others = ", ".join(c.path for c in nxt[1:])
             lines.append(f"{'  ' * (depth + 1)}(also running: {others})")
-        # a selector fails when its last child fails: that one is the closest cause
-        node = (nxt[-1] if node.status is Status.FAILURE else nxt[0]) if nxt else None
+        if len(nxt) > 1 and node.status is Status.FAILURE and _is_fallback(node):
+            others = ", ".join(c.path for c in nxt[1:])
+            lines.append(f"{'  ' * (depth + 1)}(then tried, and failed too: {others})")
+        # a selector fails when every child failed: the first failure is the cause the others answered
+        node = nxt[0] if nxt else None
         depth += 1
     return lines

@@ -1,15 +1,15 @@
-"""``ironing replay FILE [--tick N]``: the tree as it stood at a tick of a tick log; step through it like the debugger."""
+"""ironing replay FILE [--tick N]: the tree as it stood at a tick of a tick log; step through it like the debugger."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from .._cli_util import read_commands
 
 
 def replay(args: argparse.Namespace) -> int:
     from ..errors import UsageError
+    from ..prompt import read_commands
     from ..replay import Replay
     from ..ticklog import read_log
 
@@ -29,20 +29,18 @@ def replay(args: argparse.Namespace) -> int:
         r.goto(index)
         r.do_tree([])
     else:
-        print(f"at {r.where()} (ticks 1..{r.last_tick()}); commands: step [N], continue, break PATH [on=STATUS], "
-              "tick N, tree, bb [KEY], activity, changes, why, quit")
+        print(f"at {r.where()} (ticks 1..{r.last_tick()}); `help` lists the commands")
     interactive = sys.stdin.isatty()
-    r.run(read_commands(sys.stdin, interactive), echo=not interactive)
+    r.run(read_commands(sys.stdin, interactive, r.completer()), echo=not interactive, repeat=interactive)
     return 0
 
 
 def register(subparsers) -> None:
-    from .. import replay as replay_module
+    from ..replay import help_text
 
-    doc = replay_module.__doc__
-    commands = " ".join(doc[doc.index("Commands,"):doc.index("Blackboard values")].replace("``", "").split())
     parser = subparsers.add_parser("replay", help="step through a tick log", description=__doc__,
-                                   epilog=commands)
+                                   epilog="commands at the prompt (or one per line from a pipe):\n\n" + help_text(),
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("file", help="a tick log (ironing run --log FILE)")
     parser.add_argument("--tick", type=int, default=None, help="show the tree as it stood after tick N")
     parser.set_defaults(func=replay)

@@ -78,7 +78,7 @@ def test_debug_from_a_pipe():
     out = done.stdout
     assert "(ironing) continue\n" in out
     assert "breakpoint 1: before main/iteration/scan/capture_all/capture (tick 13, t=1.20)" in out
-    assert "/main/iteration/scan/homed = True" in out
+    assert "/main/iteration/scan/homed = true" in out
     assert "halted the tree" in out and "main: QUIT after 12 tick(s)" in out
 
 
@@ -89,7 +89,8 @@ def test_replay_at_a_tick(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "replay of trees/demo.yaml: 39 record(s), SUCCESS after 39 tick(s)" in done.stdout
     assert "at tick 11 (t=1.00, root RUNNING)" in done.stdout
-    assert "--> slow_home [-]" in done.stdout and "--> quick_home [*] -- 0.20 s left" in done.stdout
+    assert "[✕] main/iteration/scan/home/slow_home  Wait: timed out after 1 s" in done.stdout
+    assert "[*] main/iteration/scan/home/quick_home  Wait: 0.20 s left" in done.stdout
     assert "main/iteration/scan/home/quick_home [Wait] RUNNING: 0.20 s left" in done.stdout
     bad = ironing("replay", log, "--tick", 500)
     assert bad.returncode == 2 and "no tick 500 in the log (ticks 1..39)" in bad.stderr
@@ -188,7 +189,7 @@ def test_ctrl_c_at_the_debugger_prompt_halts_and_exits_130():
     proc.stdin.write("step 2\ntree\n")
     proc.stdin.flush()
     for line in proc.stdout:  # after `tree` has answered, the debugger waits for the next command
-        if line.startswith("tick 2, t=0.20"):
+        if line.startswith("after tick 2, t=0.20"):
             break
     proc.send_signal(signal.SIGINT)
     rest, err = proc.communicate(timeout=30)

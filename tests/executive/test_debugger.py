@@ -72,7 +72,10 @@ quit
     assert bb_first.strip().splitlines() == ["/n = 2"]
     assert "tick 3 t=0.20 main/work/rec: INVALID -> RUNNING\nafter tick 3: main RUNNING (the clock is at 0.30 s)\n" in text
     assert "(ironing) bb /main/work\n/main/work/seen = 1\n" in text
-    assert "--> rec [*]" in text and "{-} work [*]" in text  # py_trees' unicode tree with statuses
+    # the tree by path, during the tick in progress: no stale feedback, a legend
+    assert "after tick 3, t=0.30\n" in text and "  [*] main/work/rec  Recorder" in text
+    assert "[*] main/work  subtree Work: sequence" in text and "[ ] main/work/enough  condition\n" in text
+    assert "● " in text and "[*] running" in text
     assert "halt t=0.30 main/work/rec: RUNNING -> INVALID (halted)" in text
     assert s.built.by_path["main/work/rec"].inner.calls == ["initialise", "terminate(INVALID)"]
     assert d.exit_code() == 1
@@ -115,7 +118,7 @@ step
     assert "breakpoint 1: after main/work/rec (tick 3, t=0.20): RUNNING" in text
     assert "deleted breakpoint 1: after main/work/rec" in text and "no breakpoints" in text
     assert "the tree finished: SUCCESS after 4 tick(s)" in text
-    assert "the tree has finished (SUCCESS); quit to exit" in text
+    assert "the tree has finished (SUCCESS); restart, or quit to exit" in text
     assert d.exit_code() == 0
 
 
@@ -131,14 +134,15 @@ delete 4
     assert "unknown command 'brake'; did you mean break?" in text
     assert "no node 'main/wrok/rec'; did you mean main/work/rec" in text
     assert "on= takes SUCCESS, FAILURE or RUNNING" in text
-    assert "usage: step [N]" in text and "usage: delete N" in text
+    assert "usage: step [N]" in text and "usage: delete [N...]" in text
     assert "Traceback" not in text
 
 
 def test_parse_break():
-    assert parse_break(["a/b"]) == ("a/b", "pre", None)
-    assert parse_break(["a/b", "post"]) == ("a/b", "post", None)
-    assert parse_break(["a/b", "on=failure"]) == ("a/b", "post", Status.FAILURE)
+    assert parse_break(["a/b"]) == ("a/b", "pre", None, "")
+    assert parse_break(["a/b", "post"]) == ("a/b", "post", None, "")
+    assert parse_break(["a/b", "on=failure"]) == ("a/b", "post", Status.FAILURE, "")
+    assert parse_break(["a/b", "if", "@n", ">", "2"]) == ("a/b", "pre", None, "@n > 2")
     with pytest.raises(ValueError):
         parse_break(["a/b", "later"])
 
@@ -188,7 +192,7 @@ continue
     assert "/main/work/seen = 2\n/n = 2" in text
     assert "WRITE /main/work/seen by main/work/rec: 1 -> 2" in text
     assert "    main/work/enough [condition] FAILURE: count >= 5 (is 2): false" in text
-    assert "--> enough [✕] -- count >= 5 (is 2): false" in text
+    assert "[✕] main/work/enough  condition: count >= 5 (is 2): false" in text
     assert "main/init: INVALID -> SUCCESS" in text
     assert "no tick 99 in the log (ticks 1..4)" in text
     assert "end of the log: FAILURE after 4 tick(s)" in text
