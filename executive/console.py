@@ -162,8 +162,10 @@ def summary_lines(result: RunResult, root_name: str, behind: float = 0.0, late_t
     from .mission_report import overview
 
     clock = "sim" if result.summary.get("clock") == "sim" else "wall clock"
+    cause = f": {result.cause['message']}" if getattr(result, "cause", None) else ""
     lines = [f"{root_name}: {result.outcome} after {result.ticks} tick(s), "
-             f"{result.sim_time:.2f} s {clock} time, {result.wall_time:.2f} s wall (exit {result.exit_code})\n"]
+             f"{result.sim_time:.2f} s {clock} time, {result.wall_time:.2f} s wall (exit {result.exit_code})"
+             f"{cause}\n"]
     if behind >= BEHIND_WARNING:
         lines.append(f"  fell {behind:.1f} s behind real time: {late_ticks} tick(s) took longer than "
                      f"1/rate = {period:g} s\n")

@@ -19,7 +19,8 @@ prompt; at a terminal's prompt it gives a new prompt; ``quit`` (or the end of
 input) halts the tree properly and ends the session.
 
 Exit code: 0 if the tree ran to SUCCESS, 1 if it failed or was quit before
-its end, 130 on SIGTERM (or Ctrl-C while a script is read from a pipe).
+its end, 3 if an e-stop stopped it, 130 on Ctrl-C while a script is read from
+a pipe (143 on SIGTERM).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ import yaml
 from py_trees.common import Access, Status
 
 from . import conditions
+from .guard import reset_and_lift
 from .prompt import (LEGEND, PROMPT, CommandSet, Completer, absolute_key, blackboard_lines, command_lines, compact,
                      split, tree_args, tree_lines)
 from .runner import EXIT_CODES, Session
@@ -56,6 +58,11 @@ class Breakpoint:
     cond_text: str = ""
     hits: int = 0
 
+    @property
+    def path(self) -> str:
+        """The node path (the spec when it stands for several nodes)."""
+        return self.paths[0] if len(self.paths) == 1 else self.spec
+
     def describe(self) -> str:
         where = self.spec if self.paths == [self.spec] else f"{self.spec} ({self.paths[0]})" \
             if len(self.paths) == 1 else f"{self.spec} ({len(self.paths)} node(s))"
@@ -69,6 +76,12 @@ class Watchpoint:
     id: int
     key: str  # absolute
     last: object = field(default=_UNSET)
+    when: str = "watch"
+    on: Status | None = None
+
+    @property
+    def path(self) -> str:
+        return self.key
 
     def describe(self) -> str:
         return f"{self.id}: watch {self.key}"
@@ -143,7 +156,8 @@ class Debugger:
         self.quit = False
         self.last_command = ""
         self.stopped_at: tuple[str, str] | None = None  # (pre|post, path) of the breakpoint the tick stands at
-        self._pause = threading.Event()  # set by request_pause() from another thread (a browser, Ctrl-C)
+        self._pause = threading.Event()  # set by request_pause() from another thread (a browser)
+        self.interrupted: Callable[[], bool] = lambda: False  # True: Ctrl-C came while a command ran
         self.attach(session)
 
     def attach(self, session: Session) -> None:
@@ -217,6 +231,8 @@ class Debugger:
             self.s.pause()
 
     def exit_code(self) -> int:
+        if self.s.ended:
+            return EXIT_CODES[self.s.ended]
         return EXIT_CODES["SUCCESS"] if self.finished is Status.SUCCESS else EXIT_CODES["FAILURE"]
 
     def execute(self, line: str) -> None:
@@ -313,8 +329,12 @@ class Debugger:
 
     def _can_tick(self) -> bool:
         self.s.resume()
+        if self.finished is None and not self.s.ticker.mid_tick and not self.s.safe_to_tick():
+            self.finished = Status.FAILURE  # the safety guard ended the mission (it said why)
         if self.finished is not None:
-            self.say(f"the tree has finished ({self.finished.name}); restart, or quit to exit")
+            how = self.s.ended or self.finished.name
+            self.say(f"the tree has finished ({how}); " + ("`reset` lifts the iron once the e-stop is released, "
+                                                          if self.s.ended == "ESTOP" else "") + "restart, or quit to exit")
             return False
         if self.max_ticks is not None and self.s.ticker.count >= self.max_ticks and not self.s.ticker.mid_tick:
             self.say(f"max ticks ({self.max_ticks}) reached; quit to exit")
@@ -322,7 +342,7 @@ class Debugger:
         return True
 
     def _paused(self) -> bool:
-        if not self._pause.is_set():
+        if not self._pause.is_set() and not self.interrupted():
             return False
         self._pause.clear()
         self.say(f"paused after tick {self.s.ticker.count} (t={self.s.clock.now():.2f})")
@@ -591,6 +611,14 @@ class Debugger:
         self.attach(self._restart())
         self.say(f"restarted: tick 0, t={self.s.clock.now():.2f}; "
                  f"{sum(isinstance(b, Breakpoint) for b in self.breaks.values())} breakpoint(s) kept")
+
+    @COMMANDS.add("reset", "reset", "after an e-stop, once it is released: the operator's step (reset the robot, "
+                  "lift the iron)")
+    def do_reset(self, args: list[str]) -> None:
+        if self.s.ended != "ESTOP":
+            self.say("reset is the operator's step after an e-stop; there was none")
+            return
+        reset_and_lift(self.s, self.out)
 
     @COMMANDS.add("quit", "quit", "halt the tree (every running node is terminated) and end the session",
                   aliases=("q", "exit"))

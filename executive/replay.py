@@ -218,7 +218,7 @@ class Replay:
             if self._hits():
                 return
 
-    @COMMANDS.add("tick", "tick N", "jump to the state after tick N (0: before the first)", aliases=("goto",))
+    @COMMANDS.add("tick", "tick N", "jump to the state after tick N (0: before the first)", aliases=())
     def do_tick(self, args: list[str]) -> None:
         try:
             tick = int(args[0])

@@ -6,13 +6,17 @@ Each class has ``role``, ``PARAMS`` (JSON Schema of its profile params) and
 surface here exactly as a real driver would report them:
 
 - mount: ``timeout`` -> every call raises DeviceTimeout while the drives are
-  silent; ``fault`` -> ``poll`` raises DeviceFault (axes stopped) until
+  silent (and ``health()`` says so, as a missing heartbeat would); ``fault`` -> ``poll`` raises DeviceFault (axes stopped) until
   ``reset_fault`` succeeds; a move that outlives its timeout -> DeviceTimeout;
-- lights: a dead lamp reads back ON (the output follows the switch): the
-  driver cannot see it; only the images show it;
+- lights: a dead lamp reads back ON (the output follows the switch): ``set``
+  cannot see it, the images show it, and ``health()`` reports it as the
+  module's open-load diagnostic would;
 - camera: ``drop_frames`` -> DeviceTimeout for each lost frame;
 - robot: ``estop`` -> the trajectory stops, ``poll_trajectory``, ``execute``,
-  ``enable`` and ``set_gripper`` raise DeviceFault while it is engaged.
+  ``enable`` and ``set_gripper`` raise DeviceFault while it is engaged and,
+  after its release, until the operator's :meth:`SimRobot.reset` (as Baxter
+  stays stopped until ``/robot/set_super_reset``); ``estopped()`` is True
+  all that time.
 """
 
 from __future__ import annotations
@@ -28,7 +32,8 @@ from ..mount_model import MountModel
 from .render import DEFAULT_COLOR_INTRINSICS, DEFAULT_DEPTH_INTRINSICS
 from .robot import ARM_JOINTS, SIDES, check_trajectory
 
-_RANGE = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
+_ANGLES = {"type": "array", "items": {"type": "number", "minimum": -3.1416, "maximum": 3.1416},
+           "minItems": 2, "maxItems": 2}
 _XYZ = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
 _INTRINSICS = {
     "type": "object", "additionalProperties": False,
@@ -54,13 +59,24 @@ class SimMount(Mount):
     PARAMS: ClassVar[dict] = {
         "type": "object", "additionalProperties": False,
         "properties": {
-            "velocity": {"type": "number", "exclusiveMinimum": 0},
-            "acceleration": {"type": "number", "exclusiveMinimum": 0},
+            "velocity": {"type": "number", "exclusiveMinimum": 0, "maximum": 10.0},  # rad/s
+            "acceleration": {"type": "number", "exclusiveMinimum": 0, "maximum": 100.0},  # rad/s^2
             "limits": {"type": "object", "additionalProperties": False,
-                       "properties": {"pan": _RANGE, "tilt": _RANGE}},
-            "home": _RANGE,
+                       "properties": {"pan": _ANGLES, "tilt": _ANGLES}},
+            "home": _ANGLES,
         },
     }
+
+    @classmethod
+    def param_problems(cls, params: dict) -> list[tuple[tuple, str]]:
+        """Inverted soft limits, and a home pose outside them (drivers.profile reports each at its line)."""
+        limits = {"pan": (-0.5, 0.5), "tilt": (-0.5, 0.5), **(params.get("limits") or {})}
+        out = [(("limits", axis), f"{axis} limits [{lo}, {hi}] are inverted") for axis, (lo, hi) in limits.items()
+               if lo >= hi]
+        home = params.get("home", (0.0, 0.0))
+        out += [(("home", k), f"home {axis} {home[k]} rad is outside its limits {list(limits[axis])}")
+                for k, axis in enumerate(("pan", "tilt")) if not limits[axis][0] <= home[k] <= limits[axis][1]]
+        return out
 
     def __init__(self, name: str, world, velocity: float = 1.0, acceleration: float = 4.0,
                  limits: dict | None = None, home: tuple[float, float] = (0.0, 0.0)) -> None:
@@ -91,6 +107,14 @@ class SimMount(Mount):
 
     def on_configure(self) -> None:
         self._check_link()
+
+    def health(self) -> str | None:
+        """What the drives report without being asked (their heartbeat, a latched FAULT), as the guard sees it."""
+        if self.world.faults.active("mount", "timeout") is not None:
+            return f"{self.name}: drives not answering (no heartbeat)"
+        if self.world.faults.active("mount", "fault") is not None:
+            return f"{self.name}: drive in FAULT"
+        return super().health()
 
     def on_deactivate(self) -> None:
         for axis in self.axes:
@@ -160,6 +184,17 @@ class SimLights(Lights):
     def on_deactivate(self) -> None:
         for k in (1, 2):
             self.world.lamps.set(k, False)
+
+    def health(self) -> str | None:
+        """A dead lamp (open filament) as the output module's open-load diagnostic reports it, on or off.
+
+        The read-back of :meth:`set` still follows the switch (the driver cannot
+        tell a dead lamp from it); this diagnostic is what the safety guard sees.
+        """
+        dead = [k for k in (1, 2) if self.world.faults.active("lights", "dead", light=k) is not None]
+        if dead:
+            return f"{self.name}/light {dead[0]}: open load (dead lamp)"
+        return super().health()
 
     def set(self, light: int, on: bool) -> None:
         self.require_active("set")
@@ -301,6 +336,8 @@ class SimRobot(Robot):
     def _check_estop(self) -> None:
         if self.world.estop:
             raise DeviceFault(self.name, "e-stop engaged: motion stopped")
+        if self.world.robot_stopped:
+            raise DeviceFault(self.name, "stopped by an e-stop (released): the operator's reset is needed first")
 
     # interface
     @property
@@ -344,7 +381,10 @@ class SimRobot(Robot):
         if side not in SIDES:
             raise CommandRefused(self.name, f"gripper side is left or right, not {side!r}")
         self._check_estop()
-        self.world.set_gripper(side, closed)
+        try:
+            self.world.set_gripper(side, closed)
+        except ValueError as e:
+            raise CommandRefused(self.name, f"{side} gripper: {e}") from None
 
     def enable(self) -> None:
         self._check_estop()
@@ -355,4 +395,13 @@ class SimRobot(Robot):
         self.world.arms.enabled = False
 
     def estopped(self) -> bool:
-        return self.world.estop
+        """True from an e-stop until the operator's reset (engaged, or released but not reset)."""
+        return self.world.estop or self.world.robot_stopped
+
+    def reset(self) -> None:
+        """The operator's step after an e-stop release: the robot is no longer stopped, the heater returns,
+        the arms are enabled. Refused while the e-stop is engaged."""
+        self.require_active("reset")
+        if not self.world.reset_robot():
+            raise CommandRefused(self.name, "reset refused: the e-stop is still engaged (release it first)")
+        self.world.arms.enabled = True
