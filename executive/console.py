@@ -176,12 +176,11 @@ def summary_lines(result: RunResult, root_name: str, behind: float = 0.0, late_t
                      f"robot time {mission['robot_time_s']:.1f} s; outcome {mission['mission_outcome']}\n")
         for record in (result.blackboard or {}).get("/iterations") or []:
             for r in list(record.get("rejected") or []) + list(record.get("skipped") or []):
-                if not str(r.get("reason", "")).startswith("probability"):  # below the threshold: not news
+                if r.get("check") not in ("threshold", "merged"):  # below the threshold, merged: not news
                     lines.append(f"  iteration {record.get('iteration')}: dropped {r.get('what') or r.get('action')}: "
                                  f"{r.get('reason')}\n")
         for item in mission["left"]:
-            what = f"bump {item['bump']}" if "bump" in item else f"wrinkle {item['wrinkle']}"
-            lines.append(f"  left: {what}: {item['reason']}\n")
+            lines.append(f"  left: {item.get('what')}: {item.get('why')}\n")
     for e in result.errors[:3]:
         lines.append(f"  error: {e.get('path')}: {e.get('error')}\n")
     if len(result.errors) > 3:

@@ -67,60 +67,10 @@ def ground_truth(world) -> dict:
     }
 
 
-def _acted_on(done: list[dict]) -> tuple[set[int], set[str]]:
-    """Bumps pulled and action labels done, from an iteration's ``done`` records."""
-    bumps = set()
-    for d in done:
-        m = _LABEL.match(str(d.get("action", "")))
-        if m and m.group(1) == "pull bump":
-            bumps.add(int(m.group(2)))
-    return bumps, {str(d.get("action")) for d in done}
-
-
-def left_after(record: dict, detail: dict | None) -> dict:
-    """What an iteration's actions left of what it found to pull or iron, each with the reason.
-
-    ``{"bumps": [{bump, center, height, reason}], "wrinkles": [{wrinkle, p0, p1, probability, reason}]}``.
-    A wrinkle is done when every action planned for it (its pieces, or a merged
-    action naming it in ``also``) was done. This is what the executive knows
-    when the iteration ends; the next scan (or the ground truth) says what
-    the cloth really shows.
-    """
-    if detail is None or detail.get("analysis") is None:
-        return {"bumps": [], "wrinkles": []}
-    from skills.resources import analysis_dict
-
-    data = analysis_dict(detail["analysis"])
-    pull_plan, iron_plan = detail.get("pull_plan"), detail.get("iron_plan")
-    pulled, labels = _acted_on(record.get("done") or [])
-    reasons: dict[str, str] = {}
-    for plan in (pull_plan, iron_plan):
-        for r in getattr(plan, "rejected", ()) or ():
-            reasons.setdefault(re.sub(r" piece \d+$", "", r.what), r.reason)
-    skipped = {s.get("action"): s.get("reason", "") for s in record.get("skipped") or []}
-    bumps = []
-    for i, b in enumerate(data["bumps"]):
-        if b["height"] <= data.get("pull_height", BUMP_LEFT) or i in pulled:
-            continue
-        action = next((a for a in getattr(pull_plan, "actions", ()) if a.bump == i), None)
-        why = reasons.get(f"bump {i}") or (skipped.get(action.label) if action is not None else None) or \
-            ("not pulled" if pull_plan is not None else "no pull was planned")
-        bumps.append({"bump": i, "center": b["center"], "height": b["height"], "reason": why})
-    wrinkles = []
-    actions = list(getattr(iron_plan, "actions", ()))
-    for i, w in enumerate(data["wrinkles"]):
-        if w["probability"] < data["threshold"]:
-            continue
-        mine = [a for a in actions if a.wrinkle == i or i in a.also]
-        if mine and all(a.label in labels for a in mine):
-            continue
-        why = next((skipped[a.label] for a in mine if a.label in skipped), None) or reasons.get(f"wrinkle {i}")
-        if why is None:
-            why = ("not ironed in this iteration: the bumps are pulled first" if iron_plan is None and pull_plan
-                   is not None else "not ironed: the ironing did not finish" if mine else "not ironed")
-        wrinkles.append({"wrinkle": i, "p0": w["p0"], "p1": w["p1"], "probability": w["probability"],
-                         "reason": why})
-    return {"bumps": bumps, "wrinkles": wrinkles}
+def _split_left(left: list[dict]) -> tuple[list[dict], list[dict]]:
+    """An iteration's ``left`` items (the planner's {what, why, check}) as (bumps, wrinkles)."""
+    bumps = [x for x in left if str(x.get("what", "")).startswith("bump")]
+    return bumps, [x for x in left if x not in bumps]
 
 
 def overview(blackboard: dict) -> dict | None:
@@ -128,13 +78,10 @@ def overview(blackboard: dict) -> dict | None:
     records = blackboard.get("/iterations") or []
     if not records:
         return None
-    details = {d.get("iteration"): d for d in blackboard.get("/iteration_details") or []}
     done = [d for r in records for d in r.get("done") or []]
     pulls = sum(1 for d in done if str(d.get("action", "")).startswith("pull"))
     ironed = {(r.get("iteration"), m.group(2)) for r in records for d in r.get("done") or []
               for m in [_LABEL.match(str(d.get("action", "")))] if m and m.group(1) == "iron wrinkle"}
-    last = records[-1]
-    left = left_after(last, details.get(last.get("iteration")))
     return {
         "iterations": len(records),
         "pulls_done": pulls,
@@ -143,7 +90,7 @@ def overview(blackboard: dict) -> dict | None:
         "robot_time_s": round(sum(r.get("robot_time_s", 0.0) for r in records), 3),
         "travel_m": round(sum(r.get("travel_m", 0.0) for r in records), 4),
         "mission_outcome": blackboard.get("/outcome"),
-        "left": left["bumps"] + left["wrinkles"],
+        "left": list(records[-1].get("left") or []),  # the planner's {what, why, check} of the last iteration
     }
 
 
@@ -157,12 +104,11 @@ def mission_summary(result, report_dir: Path | None) -> dict:
             summary["planned_contacts"] = int(bb.get("/planned_contacts") or 0)
     else:
         summary["planned_contacts"] = int(bb.get("/planned_contacts") or 0)  # the iron's planned contacts
-        details = {d.get("iteration"): d for d in bb.get("/iteration_details") or []}
         per_iteration = []
         for record in bb.get("/iterations") or []:
             entry = jsonable(record)
-            left = left_after(record, details.get(record.get("iteration")))
-            entry["wrinkles_left"], entry["bumps_left"] = left["wrinkles"], left["bumps"]
+            # what this iteration left, with why (the planner's `left`), not what its scan found to do
+            entry["bumps_left"], entry["wrinkles_left"] = _split_left(entry.get("left") or [])
             per_iteration.append(entry)
         summary["per_iteration"] = per_iteration
         if result.world is not None:
@@ -209,10 +155,8 @@ def save_iteration_figure(detail: dict, path: Path, truth: dict | None = None) -
 
     from skills.planning import BumpTarget, Rect, WrinkleTarget
     from skills.planning.figure import draw_plan
-    from skills.resources import analysis_dict
-
     analysis = detail["analysis"]
-    data = analysis_dict(analysis)
+    data = analysis if isinstance(analysis, dict) else analysis.to_json()
     hm = analysis.height_map
     h, w = hm.shape
     x0, y0 = hm.origin

@@ -64,8 +64,8 @@ def _left(s: dict) -> str:
     truth = s.get("ground_truth") or {}
     parts = []
     if items:
-        parts.append(_table([(_e(f"bump {i['bump']}" if "bump" in i else f"wrinkle {i['wrinkle']}"), _e(i["reason"]))
-                             for i in items], ("what", "why it is left"), cls="left"))
+        parts.append(_table([(_e(i.get("what")), _e(i.get("why")), _e(i.get("check", ""))) for i in items],
+                            ("what", "why it is left", "check"), cls="left"))
     elif "iterations" in s:
         parts.append("<p>Nothing the last scan found is left undone.</p>")
     if truth:
@@ -93,8 +93,7 @@ def _iterations(s: dict) -> str:
                 ("done", ", ".join(f"{_e(d['action'])} ({d['robot_time']:.1f} s)" for d in r.get("done", [])) or "—")]
         rows += [("skipped", f"{_e(x['action'])}: {_e(x['reason'])}") for x in r.get("skipped", [])]
         rows += [("dropped", f"{_e(x['what'])}: {_e(x['reason'])}") for x in r.get("rejected", [])]
-        rows += [("left", f"{_e('bump %d' % x['bump'] if 'bump' in x else 'wrinkle %d' % x['wrinkle'])}: "
-                          f"{_e(x['reason'])}") for x in r.get("bumps_left", []) + r.get("wrinkles_left", [])]
+        rows += [("left", f"{_e(x.get('what'))}: {_e(x.get('why'))}") for x in r.get("left", [])]
         parts.append(_table([(f"<b>{k}</b>", v) for k, v in rows], cls="iteration"))
     return "".join(parts)
 

@@ -53,8 +53,7 @@ def test_the_page_shows_heights_reasons_and_segment_times():
                "sim_time": 1.0, "wall_time": 0.1, "clock": "sim", "errors": [], "iterations": 1, "pulls_done": 0,
                "iron_actions_done": 1, "wrinkles_ironed": 1, "robot_time_s": 4.0, "travel_m": 0.0,
                "mission_outcome": "left: 1",
-               "left": [{"wrinkle": 1, "p0": [0, 0], "p1": [0.1, 0], "probability": 0.9,
-                         "reason": "out of reach <of the right arm> " + "x" * 300}],
+               "left": [{"what": "wrinkle 1", "why": "out of reach <of the right arm> " + "x" * 300, "check": "reach"}],
                "per_iteration": [{"iteration": 1, "done": [{"action": "iron wrinkle 0", "robot_time": 4.0,
                                                             "segments": {"approach": 1.5, "press": 2.5}}]}],
                "ground_truth": {"wrinkles": [{"index": 0, "height": 0.003, "max_height": 0.0002}]}}

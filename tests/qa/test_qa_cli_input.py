@@ -133,8 +133,9 @@ def test_debug_and_replay_help_list_the_prompt_commands():
     sub = next(a for a in build_parser()._subparsers._actions if a.dest == "command").choices
     debug_help, replay_help = sub["debug"].format_help(), " ".join(sub["replay"].format_help().split())
     assert "commands at the prompt (or one per line from a pipe):" in debug_help
-    assert "quit\n    halt the tree" in debug_help and "delete N / breaks" in debug_help
-    assert "Commands, as in the debugger: step [N], continue," in replay_help and "tick N (jump)" in replay_help
+    assert "quit                  halt the tree" in debug_help and "delete [N...]" in debug_help
+    assert "watch KEY" in debug_help and "``" not in debug_help + replay_help  # no RST in --help
+    assert "step [N] apply the next N records" in replay_help and "tick N jump to the state after tick N" in replay_help
 
 
 def test_a_figure_path_matplotlib_would_mangle_is_refused_before_any_work(tmp_path, capsys):

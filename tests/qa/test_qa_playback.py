@@ -66,7 +66,7 @@ def test_the_scan_part_of_a_tree_runs_on_a_rendered_scan(tmp_path):
     assert "at tick 3 (t=0.20, root RUNNING)" in replayed
     assert f"breakpoint 1: main/analyse -> SUCCESS at tick {result.ticks}" in replayed
     assert "main succeeded" in replayed
-    assert "--> sweep [*] -- frame 1/12" in replayed
+    assert "[*] main/scan/sweep  MountSweep: frame 1/12" in replayed
 
 
 def replay(log: Path, commands: str) -> str:
