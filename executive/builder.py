@@ -24,14 +24,15 @@ from typing import Any
 
 import py_trees
 from py_trees.behaviour import Behaviour
-from py_trees.common import ParallelPolicy
+from py_trees.common import ParallelPolicy, Status
 
 from drivers.yamlsource import ConfigError, Problem, format_path
 from skills.base import Skill
-from skills.ports import REQUIRED, Binding, type_name
+from skills.ports import REQUIRED, Binding, coerce_literal, type_name
 
 from . import conditions
-from .decorators import BlackboardCondition, ClockTimeout, ConditionNode, Guard, Hooks, Loop, Retry, SkipIf
+from .decorators import (BlackboardCondition, ClockTimeout, ConditionNode, Delay, ForceStatus, Guard, Hooks,
+                         KeepRunningUntilFailure, Loop, Retry, RunOnce, SkipIf, Switch)
 from .spec import DECORATOR_NODES, Document, KeyRef, NodeSpec
 from .substitution import unused_problems
 
@@ -74,6 +75,8 @@ class BuiltTree:
 class _Scope:
     ns: str  # "" for the root scope, "/main/scan" for an instance
     aliases: dict[str, str]  # port name -> absolute key
+    constants: dict[str, Any] = field(default_factory=dict)  # port name -> the instance's constant (or default)
+    instance: str = ""  # the instance's path (for messages)
 
     def resolve(self, name: str, root: bool = False) -> str:
         if root or not self.ns:
@@ -116,9 +119,12 @@ class _Builder:
                 return self.substitute(rule, spec, path, scope, parent)
         if spec.kind == "subtree":
             return self.subtree(spec, path, scope, parent)
-        if spec.kind in ("sequence", "selector", "parallel"):
+        if spec.kind in ("sequence", "selector", "parallel", "switch"):
             children = [self.node(c, f"{path}/{c.name}", scope, path) for c in spec.children]
-            if spec.kind == "sequence":
+            if spec.kind == "switch":
+                inner: Behaviour = Switch(name, children, spec.cases,
+                                          scope.resolve(spec.variable.name, spec.variable.root))
+            elif spec.kind == "sequence":
                 inner: Behaviour = py_trees.composites.Sequence(name, memory=spec.memory, children=children)
             elif spec.kind == "selector":
                 inner = py_trees.composites.Selector(name, memory=spec.memory, children=children)
@@ -132,6 +138,14 @@ class _Builder:
                 inner = ClockTimeout(name, child, spec.value)
             elif spec.kind == "inverter":
                 inner = py_trees.decorators.Inverter(name, child)
+            elif spec.kind in ("force_success", "force_failure"):
+                inner = ForceStatus(name, child, Status.SUCCESS if spec.kind == "force_success" else Status.FAILURE)
+            elif spec.kind == "run_once":
+                inner = RunOnce(name, child)
+            elif spec.kind == "delay":
+                inner = Delay(name, child, spec.value)
+            elif spec.kind == "keep_running_until_failure":
+                inner = KeepRunningUntilFailure(name, child)
             else:
                 inner = Loop(name, child, spec.value, None)
         elif spec.kind == "condition":
@@ -168,7 +182,7 @@ class _Builder:
         tree = self.doc.trees[spec.tree]
         ns = "/" + path
         aliases: dict[str, str] = {}
-        inner_scope = _Scope(ns, aliases)
+        inner_scope = _Scope(ns, aliases, {}, path)
         for decl in tree.ports.values():
             value = spec.ports.get(decl.name, REQUIRED)
             if isinstance(value, KeyRef):
@@ -177,8 +191,10 @@ class _Builder:
                     (decl.type, f"{path} (subtree {spec.tree}.{decl.name})", spec, decl.name))
             elif value is not REQUIRED:
                 self.initial.append((f"{ns}/{decl.name}", value))
+                inner_scope.constants[decl.name] = value
             elif decl.default is not REQUIRED:
                 self.initial.append((f"{ns}/{decl.name}", decl.default))
+                inner_scope.constants[decl.name] = decl.default
         # the tree's own root decorators sit inside the instance's
         return self.node(tree.root, path, inner_scope, parent, instance=spec, instance_scope=scope)
 
@@ -224,6 +240,14 @@ class _Builder:
         for port in spec.cls.PORTS:
             given = spec.ports.get(port.name, REQUIRED)
             if port.direction == "param":
+                if isinstance(given, KeyRef):  # a param taking a subtree port: the instance's constant
+                    if given.name not in scope.constants:
+                        line, col = spec.port_lines.get(port.name, (spec.line, spec.col))
+                        raise ConfigError([Problem(spec.file, line, col,
+                                                   format_path(spec.yaml_path + ("ports", port.name)),
+                                                   f"param {port.name!r} takes subtree port {given.name!r}, which "
+                                                   f"{scope.instance} remaps to a key: a param needs a constant")])
+                    given = coerce_literal(port.type, scope.constants[given.name])
                 if given is not REQUIRED:
                     values[port.name] = given
                 continue

@@ -24,9 +24,40 @@ from .errors import UsageError
 from .signals import exit_code_of
 
 
+def version() -> str:
+    from importlib.metadata import PackageNotFoundError, version as dist_version
+
+    try:
+        return dist_version("ironing-executive")
+    except PackageNotFoundError:  # run from a checkout that is not installed
+        return "unknown (not installed)"
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with a suggestion for a mistyped option (``--fats``: did you mean --fast?)."""
+
+    def error(self, message: str):
+        if message.startswith("unrecognized arguments: "):
+            import difflib
+
+            options = [o for a in self._actions for o in a.option_strings]
+            for word in message.split(": ", 1)[1].split():
+                close = difflib.get_close_matches(word.split("=")[0], options, n=1, cutoff=0.6)
+                if word.startswith("-") and close:
+                    message += f"; did you mean {close[0]}?"
+                    break
+        super().error(message)
+
+
+def _plain(text: str | None) -> str | None:
+    """Help text without reStructuredText's double backticks (docstrings serve Sphinx and --help alike)."""
+    return text.replace("``", "") if text else text
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ironing", description="Robotic ironing executive")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parser = Parser(prog="ironing", description="Robotic ironing executive")
+    parser.add_argument("--version", action="version", version=f"ironing {version()}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         try:
             module = importlib.import_module(f"{commands.__name__}.{info.name}")
@@ -38,6 +69,10 @@ def build_parser() -> argparse.ArgumentParser:
         register = getattr(module, "register", None)
         if register is not None:
             register(sub)
+    for command in sub.choices.values():
+        command.description, command.epilog = _plain(command.description), _plain(command.epilog)
+        for action in command._actions:
+            action.help = _plain(action.help)
     return parser
 
 
@@ -55,7 +90,10 @@ def exit_status(e: BaseException) -> tuple[int, str]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # the command's own parser names what it knows (parse_args would say it without a suggestion)
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[args.command]
+        sub.error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt as e:  # 130 for Ctrl-C, 143 for a SIGTERM that interrupted (executive.signals)

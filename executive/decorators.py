@@ -268,3 +268,107 @@ class Hooks(_Wrapper):
             self.client.unset(key)
         if hook["log"] is not None:
             self.feedback_message = f"{event}: {hook['log']}"
+
+
+class ForceStatus(_Wrapper):
+    """``ForceSuccess`` / ``ForceFailure`` (BehaviorTree.CPP): RUNNING passes; any other ending becomes ``status``."""
+
+    def __init__(self, name: str, child: Behaviour, status: Status):
+        super().__init__(name, child)
+        self.forced = status
+
+    def decide(self, child_status: Status) -> Status:
+        return child_status if child_status == RUNNING else self.forced
+
+
+class RunOnce(_Wrapper):
+    """``RunOnce``: the child runs to its end once; afterwards this ends at once with the status it ended with
+    (the child is not ticked again for the rest of the run)."""
+
+    def __init__(self, name: str, child: Behaviour):
+        super().__init__(name, child)
+        self.result: Status | None = None
+
+    def before_child(self) -> Status | None:
+        if self.result is not None:
+            self.feedback_message = f"ran once: {self.result.name}"
+        return self.result
+
+    def decide(self, child_status: Status) -> Status:
+        if child_status != RUNNING:
+            self.result = child_status
+        return child_status
+
+
+class Delay(_Wrapper):
+    """``Delay``: RUNNING for ``seconds`` on the executive's clock from when it starts, then the child's status."""
+
+    def __init__(self, name: str, child: Behaviour, seconds: float):
+        super().__init__(name, child)
+        self.seconds = float(seconds)
+        self.clock: Any = WallClock()
+        self._until = 0.0
+        self._waiting = False
+
+    setup = ClockTimeout.setup
+
+    def initialise(self) -> None:
+        self._until = self.clock.now() + self.seconds
+        self._waiting = True
+
+    def tick(self):
+        if self.status != RUNNING:
+            self.initialise()
+        if self._waiting and self.clock.now() < self._until - _EPS:
+            self.feedback_message = f"{self._until - self.clock.now():.2f} s before {self.decorated.name} starts"
+            self.status = RUNNING
+            yield self
+            return
+        self._waiting = False
+        self.feedback_message = ""
+        yield from super().tick()
+
+
+class KeepRunningUntilFailure(_Wrapper):
+    """``KeepRunningUntilFailure``: a SUCCESS of the child is RUNNING (it runs again next tick); FAILURE ends it."""
+
+    def decide(self, child_status: Status) -> Status:
+        return FAILURE if child_status == FAILURE else RUNNING
+
+
+class Switch(py_trees.composites.Composite):
+    """``Switch`` (BehaviorTree.CPP's Switch2..Switch6): each tick, the child whose case equals the variable's
+    value (the last child when none does) is ticked and this takes its status; a child that was running
+    and is no longer chosen is halted. An unset variable picks the default."""
+
+    def __init__(self, name: str, children: list[Behaviour], cases: list, variable: str):
+        super().__init__(name, children)
+        self.cases = list(cases)
+        self.variable = variable
+        self.client = py_trees.blackboard.Client(name=f"{name}@switch")
+        self.client.register_key(variable, Access.READ)
+
+    def _chosen(self) -> int:
+        try:
+            value = self.client.get(self.variable)
+        except KeyError:
+            return len(self.cases)
+        return next((i for i, case in enumerate(self.cases) if case == value), len(self.cases))
+
+    def tick(self):
+        if self.status != RUNNING:
+            self.initialise()
+        index = self._chosen()
+        chosen = self.children[index]
+        for child in self.children:
+            if child is not chosen and child.status == RUNNING:
+                child.stop(INVALID)
+        self.current_child = chosen
+        yield from chosen.tick()
+        label = repr(self.cases[index]) if index < len(self.cases) else "default"
+        self.feedback_message = f"case {label}"
+        if chosen.status == RUNNING:
+            self.status = RUNNING
+        else:
+            self.stop(chosen.status)
+        yield self

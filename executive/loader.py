@@ -20,8 +20,8 @@ from drivers.yamlsource import ConfigError, Locator, Problem, load
 from skills.ports import REQUIRED, TYPE_NAMES, coerce_literal, literal_matches, type_name
 
 from . import conditions, registry
-from .spec import (ALIASES, CONTROL_TYPES, DECORATOR_KEYS, DECORATOR_NODES, FORMAT, HOOK_KEYS, KEY_NAME_RE, NAME_RE,
-                   PARALLEL_POLICIES, REMAP_RE, Decorations, Document, Hook, KeyRef, NodeSpec, PortDecl, TreeDef)
+from .spec import (ALIASES, CONTROL_TYPES, DECORATOR_KEYS, DECORATOR_NODES, FORMAT, HOOK_KEYS, IMPLIED_MEMORY,
+                   KEY_NAME_RE, NAME_RE, PARALLEL_POLICIES, REMAP_RE, Decorations, Document, Hook, KeyRef, NodeSpec, PortDecl, TreeDef)
 
 TOP_KEYS = ("format", "main", "hardware", "include", "trees", "doc")
 COMMON_KEYS = ("type", "name", "doc") + DECORATOR_KEYS + HOOK_KEYS
@@ -36,6 +36,12 @@ KIND_KEYS = {
     "timeout": ("child", "seconds", "children"),
     "inverter": ("child", "children"),
     "repeat": ("child", "count", "children"),
+    "force_success": ("child", "children"),
+    "force_failure": ("child", "children"),
+    "run_once": ("child", "children"),
+    "delay": ("child", "seconds", "children"),
+    "keep_running_until_failure": ("child", "children"),
+    "switch": ("variable", "cases", "children"),
 }
 
 
@@ -61,6 +67,25 @@ def looks_like_keyref(value: Any) -> bool:
     return isinstance(value, str) and value.strip().startswith("{") and value.strip().endswith("}")
 
 
+def _with_hints(problems: list[Problem]) -> list[Problem]:
+    """YAML's own messages, with what to do where it is known (an unquoted ``{@key}``)."""
+    import dataclasses
+
+    out = []
+    for p in problems:
+        if "'@'" in p.message and "cannot start any token" in p.message:
+            p = dataclasses.replace(p, message=p.message + ' (a remapping to the root scope must be quoted: '
+                                                           '"{@key}")')
+        out.append(p)
+    return out
+
+
+def types_fit(declared: Any, wanted: Any) -> bool:
+    """A subtree port of type ``declared`` may feed a param of type ``wanted`` (an int feeds a float)."""
+    wanted = wanted if isinstance(wanted, tuple) else (wanted,)
+    return any(w is Any or w is object or declared is w or (declared is int and w is float) for w in wanted)
+
+
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
@@ -69,6 +94,8 @@ class _FileLoader:
     """Loads one document and its includes, collecting problems."""
 
     def __init__(self) -> None:
+        self._tree_ports: dict[str, PortDecl] = {}
+        self._raw_type = ""
         self.problems: list[Problem] = []
         self.trees: dict[str, TreeDef] = {}
         self.loaded: dict[Path, Any] = {}  # resolved path -> data
@@ -91,7 +118,7 @@ class _FileLoader:
                 loc, at = include_at
                 self.problems.append(loc.problem(at, f"included file {path} does not exist"))
             else:
-                self.problems.extend(e.problems)
+                self.problems.extend(_with_hints(e.problems))
             self.loaded[resolved] = None
             return None
         self.loaded[resolved] = data
@@ -154,7 +181,9 @@ class _FileLoader:
             if key not in ("root", "ports", "doc"):
                 self.problems.append(where.problem(at + (key,), "unknown key; a tree has root, ports, doc"))
         ports = self.parse_port_decls(data.get("ports") or {}, at + ("ports",), where)
+        self._tree_ports = ports  # a param inside may take one of them: "{port}"
         root = self.parse_node(data["root"], at + ("root",), where, file, name, is_root=True)
+        self._tree_ports = {}
         if root is None:
             return
         self.trees[name] = TreeDef(name, file, line, root, ports, str(data.get("doc", "")))
@@ -178,9 +207,9 @@ class _FileLoader:
                 if key not in ("direction", "type", "default", "doc"):
                     self.problems.append(where.problem(pat + (key,), "unknown key; a port has direction, type, default, doc"))
             direction = decl.get("direction")
-            if direction not in ("in", "out"):
+            if direction not in ("in", "out", "inout"):
                 self.problems.append(where.problem(pat + ("direction",) if "direction" in decl else pat,
-                                                   "direction is in or out"))
+                                                   "direction is in, out or inout"))
                 continue
             tname = decl.get("type", "any")
             if not isinstance(tname, str) or tname not in TYPE_NAMES:
@@ -189,8 +218,9 @@ class _FileLoader:
             tp = TYPE_NAMES[tname]
             default = decl.get("default", REQUIRED)
             if default is not REQUIRED:
-                if direction == "out":
-                    self.problems.append(where.problem(pat + ("default",), "an out port has no default"))
+                if direction in ("out", "inout"):
+                    self.problems.append(where.problem(pat + ("default",), f"an {direction} port has no default "
+                                                       "(it is remapped to a key)"))
                     continue
                 if not literal_matches(tp, default):
                     self.problems.append(where.problem(pat + ("default",), f"default {default!r} is not a {tname}"))
@@ -228,7 +258,9 @@ class _FileLoader:
                 cls = None
         for key in data:
             if key not in COMMON_KEYS and key not in KIND_KEYS[kind]:
-                self.problems.append(where.problem(at + (key,), f"unknown key for a {ntype} node"))
+                close = difflib.get_close_matches(str(key), list(KIND_KEYS[kind]) + list(COMMON_KEYS), n=1)
+                self.problems.append(where.problem(at + (key,), f"unknown key for a {raw_type} node"
+                                                   + (f"; did you mean {close[0]}?" if close else "")))
         name = data.get("name")
         if is_root and name is not None:
             self.problems.append(where.problem(at + ("name",), "a tree's root node takes the tree's (or the subtree "
@@ -242,6 +274,7 @@ class _FileLoader:
             name = str(name)
         spec = NodeSpec(kind=kind, type=ntype, name=name, file=file, line=line, col=col,
                         doc=str(data.get("doc", "")), yaml_path=at, cls=cls)
+        self._raw_type = raw_type
         spec.deco = self.parse_decorations(data, at, where)
         getattr(self, f"parse_{kind}")(spec, data, at, where, file)
         return spec
@@ -265,6 +298,13 @@ class _FileLoader:
             spec.children.append(node)
 
     def parse_memory(self, spec: NodeSpec, data: dict, at: tuple, where: Locator) -> None:
+        implied = IMPLIED_MEMORY.get(self._raw_type)
+        if implied is not None:  # ReactiveSequence / ReactiveFallback / SequenceWithMemory say it by their name
+            if "memory" in data and data["memory"] is not implied:
+                self.problems.append(where.problem(at + ("memory",), f"a {self._raw_type} has memory: "
+                                                   f"{str(implied).lower()} by its name; remove memory:"))
+            spec.memory = implied
+            return
         if "memory" not in data:
             self.problems.append(where.problem(at, f"a {spec.type} needs memory: true (resume the running child) "
                                                    "or false (re-check earlier children every tick)"))
@@ -296,7 +336,7 @@ class _FileLoader:
             return
         value = data.get(param)
         pat = at + ((param,) if param in data else ())
-        if spec.kind == "timeout":
+        if spec.kind in ("timeout", "delay"):
             ok = _is_number(value) and value > 0
             need = "a number of seconds > 0"
         elif spec.kind == "retry":
@@ -309,9 +349,32 @@ class _FileLoader:
             got = f", not {value!r}" if param in data else ""
             self.problems.append(where.problem(pat, f"a {spec.type} node needs {param}: {need}{got}"))
         else:
-            spec.value = float(value) if spec.kind == "timeout" else value
+            spec.value = float(value) if spec.kind in ("timeout", "delay") else value
 
     parse_retry = parse_timeout = parse_inverter = parse_repeat = parse_decorator_node
+    parse_force_success = parse_force_failure = parse_run_once = parse_delay = parse_decorator_node
+    parse_keep_running_until_failure = parse_decorator_node
+
+    def parse_switch(self, spec, data, at, where, file) -> None:
+        """``{type: switch, variable: "{key}", cases: [a, b], children: [A, B, DEFAULT]}`` (BehaviorTree.CPP's
+        Switch2..Switch6): the child of the case equal to the key's value, else the last child."""
+        ref = parse_keyref(data.get("variable"))
+        if ref is None:
+            self.problems.append(where.problem(at + (("variable",) if "variable" in data else ()),
+                                               "a switch needs variable: \"{key}\" (the key whose value picks a child)"))
+        spec.variable = ref
+        cases = data.get("cases")
+        if not isinstance(cases, list) or not cases:
+            self.problems.append(where.problem(at + (("cases",) if "cases" in data else ()),
+                                               "a switch needs cases: [value, ...] (one per child; the last child "
+                                               "is the default)"))
+            cases = []
+        spec.cases = list(cases)
+        self.parse_children(spec, data, at, where, file)
+        if cases and spec.children and len(spec.children) != len(cases) + 1:
+            self.problems.append(where.problem(at + ("children",), f"a switch of {len(cases)} case(s) has "
+                                               f"{len(cases) + 1} children (the last is the default), not "
+                                               f"{len(spec.children)}"))
 
     def parse_parallel(self, spec, data, at, where, file) -> None:
         policy = data.get("policy")
@@ -393,7 +456,20 @@ class _FileLoader:
                 continue
             if port.direction == "param":
                 if ref is not None:
-                    self.problems.append(where.problem(pat, f"{pname!r} is a param: a static value, not a key"))
+                    decl = self._tree_ports.get(ref.name) if not ref.root else None
+                    if decl is None or decl.direction != "in":
+                        ins = [n for n, d in self._tree_ports.items() if d.direction == "in"]
+                        self.problems.append(where.problem(pat, f"{pname!r} is a param: a static value, not a key"
+                                                           + (f", or an in port of this subtree ({', '.join(ins)})"
+                                                              if ins else "")))
+                        continue
+                    if decl.type is not Any and not types_fit(decl.type, port.type):
+                        self.problems.append(where.problem(pat, f"{pname!r} takes a {type_name(port.type)}, but "
+                                                                f"port {ref.name!r} is a {type_name(decl.type)}"))
+                        continue
+                    spec.ports[pname] = ref  # the instance's constant for that port, when the tree is built
+                    spec.port_marks[pname] = pat
+                    spec.port_lines[pname] = where.where(pat)
                     continue
             elif port.direction == "out" and ref is None:
                 self.problems.append(where.problem(pat, f"{pname!r} is an output: give a key \"{{name}}\" to write"))
@@ -508,15 +584,17 @@ class _FileLoader:
                     continue
                 if isinstance(value, KeyRef):
                     continue
-                if decl.direction == "out":
-                    self.problems.append(where.problem(pat, f"{pname!r} is an output: give a key \"{{name}}\""))
+                if decl.direction in ("out", "inout"):
+                    what = "an output" if decl.direction == "out" else "an inout port"
+                    self.problems.append(where.problem(pat, f"{pname!r} is {what}: give a key \"{{name}}\""))
                 elif not literal_matches(decl.type, value):
                     self.problems.append(where.problem(pat, f"{pname!r} takes a {type_name(decl.type)}, got {value!r}"))
                 else:
                     spec.ports[pname] = coerce_literal(decl.type, value)
             for decl in tree.ports.values():
-                if decl.direction == "in" and decl.default is REQUIRED and decl.name not in spec.ports:
-                    self.problems.append(where.problem(at, f"subtree {spec.tree!r} needs its in port {decl.name!r}"))
+                if decl.direction in ("in", "inout") and decl.default is REQUIRED and decl.name not in spec.ports:
+                    self.problems.append(where.problem(at, f"subtree {spec.tree!r} needs its {decl.direction} "
+                                                           f"port {decl.name!r}"))
 
     def check_recursion(self) -> None:
         """No tree instantiates itself, directly or through others."""

@@ -18,14 +18,21 @@ NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
 KEY_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 REMAP_RE = re.compile(r"^\{(@)?([A-Za-z_][A-Za-z0-9_]*)\}$")
 
-COMPOSITES = ("sequence", "selector", "parallel")
-# BehaviorTree.CPP's names and capitalised spellings of the control types
+COMPOSITES = ("sequence", "selector", "parallel", "switch")
+# BehaviorTree.CPP's names and capitalised spellings of the control types (docs/trees.md has the table)
 ALIASES = {"fallback": "selector", "Fallback": "selector", "Sequence": "sequence", "Selector": "selector",
            "Parallel": "parallel", "SubTree": "subtree", "Subtree": "subtree", "Condition": "condition",
            "Retry": "retry", "RetryUntilSuccessful": "retry", "Timeout": "timeout", "Inverter": "inverter",
-           "Repeat": "repeat"}
-# decorator nodes (BehaviorTree.CPP's Retry, Timeout, Inverter, Repeat): one child, one parameter
-DECORATOR_NODES = {"retry": "attempts", "timeout": "seconds", "inverter": None, "repeat": "count"}
+           "Repeat": "repeat", "ForceSuccess": "force_success", "ForceFailure": "force_failure",
+           "RunOnce": "run_once", "Delay": "delay", "KeepRunningUntilFailure": "keep_running_until_failure",
+           "Switch": "switch", "ReactiveSequence": "sequence", "ReactiveFallback": "selector",
+           "SequenceWithMemory": "sequence"}
+# names that imply memory: (BehaviorTree.CPP's reactive composites re-tick earlier children every tick)
+IMPLIED_MEMORY = {"ReactiveSequence": False, "ReactiveFallback": False, "SequenceWithMemory": True}
+# decorator nodes (BehaviorTree.CPP's Retry, Timeout, Inverter, Repeat, ...): one child, at most one parameter
+DECORATOR_NODES = {"retry": "attempts", "timeout": "seconds", "inverter": None, "repeat": "count",
+                   "force_success": None, "force_failure": None, "run_once": None, "delay": "seconds",
+                   "keep_running_until_failure": None}
 CONTROL_TYPES = COMPOSITES + ("subtree", "condition") + tuple(DECORATOR_NODES)
 DECORATOR_KEYS = ("inverter", "timeout", "retry", "repeat", "until", "while", "guard", "skip_if")  # guard = while
 HOOK_KEYS = ("on_success", "on_failure", "on_halted")
@@ -68,7 +75,7 @@ class Decorations:
 
 @dataclass
 class NodeSpec:
-    kind: str  # sequence | selector | parallel | subtree | condition | action | retry | timeout | inverter | repeat
+    kind: str  # a composite, subtree, condition, action, or a decorator node (DECORATOR_NODES)
     type: str  # as written (after aliases): "sequence", "Wait", "pkg.mod:Class", "subtree"
     name: str
     file: str
@@ -88,6 +95,8 @@ class NodeSpec:
     yaml_path: tuple = ()
     check: Condition | None = None
     value: Any = None  # decorator nodes: attempts / seconds / count
+    variable: "KeyRef | None" = None  # switch: the key whose value picks the child
+    cases: list = field(default_factory=list)  # switch: the value of each child but the last (the default)
     cls: type | None = None  # action: the Skill class
 
 
@@ -96,7 +105,7 @@ class PortDecl:
     """A port of a subtree definition."""
 
     name: str
-    direction: str  # in | out
+    direction: str  # in | out | inout (read and written: remapped to a key)
     type: Any
     default: Any
     doc: str = ""

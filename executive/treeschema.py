@@ -15,13 +15,28 @@ import json
 from pathlib import Path
 
 from .conditions import OPS
-from .spec import CONTROL_TYPES, FORMAT, PARALLEL_POLICIES
+from .spec import ALIASES, CONTROL_TYPES, FORMAT, PARALLEL_POLICIES
 
 SCHEMA_PATH = Path(__file__).resolve().parent / "ironing-tree-1.schema.json"
 
 
-def tree_schema(behaviours: list[str]) -> dict:
-    """The schema, with ``behaviours`` offered as node types."""
+def behaviour_ports(name: str) -> dict:
+    """The ``if type == name then ports: {its port names}`` rule of one behaviour type (for completion)."""
+    from skills.ports import type_name
+
+    from .registry import behaviour_class
+
+    cls = behaviour_class(name)
+    ports = {p.name: {"description": f"{p.direction}, {type_name(p.type)}"
+                      + ("" if p.required else f", default {p.default!r}") + (f": {p.doc}" if p.doc else "")}
+             for p in cls.PORTS}
+    return {"if": {"properties": {"type": {"const": name}}, "required": ["type"]},
+            "then": {"properties": {"ports": {"properties": ports, "additionalProperties": False,
+                                              "description": cls.doc()}}}}
+
+
+def tree_schema(behaviours: list[str], ports: bool = False) -> dict:
+    """The schema, with ``behaviours`` offered as node types (and, with ``ports``, each one's port names)."""
     name = {"type": "string", "pattern": "^[A-Za-z_][A-Za-z0-9_-]*$"}
     key_ref = {"type": "string", "pattern": r"^\{@?[A-Za-z_][A-Za-z0-9_]*\}$"}
     compare = {
@@ -47,7 +62,7 @@ def tree_schema(behaviours: list[str]) -> dict:
         "set": {"type": "object", "propertyNames": hook_key},
         "unset": {"oneOf": [hook_key, {"type": "array", "items": hook_key}]},
         "log": {"type": "string"}}}
-    types = list(CONTROL_TYPES) + ["fallback"] + sorted(behaviours)
+    types = list(CONTROL_TYPES) + sorted(ALIASES) + sorted(behaviours)
     node = {
         "type": "object", "additionalProperties": False, "required": ["type"],
         "properties": {
@@ -62,6 +77,8 @@ def tree_schema(behaviours: list[str]) -> dict:
             "attempts": {"type": "integer", "minimum": 1, "description": "retry node: runs in all"},
             "seconds": {"type": "number", "exclusiveMinimum": 0, "description": "timeout node: on the executive's clock"},
             "count": {"anyOf": [{"type": "integer", "minimum": 1}, {"const": -1}], "description": "repeat node"},
+            "variable": {**key_ref, "description": "switch: the key whose value picks the child"},
+            "cases": {"type": "array", "minItems": 1, "description": "switch: one value per child but the last"},
             "policy": {"enum": list(PARALLEL_POLICIES)},
             "synchronise": {"type": "boolean"},
             "selected": {"type": "array", "items": name},
@@ -82,8 +99,20 @@ def tree_schema(behaviours: list[str]) -> dict:
             "on_halted": {"$ref": "#/$defs/hook"},
         },
         "allOf": [
-            {"if": {"properties": {"type": {"enum": ["sequence", "selector", "fallback"]}}, "required": ["type"]},
+            {"if": {"properties": {"type": {"enum": ["sequence", "selector", "fallback", "Sequence", "Fallback"]}},
+                    "required": ["type"]},
              "then": {"required": ["memory", "children"]}},
+            {"if": {"properties": {"type": {"enum": ["ReactiveSequence", "ReactiveFallback", "SequenceWithMemory"]}},
+                    "required": ["type"]},
+             "then": {"required": ["children"]}},
+            {"if": {"properties": {"type": {"enum": ["switch", "Switch"]}}, "required": ["type"]},
+             "then": {"required": ["variable", "cases", "children"]}},
+            {"if": {"properties": {"type": {"enum": ["delay", "Delay"]}}, "required": ["type"]},
+             "then": {"required": ["child", "seconds"]}},
+            {"if": {"properties": {"type": {"enum": ["force_success", "ForceSuccess", "force_failure", "ForceFailure",
+                                                      "run_once", "RunOnce", "keep_running_until_failure",
+                                                      "KeepRunningUntilFailure"]}}, "required": ["type"]},
+             "then": {"required": ["child"]}},
             {"if": {"properties": {"type": {"const": "parallel"}}, "required": ["type"]},
              "then": {"required": ["policy", "children"]}},
             {"if": {"properties": {"type": {"const": "subtree"}}, "required": ["type"]},
@@ -100,10 +129,18 @@ def tree_schema(behaviours: list[str]) -> dict:
              "then": {"required": ["child", "count"]}},
         ],
     }
+    if ports:
+        from .registry import UnknownBehaviour
+
+        for b in sorted(behaviours):
+            try:
+                node["allOf"].append(behaviour_ports(b))
+            except UnknownBehaviour:  # a plugin that cannot be imported here: offered by name only
+                pass
     port_decl = {"oneOf": [
-        {"enum": ["in", "out"]},
+        {"enum": ["in", "out", "inout"]},
         {"type": "object", "additionalProperties": False, "required": ["direction"], "properties": {
-            "direction": {"enum": ["in", "out"]},
+            "direction": {"enum": ["in", "out", "inout"]},
             "type": {"enum": ["any", "int", "float", "bool", "str", "list", "dict"]},
             "default": {}, "doc": {"type": "string"}}},
     ]}
@@ -132,5 +169,5 @@ def tree_schema(behaviours: list[str]) -> dict:
     }
 
 
-def render(behaviours: list[str]) -> str:
-    return json.dumps(tree_schema(behaviours), indent=2) + "\n"
+def render(behaviours: list[str], ports: bool = True) -> str:
+    return json.dumps(tree_schema(behaviours, ports), indent=2, ensure_ascii=False) + "\n"

@@ -30,7 +30,25 @@ CONTROL_DOCS = {
     "inverter": ("Swap the child's SUCCESS and FAILURE (alias: Inverter).", ["child (required): a node"]),
     "repeat": ("Run the child again after each SUCCESS, `count` runs in all; -1: forever (alias: Repeat).",
                ["count (required, int >= 1 or -1)", "child (required): a node"]),
+    "switch": ("Tick the child whose case equals the variable's value, else the last one (alias: Switch).",
+               ["variable (required): \"{key}\"", "cases (required): [value, ...], one per child but the last",
+                "children (required): len(cases) + 1 nodes, the last the default"]),
+    "force_success": ("SUCCESS whenever the child ends; RUNNING passes (alias: ForceSuccess).",
+                      ["child (required): a node"]),
+    "force_failure": ("FAILURE whenever the child ends; RUNNING passes (alias: ForceFailure).",
+                      ["child (required): a node"]),
+    "run_once": ("Run the child to its end once; afterwards end at once as it ended (alias: RunOnce).",
+                 ["child (required): a node"]),
+    "delay": ("RUNNING for `seconds` on the executive's clock, then the child (alias: Delay).",
+              ["seconds (required, number > 0)", "child (required): a node"]),
+    "keep_running_until_failure": ("RUNNING while the child succeeds (it runs again); FAILURE when it fails "
+                                   "(alias: KeepRunningUntilFailure).", ["child (required): a node"]),
 }
+# BehaviorTree.CPP's names of composites with a memory by their name
+CONTROL_DOCS["sequence"] = (CONTROL_DOCS["sequence"][0] + " ReactiveSequence is memory: false, "
+                            "SequenceWithMemory memory: true.", CONTROL_DOCS["sequence"][1])
+CONTROL_DOCS["selector"] = (CONTROL_DOCS["selector"][0] + " ReactiveFallback is memory: false.",
+                            CONTROL_DOCS["selector"][1])
 DECORATOR_DOCS = [
     "inverter: true            swap SUCCESS and FAILURE",
     "timeout: SECONDS          FAILURE (child halted) after SECONDS on the executive's clock",
@@ -127,5 +145,6 @@ def register(subparsers) -> None:
     parser.add_argument("names", nargs="*", help="describe only these types")
     parser.add_argument("--tree", metavar="FILE", help="list the trees FILE defines or includes, with their ports")
     parser.add_argument("--schema", action="store_true",
-                        help="print the tree files' JSON Schema (for editors), with the types registered here")
+                        help="print the tree files' JSON Schema (for editors), with the types registered here and "
+                             "each one's port names")
     parser.set_defaults(func=nodes)

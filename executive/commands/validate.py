@@ -23,6 +23,9 @@ def validate(args: argparse.Namespace) -> int:
 
     problems = 0
     for path in args.trees:
+        if str(path).endswith(".expect.yaml"):  # what a scenario of the suite must give: not a tree
+            print(f"{path}: skipped (an expectation file of the scenario suite, see docs/mission.md)")
+            continue
         other = _validate_other_format(path)
         if other is not None:
             problems += other

@@ -317,5 +317,5 @@ trees:
 """)
     msgs = {p.line: p.message for p in problems(path)}
     assert "unknown type {'int': 1}" in msgs[7]
-    assert "direction is in or out" in msgs[8]
+    assert "direction is in, out or inout" in msgs[8]
     assert "a port is {direction: in|out" in msgs[9]
