@@ -27,6 +27,8 @@ scikit-learn version it was trained with).
 
 from __future__ import annotations
 
+import json
+
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -242,7 +244,7 @@ class PixelClassifier:
                                                               float(self.use_sift), float(self.use_shading),
                                                               float(self.stride), float(self.sift_octave),
                                                               float(SIFT_SOURCES.index(self.sift_source))]),
-                            info=np.array(repr(self.info)))
+                            info=np.array(json.dumps(jsonable_info(self.info))))
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> "PixelClassifier":
@@ -256,13 +258,30 @@ class PixelClassifier:
             return cls(z["mean"], z["scale"], z["landmarks"], z["normalization"], float(sc[0]), z["coef"],
                        float(sc[1]), float(sc[2]), float(sc[3]), float(sc[4]), float(sc[5]), bool(sc[6]),
                        bool(sc[7]), int(sc[8]), int(sc[9]) if len(sc) > 9 else 0,
-                       SIFT_SOURCES[int(sc[10])] if len(sc) > 10 else "combined", {"source": str(p)})
+                       SIFT_SOURCES[int(sc[10])] if len(sc) > 10 else "combined",
+                       {**_saved_info(z), "source": str(p)})
         except FileNotFoundError:
             raise ModelError(p, "classifier model file missing") from None
         except ModelError:
             raise
         except Exception as e:  # a corrupt or foreign file: numpy raises many kinds
             raise ModelError(p, f"unreadable classifier model ({type(e).__name__}: {e})") from None
+
+
+def jsonable_info(info: dict) -> dict:
+    """The model's ``info`` as JSON data (numbers, strings, lists, mappings; numpy values as their Python ones)."""
+    return json.loads(json.dumps(info, default=lambda v: v.tolist() if hasattr(v, "tolist") else str(v)))
+
+
+def _saved_info(z) -> dict:
+    """The ``info`` a model file keeps (JSON; older files kept a repr, which is not read back)."""
+    if "info" not in z:
+        return {}
+    try:
+        data = json.loads(str(z["info"]))
+    except ValueError:
+        return {}
+    return data if isinstance(data, dict) else {}
 
 
 def fit_platt(f: np.ndarray, y: np.ndarray) -> tuple[float, float]:

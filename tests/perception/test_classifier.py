@@ -39,3 +39,19 @@ def test_platt_sigmoid_is_increasing_in_the_decision_value():
     a, b = fit_platt(f, y)
     s = 1 / (1 + np.exp(a * np.array([-2.0, 0.0, 2.0]) + b))
     assert s[0] < 0.1 < s[1] < 0.9 < s[2]
+
+
+def test_the_models_info_is_saved_as_json_and_kept_on_load(tmp_path):
+    import json
+
+    import numpy as np
+
+    from perception.classifier import PixelClassifier
+
+    model = PixelClassifier.load()
+    model.info.update({"scans": 4, "f1": np.float32(0.5), "labels": ["a", "b"]})
+    path = tmp_path / "m.npz"
+    model.save(path)
+    assert json.loads(str(np.load(path)["info"]))["labels"] == ["a", "b"]  # JSON, not a repr
+    info = PixelClassifier.load(path).info
+    assert info["scans"] == 4 and info["f1"] == 0.5 and info["source"] == str(path)
