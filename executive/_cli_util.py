@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .prompt import PROMPT  # noqa: F401
+from .prompt import PROMPT  # noqa: F401  (its home is executive.prompt; the live view reads it here)
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -24,5 +24,3 @@ def check_figure_path(path: str | None, option: str = "--figure") -> None:
         raise UsageError(f"{path}: {option} names a figure file ending in {', '.join(FIGURE_SUFFIXES)}")
 
 
-
-from .prompt import command_lines, read_commands  # noqa: E402,F401  (their home is executive.prompt)

@@ -12,51 +12,12 @@ from __future__ import annotations
 import difflib
 from typing import IO, Iterable
 
-import py_trees
-from py_trees.common import ParallelPolicy, Status
-
 from .prompt import (LEGEND, PROMPT, CommandSet, Completer, absolute_key, blackboard_lines, command_lines, compact,
                      split, tree_args, tree_lines)
 from .ticklog import LogData, apply_write
 from .views import backtrace, logged_view, why
 
 COMMANDS = CommandSet()
-
-
-class _StandIn(py_trees.behaviour.Behaviour):
-    """A leaf that only carries a logged status."""
-
-    def update(self) -> Status:
-        return self.status
-
-
-def skeleton(nodes: list[dict]) -> tuple[py_trees.behaviour.Behaviour, dict[str, py_trees.behaviour.Behaviour]]:
-    """Stand-in py_trees behaviours with the logged tree's shape and names (for the unicode display)."""
-    children: dict[str | None, list[dict]] = {}
-    for entry in nodes:
-        children.setdefault(entry["parent"], []).append(entry)
-    by_path: dict[str, py_trees.behaviour.Behaviour] = {}
-
-    def make(entry: dict) -> py_trees.behaviour.Behaviour:
-        kids = [make(c) for c in children.get(entry["path"], [])]
-        cls, name = entry["class"], entry["name"]
-        if cls == "sequence":
-            b = py_trees.composites.Sequence(name, memory=True, children=kids)
-        elif cls == "selector":
-            b = py_trees.composites.Selector(name, memory=True, children=kids)
-        elif cls == "parallel":
-            b = py_trees.composites.Parallel(name, policy=ParallelPolicy.SuccessOnAll(), children=kids)
-        elif cls == "decorator" and len(kids) == 1:
-            b = py_trees.decorators.PassThrough(name, kids[0])
-        else:
-            b = _StandIn(name)
-        by_path[entry["path"]] = b
-        return b
-
-    roots = children.get(None, [])
-    if not roots:
-        raise ValueError("the log's header lists no root node")
-    return make(roots[0]), by_path
 
 
 class Replay:
@@ -66,7 +27,6 @@ class Replay:
         self.log = log
         self.out = out
         self.records = log.records
-        self.root, self.by_path = skeleton(log.header["nodes"])
         self.info = {e["path"]: e for e in log.header["nodes"]}
         self.yaml = log.header.get("yaml", [])
         self.breaks: dict[int, tuple[str, str | None]] = {}

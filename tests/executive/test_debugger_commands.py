@@ -96,7 +96,6 @@ def test_watch_finish_bt_set_and_repeat(debugger):
     after = d.command("step")
     again = d.command("")  # an empty line repeats step
     assert after.startswith("after tick") and again.startswith("after tick") and again != after
-    assert d.command("") == d.command("") or True  # still repeatable; never an error
     assert d.command("tree main/run/loop 0").splitlines()[1].startswith(" [")
     assert "... 2 child node(s)" in d.command("tree main/run/loop 0")
 
@@ -120,7 +119,7 @@ def test_help_completion_and_programmatic_use(debugger):
     assert "finish" in d.command("help") and d.command("h watch").startswith("watch KEY")
     assert d.complete("fi") == ["finish "]
     assert d.complete("break main/run/lo") == ["main/run/loop", "main/run/loop/"]
-    assert d.complete("p @co") == ["@count"] or d.complete("p @co") == []  # keys appear once written
+    assert d.complete("p @co") == []  # keys appear once written
     d.command("step")
     assert d.complete("p @co") == ["@count"]
     assert d.command("frobnicate").strip() == "unknown command 'frobnicate'; try help"
