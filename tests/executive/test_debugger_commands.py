@@ -159,3 +159,41 @@ def test_replay_shows_live_feedback_and_names_the_first_failure(tmp_path, tree_f
     why = r.command("why").splitlines()
     assert why[-1].strip() == "main/run/broken [Fail] FAILURE: lamp 2 is dead"
     assert "tick N" in r.command("help") and r.command("p @count").strip() == "/count = 3"
+
+
+def test_at_a_terminal_tab_completes_an_empty_line_repeats_ctrl_c_reprompts_and_history_is_kept(tmp_path):
+    import pty
+    import select
+    import time
+
+    history = tmp_path / "history"
+    env = dict(os.environ, IRONING_HISTORY=str(history), TERM="dumb")
+    pid, fd = pty.fork()
+    if pid == 0:  # the child: a real terminal on its stdin
+        os.chdir(ROOT)
+        os.execve(sys.executable, [sys.executable, "-m", "executive.cli", "debug", "trees/demo.yaml", "--fast"], env)
+
+    def answer(keys: bytes) -> str:
+        if keys:
+            os.write(fd, keys)
+        out, end = b"", time.monotonic() + 60
+        while time.monotonic() < end and not out.endswith(b"(ironing) "):
+            if select.select([fd], [], [], 0.2)[0]:
+                try:
+                    out += os.read(fd, 65536)
+                except OSError:
+                    break
+        return out.decode(errors="replace")
+
+    try:
+        assert "Tab completes" in answer(b"")
+        assert "finish \r\nnothing is running" in answer(b"fin\t\n")
+        assert "after tick 1:" in answer(b"step\n")
+        assert "after tick 2:" in answer(b"\n")  # the empty line repeated step
+        assert "^C (quit or Ctrl-D to end the session)" in answer(b"\x03")
+        assert "main/iteration/scan/home/slow_home [Wait] RUNNING" in answer(b"bt\n")
+        os.write(fd, b"quit\n")
+    finally:
+        _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 1
+    assert history.read_text().split() == ["finish", "step", "bt", "quit"]
