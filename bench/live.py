@@ -9,10 +9,16 @@ the machine's drift hits every configuration alike (after one warm-up run):
   (``--clients chromium``, the default) or three bare event-stream readers (``--clients sse``);
 - ``record``: the same with an :class:`executive.recording.McapRecorder`.
 
-Per configuration: ``tick_rate`` = ticks / the tick loop's wall time (median
-and runs), ``cpu_ms_per_tick`` = this process's CPU time per tick (every
-thread: the publisher's and the writer's work is in it; Chromium's is not),
-and the slowdown of the median tick rate against the baseline's.
+Per configuration (medians over the rounds): ``tick_rate`` = ticks / the tick
+loop's wall time, and its ``slowdown_pct`` against the baseline's; on a loaded
+machine that figure is noise, so the CPU is accounted too, per tick:
+``tick_thread_ms`` (the thread that ticks, observers included),
+``observer_ms`` (what the observers' calls took in it), ``other_threads_ms``
+(every other thread of this process: the publisher, the server, the writer,
+the simulated CAN nodes), ``browsers_ms`` (the Chromium processes), and
+``cpu_overhead_pct`` = (observer_ms + other_threads_ms - the baseline's
+other_threads_ms) / the baseline's tick_thread_ms: what the feature adds to
+the run's own CPU, which is what slows a run on a machine with a core to spare.
 Targets (issue 16): <= 5 % slower with the view and 3 clients, <= 10 % with the recording.
 Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients chromium|sse]``
 """
@@ -40,6 +46,53 @@ from executive.runner import run_tree  # noqa: E402
 MISSION = ROOT / "trees" / "ironing.yaml"
 CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+class Timed:
+    """An observer's calls, timed on the calling thread's CPU clock."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.name = getattr(inner, "name", type(inner).__name__)
+        self.seconds = 0.0
+
+    def _call(self, method: str, arg) -> None:
+        t = time.thread_time()
+        try:
+            getattr(self.inner, method)(arg)
+        finally:
+            self.seconds += time.thread_time() - t
+
+    def started(self, session) -> None:
+        self._call("started", session)
+
+    def record(self, record) -> None:
+        self._call("record", record)
+
+    def closed(self, result) -> None:
+        self._call("closed", result)
+
+
+def descendants_cpu() -> float:
+    """CPU seconds (user + system) of this process's descendants now (Chromium and its driver)."""
+    parents: dict[int, int] = {}
+    times: dict[int, float] = {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents[int(entry)] = int(fields[1])
+        times[int(entry)] = (int(fields[11]) + int(fields[12])) / tick
+    mine, frontier = set(), {os.getpid()}
+    while frontier:
+        frontier = {p for p, parent in parents.items() if parent in frontier} - mine
+        mine |= frontier
+    return sum(times[p] for p in mine)
 
 
 class SSEClients:
@@ -93,28 +146,32 @@ def one_run(config: str, clients: str, workdir: Path) -> dict:
     observers, view, watchers, recorder = [], None, None, None
     if config == "serve_3_clients":
         view = LiveView("127.0.0.1:0")
-        observers.append(view)
+        observers.append(Timed(view))
         watchers = ChromiumClients(view.url, 3) if clients == "chromium" else SSEClients(view.server.port, 3)
         deadline = time.monotonic() + 30
         while view.server.clients < 3 and time.monotonic() < deadline:
             time.sleep(0.05)
     elif config == "record":
         recorder = McapRecorder(workdir / "run.mcap")
-        observers.append(recorder)
+        observers.append(Timed(recorder))
     out = io.StringIO()
     if view is not None:
         out = view.tee(out)
     if recorder is not None:
         out = recorder.tee(out)
-    cpu0 = time.process_time()
+    browsers0, process0, thread0 = descendants_cpu(), time.process_time(), time.thread_time()
     result = run_tree(MISSION, fast=True, max_ticks=20000, out=out, observers=observers)
-    cpu = time.process_time() - cpu0
-    row = {"ticks": result.ticks, "wall_s": result.wall_time, "tick_rate": result.ticks / result.wall_time,
-           "cpu_ms_per_tick": 1000 * cpu / result.ticks, "outcome": result.outcome}
     if view is not None:
         view.flush()
+    thread = time.thread_time() - thread0
+    process = time.process_time() - process0
+    browsers = descendants_cpu() - browsers0
+    ms = 1000 / result.ticks
+    row = {"ticks": result.ticks, "outcome": result.outcome, "tick_rate": result.ticks / result.wall_time,
+           "tick_thread_ms": thread * ms, "observer_ms": sum(o.seconds for o in observers) * ms,
+           "other_threads_ms": (process - thread) * ms, "browsers_ms": browsers * ms}
+    if view is not None:
         row["frames_built"] = view.frames_built
-        row["clients"] = view.server.clients
         if isinstance(watchers, ChromiumClients):
             row["frames_shown_by_each_page"] = watchers.frames_seen()
         view.close()
@@ -138,19 +195,22 @@ def main() -> None:
         for _ in range(args.repeat):
             for c in configs:
                 runs[c].append(one_run(c, args.clients, workdir))
-    base_rate = statistics.median(r["tick_rate"] for r in runs["baseline"])
-    base_cpu = statistics.median(r["cpu_ms_per_tick"] for r in runs["baseline"])
+    med = {c: {k: statistics.median(r[k] for r in runs[c]) for k in
+               ("tick_rate", "tick_thread_ms", "observer_ms", "other_threads_ms", "browsers_ms")} for c in configs}
+    base = med["baseline"]
     report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat, "clients": args.clients,
               "cores": os.cpu_count(), "load_average_at_end": round(os.getloadavg()[0], 2)}
     for c in configs:
-        rate = statistics.median(r["tick_rate"] for r in runs[c])
-        cpu = statistics.median(r["cpu_ms_per_tick"] for r in runs[c])
-        entry = {"tick_rate_median": round(rate, 2), "tick_rate_runs": [round(r["tick_rate"], 2) for r in runs[c]],
-                 "cpu_ms_per_tick_median": round(cpu, 3), "ticks": runs[c][0]["ticks"],
-                 "outcomes": sorted({r["outcome"] for r in runs[c]})}
+        m = med[c]
+        entry = {"tick_rate_median": round(m["tick_rate"], 2),
+                 "tick_rate_runs": [round(r["tick_rate"], 2) for r in runs[c]],
+                 "ms_per_tick": {k: round(m[k], 3) for k in ("tick_thread_ms", "observer_ms", "other_threads_ms",
+                                                              "browsers_ms")},
+                 "ticks": runs[c][0]["ticks"], "outcomes": sorted({r["outcome"] for r in runs[c]})}
         if c != "baseline":
-            entry["slowdown_pct"] = round(100 * (1 - rate / base_rate), 2)
-            entry["cpu_overhead_pct"] = round(100 * (cpu / base_cpu - 1), 2)
+            entry["slowdown_pct"] = round(100 * (1 - m["tick_rate"] / base["tick_rate"]), 2)
+            added = m["observer_ms"] + m["other_threads_ms"] - base["other_threads_ms"]
+            entry["cpu_overhead_pct"] = round(100 * added / base["tick_thread_ms"], 2)
         for extra in ("frames_built", "frames_shown_by_each_page", "mcap_bytes", "mcap_messages"):
             if extra in runs[c][-1]:
                 entry[extra] = runs[c][-1][extra]

@@ -27,7 +27,7 @@ from .images import colorbar_png
 from .server import LiveServer, parse_address
 from ..jsondata import jsonable
 
-MAX_RATE = 15.0  # frames per second with a browser open
+MAX_RATE = 10.0  # frames per second with a browser open
 IDLE_RATE = 2.0  # frames per second with none (the latest frame is ready for the next one that opens)
 IMAGES_KEPT = 12
 CONSOLE_KEPT = 5000  # console lines kept for browsers that open late
@@ -109,6 +109,7 @@ class LiveView:
         self._stopping = False
         self._published = 0
         self._seq = 0
+        self._console_sent = 0  # console lines already sent in a frame
         self.frames_built = 0
         self.server = LiveServer(host, port, self)
         self.server.start()
@@ -212,7 +213,10 @@ class LiveView:
 
     def _publish(self, snap: Snapshot, seq: int) -> None:
         frame = self.builder.build(snap, seq)
-        frame["console"] = self.console.count
+        # the lines printed since the last frame ride along; a browser that missed a frame asks /console
+        batch = self.console.since(self._console_sent)
+        self._console_sent = batch["next"]
+        frame["console"] = {"from": batch["from"], "count": batch["count"], "lines": batch["lines"]}
         text = _dumps(frame)
         self.frames_built += 1
         self._latest, self._storage = text, snap.storage

@@ -166,7 +166,8 @@ def test_a_run_view_takes_no_commands_and_ends_with_the_run():
         frame = json.loads(view.latest_frame())
         assert frame["state"] == "ended" and frame["end"]["outcome"] == result.outcome == "SUCCESS"
         assert frame["tick"] == result.ticks and frame["root"] == "SUCCESS"
-        assert frame["console"] == view.console.count > 20
+        assert frame["console"]["count"] == view.console.count > 20
+        assert frame["console"]["lines"][-1].startswith("main: SUCCESS after")  # new lines ride in the frame
         assert view.console.since(view.console.count - 1)["lines"][0].startswith("main: SUCCESS after")
         status, data = request(view.server.port, "GET", "/value?key=/wrinkles")
         assert status == 200 and json.loads(data) == {"key": "/wrinkles", "value": 0}

@@ -110,11 +110,11 @@ def test_the_page_follows_the_mission(mission, page):
     storage = py_trees.blackboard.Blackboard.storage
     analysis = storage["/Mission/run/iteration/analysis"]
     plan = storage["/Mission/run/iteration/pull_plan"]
-    page.wait_for_selector("#cloth image.height-map")
+    page.wait_for_selector("#cloth-base image.height-map")
     assert page.locator("#cloth line.wrinkle").count() == len(analysis.wrinkles)
     assert page.locator("#cloth ellipse.bump").count() == len(analysis.bumps)
     assert page.locator("#cloth line.pull").count() == len(plan.actions) > 0
-    assert page.locator("#cloth .sole").count() == 1
+    assert page.locator("#rig .sole").count() == 1
     world = mission.view.source.session.world
     assert page.locator("#cloth .truth-wrinkle").count() == len(world.truth()["wrinkles"]) > 0
     p_labels = page.locator("#cloth text", has_text="P=").all_text_contents()

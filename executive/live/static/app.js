@@ -5,7 +5,8 @@
 const SVG = "http://www.w3.org/2000/svg";
 const NODE_W = 150, NODE_H = 32, COL = 174, ROW = 40, PAD = 12, MIN_SCALE = 0.62;
 const PX_PER_M = 1000;  // cloth drawing scale: 1 px per mm
-const MARGIN = 0.06;  // m shown around the work area (pulls end outside it)
+const MARGIN = 0.06;
+const CONSOLE_NODES = 400;  // batches of console lines kept on the page  // m shown around the work area (pulls end outside it)
 
 const state = {
   tree: null,        // the tree event
@@ -16,7 +17,7 @@ const state = {
   consoleWanted: 0,
   consoleBusy: false,
   bbSignature: "",
-  clothSignature: "",
+  clothFacts: [],
   ended: false,
 };
 
@@ -129,18 +130,19 @@ function updateTree(frame) {
     n.g.classList.toggle("selected", path === state.selected);
     if (n.edge) n.edge.classList.toggle("on-path", status === "RUNNING");
     const msg = frame.messages[path];
-    n.title.textContent = `${path} [${n.entry.type}] ${status}` + (msg ? `: ${msg}` : "") +
+    const title = `${path} [${n.entry.type}] ${status}` + (msg ? `: ${msg}` : "") +
       (bps.has(path) ? `\nbreakpoint ${bps.get(path).map((b) => b.id).join(", ")}` : "");
+    if (n.title.textContent !== title) n.title.textContent = title;
   }
   showDetail();
 }
 
 function showDetail() {
   const f = state.frame, path = state.selected;
-  if (!f || !path || !state.nodes.has(path)) { $("node-detail").textContent = ""; return; }
+  if (!f || !path || !state.nodes.has(path)) { setText("node-detail", ""); return; }
   const n = state.nodes.get(path);
   const msg = f.messages[path] || "";
-  $("node-detail").textContent = `${path}  [${n.entry.type}]  ${f.statuses[path] || "INVALID"}${msg ? ": " + msg : ""}`;
+  setText("node-detail", `${path}  [${n.entry.type}]  ${f.statuses[path] || "INVALID"}${msg ? ": " + msg : ""}`);
 }
 
 function onNodeClick(path) {
@@ -156,23 +158,28 @@ function onNodeClick(path) {
 // ------------------------------------------------------------------ header, why, end
 function updateHeader(frame) {
   const mid = frame.debug && frame.debug.mid_tick;
-  $("tick").textContent = mid ? `${frame.tick + 1} (stopped in it)` : frame.tick;
-  $("clock").textContent = fmt(frame.time, 2);
+  setText("tick", mid ? `${frame.tick + 1} (stopped in it)` : String(frame.tick));
+  setText("clock", fmt(frame.time, 2));
   const root = $("root-status");
   root.textContent = frame.root;
   root.className = "status " + frame.root;
   const s = $("state");
   s.textContent = frame.state;
   s.className = "state " + frame.state;
-  $("chain").textContent = frame.chain.map((p) => p.split("/").pop()).join(" › ");
-  $("feedback").textContent = frame.feedback ? "— " + frame.feedback : "";
-  $("why").textContent = (frame.why || []).join("\n");
+  setText("chain", frame.chain.map((p) => p.split("/").pop()).join(" › "));
+  setText("feedback", frame.feedback ? "— " + frame.feedback : "");
+  setText("why", (frame.why || []).join("\n"));
   if (frame.replay && state.tree && state.tree.records) {
     const t = $("timeline");
     if (document.activeElement !== t) t.value = String(frame.replay.index);
     timelineLabel(frame.replay.index);
   }
   if (frame.end) showEnd(frame.end);
+}
+
+function setText(id, text) {
+  const e = $(id);
+  if (e.textContent !== text) e.textContent = text;
 }
 
 function timelineLabel(index) {
@@ -231,46 +238,62 @@ async function showValue(key) {
 }
 
 // ------------------------------------------------------------------ the cloth
-// the cloth is redrawn when what is on it changes (a scan, a plan, the truth to 0.1 mm); the iron and the
-// gripper, which move on every frame, only move their own layer
+// three stacked drawings, each redrawn only when its own part changes: the base (work area and height map),
+// the overlay (ground truth, detections, plans: a scan, a plan, the truth to 0.1 mm) and the rig (the iron
+// and the gripper, which move on every frame); each is its own layer, so moving the iron paints nothing else
 function updateCloth(frame) {
   const c = frame.cloth;
+  const empty = !c.analysis && !c.lights.length && !c.pulls && !c.irons && !c.iron && !c.gripper && !c.truth;
+  $("cloth-empty").hidden = !empty;
+  document.querySelector(".cloth-stage").hidden = empty;
+  document.querySelector(".cloth-legend").hidden = empty;
   const round = (k, v) => (typeof v === "number" ? Math.round(v * 1e4) / 1e4 : v);
-  const signature = JSON.stringify([c.work_area, c.analysis, c.height_map, c.pulls, c.irons, c.truth, c.lights,
-    !!c.iron, !!c.gripper], round);
-  if (signature !== state.clothSignature) {
-    state.clothSignature = signature;
-    drawCloth(c);
-  }
+  const changed = (name, parts) => {
+    const signature = JSON.stringify(parts, round);
+    if (state[name] === signature) return false;
+    state[name] = signature;
+    return true;
+  };
+  const geometry = changed("clothGeometry", [c.work_area]);
+  if (geometry) setGeometry(c.work_area);
+  if (changed("clothBase", [c.work_area, c.height_map])) drawBase(c);
+  if (changed("clothOverlay", [c.work_area, c.analysis, c.pulls, c.irons, c.truth])) drawOverlay(c);
+  if (changed("clothLights", [c.lights])) updateLights(c);
+  if (changed("clothPlan", [c.pulls, c.irons])) updatePlan(c);
+  if (geometry) $("rig").replaceChildren();
   drawRig(c);
 }
 
-function drawCloth(c) {
-  const [x0, y0] = c.work_area[0].map((v) => v - MARGIN), [x1, y1] = c.work_area[1].map((v) => v + MARGIN);
+function setGeometry(work_area) {
+  const [x0, y0] = work_area[0].map((v) => v - MARGIN), [x1, y1] = work_area[1].map((v) => v + MARGIN);
   const W = (x1 - x0) * PX_PER_M, H = (y1 - y0) * PX_PER_M;
-  const X = (x) => (x - x0) * PX_PER_M, Y = (y) => (y1 - y) * PX_PER_M;
-  const svg = $("cloth");
+  state.clothXY = [(x) => (x - x0) * PX_PER_M, (y) => (y1 - y) * PX_PER_M];
+  for (const id of ["cloth-base", "cloth", "rig"]) $(id).setAttribute("viewBox", `0 0 ${W} ${H}`);
+}
+
+function drawBase(c) {
+  const [X, Y] = state.clothXY;
+  const svg = $("cloth-base");
   svg.replaceChildren();
-  const empty = !c.analysis && !c.lights.length && !c.pulls && !c.irons && !c.iron && !c.gripper && !c.truth;
-  $("cloth-empty").hidden = !empty;
-  svg.toggleAttribute("hidden", empty);
-  document.querySelector(".cloth-legend").hidden = empty;
-  svg.setAttribute("viewBox", `0 0 ${W} ${H}`);
-  const defs = el("defs", {}, svg);
-  const marker = el("marker", { id: "arrow", viewBox: "0 0 10 10", refX: 9, refY: 5, markerWidth: 5, markerHeight: 5, orient: "auto-start-reverse" }, defs);
-  el("path", { d: "M0,0 L10,5 L0,10 z", fill: "#00e5ff" }, marker);
   const [[ax0, ay0], [ax1, ay1]] = c.work_area;
   el("rect", { class: "work-area", x: X(ax0), y: Y(ay1), width: (ax1 - ax0) * PX_PER_M, height: (ay1 - ay0) * PX_PER_M }, svg);
+  $("colorbar").hidden = !c.height_map;
   if (c.height_map) {
     const [hx0, hy0, hx1, hy1] = c.height_map.extent;
     el("image", { href: "/image/" + c.height_map.image, x: X(hx0), y: Y(hy1), width: (hx1 - hx0) * PX_PER_M,
       height: (hy1 - hy0) * PX_PER_M, preserveAspectRatio: "none", class: "height-map" }, svg);
-    $("colorbar").hidden = false;
     $("range-lo").textContent = fmt(c.height_map.range[0] * 1000, 1) + " mm";
     $("range-hi").textContent = fmt(c.height_map.range[1] * 1000, 1) + " mm";
-  } else {
-    $("colorbar").hidden = true;
   }
+}
+
+function drawOverlay(c) {
+  const [X, Y] = state.clothXY;
+  const svg = $("cloth");
+  svg.replaceChildren();
+  const defs = el("defs", {}, svg);
+  const marker = el("marker", { id: "arrow", viewBox: "0 0 10 10", refX: 9, refY: 5, markerWidth: 5, markerHeight: 5, orient: "auto-start-reverse" }, defs);
+  el("path", { d: "M0,0 L10,5 L0,10 z", fill: "#00e5ff" }, marker);
   const truth = c.truth;
   if (truth) {
     const g = el("g", { class: "truth-layer" }, svg);
@@ -330,34 +353,47 @@ function drawCloth(c) {
       order(plans, X(p.start[0]), Y(p.start[1]), p.order);
     }
   }
-  state.clothXY = [X, Y];
   state.clothFacts = facts;
-  el("g", { id: "rig-layer" }, svg);
-  updateLights(c);
-  updatePlan(c);
 }
 
+// the gripper and the sole: made once per drawing of the cloth, then only moved (they change on every frame)
 function drawRig(c) {
-  const layer = document.getElementById("rig-layer");
-  if (!layer) return;
+  const layer = $("rig");
+  if (!state.clothXY) return;
   const [X, Y] = state.clothXY;
   const facts = [...state.clothFacts];
-  layer.replaceChildren();
+  if (!layer.firstChild) {
+    const gripper = el("circle", { r: 12 }, layer);
+    gripper.appendChild(titled(""));
+    const sole = el("path", { d: "M 45 0 L 15 -22 L -45 -22 L -45 22 L 15 22 Z" }, layer);  // V-point first
+    sole.appendChild(titled(""));
+  }
+  const [gripper, sole] = layer.children;
+  gripper.toggleAttribute("hidden", !c.gripper);
   if (c.gripper) {
-    el("circle", { class: "gripper" + (c.gripper.closed ? " closed" : ""), cx: X(c.gripper.xy[0]), cy: Y(c.gripper.xy[1]), r: 12 }, layer)
-      .appendChild(titled(`gripper ${c.gripper.closed ? "closed" : "open"}, z = ${fmt(c.gripper.z * 100, 1)} cm`));
+    const g = c.gripper;
+    setAttrs(gripper, { class: "gripper" + (g.closed ? " closed" : ""), cx: X(g.xy[0]), cy: Y(g.xy[1]) });
+    setTitle(gripper, `gripper ${g.closed ? "closed" : "open"}, z = ${fmt(g.z * 100, 1)} cm`);
   }
+  sole.toggleAttribute("hidden", !c.iron);
   if (c.iron) {
-    const i = c.iron, cx = X(i.xy[0]), cy = Y(i.xy[1]);
-    const cls = "sole" + (i.pressed ? " pressed" : i.touching ? " touching" : "");
-    // the sole as an arrow-shaped plate pointing along its yaw (V-point first)
-    const sole = el("path", { class: cls, d: "M 45 0 L 15 -22 L -45 -22 L -45 22 L 15 22 Z",
-      transform: `translate(${cx} ${cy}) rotate(${-deg(i.yaw)})` }, layer);
-    sole.appendChild(titled(`iron: ${i.pressed ? "pressed" : i.touching ? "touching" : "lifted"}, z = ${fmt(i.z * 100, 1)} cm` +
-      (i.hot === false ? ", heater off" : "")));
-    facts.push(`iron ${i.pressed ? "pressed" : i.touching ? "touching" : "lifted"} at (${fmt(i.xy[0], 3)}, ${fmt(i.xy[1], 3)}) z ${fmt(i.z * 100, 1)} cm`);
+    const i = c.iron, how = i.pressed ? "pressed" : i.touching ? "touching" : "lifted";
+    setAttrs(sole, { class: "sole" + (i.pressed ? " pressed" : i.touching ? " touching" : ""),
+      transform: `translate(${X(i.xy[0])} ${Y(i.xy[1])}) rotate(${-deg(i.yaw)})` });
+    setTitle(sole, `iron: ${how}, z = ${fmt(i.z * 100, 1)} cm` + (i.hot === false ? ", heater off" : ""));
+    facts.push(`iron ${how} at (${fmt(i.xy[0], 3)}, ${fmt(i.xy[1], 3)}) z ${fmt(i.z * 100, 1)} cm`);
   }
-  $("cloth-facts").textContent = facts.join(" · ");
+  setText("cloth-facts", facts.join(" · "));
+}
+
+function setAttrs(e, attrs) {
+  for (const [k, v] of Object.entries(attrs)) {
+    if (e.getAttribute(k) !== String(v)) e.setAttribute(k, v);
+  }
+}
+
+function setTitle(e, text) {
+  if (e.firstChild.textContent !== text) e.firstChild.textContent = text;
 }
 
 function deg(rad) { return (rad || 0) * 180 / Math.PI; }
@@ -430,18 +466,36 @@ function updatePlan(c) {
 }
 
 // ------------------------------------------------------------------ console
+// a frame brings the lines printed since the frame before it; after a missed frame the gap is fetched
+function takeConsole(c) {
+  state.consoleWanted = Math.max(state.consoleWanted, c.count);
+  if (state.consoleBusy || c.from > state.consoleNext) {
+    fetchConsole();
+    return;
+  }
+  const fresh = c.lines.slice(state.consoleNext - c.from);
+  if (fresh.length) appendConsole(fresh.join("\n") + "\n");
+  state.consoleNext = Math.max(state.consoleNext, c.from + c.lines.length);
+}
+
+function appendConsole(text) {
+  const pre = $("console");
+  const atBottom = pre.scrollTop + pre.clientHeight >= pre.scrollHeight - 4;
+  // one text node per batch (appending to one big text would lay it all out again); the last CONSOLE_NODES kept
+  pre.appendChild(document.createTextNode(text));
+  while (pre.childNodes.length > CONSOLE_NODES) pre.removeChild(pre.firstChild);
+  if (atBottom) pre.scrollTop = pre.scrollHeight;
+}
+
 async function fetchConsole() {
   if (state.consoleBusy || state.consoleNext >= state.consoleWanted) return;
   state.consoleBusy = true;
   try {
     const reply = await (await fetch("/console?since=" + state.consoleNext)).json();
-    const pre = $("console");
-    const atBottom = pre.scrollTop + pre.clientHeight >= pre.scrollHeight - 4;
-    if (reply.from > state.consoleNext) pre.textContent += `… ${reply.from - state.consoleNext} lines not kept …\n`;
-    if (reply.lines.length) pre.textContent += reply.lines.join("\n") + "\n";
-    if (pre.textContent.length > 400000) pre.textContent = pre.textContent.slice(-300000);
-    state.consoleNext = reply.next;
-    if (atBottom) pre.scrollTop = pre.scrollHeight;
+    const text = (reply.from > state.consoleNext ? `… ${reply.from - state.consoleNext} lines not kept …\n` : "") +
+      (reply.lines.length ? reply.lines.join("\n") + "\n" : "");
+    if (text) appendConsole(text);
+    state.consoleNext = Math.max(state.consoleNext, reply.next);
   } catch (e) {
     // the server is gone; the banner says so
   } finally {
@@ -496,8 +550,7 @@ function onFrame(frame) {
   updateTree(frame);
   updateBlackboard(frame);
   updateCloth(frame);
-  state.consoleWanted = frame.console || 0;
-  fetchConsole();
+  takeConsole(frame.console);
 }
 
 function connect() {
