@@ -15,10 +15,11 @@ machine that figure is noise, so the CPU is accounted too, per tick:
 ``tick_thread_ms`` (the thread that ticks, observers included),
 ``observer_ms`` (what the observers' calls took in it), ``other_threads_ms``
 (every other thread of this process: the publisher, the server, the writer,
-the simulated CAN nodes), ``browsers_ms`` (the Chromium processes), and
-``cpu_overhead_pct`` = (observer_ms + other_threads_ms - the baseline's
-other_threads_ms) / the baseline's tick_thread_ms: what the feature adds to
-the run's own CPU, which is what slows a run on a machine with a core to spare.
+the simulated CAN nodes), of which ``feature_threads_ms`` are the view's
+(publisher and server) or the recorder's (writer), ``browsers_ms`` (the
+Chromium processes), and ``cpu_overhead_pct`` = (observer_ms +
+feature_threads_ms) / the baseline's tick_thread_ms: what the feature adds
+to the run's own CPU, which is what slows a run on a machine with a core to spare.
 Targets (issue 16): <= 5 % slower with the view and 3 clients, <= 10 % with the recording.
 Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients chromium|sse]``
 """
@@ -169,7 +170,8 @@ def one_run(config: str, clients: str, workdir: Path) -> dict:
     ms = 1000 / result.ticks
     row = {"ticks": result.ticks, "outcome": result.outcome, "tick_rate": result.ticks / result.wall_time,
            "tick_thread_ms": thread * ms, "observer_ms": sum(o.seconds for o in observers) * ms,
-           "other_threads_ms": (process - thread) * ms, "browsers_ms": browsers * ms}
+           "other_threads_ms": (process - thread) * ms, "browsers_ms": browsers * ms,
+           "feature_threads_ms": (view or recorder).cpu_seconds * ms if (view or recorder) else 0.0}
     if view is not None:
         row["frames_built"] = view.frames_built
         if isinstance(watchers, ChromiumClients):
@@ -196,7 +198,8 @@ def main() -> None:
             for c in configs:
                 runs[c].append(one_run(c, args.clients, workdir))
     med = {c: {k: statistics.median(r[k] for r in runs[c]) for k in
-               ("tick_rate", "tick_thread_ms", "observer_ms", "other_threads_ms", "browsers_ms")} for c in configs}
+               ("tick_rate", "tick_thread_ms", "observer_ms", "feature_threads_ms", "other_threads_ms",
+                "browsers_ms")} for c in configs}
     base = med["baseline"]
     report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat, "clients": args.clients,
               "cores": os.cpu_count(), "load_average_at_end": round(os.getloadavg()[0], 2)}
@@ -204,13 +207,13 @@ def main() -> None:
         m = med[c]
         entry = {"tick_rate_median": round(m["tick_rate"], 2),
                  "tick_rate_runs": [round(r["tick_rate"], 2) for r in runs[c]],
-                 "ms_per_tick": {k: round(m[k], 3) for k in ("tick_thread_ms", "observer_ms", "other_threads_ms",
-                                                              "browsers_ms")},
+                 "ms_per_tick": {k: round(m[k], 3) for k in ("tick_thread_ms", "observer_ms", "feature_threads_ms",
+                                                              "other_threads_ms", "browsers_ms")},
                  "ticks": runs[c][0]["ticks"], "outcomes": sorted({r["outcome"] for r in runs[c]})}
         if c != "baseline":
             entry["slowdown_pct"] = round(100 * (1 - m["tick_rate"] / base["tick_rate"]), 2)
-            added = m["observer_ms"] + m["other_threads_ms"] - base["other_threads_ms"]
-            entry["cpu_overhead_pct"] = round(100 * added / base["tick_thread_ms"], 2)
+            entry["cpu_overhead_pct"] = round(100 * (m["observer_ms"] + m["feature_threads_ms"])
+                                              / base["tick_thread_ms"], 2)
         for extra in ("frames_built", "frames_shown_by_each_page", "mcap_bytes", "mcap_messages"):
             if extra in runs[c][-1]:
                 entry[extra] = runs[c][-1][extra]

@@ -97,6 +97,7 @@ class McapRecorder:
         self._last_joints: np.ndarray | None = None
         self.error: str | None = None
         self.messages = 0
+        self.cpu_seconds = 0.0  # the writer thread's CPU time so far (for bench/live.py)
 
     # ------------------------------------------------------------ observer
     def started(self, session: Any) -> None:
@@ -166,6 +167,7 @@ class McapRecorder:
                     self._log(item[1], item[2])
                 elif kind == "end":
                     self._end(item[1], item[2])
+                self.cpu_seconds = time.thread_time()
         except Exception as e:  # the run goes on; the file says what it has
             self.error = f"{type(e).__name__}: {e}"
             while self._queue.get() is not None:  # let the run's puts drain

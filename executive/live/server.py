@@ -103,6 +103,7 @@ class _Client:
     def __init__(self) -> None:
         self.queue: queue.Queue[str | None] = queue.Queue(CLIENT_QUEUE)
         self.dropped = 0
+        self.cpu = 0.0  # CPU seconds its thread has taken
 
     def put(self, item: str | None) -> None:
         while True:
@@ -136,6 +137,7 @@ class LiveServer:
         self.loopback = is_loopback(host)
         self._clients: set[_Client] = set()
         self._lock = threading.Lock()
+        self._cpu_done = 0.0  # CPU seconds of requests and event streams that have ended
         self.closing = threading.Event()
         cls = _HTTPServer6 if ":" in host else _HTTPServer
         try:
@@ -156,6 +158,16 @@ class LiveServer:
         self._thread = threading.Thread(target=self._httpd.serve_forever, kwargs={"poll_interval": 0.2},
                                         name="live-view-server", daemon=True)
         self._thread.start()
+
+    @property
+    def cpu_seconds(self) -> float:
+        """CPU time the server's threads have taken so far (for bench/live.py)."""
+        with self._lock:
+            return self._cpu_done + sum(c.cpu for c in self._clients)
+
+    def account(self, seconds: float) -> None:
+        with self._lock:
+            self._cpu_done += seconds
 
     @property
     def clients(self) -> int:
@@ -199,6 +211,7 @@ class LiveServer:
     def remove(self, c: _Client) -> None:
         with self._lock:
             self._clients.discard(c)
+            self._cpu_done += c.cpu
 
     def host_allowed(self, header: str | None) -> bool:
         """A loopback server answers only to loopback names (no DNS rebinding); another to any."""
@@ -237,6 +250,14 @@ def _handler(server: LiveServer) -> type[BaseHTTPRequestHandler]:
 
         # ---------------------------------------------------- GET
         def do_GET(self) -> None:  # noqa: N802 (http.server's names)
+            started = time.thread_time()
+            try:
+                self._get()
+            finally:
+                if urlsplit(self.path).path != "/events":  # an event stream accounts for itself
+                    server.account(time.thread_time() - started)
+
+        def _get(self) -> None:
             if not server.host_allowed(self.headers.get("Host")):
                 return self._error(HTTPStatus.FORBIDDEN, "unknown host name")
             url = urlsplit(self.path)
@@ -280,6 +301,7 @@ def _handler(server: LiveServer) -> type[BaseHTTPRequestHandler]:
 
         def _events(self) -> None:
             client = server.add()
+            started = time.thread_time()
             try:
                 self.send_response(200)
                 self.send_header("Content-Type", "text/event-stream")
@@ -302,6 +324,7 @@ def _handler(server: LiveServer) -> type[BaseHTTPRequestHandler]:
                         break
                     self.wfile.write(item.encode())
                     self.wfile.flush()
+                    client.cpu = time.thread_time() - started
             except (BrokenPipeError, ConnectionResetError, TimeoutError, OSError):
                 pass  # the browser went away
             finally:

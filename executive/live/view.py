@@ -110,6 +110,7 @@ class LiveView:
         self._published = 0
         self._seq = 0
         self._console_sent = 0  # console lines already sent in a frame
+        self._publisher_cpu = 0.0
         self.frames_built = 0
         self.server = LiveServer(host, port, self)
         self.server.start()
@@ -119,6 +120,11 @@ class LiveView:
     @property
     def url(self) -> str:
         return self.server.url
+
+    @property
+    def cpu_seconds(self) -> float:
+        """CPU time of the view's own threads so far: the publisher and the server (for bench/live.py)."""
+        return self._publisher_cpu + self.server.cpu_seconds
 
     def announce(self, stream: IO[str] | None = None) -> None:
         """Say where the page is (stderr: the run's own lines stay on stdout)."""
@@ -201,6 +207,7 @@ class LiveView:
                 self._publish(snap, seq)
             except Exception as e:  # a frame that cannot be built must not end the view
                 sys.stderr.write(f"warning: live view: frame {seq} not built: {type(e).__name__}: {e}\n")
+            self._publisher_cpu = time.thread_time()
             with self._cond:
                 self._published = seq
                 self._cond.notify_all()
