@@ -126,22 +126,25 @@ def b64(data: bytes) -> str:
     return base64.b64encode(data).decode("ascii")
 
 
-def quaternion(R: np.ndarray) -> dict:
-    """The unit quaternion of a 3x3 rotation matrix (Shepperd's method: stable for every rotation)."""
-    m = np.asarray(R, dtype=float)
-    t = np.trace(m)
+def quaternion(R) -> dict:
+    """The unit quaternion (w >= 0) of a 3x3 rotation matrix, by Shepperd's method (stable for every rotation).
+
+    Plain floats: a call per tick and frame, where numpy's per-call cost would dominate.
+    """
+    m = [[float(v) for v in row[:3]] for row in (R.tolist() if hasattr(R, "tolist") else R)[:3]]
+    t = m[0][0] + m[1][1] + m[2][2]
     if t > 0:
         s = 2.0 * math.sqrt(t + 1.0)
-        w, x, y, z = 0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
+        w, x, y, z = 0.25 * s, (m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s
     else:
-        i = int(np.argmax(np.diag(m)))
+        i = max(range(3), key=lambda k: m[k][k])
         j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 1e-12))
+        s = 2.0 * math.sqrt(max(1.0 + m[i][i] - m[j][j] - m[k][k], 1e-12))
         q = [0.0, 0.0, 0.0]
         q[i] = 0.25 * s
-        q[j] = (m[j, i] + m[i, j]) / s
-        q[k] = (m[k, i] + m[i, k]) / s
-        w = (m[k, j] - m[j, k]) / s
+        q[j] = (m[j][i] + m[i][j]) / s
+        q[k] = (m[k][i] + m[i][k]) / s
+        w = (m[k][j] - m[j][k]) / s
         x, y, z = q
     n = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
     if w < 0:
@@ -158,11 +161,11 @@ def pose(x: float, y: float, z: float, q: dict | None = None) -> dict:
             "orientation": q or {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}
 
 
-def transform(ns: int, parent: str, child: str, T: np.ndarray) -> dict:
-    T = np.asarray(T, dtype=float)
+def transform(ns: int, parent: str, child: str, T) -> dict:
+    rows = T.tolist() if hasattr(T, "tolist") else T
     return {"timestamp": time(ns), "parent_frame_id": parent, "child_frame_id": child,
-            "translation": {"x": float(T[0, 3]), "y": float(T[1, 3]), "z": float(T[2, 3])},
-            "rotation": quaternion(T[:3, :3])}
+            "translation": {"x": float(rows[0][3]), "y": float(rows[1][3]), "z": float(rows[2][3])},
+            "rotation": quaternion(rows)}
 
 
 def entity(ns: int, frame: str, id: str, **primitives: list) -> dict:

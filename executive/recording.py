@@ -228,8 +228,8 @@ class McapRecorder:
 
     def _rig(self, ns: int, rig: scene.RigState) -> None:
         poses = tuple(p for p in (rig.sole, rig.gripper) if p is not None)
-        if poses and (self._last_poses is None or any(not np.allclose(a, b, atol=1e-6)
-                                                      for a, b in zip(poses, self._last_poses))):
+        if poses and (self._last_poses is None or len(poses) != len(self._last_poses)
+                      or any(float(np.abs(a - b).max()) > 1e-6 for a, b in zip(poses, self._last_poses))):
             self._last_poses = poses
             transforms = []
             if rig.sole is not None:
@@ -240,7 +240,8 @@ class McapRecorder:
         j = rig.joints
         if j is not None:
             q = np.asarray(j.positions, dtype=float)
-            if self._last_joints is None or not np.allclose(q, self._last_joints, atol=1e-9):
+            if self._last_joints is None or q.shape != self._last_joints.shape \
+                    or float(np.abs(q - self._last_joints).max(initial=0.0)) > 1e-9:
                 self._last_joints = q
                 v = np.asarray(j.velocities, dtype=float)
                 self._put("/joint_states", "foxglove.JointStates", ns, {"timestamp": fx.time(ns), "joints": [

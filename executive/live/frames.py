@@ -20,6 +20,7 @@ from __future__ import annotations
 import bisect
 import dataclasses
 import itertools
+import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -32,6 +33,7 @@ from . import images, scene
 from .values import preview
 
 FORMAT = "ironing-live/1"
+TRUTH_PERIOD = 0.5  # s of wall time between two readings of the simulated ground truth (half a millisecond each)
 _MISSING = object()
 
 
@@ -86,6 +88,7 @@ class LiveSource:
         self.writers: dict[str, str] = {}
         self.target: Any = None  # a Debugger, for breakpoints
         self._rig: scene.RigState | None = None
+        self._truth_at = -TRUTH_PERIOD  # when the ground truth was last read (wall clock)
         self.note(None)
 
     def yaml_entries(self) -> list[dict]:
@@ -121,7 +124,14 @@ class LiveSource:
                      "finished": getattr(getattr(self.target, "finished", None), "name", None)}
         rig = None
         if self.rig and end is None and s.up:
-            rig = self._rig = scene.rig_state(s.drivers, s.world, s.clock.now())
+            now = time.monotonic()
+            fresh = now - self._truth_at >= TRUTH_PERIOD
+            rig = scene.rig_state(s.drivers, s.world, s.clock.now(), truth=fresh, joints=False)
+            if fresh:
+                self._truth_at = now
+            elif self._rig is not None:
+                rig.truth = self._rig.truth
+            self._rig = rig
         elif self.rig and self._rig is not None:  # the drivers are down: the last poses, the cloth's truth now
             rig = dataclasses.replace(self._rig, truth=scene.truth_json(s.world) if s.world is not None else None)
         return Snapshot(s.ticker.count, s.clock.now(), root, dict(self._last), dict(self.changed),

@@ -231,11 +231,17 @@ class RigState:
         return {"iron": iron, "gripper": gripper, "truth": self.truth}
 
 
-def rig_state(drivers: Any, world: Any, now: float, *, truth: bool = True) -> RigState:
-    """Read the rig (in the tick thread: drivers and the world are not thread-safe)."""
+def rig_state(drivers: Any, world: Any, now: float, *, truth: bool = True, joints: bool = True) -> RigState:
+    """Read the rig (in the tick thread: drivers and the world are not thread-safe).
+
+    The poses come from the simulated world when there is one, else from the
+    joint state through the controller's kinematics (so ``joints=False`` only
+    skips reading them where a world gives the poses); ``truth`` adds the
+    world's ground truth (about half a millisecond).
+    """
     state = RigState(now)
     robot = getattr(drivers, "robot", None)
-    if robot is not None:
+    if robot is not None and (joints or world is None):
         try:
             state.joints = robot.joint_state()
         except Exception:

@@ -101,11 +101,11 @@ class _Client:
     """One browser's event stream: a bounded queue that drops the oldest event when full."""
 
     def __init__(self) -> None:
-        self.queue: queue.Queue[str | None] = queue.Queue(CLIENT_QUEUE)
+        self.queue: queue.Queue[bytes | None] = queue.Queue(CLIENT_QUEUE)
         self.dropped = 0
         self.cpu = 0.0  # CPU seconds its thread has taken
 
-    def put(self, item: str | None) -> None:
+    def put(self, item: bytes | None) -> None:
         while True:
             try:
                 self.queue.put_nowait(item)
@@ -176,7 +176,7 @@ class LiveServer:
 
     def broadcast(self, event: str, data: str) -> None:
         """Queue one event for every connected browser (never blocks)."""
-        item = f"event: {event}\ndata: {data}\n\n"
+        item = f"event: {event}\ndata: {data}\n\n".encode()  # encoded once for every browser
         with self._lock:
             clients = list(self._clients)
         for c in clients:
@@ -319,10 +319,10 @@ def _handler(server: LiveServer) -> type[BaseHTTPRequestHandler]:
                     try:
                         item = client.queue.get(timeout=HEARTBEAT)
                     except queue.Empty:
-                        item = ": keep-alive\n\n"
+                        item = b": keep-alive\n\n"
                     if item is None:
                         break
-                    self.wfile.write(item.encode())
+                    self.wfile.write(item)
                     self.wfile.flush()
                     client.cpu = time.thread_time() - started
             except (BrokenPipeError, ConnectionResetError, TimeoutError, OSError):
