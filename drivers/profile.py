@@ -28,7 +28,7 @@ from . import registry
 from .base import ROLES, DriverSet
 from .clock import Clock, SimClock, WallClock
 from .rig import RIG_SCHEMA, Rig
-from .yamlsource import ConfigError, Locator, Problem, load
+from .yamlsource import ConfigError, Locator, Problem, format_path, load
 
 FORMAT = "ironing-hardware/1"
 PROFILE_DIR = Path(__file__).resolve().parent.parent / "trees" / "hardware"
@@ -97,6 +97,7 @@ def load_profile(path: str | Path) -> Profile:
     problems += _schema_problems(RIG_SCHEMA, rig_params, ("rig",), where)
     devices = data.get("devices")
     specs: dict[str, DeviceSpec] = {}
+    claims: list = []  # (resource, key path, exclusive): e.g. a CAN node id on a bus
     if not isinstance(devices, dict):
         problems.append(where.problem(("devices",), "devices: a mapping of role -> {driver, params}"))
         devices = {}
@@ -124,11 +125,32 @@ def load_profile(path: str | Path) -> Profile:
                                           f"driver {entry['driver']!r} is a {getattr(cls, 'role', '?')} driver, not {role}"))
             continue
         params = entry.get("params") or {}
-        problems += _schema_problems(getattr(cls, "PARAMS", {"type": "object"}), params, at + ("params",), where)
+        found = _schema_problems(getattr(cls, "PARAMS", {"type": "object"}), params, at + ("params",), where)
+        if not found and hasattr(cls, "check_params"):  # what a schema cannot say (finite numbers, ranges)
+            found = [where.problem(at + ("params",) + tuple(path), msg) for path, msg in cls.check_params(params)]
+        problems += found
+        if not found and hasattr(cls, "claims"):
+            claims += [(resource, at + ("params",) + tuple(path), exclusive)
+                       for resource, path, exclusive in cls.claims(params)]
         specs[role] = DeviceSpec(role, entry["driver"], params, cls)
+    problems += _claim_problems(claims, where)
     if problems:
         raise ConfigError(problems)
     return Profile(path=path, clock=clock, rig=Rig.from_params(rig_params), devices=specs)
+
+
+def _claim_problems(claims: list, where: Locator) -> list[Problem]:
+    """A resource (a CAN node id on one bus) claimed exclusively by one device and by anything else."""
+    by_resource: dict = {}
+    for resource, path, exclusive in claims:
+        by_resource.setdefault(resource, []).append((path, exclusive))
+    out = []
+    for resource, users in by_resource.items():
+        if len(users) > 1 and any(exclusive for _, exclusive in users):
+            first = format_path(users[0][0])
+            what = " ".join(str(r) for r in resource)
+            out += [where.problem(path, f"{what} is also used at {first}") for path, _ in users[1:]]
+    return out
 
 
 def make_clock(profile: Profile) -> Clock:
