@@ -1,4 +1,4 @@
-"""Benchmark of the CANopen mount on simulated drives (python-can virtual bus, same process).
+"""Benchmark of the CANopen mount on the strict simulated drives (in-process bus, same process).
 
 Prints JSON:
 
@@ -31,14 +31,14 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 sys.path.insert(0, str(_HERE.parent))
 
 from drivers.canopen.axis import CW_CHANGE_IMMEDIATELY, CW_ENABLE, CW_NEW_SETPOINT, SW_SETPOINT_ACK  # noqa: E402
-from drivers.canopen.mechanics import TrapezoidalMount  # noqa: E402
+from drivers.canopen.sim.mechanics import TrapezoidalMount  # noqa: E402
 from drivers.canopen.mount import CiA402Mount  # noqa: E402
 from drivers.clock import SimClock  # noqa: E402
 from drivers.mount_model import sweep_path  # noqa: E402
 from drivers.registry import DriverContext  # noqa: E402
 
 AXES = {name: {"node_id": nid, "counts_per_rad": 32595.9, "min": -0.5, "max": 0.5, "velocity": 1.0,
-               "acceleration": 4.0} for name, nid in (("pan", 11), ("tilt", 12))}
+               "acceleration": 4.0, "homing_method": 35} for name, nid in (("pan", 11), ("tilt", 12))}
 
 
 def stats(samples_s: list[float]) -> dict:

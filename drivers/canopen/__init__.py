@@ -1,18 +1,20 @@
-"""CANopen drivers: CiA 402 mount drives and a CiA 401 lamp module.
+"""CANopen drivers: CiA 402 mount drives and a CiA 401 lamp module, from the devices' own EDS files.
 
-The drivers talk to the bus through the ``canopen`` library (SDO, PDO, NMT,
-heartbeat, SYNC); the same code drives real nodes on a real interface and
-simulated nodes on python-can's in-process ``virtual`` interface. The EDS
-files the package ships are in ``eds/`` (:func:`eds_path`).
+The drivers talk to the bus through the ``canopen`` library (SDO, NMT,
+heartbeat, SYNC, EMCY) and map their PDOs themselves (:mod:`.pdo`). The same
+code drives real devices on a python-can interface and the simulated devices
+of :mod:`.sim` (strict models of a CiA 402 drive and a CiA 401 module built
+from an EDS) on an in-process bus. The EDS files the package ships are in
+``eds/`` (:func:`eds_path`); docs/hardware.md says what the drivers need
+from a device and how to bring up a new one from its EDS.
 
 - :mod:`.mount`: ``CiA402Mount`` (driver type ``cia402_mount``);
-  :mod:`.axis`: the master side of one drive (``Axis402``);
+  :mod:`.axis`: the master side of one drive (``Axis402``); :mod:`.units`:
+  its factor group;
 - :mod:`.lights`: ``CiA401Lights`` (driver type ``cia401_lights``);
-- :mod:`.bus`: one bus shared by the drivers of a rig, and the simulated bus;
-- :mod:`.sim_node`, :mod:`.sim_drive`, :mod:`.sim_io`: simulated nodes
-  (``SimulatedDrive402``, ``SimulatedOutputModule``) built from the same EDS;
-- :mod:`.mechanics`: the axis/lamp protocols the simulated nodes act on
-  (the world's ``mount`` and ``lamps``) and stand-ins for use without a world.
+- :mod:`.bus`: one bus shared by the drivers of a rig, the master's heartbeat;
+- :mod:`.dictionary`: reading an EDS; :mod:`.params`: profile parameters;
+- :mod:`.sim`: the simulated devices (not drivers).
 """
 
 from __future__ import annotations

@@ -2,27 +2,38 @@
 
 Lifecycle:
 
-- ``configure``: open (or share) the CAN bus; with ``simulate: true`` put two
-  simulated drives on the virtual channel, bound to the simulated world's
-  mount (``context.world.mount``) or, without a world, to a
-  :class:`~.mechanics.TrapezoidalMount` on the driver's clock. Then, per
-  axis: check the node answers (DeviceUnavailable in ``sdo_timeout`` if
-  not) and is a CiA 402 drive, NMT PRE-OPERATIONAL, heartbeat producer time,
-  PDO mapping, software limits (counts), profile velocity/acceleration,
-  homing method and speeds.
+- ``configure``: open (or share) the CAN bus, start the master's heartbeat,
+  then per axis from the drive's own EDS (``eds``): check the node answers
+  (DeviceUnavailable in ``sdo_timeout`` if not) and is a CiA 402 drive, NMT
+  PRE-OPERATIONAL, heartbeat producer time 0x1017, the master in the drive's
+  heartbeat consumer list 0x1016 and the abort connection option code 0x6007
+  (``loss_reaction``: what the drive does when the master's heartbeat stops),
+  the factor group (:mod:`.units`), software limits 0x607D, profile velocity
+  / acceleration / deceleration, homing method and speeds, PDOs
+  (:mod:`.axis`; objects the drive cannot map go by SDO). Optional objects
+  the drive lacks are skipped (``Axis402.notes`` lists them).
 - ``activate``: NMT OPERATIONAL, mode profile position, CiA 402 state
-  machine up to OPERATION ENABLED (each step waited for on the driver's
-  clock, DeviceTimeout after ``state_timeout``); a drive found in FAULT gets
-  one fault reset first when ``fault_reset`` allows it.
-- ``deactivate``: halt, back to READY TO SWITCH ON (power stage off), NMT
-  PRE-OPERATIONAL. ``shutdown`` also leaves the bus.
+  machine up to OPERATION ENABLED (each step confirmed on the driver's
+  clock, DeviceTimeout after ``state_timeout``; a drive found in FAULT gets
+  one fault reset first when ``fault_reset`` allows it); then, for axes with
+  a ``homing_method``, the drive's homing (mode 6) as that method defines it,
+  within ``homing_timeout``, and back to profile position mode.
+- ``deactivate``: halt, wait until both axes stand (``halt_timeout``), then
+  shutdown (READY TO SWITCH ON: power stage off; cut while moving, the motor
+  would coast), NMT PRE-OPERATIONAL, the master off the consumer lists. Every
+  axis is tried; the errors are raised together, each naming its axis.
+  ``shutdown`` also leaves the bus.
 
 Moves: :meth:`start_move` refuses angles outside the soft limits
 (CommandRefused, nothing is sent), writes both set-points with the
 new-set-point bit and waits for the drives' set-point acknowledge (bit 12)
 before clearing the bit again; :meth:`poll` reads both drives (one SYNC,
 both answer) and reports ``moving`` until both have the target-reached bit
-and stand within ``position_window`` of their set-point.
+and stand within ``position_window`` of their set-point. :meth:`start_home`
+moves to the home pose (``home`` of each axis, default 0): a position move,
+never a homing: the drives were homed once at activation, and homing again
+with a method like 35 ("the current position is home") would make wherever
+the mount stands the new zero.
 
 Errors, each naming the axis and node (``mount/tilt (node 12)``):
 
@@ -31,10 +42,11 @@ Errors, each naming the axis and node (``mount/tilt (node 12)``):
   acknowledged within ``ack_timeout`` s, a target not reached within the
   move's timeout (the axes are halted first). A lost link moves the device to
   ERROR (``recover()`` and ``bring_up()`` again reconnect); a late move does not.
-- DeviceFault: a drive in FAULT (with its error code from 0x603F). With
-  ``fault_reset: true`` (the default) :meth:`poll` tries one fault reset per
-  move and, if the drive comes back, re-sends the set-point; a fault that stays
-  is raised. The device stays ACTIVE so the tree can call :meth:`reset_fault`.
+- DeviceFault: a drive in FAULT (with its error code from 0x603F, or the last
+  EMCY code if it has no 0x603F). With ``fault_reset: true`` (the default)
+  :meth:`poll` tries one fault reset per move and, if the drive comes back,
+  re-sends the set-point; a fault that stays is raised. The device stays
+  ACTIVE so the tree can call :meth:`reset_fault`.
 
 Timeouts named ``*_timeout`` for the bus answer itself (``status_timeout``,
 ``sdo_timeout``) are real seconds, the others run on the driver's clock.
@@ -49,60 +61,18 @@ from pathlib import Path
 from ..base import Mount, MountState
 from ..errors import DeviceError, DeviceFault, DeviceTimeout, DeviceUnavailable
 from . import DRIVE_EDS, eds_path
-from .axis import (CW_CHANGE_IMMEDIATELY, CW_ENABLE, CW_FAULT_RESET, CW_HALT, CW_NEW_SETPOINT, MODE_HOMING,
-                   MODE_PROFILE_POSITION, SW_HOMING_ERROR, SW_SETPOINT_ACK, SW_TARGET_REACHED, Axis402, AxisConfig)
+from .axis import (CURRENT_POSITION_METHODS, CW_CHANGE_IMMEDIATELY, CW_ENABLE, CW_FAULT_RESET, CW_HALT,
+                   CW_NEW_SETPOINT, CW_SHUTDOWN, LOSS_REACTIONS, MODE_HOMING, MODE_PROFILE_POSITION, SW_HOMING_ERROR,
+                   SW_SETPOINT_ACK, SW_TARGET_REACHED, Axis402, AxisConfig)
 from .bus import acquire_bus
-from .mechanics import TrapezoidalMount
-from .sim_drive import SimulatedDrive402
-
-_NUMBER = {"type": "number"}
-_POSITIVE = {"type": "number", "exclusiveMinimum": 0}
-_AXIS_SCHEMA = {
-    "type": "object",
-    "additionalProperties": False,
-    "required": ["node_id", "counts_per_rad", "min", "max"],
-    "properties": {
-        "node_id": {"type": "integer", "minimum": 1, "maximum": 127},
-        "counts_per_rad": {"type": "number", "not": {"const": 0}},
-        "min": _NUMBER,
-        "max": _NUMBER,
-        "velocity": _POSITIVE,
-        "acceleration": _POSITIVE,
-        "homing_method": {"type": "integer", "minimum": -128, "maximum": 127},
-        "homing_speed": _POSITIVE,
-        "position_window": _POSITIVE,
-    },
-}
-BUS_PROPERTIES = {
-    "interface": {"type": "string", "minLength": 1},
-    "channel": {"type": ["string", "integer"]},
-    "bitrate": {"type": "integer", "minimum": 10000, "maximum": 1000000},
-    "simulate": {"type": "boolean"},
-    "eds": {"type": "string", "minLength": 1},
-    "heartbeat_period": _POSITIVE,
-    "heartbeat_timeout": _POSITIVE,
-    "sdo_timeout": {"type": "number", "exclusiveMinimum": 0, "maximum": 2},
-    "status_timeout": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
-    "state_timeout": _POSITIVE,
-}
-
-
-def bus_answer_timeouts(simulate: bool, sdo: float | None, status: float | None) -> tuple[float, float]:
-    """Real-time waits for an answer on the bus: (SDO, status PDO), unless the profile sets them.
-
-    A real bus answers within a millisecond, so 0.3 s / 0.1 s catch a dead node
-    quickly. Simulated nodes answer from a thread of this process, which a
-    loaded machine may not schedule for a while: 1.0 s / 0.5 s keep a busy
-    computer from looking like a dead drive (only a truly silent node waits that long).
-    """
-    if simulate:
-        return (1.0 if sdo is None else sdo), (0.5 if status is None else status)
-    return (0.3 if sdo is None else sdo), (0.1 if status is None else status)
+from .params import (AXIS_SCHEMA, BUS_PROPERTIES, bus_answer_timeouts, finite_problems, node_claims,
+                     timing_problems)
+from .sim.params import DRIVE_SIMULATION_SCHEMA
 
 
 @dataclass
 class _Move:
-    kind: str  # "move" or "home"
+    kind: str  # "move" or "home" (a position move to the home pose)
     targets: tuple[float, float]
     timeout: float
     deadline: float
@@ -110,47 +80,31 @@ class _Move:
     sent: bool = False
 
 
-class WorldFaults:
-    """The simulated world's fault schedule as one device's simulated node sees it.
-
-    ``active(kind)``: is a ``device/kind`` fault active now; ``clear(kind)``: try
-    to clear a latched one (a drive's fault reset), True if none is left. The
-    world schedules faults per device (``mount``, ``lights``), so both axes of
-    the mount see a ``mount/fault`` together. Without a world nothing is ever active.
-    """
-
-    def __init__(self, world, device: str) -> None:
-        self.faults = getattr(world, "faults", None)
-        self.device = device
-
-    def active(self, kind: str) -> bool:
-        return self.faults is not None and self.faults.active(self.device, kind) is not None
-
-    def clear(self, kind: str) -> bool:
-        if self.faults is None:
-            return True
-        fault = self.faults.active(self.device, kind)
-        return fault is None or bool(self.faults.clear(fault))
-
-
 class CiA402Mount(Mount):
     """Pan and tilt as two CiA 402 drives on one CAN bus.
 
-    Profile params (``PARAMS``): ``interface`` / ``channel`` / ``bitrate``
-    (python-can; default ``virtual`` / ``ironing`` / 1 Mbit/s), ``simulate``
-    (start simulated drives on the virtual bus), ``eds`` (a shipped EDS by
-    name or a path; default ``cia402_servo``), ``axes.pan`` / ``axes.tilt``
-    with ``node_id``, ``counts_per_rad`` (encoder counts per radian of the
-    axis, sign = direction), ``min`` / ``max`` (soft limits, rad),
-    ``velocity`` (rad/s), ``acceleration`` (rad/s^2), ``homing_method``
-    (CiA 402 0x6098, default 35: current position), ``homing_speed`` (rad/s),
-    ``position_window`` (rad). Timing: ``heartbeat_period`` (written to the
-    drives, default 0.1 s), ``heartbeat_timeout`` (0.5 s), ``sdo_timeout``
-    (0.3 s), ``status_timeout`` (0.1 s per SYNC answer, real time), ``state_timeout``
-    (1 s per state-machine step), ``ack_timeout`` (0.2 s), ``fault_reset``
-    (true), ``poll_period`` (0.01 s). With ``simulate`` the two real-time
-    answer waits default to 1.0 s (SDO) and 0.5 s (status): see
-    :func:`bus_answer_timeouts`.
+    Profile params (``PARAMS``; ranges in :mod:`.params`): ``interface`` /
+    ``channel`` / ``bitrate`` (python-can; default ``virtual`` / ``ironing`` /
+    1 Mbit/s), ``simulate`` (put simulated drives on an in-process bus),
+    ``simulation`` (their EDS, encoder, switches: :mod:`.sim.params`), ``eds``
+    (the drives' EDS: a shipped one by name or a path relative to the profile;
+    default ``cia402_servo``), ``axes.pan`` / ``axes.tilt`` with ``node_id``,
+    ``counts_per_rad`` (encoder increments per radian of the axis, sign =
+    direction), ``time_base`` and ``factors`` (units, :mod:`.units`), ``min`` /
+    ``max`` (soft limits, rad), ``velocity`` (rad/s), ``acceleration`` /
+    ``deceleration`` (rad/s^2), ``homing_method`` (CiA 402 0x6098; 0: none, an
+    absolute encoder; 35 / 37 "current position" only with ``home_pose_known``),
+    ``homing_speed`` / ``homing_zero_speed`` (rad/s), ``home_offset`` (rad,
+    0x607C), ``home`` (rad, the pose of :meth:`start_home`), ``position_window``
+    (rad). Timing: ``heartbeat_period`` (written to the drives, default 0.1 s),
+    ``heartbeat_timeout`` (0.5 s), ``master_node_id`` (127),
+    ``master_heartbeat_period`` (0.1 s), ``master_heartbeat_timeout`` (0.5 s:
+    the drives' consumer time), ``loss_reaction`` (0x6007: ``quick_stop``,
+    ``fault``, ``disable_voltage``, ``none``), ``sdo_timeout`` (0.3 s),
+    ``status_timeout`` (0.1 s per SYNC answer, real time), ``state_timeout``
+    (1 s per state-machine step), ``ack_timeout`` (0.2 s), ``halt_timeout``
+    (2 s), ``homing_timeout`` (30 s), ``fault_reset`` (true), ``poll_period``
+    (0.01 s).
     """
 
     PARAMS = {
@@ -159,22 +113,29 @@ class CiA402Mount(Mount):
         "required": ["axes"],
         "properties": {
             **BUS_PROPERTIES,
-            "ack_timeout": _POSITIVE,
+            "ack_timeout": {"type": "number", "exclusiveMinimum": 0, "maximum": 10},
+            "halt_timeout": {"type": "number", "exclusiveMinimum": 0, "maximum": 60},
+            "homing_timeout": {"type": "number", "exclusiveMinimum": 0, "maximum": 600},
             "fault_reset": {"type": "boolean"},
-            "poll_period": _POSITIVE,
+            "poll_period": {"type": "number", "minimum": 0.001, "maximum": 0.5},
+            "loss_reaction": {"enum": sorted(LOSS_REACTIONS)},
+            "simulation": DRIVE_SIMULATION_SCHEMA,
             "axes": {
                 "type": "object",
                 "additionalProperties": False,
                 "required": ["pan", "tilt"],
-                "properties": {"pan": _AXIS_SCHEMA, "tilt": _AXIS_SCHEMA},
+                "properties": {"pan": AXIS_SCHEMA, "tilt": AXIS_SCHEMA},
             },
         },
     }
 
     def __init__(self, name: str, axes: list[AxisConfig], context, *, interface: str = "virtual",
                  channel: str = "ironing", bitrate: int | None = 1000000, eds=DRIVE_EDS, simulate: bool = False,
-                 heartbeat_period: float = 0.1, heartbeat_timeout: float = 0.5, sdo_timeout: float | None = None,
-                 status_timeout: float | None = None, state_timeout: float = 1.0, ack_timeout: float = 0.2,
+                 simulation: dict | None = None, heartbeat_period: float = 0.1, heartbeat_timeout: float = 0.5,
+                 master_node_id: int = 127, master_heartbeat_period: float = 0.1,
+                 master_heartbeat_timeout: float = 0.5, loss_reaction: str = "quick_stop",
+                 sdo_timeout: float | None = None, status_timeout: float | None = None, state_timeout: float = 1.0,
+                 ack_timeout: float = 0.2, halt_timeout: float = 2.0, homing_timeout: float = 30.0,
                  fault_reset: bool = True, poll_period: float = 0.01) -> None:
         super().__init__(name, context.clock)
         sdo_timeout, status_timeout = bus_answer_timeouts(simulate, sdo_timeout, status_timeout)
@@ -188,14 +149,20 @@ class CiA402Mount(Mount):
         self.interface, self.channel, self.bitrate = interface, str(channel), bitrate
         self.eds = eds
         self.simulate = simulate
+        self.simulation = dict(simulation or {})
         self.heartbeat_period, self.heartbeat_timeout = heartbeat_period, heartbeat_timeout
+        self.master_node_id = master_node_id
+        self.master_heartbeat_period, self.master_heartbeat_timeout = master_heartbeat_period, master_heartbeat_timeout
+        self.loss_reaction = loss_reaction
         self.status_timeout, self.ack_timeout = status_timeout, ack_timeout
+        self.halt_timeout, self.homing_timeout = halt_timeout, homing_timeout
         self.fault_reset = fault_reset
         self.poll_period = poll_period
         self.axes = [Axis402(a, eds, context.clock, sdo_timeout=sdo_timeout, status_timeout=status_timeout,
-                             state_timeout=state_timeout, poll_period=poll_period) for a in axes]
+                             state_timeout=state_timeout) for a in axes]
         self.bus = None
-        self.sim_drives: dict[str, SimulatedDrive402] = {}
+        self.sim_drives: dict = {}
+        self.referenced = False
         self._move: _Move | None = None
 
     @classmethod
@@ -207,14 +174,53 @@ class CiA402Mount(Mount):
             axes.append(AxisConfig(
                 name=axis, node_id=int(a["node_id"]), counts_per_rad=float(a["counts_per_rad"]),
                 lower=float(a["min"]), upper=float(a["max"]), velocity=float(a.get("velocity", 1.0)),
-                acceleration=float(a.get("acceleration", 2.0)), homing_method=int(a.get("homing_method", 35)),
+                acceleration=float(a.get("acceleration", 2.0)),
+                deceleration=float(a["deceleration"]) if "deceleration" in a else None,
+                homing_method=int(a.get("homing_method", 0)),
                 homing_speed=float(a.get("homing_speed", 0.2)),
-                position_window=float(a.get("position_window", 0.002))))
+                homing_zero_speed=float(a["homing_zero_speed"]) if "homing_zero_speed" in a else None,
+                home_offset=float(a.get("home_offset", 0.0)), home=float(a.get("home", 0.0)),
+                position_window=float(a.get("position_window", 0.002)), time_base=float(a.get("time_base", 1.0)),
+                factors={k: tuple(v) for k, v in (a.get("factors") or {}).items()}))
         del p["axes"]
-        eds = eds_path(p.pop("eds", None), DRIVE_EDS)
-        if not eds.is_absolute():  # a path in the profile is relative to the profile
-            eds = context.resolve(eds)
-        return cls(name, axes, context, eds=str(eds), **p)
+        p["eds"] = cls._resolve_eds(p.pop("eds", None), context)
+        if "simulation" in p and "eds" in p["simulation"]:
+            p["simulation"] = dict(p["simulation"], eds=cls._resolve_eds(p["simulation"]["eds"], context))
+        return cls(name, axes, context, **p)
+
+    @staticmethod
+    def _resolve_eds(name_or_path, context) -> str:
+        eds = eds_path(name_or_path, DRIVE_EDS)
+        return str(eds if eds.is_absolute() else context.resolve(eds))  # a path is relative to the profile
+
+    @classmethod
+    def check_params(cls, params: dict) -> list[tuple[tuple, str]]:
+        """Problems the schema cannot express (``(key path, message)``): non-finite numbers, ranges, homing."""
+        problems = finite_problems(params) + timing_problems(params)
+        for name, a in (params.get("axes") or {}).items():
+            at = ("axes", name)
+            if not isinstance(a, dict):
+                continue
+            if "homing_method" not in a and not params.get("simulate"):
+                problems.append((at, "homing_method is required for a real drive: the CiA 402 method that homes "
+                                     "this axis (0 for none: an absolute encoder)"))
+            if isinstance(a.get("min"), (int, float)) and isinstance(a.get("max"), (int, float)) \
+                    and not a["min"] < a["max"]:
+                problems.append((at + ("min",), f"min ({a['min']}) must be below max ({a['max']})"))
+            method = a.get("homing_method", 0)
+            if method in (35, 37) and not (a.get("home_pose_known") or params.get("simulate")):
+                problems.append((at + ("homing_method",), f"method {method} makes the current position home: "
+                                 "only where the mechanics put the mount at a known pose at power-up "
+                                 "(say so with home_pose_known: true), else use a switch or index method"))
+        ids = [a.get("node_id") for a in (params.get("axes") or {}).values()]
+        if params.get("master_node_id", 127) in ids:
+            problems.append((("master_node_id",), f"node id {params.get('master_node_id', 127)} is a drive's"))
+        return problems
+
+    @classmethod
+    def claims(cls, params: dict) -> list[tuple[tuple, tuple]]:
+        """CAN node ids this device takes on its bus (``(resource, key path)``): duplicates are refused."""
+        return node_claims(params, [("axes", axis, "node_id") for axis in ("pan", "tilt")])
 
     # -- lifecycle -----------------------------------------------------
     def on_configure(self) -> None:
@@ -223,36 +229,31 @@ class CiA402Mount(Mount):
         self.bus = acquire_bus(self.context, self.name, self.interface, self.channel, self.bitrate, self.simulate)
         try:
             for axis in self.axes:
-                used = self.bus.network.nodes.keys() | (self.bus.sim.nodes.keys() if self.bus.sim else set())
+                used = self.bus.network.nodes.keys() | (self.bus.host.devices.keys() if self.bus.host else set())
                 if axis.config.node_id in used:
                     raise DeviceUnavailable(axis.device, f"node id {axis.config.node_id} is used twice on the bus")
             if self.simulate:
-                self._start_simulated_drives()
+                from .sim import add_drives
+
+                sim_eds = self.simulation.get("eds", self.eds)
+                self.sim_drives = add_drives(self.bus.host, self.context, self.name,
+                                             [(a.config.name, a.config.node_id, a.config.counts_per_rad)
+                                              for a in self.axes], sim_eds, self.simulation)
             for axis in self.axes:
                 axis.attach(self.bus.network)
+            self.bus.start_heartbeat(self.master_node_id, self.master_heartbeat_period)
             for axis in self.axes:
-                axis.configure(self.heartbeat_period)
+                axis.configure(self.heartbeat_period, self.master_node_id, self.master_heartbeat_timeout,
+                               self.loss_reaction)
         except BaseException:
             self._leave_bus()
             raise
-
-    def _start_simulated_drives(self) -> None:
-        world = self.context.world
-        mechanics = getattr(world, "mount", None)
-        if mechanics is None:
-            mechanics = self.context.shared.setdefault("sim_mount_mechanics", TrapezoidalMount(self.clock))
-        for axis in self.axes:
-            c = axis.config
-            drive = SimulatedDrive402(c.node_id, c.name, mechanics, self.clock, c.counts_per_rad, eds=self.eds,
-                                      faults=WorldFaults(world, self.name))
-            self.bus.sim.add(drive)
-            self.sim_drives[c.name] = drive
 
     def on_activate(self) -> None:
         for axis in self.axes:
             axis.node.nmt.state = "OPERATIONAL"
         for axis in self.axes:
-            axis.sdo_write(0x6060, MODE_PROFILE_POSITION, what="(mode of operation) ")
+            axis.set_mode(MODE_PROFILE_POSITION)
             axis.last_heartbeat = self.clock.now()  # the heartbeat watch starts now
         self._read_status()
         for axis in self.axes:
@@ -264,16 +265,43 @@ class CiA402Mount(Mount):
             self._enable(axis)
             axis.target = axis.status.position
         self._move = None
+        self._reference()
 
     def on_deactivate(self) -> None:
+        """Halt, wait for standstill, then power stage off; every axis tried, every error raised (named)."""
         self._move = None
-        for axis in self.axes:
+        errors: list[DeviceError] = []
+
+        def attempt(step, axis):
             try:
-                axis.write_controlword(CW_ENABLE | CW_HALT)
-                axis.write_controlword(0x06)  # shutdown: READY TO SWITCH ON, power stage off
-                axis.node.nmt.state = "PRE-OPERATIONAL"
-            except Exception:  # a dead bus must not stop the other axis from being switched off
-                pass
+                step()
+            except DeviceError as e:
+                errors.append(e)
+            except Exception as e:  # a closed network, a library error: still this axis' error
+                errors.append(DeviceFault(axis.device, f"{type(e).__name__}: {e}"))
+
+        live = list(self.axes)
+        for axis in self.axes:
+            attempt(lambda a=axis: a.write_controlword(CW_ENABLE | CW_HALT), axis)
+        try:
+            self._wait_all(live, lambda a: a.state != "OPERATION ENABLED" or a.standing(), "halting (standstill)",
+                           self.halt_timeout)
+        except DeviceError as e:
+            errors.append(e)
+        for axis in self.axes:
+            attempt(lambda a=axis: a.write_controlword(CW_SHUTDOWN), axis)
+        try:
+            self._wait_all(live, lambda a: a.state != "OPERATION ENABLED", "shutdown", self.axes[0].state_timeout)
+        except DeviceError as e:
+            errors.append(e)
+        for axis in self.axes:
+            attempt(axis.forget_master, axis)
+            attempt(lambda a=axis: setattr(a.node.nmt, "state", "PRE-OPERATIONAL"), axis)
+        if errors:
+            if len(errors) == 1:
+                raise errors[0]
+            kind = DeviceTimeout if all(isinstance(e, DeviceTimeout) for e in errors) else DeviceFault
+            raise kind(self.name, "deactivate: " + "; ".join(str(e) for e in errors))
 
     def on_shutdown(self) -> None:
         self._leave_bus()
@@ -286,33 +314,53 @@ class CiA402Mount(Mount):
         for axis in self.axes:
             axis.detach()
         if self.bus is not None:
-            if self.bus.sim is not None:
+            if self.bus.host is not None:
                 for drive in self.sim_drives.values():
-                    self.bus.sim.remove(drive.id)
+                    self.bus.host.remove(drive.id)
             self.sim_drives = {}
             bus, self.bus = self.bus, None
             bus.release()
 
     # -- status --------------------------------------------------------
     def _read_status(self) -> None:
-        """One SYNC, a fresh status from every axis (one retry); then the heartbeat watch."""
-        missing = self.axes
+        """One SYNC, a fresh status from every axis (one retry), the rest by SDO; then the heartbeat watch."""
+        pdo_axes = [a for a in self.axes if a.tpdo is not None]
+        missing = pdo_axes
         for _ in range(2):
-            seqs = {id(a): a.status.seq for a in self.axes}
-            self.bus.network.sync.transmit()
-            deadline = time.monotonic() + self.status_timeout
-            missing = [a for a in self.axes if not a.wait_status(seqs[id(a)], deadline)]
             if not missing:
                 break
+            seqs = {id(a): a.status.seq for a in pdo_axes}
+            self.bus.network.sync.transmit()
+            deadline = time.monotonic() + self.status_timeout
+            missing = [a for a in pdo_axes if not a.wait_status(seqs[id(a)], deadline)]
         if missing:
             raise self.enter_error(DeviceTimeout(
                 missing[0].device, f"no status PDO in answer to SYNC (2 tries of {self.status_timeout:.2f} s)"))
+        try:
+            for axis in self.axes:
+                axis.read_by_sdo()
+        except DeviceTimeout as e:
+            raise self.enter_error(e)
         now = self.clock.now()
         for axis in self.axes:
             age = now - (axis.last_heartbeat if axis.last_heartbeat is not None else now)
             if age > self.heartbeat_timeout:
                 raise self.enter_error(DeviceTimeout(axis.device, f"no heartbeat for {age:.2f} s "
                                                                   f"(limit {self.heartbeat_timeout:.2f} s)"))
+
+    def _wait_all(self, axes, done, what: str, timeout: float) -> None:
+        """Read status on the driver's clock until ``done(axis)`` for every axis; DeviceTimeout naming one that is not."""
+        start = self.clock.now()
+        while True:
+            self._read_status()
+            late = [a for a in axes if not done(a)]
+            if not late:
+                return
+            if self.clock.now() - start > timeout:
+                a = late[0]
+                raise DeviceTimeout(a.device, f"{what}: no confirmation within {timeout:.2f} s "
+                                              f"(state {a.state}, statusword 0x{a.status.statusword:04X})")
+            self.clock.sleep(self.poll_period)
 
     def _wait_for(self, axis: Axis402, done, what: str, timeout: float) -> None:
         """Read status on the driver's clock until ``done()``; DeviceTimeout naming ``axis`` after ``timeout``."""
@@ -338,6 +386,47 @@ class CiA402Mount(Mount):
             self._wait_for(axis, lambda: axis.state == nxt, f"switching to {nxt}", axis.state_timeout)
         raise DeviceTimeout(axis.device, f"did not reach OPERATION ENABLED (state {axis.state})")
 
+    def _reference(self) -> None:
+        """Home the axes that have a homing method, as the method defines, then back to profile position mode.
+
+        After a recover the axes are homed again, except with "current position" (35, 37): the pose the
+        mount has then is not the one the mechanics guarantee, so the reference already taken is kept.
+        """
+        homing = [a for a in self.axes if a.config.homing_method
+                  and not (self.referenced and a.config.homing_method in CURRENT_POSITION_METHODS)]
+        if homing:
+            self._set_mode(MODE_HOMING, homing)
+            for axis in homing:
+                axis.write_controlword(CW_ENABLE)
+            for axis in homing:
+                axis.write_controlword(CW_ENABLE | CW_NEW_SETPOINT)  # bit 4 rising: start homing
+            start = self.clock.now()
+            while True:
+                self._read_status()
+                for axis in homing:
+                    if axis.status.statusword & SW_HOMING_ERROR:
+                        self._halt()
+                        raise DeviceFault(axis.device, f"homing method {axis.config.homing_method} reported an error "
+                                                       f"(statusword 0x{axis.status.statusword:04X})")
+                    if axis.faulted():
+                        raise DeviceFault(axis.device, f"drive in FAULT ({axis.fault_message()}) while homing")
+                attained = SW_SETPOINT_ACK | SW_TARGET_REACHED
+                if all(a.status.statusword & attained == attained for a in homing):
+                    break
+                if self.clock.now() - start > self.homing_timeout:
+                    self._halt()
+                    late = next(a for a in homing if a.status.statusword & attained != attained)
+                    raise DeviceTimeout(late.device, f"homing (method {late.config.homing_method}) not attained "
+                                                     f"within {self.homing_timeout:.1f} s")
+                self.clock.sleep(self.poll_period)
+            for axis in homing:
+                axis.write_controlword(CW_ENABLE)
+            self._set_mode(MODE_PROFILE_POSITION, homing)
+            self._read_status()
+        for axis in self.axes:
+            axis.target = axis.status.position
+        self.referenced = True
+
     def _check_faults(self) -> None:
         """DeviceFault for a drive in FAULT, after the one reset (of every faulted drive) the profile allows per move."""
         faulted = [a for a in self.axes if a.faulted()]
@@ -358,7 +447,16 @@ class CiA402Mount(Mount):
         raise DeviceFault(faulted[0].device, f"drive in FAULT ({messages[id(faulted[0])]})")
 
     def _try_reset(self, axis: Axis402) -> bool:
-        """Rising edge of the fault-reset bit, then back to OPERATION ENABLED; False if the fault stays."""
+        """Rising edge of the fault-reset bit, then back to OPERATION ENABLED; False if the fault stays.
+
+        The drive must have finished its fault reaction (FAULT, not FAULT REACTION ACTIVE): CiA 402
+        takes the reset only in FAULT, and an edge sent during the reaction is lost.
+        """
+        try:
+            self._wait_all([axis], lambda a: a.state != "FAULT REACTION ACTIVE", "fault reaction",
+                           axis.state_timeout)
+        except DeviceTimeout:
+            return False
         axis.write_controlword(0x00)
         axis.write_controlword(CW_FAULT_RESET)
         try:
@@ -388,10 +486,13 @@ class CiA402Mount(Mount):
         self._start(_Move("move", (float(pan), float(tilt)), float(timeout), now + float(timeout)))
 
     def start_home(self, timeout: float) -> None:
-        """Switch both drives to homing mode and start their homing method."""
+        """Move to the home pose (each axis' ``home``): a position move; the drives were homed at activation."""
         self.require_active("home")
+        homes = tuple(a.config.home for a in self.axes)
+        for axis, target in zip(self.axes, homes):
+            axis.check_limits(target)
         now = self.clock.now()
-        self._start(_Move("home", (0.0, 0.0), float(timeout), now + float(timeout)))
+        self._start(_Move("home", homes, float(timeout), now + float(timeout)))
 
     def _start(self, move: _Move) -> None:
         """Make ``move`` current: a drive found in FAULT gets its one reset first (which sends it)."""
@@ -403,14 +504,6 @@ class CiA402Mount(Mount):
 
     def _send(self, move: _Move) -> None:
         move.sent = True
-        if move.kind == "home":
-            self._set_mode(MODE_HOMING)
-            for axis in self.axes:
-                axis.target = 0
-                axis.write_controlword(CW_ENABLE)
-            for axis in self.axes:
-                axis.write_controlword(CW_ENABLE | CW_NEW_SETPOINT)  # bit 4 rising: start homing
-            return
         self._set_mode(MODE_PROFILE_POSITION)
         for axis, target in zip(self.axes, move.targets):
             axis.write_setpoint(axis.to_counts(target), CW_ENABLE | CW_CHANGE_IMMEDIATELY | CW_NEW_SETPOINT)
@@ -425,12 +518,14 @@ class CiA402Mount(Mount):
             self._wait_for(axis, lambda a=axis: not a.status.statusword & SW_SETPOINT_ACK,
                            "set-point acknowledge release", self.ack_timeout)
 
-    def _set_mode(self, mode: int) -> None:
-        for axis in self.axes:
+    def _set_mode(self, mode: int, axes=None) -> None:
+        axes = self.axes if axes is None else axes
+        for axis in axes:
             if axis.status.mode != mode:
-                axis.sdo_write(0x6060, mode, what="(mode of operation) ")
-        for axis in self.axes:
-            self._wait_for(axis, lambda a=axis: a.status.mode == mode, f"switching to mode {mode}", axis.state_timeout)
+                axis.set_mode(mode)
+        for axis in axes:
+            self._wait_for(axis, lambda a=axis: a.read_mode() == mode, f"switching to mode {mode}",
+                           axis.state_timeout)
 
     def poll(self) -> MountState:
         """Both axes' state; raises as described in the module docstring."""
@@ -441,28 +536,15 @@ class CiA402Mount(Mount):
         move = self._move
         if move is None:
             return MountState(pan, tilt, moving=False)
-        if move.kind == "home":
-            for axis in self.axes:
-                if axis.status.statusword & SW_HOMING_ERROR:
-                    self._move = None
-                    raise DeviceFault(axis.device, "homing error reported by the drive")
-            lagging = [a for a in self.axes
-                       if a.status.statusword & (SW_SETPOINT_ACK | SW_TARGET_REACHED) != SW_SETPOINT_ACK | SW_TARGET_REACHED]
-        else:
-            lagging = [a for a in self.axes if not a.at_target()]
+        lagging = [a for a in self.axes if not a.at_target()]
         if not lagging:
             self._move = None
-            if move.kind == "home":
-                for axis in self.axes:
-                    axis.write_controlword(CW_ENABLE)
-                    axis.target = axis.status.position
-                self._set_mode(MODE_PROFILE_POSITION)
             return MountState(pan, tilt, moving=False)
         if self.clock.now() > move.deadline:
             self._move = None
             self._halt()
             a = lagging[0]
-            what = "homing" if move.kind == "home" else f"target {a.to_rad(a.target):.4f} rad"
+            what = "home pose" if move.kind == "home" else f"target {a.to_rad(a.target):.4f} rad"
             raise DeviceTimeout(a.device, f"{what} not reached within {move.timeout:.1f} s "
                                           f"(at {a.position_rad():.4f} rad)")
         return MountState(pan, tilt, moving=True)
@@ -472,7 +554,7 @@ class CiA402Mount(Mount):
             try:
                 axis.write_controlword(CW_ENABLE | CW_HALT)
             except DeviceError:
-                pass
+                pass  # the timeout or fault being raised says what went wrong; a dead axis cannot be halted
 
     def positions(self) -> tuple[float, float]:
         self.require_active("positions")

@@ -1,6 +1,6 @@
 import pytest
 
-from drivers.canopen.mechanics import LampBank, TrapezoidalMount
+from drivers.canopen.sim.mechanics import LampBank, TrapezoidalMount
 from drivers.clock import SimClock
 
 
@@ -54,9 +54,10 @@ def test_bad_commands_are_refused():
         mount.command("pan", 0.1, velocity=0.0, acceleration=1.0)
 
 
-def test_dead_lamp_never_lights():
+def test_a_dead_lamp_is_switched_but_never_lights():
     lamps = LampBank()
     lamps.dead.add(2)
     lamps.set(1, True)
     lamps.set(2, True)
-    assert (lamps.is_on(1), lamps.is_on(2)) == (True, False)
+    assert (lamps.is_on(1), lamps.is_on(2)) == (True, True)
+    assert (lamps.lit(1), lamps.lit(2)) == (True, False)

@@ -1,12 +1,14 @@
-"""Stand-ins for the simulated world's mount mechanics and lamps.
+"""What the simulated CANopen devices move and switch, when no simulated world is there.
 
-The simulated CANopen nodes act on two small protocols that the simulated
-world (``drivers.sim``) provides as ``world.mount`` and ``world.lamps``:
+The simulated devices act on two small protocols that the simulated world
+(``drivers.sim``) provides as ``world.mount`` and ``world.lamps``:
 
 - axis mechanics: ``command(axis, target, velocity, acceleration)``,
   ``position(axis)``, ``velocity(axis)``, ``at_target(axis)``, ``stop(axis)``
   (radians, rad/s, rad/s^2; ``axis`` is ``"pan"`` or ``"tilt"``);
-- lamps: ``set(light, on)``, ``is_on(light)`` (lights numbered from 1).
+- lamps: ``set(light, on)`` and ``is_on(light)`` (the switch, lights
+  numbered from 1), ``lit(light)`` (whether the lamp really gives light: a
+  dead bulb is switched on but dark).
 
 :class:`TrapezoidalMount` and :class:`LampBank` implement them on a clock,
 for simulated nodes used without a world (tests, benchmarks, a bench-top
@@ -34,6 +36,7 @@ class AxisMechanics(Protocol):
 class Lamps(Protocol):
     def set(self, light: int, on: bool) -> None: ...
     def is_on(self, light: int) -> bool: ...
+    def lit(self, light: int) -> bool: ...
 
 
 @dataclass
@@ -129,16 +132,25 @@ def _integrate(s: _AxisState, dt: float) -> None:
 
 
 class LampBank:
-    """Lamps that follow their switch; ``dead`` lamps never light (a burnt bulb)."""
+    """Lamps on their switches; ``dead`` lamps are switched like the others but never light (a burnt bulb)."""
 
     def __init__(self, count: int = 2) -> None:
         self._on = {i: False for i in range(1, count + 1)}
         self.dead: set[int] = set()
 
-    def set(self, light: int, on: bool) -> None:
+    def _check(self, light: int) -> None:
         if light not in self._on:
             raise KeyError(f"no light {light}")
-        self._on[light] = bool(on) and light not in self.dead
+
+    def set(self, light: int, on: bool) -> None:
+        self._check(light)
+        self._on[light] = bool(on)
 
     def is_on(self, light: int) -> bool:
+        """The switch (what the output drives)."""
+        self._check(light)
         return self._on[light]
+
+    def lit(self, light: int) -> bool:
+        """Whether the lamp gives light: switched on and not dead."""
+        return self.is_on(light) and light not in self.dead
