@@ -42,4 +42,14 @@ devices:
       frame_timeout: 1.0
   robot:
     driver: baxter_rosbridge
-    params: {host: 011502P0001.local, port: 9090, rate: 100, connect_timeout: 3.0}
+    params:
+      host: 011502P0001.local
+      port: 9090
+      rate: 100                   # JointCommand per arm per second
+      connect_timeout: 3.0
+      command_mode: raw_position  # as the SDK's trajectory server; position: the robot's speed ratio caps it
+      arrival_tolerance: 0.0087   # rad: the SDK's JOINT_ANGLE_TOLERANCE
+      arrival_timeout: 1.0        # s after the last set-point
+      joint_state_timeout: 0.1    # s: an older /robot/joint_states is not used
+      grippers:                   # the pulling arm's electric gripper; the iron arm has none
+        left: {finger_length: 0.1127, calibrate: true}   # Rethink "extended narrow" fingers, as fitted
