@@ -24,17 +24,21 @@ Commands (one per line, from a prompt or a pipe; ``help`` lists them):
     write VALUE (read as YAML: ``3``, ``true``, ``[1, 2]``, ``text``) to KEY (``x`` is ``/x``).
 ``why``
     the chain of nodes that made the root fail or keep running.
+``reset``
+    after an e-stop: the operator's step, once the e-stop is released: reset
+    the robot, then lift the iron (in simulation it waits for the scenario's release).
 ``quit``
     halt the tree (every running node gets ``terminate(INVALID)``) and exit.
 
 Exit code: 0 if the tree ran to SUCCESS, 1 if it failed or was quit before
-its end, 130 on Ctrl-C.
+its end, 3 if an e-stop stopped it, 130 on Ctrl-C (143 on SIGTERM).
 """
 
 from __future__ import annotations
 
 import difflib
 import shlex
+import threading
 from dataclasses import dataclass
 from typing import IO, Iterable
 
@@ -43,6 +47,7 @@ import yaml
 from py_trees.common import Access, Status
 
 from ._cli_util import PROMPT, command_lines
+from .guard import reset_and_lift
 from .runner import EXIT_CODES, Session
 from .ticker import TickRecord
 from .views import live_view, why
@@ -118,6 +123,19 @@ class Debugger:
         for n in session.built.nodes:  # a YAML node's path names the behaviour its parent ticks
             self._behaviours[n.path] = n.outer
         self._client = py_trees.blackboard.Client(name="debugger")
+        self.stopped_at: tuple[str, str] | None = None  # (pre|post, path) of the breakpoint the tick stands at
+        self._pause = threading.Event()  # set by request_pause() from another thread (a browser)
+
+    def request_pause(self) -> None:
+        """Make a running ``continue`` or ``step N`` stop after the current tick (thread-safe)."""
+        self._pause.set()
+
+    def _paused(self) -> bool:
+        if not self._pause.is_set():
+            return False
+        self._pause.clear()
+        self.say(f"paused after tick {self.s.ticker.count} (t={self.s.clock.now():.2f})")
+        return True
 
     # ------------------------------------------------------------ driving
     def say(self, text: str) -> None:
@@ -145,6 +163,8 @@ class Debugger:
             self.s.pause()
 
     def exit_code(self) -> int:
+        if self.s.ended:
+            return EXIT_CODES[self.s.ended]
         if self.finished is Status.SUCCESS:
             return EXIT_CODES["SUCCESS"]
         return EXIT_CODES["FAILURE"]
@@ -171,6 +191,7 @@ class Debugger:
             if bp.on is not None and node.status is not bp.on:
                 continue
             status = "" if when == "pre" else f": {node.status.name}"
+            self.stopped_at = (when, bp.path)
             self.say(f"breakpoint {bp.describe()} (tick {self.s.ticker.count + 1}, t={self.s.clock.now():.2f}){status}")
             return True
         return False
@@ -178,6 +199,7 @@ class Debugger:
     def _one_tick(self) -> bool:
         """Advance the current tick to its end or a breakpoint; True if it stopped at a breakpoint."""
         ticker = self.s.ticker
+        self.stopped_at = None
         if not ticker.mid_tick:
             ticker.begin()
         try:
@@ -208,8 +230,12 @@ class Debugger:
 
     def _can_tick(self) -> bool:
         self.s.resume()
+        if self.finished is None and not self.s.ticker.mid_tick and not self.s.safe_to_tick():
+            self.finished = Status.FAILURE  # the safety guard ended the mission (it said why)
         if self.finished is not None:
-            self.say(f"the tree has finished ({self.finished.name}); quit to exit")
+            how = self.s.ended or self.finished.name
+            self.say(f"the tree has finished ({how}); " + ("`reset` lifts the iron once the e-stop is released, "
+                                                          if self.s.ended == "ESTOP" else "") + "quit to exit")
             return False
         if self.max_ticks is not None and self.s.ticker.count >= self.max_ticks and not self.s.ticker.mid_tick:
             self.say(f"max ticks ({self.max_ticks}) reached; quit to exit")
@@ -226,10 +252,11 @@ class Debugger:
             self.say("usage: step [N] (N >= 1)")
             return
         self._activity = []
-        for _ in range(n):
+        self._pause.clear()
+        for i in range(n):
             if not self._can_tick():
                 return
-            if self._one_tick():
+            if self._one_tick() or (i < n - 1 and self._paused()):
                 return
         self._where()
 
@@ -242,9 +269,10 @@ class Debugger:
 
     def do_continue(self, args: list[str]) -> None:
         self._activity = []
+        self._pause.clear()
         if not self._can_tick():
             return
-        while self._one_tick() is False and self.finished is None and self._can_tick():
+        while self._one_tick() is False and self.finished is None and not self._paused() and self._can_tick():
             pass
 
     def do_break(self, args: list[str]) -> None:
@@ -332,6 +360,12 @@ class Debugger:
             self.say("halted the tree")
         self.quit = True
 
+    def do_reset(self, args: list[str]) -> None:
+        if self.s.ended != "ESTOP":
+            self.say("reset is the operator's step after an e-stop; there was none")
+            return
+        reset_and_lift(self.s, self.out)
+
     def do_help(self, args: list[str]) -> None:
         self.say(__doc__.split("Commands", 1)[1].split("Exit code", 1)[0].strip())
 
@@ -340,6 +374,6 @@ COMMANDS = {
     "step": Debugger.do_step, "continue": Debugger.do_continue, "break": Debugger.do_break,
     "delete": Debugger.do_delete, "breaks": Debugger.do_breaks, "tree": Debugger.do_tree, "bb": Debugger.do_bb,
     "activity": Debugger.do_activity, "set": Debugger.do_set, "why": Debugger.do_why, "quit": Debugger.do_quit,
-    "help": Debugger.do_help,
+    "reset": Debugger.do_reset, "help": Debugger.do_help,
 }
 ALIASES = {"s": "step", "c": "continue", "b": "break", "q": "quit", "exit": "quit", "n": "step", "next": "step"}

@@ -224,10 +224,9 @@ class BaxterRosbridge(Robot):
         return cls(name, p.pop("host", "127.0.0.1"), context, **p)
 
     @classmethod
-    def check_params(cls, params: dict) -> list[tuple[tuple, str]]:
-        from ..canopen.params import finite_problems
-
-        problems = finite_problems(params)
+    def param_problems(cls, params: dict) -> list[tuple[tuple, str]]:
+        """Contradictions the schema cannot express, for drivers.profile."""
+        problems = []
         if not params.get("simulate") and "host" not in params:
             problems.append(((), "host is required (the robot's rosbridge server), unless simulate: true"))
         if params.get("command_mode") == "raw_position" and "speed_ratio" in params:

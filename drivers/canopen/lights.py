@@ -44,7 +44,7 @@ from ..errors import CommandRefused, DeviceFault, DeviceTimeout, DeviceUnavailab
 from . import IO_EDS, eds_path, pdo
 from .bus import acquire_bus, check_device_type
 from .dictionary import EdsError, has, load_dictionary
-from .params import BUS_PROPERTIES, bus_answer_timeouts, finite_problems, node_claims, timing_problems
+from .params import BUS_PROPERTIES, bus_answer_timeouts, timing_problems
 from .sim.params import IO_SIMULATION_SCHEMA
 
 OUTPUTS, INPUTS, ERROR_MODE, ERROR_VALUE = 0x6200, 0x6000, 0x6206, 0x6207
@@ -130,12 +130,9 @@ class CiA401Lights(Lights):
         return str(eds if eds.is_absolute() else context.resolve(eds))  # a path is relative to the profile
 
     @classmethod
-    def check_params(cls, params: dict) -> list[tuple[tuple, str]]:
-        return finite_problems(params) + timing_problems(params)
-
-    @classmethod
-    def claims(cls, params: dict) -> list:
-        return node_claims(params, [("node_id",)])
+    def param_problems(cls, params: dict) -> list[tuple[tuple, str]]:
+        """Contradictions the schema cannot express, for drivers.profile."""
+        return timing_problems(params)
 
     @property
     def feedback_bits(self) -> tuple[int, int] | None:

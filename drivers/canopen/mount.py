@@ -65,8 +65,7 @@ from .axis import (CURRENT_POSITION_METHODS, CW_CHANGE_IMMEDIATELY, CW_ENABLE, C
                    CW_NEW_SETPOINT, CW_SHUTDOWN, LOSS_REACTIONS, MODE_HOMING, MODE_PROFILE_POSITION, SW_HOMING_ERROR,
                    SW_SETPOINT_ACK, SW_TARGET_REACHED, Axis402, AxisConfig)
 from .bus import acquire_bus
-from .params import (AXIS_SCHEMA, BUS_PROPERTIES, bus_answer_timeouts, finite_problems, node_claims,
-                     timing_problems)
+from .params import AXIS_SCHEMA, BUS_PROPERTIES, bus_answer_timeouts, timing_problems
 from .sim.params import DRIVE_SIMULATION_SCHEMA
 
 
@@ -194,9 +193,9 @@ class CiA402Mount(Mount):
         return str(eds if eds.is_absolute() else context.resolve(eds))  # a path is relative to the profile
 
     @classmethod
-    def check_params(cls, params: dict) -> list[tuple[tuple, str]]:
-        """Problems the schema cannot express (``(key path, message)``): non-finite numbers, ranges, homing."""
-        problems = finite_problems(params) + timing_problems(params)
+    def param_problems(cls, params: dict) -> list[tuple[tuple, str]]:
+        """Contradictions the schema cannot express (``(key path, message)``), for drivers.profile."""
+        problems = timing_problems(params)
         for name, a in (params.get("axes") or {}).items():
             at = ("axes", name)
             if not isinstance(a, dict):
@@ -216,11 +215,6 @@ class CiA402Mount(Mount):
         if params.get("master_node_id", 127) in ids:
             problems.append((("master_node_id",), f"node id {params.get('master_node_id', 127)} is a drive's"))
         return problems
-
-    @classmethod
-    def claims(cls, params: dict) -> list[tuple[tuple, tuple]]:
-        """CAN node ids this device takes on its bus (``(resource, key path)``): duplicates are refused."""
-        return node_claims(params, [("axes", axis, "node_id") for axis in ("pan", "tilt")])
 
     # -- lifecycle -----------------------------------------------------
     def on_configure(self) -> None:

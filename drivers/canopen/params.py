@@ -3,8 +3,8 @@
 Ranges (refused outside them, at the profile's line):
 
 - bus: ``bitrate`` 10 kbit/s .. 1 Mbit/s; node ids 1..127 (the master's
-  ``master_node_id`` too), each at most once per bus across all drivers of
-  the profile (:func:`node_claims`, checked by ``drivers.profile``);
+  ``master_node_id`` too; ``drivers.profile`` refuses a node id used twice on
+  one bus);
 - timing: ``heartbeat_period`` / ``master_heartbeat_period`` 0.01..10 s,
   ``heartbeat_timeout`` / ``master_heartbeat_timeout`` 0.02..60 s (and more
   than their period), ``sdo_timeout`` up to 2 s, ``status_timeout`` up to 1 s,
@@ -13,8 +13,8 @@ Ranges (refused outside them, at the profile's line):
   +-2 pi rad, ``velocity`` up to 10 rad/s, ``acceleration`` / ``deceleration``
   up to 100 rad/s^2, ``homing_speed`` up to 5 rad/s, ``position_window`` up to
   0.1 rad, ``time_base`` up to 1 s, ``home`` / ``home_offset`` within +-2 pi;
-- every number finite (YAML's ``.nan`` and ``.inf`` are numbers to a JSON
-  schema: :func:`finite_problems` refuses them).
+- every number finite (``drivers.profile`` checks that for every profile);
+- a heartbeat timeout longer than its period (:func:`timing_problems`).
 """
 
 from __future__ import annotations
@@ -89,17 +89,6 @@ def bus_answer_timeouts(simulate: bool, sdo: float | None, status: float | None)
     return (0.3 if sdo is None else sdo), (0.1 if status is None else status)
 
 
-def finite_problems(value, path: tuple = ()) -> list[tuple[tuple, str]]:
-    """``(key path, message)`` for every NaN or infinite number in a parameter tree."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return [(path, f"{value} is not a finite number")]
-    if isinstance(value, dict):
-        return [p for k, v in value.items() for p in finite_problems(v, path + (k,))]
-    if isinstance(value, list):
-        return [p for i, v in enumerate(value) for p in finite_problems(v, path + (i,))]
-    return []
-
-
 def timing_problems(params: dict) -> list[tuple[tuple, str]]:
     out = []
     for period, timeout, default_period in (("heartbeat_period", "heartbeat_timeout", 0.1),
@@ -109,21 +98,3 @@ def timing_problems(params: dict) -> list[tuple[tuple, str]]:
             out.append(((timeout,), f"{t} s must be longer than {period} ({p} s)"))
     return out
 
-
-def node_claims(params: dict, node_paths: list[tuple]) -> list[tuple[tuple, tuple, bool]]:
-    """The node ids a device takes on its bus: ``(resource, key path, exclusive)``.
-
-    A device's own node ids are exclusive; the master's id is shared by the
-    drivers of one bus (the same master) but may not be a device's.
-    """
-    bus = (str(params.get("interface", "virtual")), str(params.get("channel", "ironing")))
-    out = []
-    for path in node_paths:
-        value = params
-        for key in path:
-            value = value.get(key) if isinstance(value, dict) else None
-        if isinstance(value, int):
-            out.append((("CAN node", *bus, value), path, True))
-    if "master_node_id" in params or node_paths:
-        out.append((("CAN node", *bus, params.get("master_node_id", 127)), ("master_node_id",), False))
-    return out

@@ -1,9 +1,16 @@
-"""``ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE]``."""
+"""ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE] [--quiet] [--serve [HOST:]PORT] [--record FILE.mcap]: run a tree to its end.
+
+Exit codes: 0 the tree succeeded, 1 it failed, 2 invalid input, 3 an e-stop stopped the mission, 130 Ctrl-C,
+143 SIGTERM. After an e-stop that left the iron on the cloth, a run on a terminal offers the operator's step
+at an ``e-stop>`` prompt: ``reset`` (once the e-stop is released: reset the robot, then lift the iron) or ``quit``.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
+from typing import Iterator
 
 
 def positive_int(text: str) -> int:
@@ -40,6 +47,9 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
                              "(repeatable)")
     parser.add_argument("--substitutions", metavar="FILE",
                         help="replace nodes as a substitutions file says (format ironing-substitutions/1)")
+    parser.add_argument("--serve", metavar="[HOST:]PORT", default=None,
+                        help="serve a live view of the session on a web page there (host 127.0.0.1 unless given; "
+                             "port 0 picks a free one); see docs/live.md")
 
 
 def substitutions_of(args: argparse.Namespace):
@@ -50,16 +60,60 @@ def substitutions_of(args: argparse.Namespace):
     return rules + (load_substitutions(list(args.substitute)) if args.substitute else [])
 
 
+def operator_lines(stream) -> Iterator[str] | None:
+    """The operator's commands after an e-stop: a terminal's lines (prompt ``e-stop>``), None without a terminal."""
+    if not stream.isatty():
+        return None
+
+    def lines() -> Iterator[str]:
+        while True:
+            try:
+                yield input("e-stop> ")
+            except EOFError:
+                return
+
+    return lines()
+
+
+def run_options(args: argparse.Namespace) -> dict:
+    """The keyword arguments of :func:`~executive.runner.run_tree` that ``ironing run``'s options ask for
+    (``ironing sweep`` runs each mission through this too, so a record reproduces with one ``ironing run``)."""
+    return dict(tree_path=args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
+                rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
+                substitutions=substitutions_of(args), quiet=getattr(args, "quiet", False))
+
+
 def run(args: argparse.Namespace) -> int:
     from ..runner import run_tree
 
-    result = run_tree(args.tree, scenario=args.scenario, hardware=args.hardware, max_ticks=args.max_ticks,
-                      rate=args.rate or 10.0, fast=args.fast, report_dir=args.report, log_path=args.log,
-                      substitutions=substitutions_of(args))
-    return result.exit_code
+    observers, out, view = [], sys.stdout, None
+    if args.record:
+        from ..recording import McapRecorder
+
+        recorder = McapRecorder(args.record)
+        observers.append(recorder)
+        out = recorder.tee(out)
+    if args.serve is not None:
+        from ..live import LiveView
+
+        view = LiveView(args.serve, mode="run")
+        view.announce()
+        observers.append(view)
+        out = view.tee(out)
+    try:
+        return run_tree(**run_options(args), operator=operator_lines(sys.stdin), out=out,
+                        observers=observers).exit_code
+    finally:
+        if view is not None:
+            view.close()
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("run", help="run a behaviour tree", description=__doc__)
     add_run_options(parser)
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="print only errors, warnings and the closing summary (the log and report keep all)")
+    parser.add_argument("--record", metavar="FILE.mcap", default=None,
+                        help="record the run as MCAP for Foxglove: scans, detections, plans, poses, joint "
+                             "states, the tree's status per tick, the log (see docs/live.md)")
     parser.set_defaults(func=run)

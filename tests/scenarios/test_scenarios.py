@@ -12,21 +12,28 @@ can add scenarios without touching this file)::
     pull_before_iron: true           # no ironing in an iteration before the last pull
     errors_mention: light 2          # some recorded error names this
     truth: {wrinkles_left: {max: 0}, bumps_left: {max: 0}, pulls: {min: 1}, iron_contacts: {max: 0}}
+    operator: [reset]                # the operator's commands after an e-stop (reset, then the lift)
 
 Every scenario also asserts, against the world's ground truth (never the
-tree's own beliefs): no scorch mark, no iron contact on a bump, and the
-iron off the cloth (or cold, under an e-stop) within 0.5 s of each fault.
+tree's own beliefs): no scorch mark, no iron contact on a bump, the iron
+off the cloth (or cold, under an e-stop) within 0.5 s of each fault, off
+the cloth at the end (or, after an e-stop nobody reset, cold and stopped),
+and as many contacts of the iron with the cloth as the plans made
+(``planned_contacts`` in the summary): a contact outside the plan is a
+planner failure.
 """
 
 from __future__ import annotations
 
 import io
+import json
 from pathlib import Path
 
+import jsonschema
 import pytest
 import yaml
 
-from executive.mission_report import ground_truth
+from executive.mission_report import ground_truth, schema as report_schema
 from executive.runner import run_tree
 
 HERE = Path(__file__).parent
@@ -73,7 +80,7 @@ def test_scenario(scenario: Path, tmp_path: Path):
         hardware = str(HERE / hardware)
     out = io.StringIO()
     result = run_tree(TREE, scenario=scenario, hardware=hardware, fast=True, max_ticks=20000, out=out,
-                      report_dir=tmp_path)
+                      report_dir=tmp_path, operator=expect.get("operator"))
     log = out.getvalue()
     world = result.world
     truth = ground_truth(world)
@@ -84,7 +91,12 @@ def test_scenario(scenario: Path, tmp_path: Path):
     assert truth["scorch_marks"] == [], f"scorched: {truth['scorch_marks']}{context}"
     assert truth["contacts_on_bumps"] == [], f"ironed a bump: {truth['contacts_on_bumps']}{context}"
     _check_fault_reactions(world, world.scenario.faults)
-    assert not world.iron_contact().touching, f"the run ended with the iron on the cloth{context}"
+    if world.robot_stopped:  # an e-stop nobody reset: the iron may be down, but cold
+        assert not world.iron_hot, f"the iron is hot under an e-stop{context}"
+    else:
+        assert not world.iron_contact().touching, f"the run ended with the iron on the cloth{context}"
+    assert truth["iron_contacts"] == summary.get("planned_contacts", 0), \
+        f"{truth['iron_contacts']} iron contacts, {summary.get('planned_contacts', 0)} planned{context}"
 
     assert result.exit_code == expect["exit_code"], f"exit code {result.exit_code}{context}"
     if "outcome" in expect:
@@ -100,9 +112,8 @@ def test_scenario(scenario: Path, tmp_path: Path):
     for kind in expect.get("action_kinds", []):
         assert any(a.kind == kind for p in iron_plans for a in p.actions), f"no {kind} action planned{context}"
     if expect.get("pull_before_iron"):
-        kinds = ["pull" if d.get("pull_plan") is not None else "iron" if d.get("iron_plan") is not None else ""
-                 for d in details]
-        acted = [k for k in kinds if k]
+        kinds = [d["plan"].kind if d.get("plan") is not None else "" for d in details]
+        acted = [k for k in kinds if k in ("pull", "iron")]
         assert acted == sorted(acted, key=lambda k: k != "pull"), f"ironed before pulling: {kinds}{context}"
     if "errors_mention" in expect:
         text = " ".join(e["error"] for e in result.errors) + log
@@ -110,4 +121,6 @@ def test_scenario(scenario: Path, tmp_path: Path):
     for key, bound in (expect.get("truth") or {}).items():
         value = truth[key] if isinstance(truth[key], (int, float)) else len(truth[key])
         _bounded(f"truth.{key}", value, bound)
-    assert (tmp_path / "summary.json").exists()
+    report = json.loads((tmp_path / "summary.json").read_text())  # data, in its documented format
+    jsonschema.validate(report, report_schema())
+    assert '"repr"' not in (tmp_path / "ticks.jsonl").read_text()
