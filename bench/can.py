@@ -5,8 +5,11 @@ Prints JSON:
 - ``ack_latency_ms``: command -> acknowledgement, from writing a set-point
   (RPDO: target + new-set-point bit) to reading the drive's set-point
   acknowledge (SYNC -> TPDO with statusword bit 12); median and p95;
-- ``sdo_round_trip_ms``: the baseline measured in the same run, one SDO
-  upload of the statusword (request -> answer);
+- ``sdo_round_trip_ms``: one SDO upload of the statusword (request ->
+  answer) on the in-process bus the simulated devices use, and as its
+  baseline, measured in the same run, ``sdo_round_trip_virtual_ms``: the same
+  upload from the same simulated drive through python-can's ``virtual``
+  interface (a queue and a receive thread per bus);
 - ``sweep``: a full scan sweep (``sweep_path``: both axes turning together
   over two turns) through ``move_to`` on a SimClock: wall seconds the driver
   needs, simulated seconds the motion takes, and the simulated seconds of the
@@ -30,6 +33,7 @@ _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 sys.path.insert(0, str(_HERE.parent))
 
+from drivers.canopen import DRIVE_EDS as DRIVE_EDS_PATH  # noqa: E402
 from drivers.canopen.axis import CW_CHANGE_IMMEDIATELY, CW_ENABLE, CW_NEW_SETPOINT, SW_SETPOINT_ACK  # noqa: E402
 from drivers.canopen.sim.mechanics import TrapezoidalMount  # noqa: E402
 from drivers.canopen.mount import CiA402Mount  # noqa: E402
@@ -84,6 +88,31 @@ def sdo_round_trip(mount: CiA402Mount, repeats: int) -> list[float]:
     return out
 
 
+def sdo_round_trip_virtual(clock, repeats: int) -> list[float]:
+    """The same SDO upload against the same simulated drive, through python-can's virtual interface."""
+    import canopen
+
+    from drivers.canopen.sim import Drive402Model
+
+    device_side, master = canopen.Network(), canopen.Network()
+    device_side.connect(interface="virtual", channel="bench-virtual", receive_own_messages=False)
+    master.connect(interface="virtual", channel="bench-virtual", receive_own_messages=False)
+    try:
+        drive = Drive402Model(11, "pan", TrapezoidalMount(clock), clock)
+        device_side.add_node(drive)
+        drive.power_on()
+        node = master.add_node(11, str(DRIVE_EDS_PATH))
+        out = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            node.sdo.upload(0x6041, 0)
+            out.append(time.perf_counter() - t0)
+        return out
+    finally:
+        master.disconnect()
+        device_side.disconnect()
+
+
 def sweep(mount: CiA402Mount, clock: SimClock, frames: int) -> dict:
     path = sweep_path(frames, amplitude=0.3)
     t_sim, t_wall = clock.now(), time.perf_counter()
@@ -116,6 +145,7 @@ def main(argv=None) -> None:
             "bench": "can",
             "ack_latency_ms": stats(ack_latency(mount, args.repeats)),
             "sdo_round_trip_ms": stats(sdo_round_trip(mount, args.repeats)),
+            "sdo_round_trip_virtual_ms": stats(sdo_round_trip_virtual(SimClock(), args.repeats)),
             "sweep": sweep(mount, clock, args.frames),
         }
     finally:

@@ -421,6 +421,17 @@ class BaxterRosbridge(Robot):
         self._changed.set()
 
     # -- outgoing ------------------------------------------------------
+    def health(self) -> str | None:
+        """What the robot and the bridge reported without being asked: a lost link, an error not yet raised."""
+        if self.state.value == "active":
+            if self._link_lost:
+                return f"{self.name}: {self.endpoint} connection lost"
+            with self._lock:
+                pending = self._bridge_errors[self._reported:]
+            if pending:
+                return f"{self.name}: {self.endpoint} reported {pending[0]}"
+        return super().health()
+
     def _publish(self, key: str, msg: dict) -> None:
         import roslibpy
 

@@ -116,7 +116,8 @@ class Axis402:
         self.status = AxisStatus()
         self.units: AxisUnits | None = None
         self.last_heartbeat: float | None = None
-        self.last_emcy: int | None = None
+        self.last_emcy: int | None = None  # the drive's emergency now (None once it sent "error reset")
+        self.last_fault_emcy: int | None = None  # the last emergency it sent
         self.target: int = 0  # position units of the last set-point
         self.tpdo: pdo.PdoLayout | None = None
         self.rpdo: pdo.PdoLayout | None = None
@@ -170,7 +171,9 @@ class Axis402:
         self.last_heartbeat = self.clock.now()
 
     def _on_emcy(self, emcy) -> None:
-        self.last_emcy = emcy.code
+        self.last_emcy = emcy.code or None  # code 0: the drive's "error reset"
+        if emcy.code:
+            self.last_fault_emcy = emcy.code
 
     def _on_tpdo(self, can_id, data, timestamp) -> None:
         values = self.tpdo.decode(data)
@@ -460,7 +463,7 @@ class Axis402:
 
     def fault_message(self) -> str:
         """What the drive says about its fault: 0x603F by SDO if it has one, else the last EMCY code."""
-        code = self.last_emcy
+        code = self.last_emcy or self.last_fault_emcy
         if self.has(0x603F):
             try:
                 code = self.node.sdo[0x603F].raw or code

@@ -63,7 +63,7 @@ from ..errors import DeviceError, DeviceFault, DeviceTimeout, DeviceUnavailable
 from . import DRIVE_EDS, eds_path
 from .axis import (CURRENT_POSITION_METHODS, CW_CHANGE_IMMEDIATELY, CW_ENABLE, CW_FAULT_RESET, CW_HALT,
                    CW_NEW_SETPOINT, CW_SHUTDOWN, LOSS_REACTIONS, MODE_HOMING, MODE_PROFILE_POSITION, SW_HOMING_ERROR,
-                   SW_SETPOINT_ACK, SW_TARGET_REACHED, Axis402, AxisConfig)
+                   SW_SETPOINT_ACK, SW_TARGET_REACHED, Axis402, AxisConfig, describe_error)
 from .bus import acquire_bus
 from .params import AXIS_SCHEMA, BUS_PROPERTIES, bus_answer_timeouts, timing_problems
 from .sim.params import DRIVE_SIMULATION_SCHEMA
@@ -314,6 +314,20 @@ class CiA402Mount(Mount):
             self.sim_drives = {}
             bus, self.bus = self.bus, None
             bus.release()
+
+    def health(self) -> str | None:
+        """What the drives report without being asked: a heartbeat gone quiet, an emergency (EMCY) not reset.
+
+        No bus transaction: the heartbeats and EMCY frames arrive by themselves.
+        """
+        if self.state.value == "active":
+            now = self.clock.now()
+            for axis in self.axes:
+                if axis.last_heartbeat is not None and now - axis.last_heartbeat > self.heartbeat_timeout:
+                    return f"{axis.device}: no heartbeat for {now - axis.last_heartbeat:.2f} s"
+                if axis.last_emcy:
+                    return f"{axis.device}: emergency {describe_error(axis.last_emcy)}"
+        return super().health()
 
     # -- status --------------------------------------------------------
     def _read_status(self) -> None:

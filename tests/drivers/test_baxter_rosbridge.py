@@ -84,7 +84,8 @@ def test_bring_up_advertises_with_queue_1_enables_and_calibrates_the_gripper_by_
     subscribed = {m["topic"]: m["queue_length"] for m in server.messages("subscribe")}
     assert subscribed == {T.STATE[0]: 1, T.JOINT_STATES[0]: 1, "/robot/end_effector/left_gripper/state": 1}
     assert emulated.enabled and not robot.estopped()
-    assert server.wait_for(lambda rec: len([m for m in rec if m.get("topic") == LEFT_GRIPPER]) >= 3)
+    assert server.wait_for(lambda rec: len([m for m in rec if m.get("topic") == LEFT_GRIPPER
+                                            and m["op"] == "publish"]) >= 2)
     commands = [(m["id"], m["command"]) for m in _published(server, LEFT_GRIPPER)]
     assert commands[:2] == [(65664, "calibrate"), (65664, "configure")]  # the id of the gripper's state
     assert json.loads(_published(server, LEFT_GRIPPER)[1]["args"]) == T.ELECTRIC_DEFAULTS
@@ -164,7 +165,8 @@ def test_gripper_commands_are_the_sdks_go_with_a_position(emulator, robot):
     server, emulated = emulator
     robot.set_gripper("left", True)
     robot.set_gripper("left", False)
-    assert server.wait_for(lambda rec: len([m for m in rec if m.get("topic") == LEFT_GRIPPER]) >= 4)
+    assert server.wait_for(lambda rec: len([m for m in rec if m.get("topic") == LEFT_GRIPPER
+                                            and m["op"] == "publish"]) >= 4)
     go = [m for m in _published(server, LEFT_GRIPPER) if m["command"] == "go"]
     assert [(m["id"], json.loads(m["args"])) for m in go] == [(65664, {"position": 0.0}), (65664, {"position": 100.0})]
     assert [m["sequence"] for m in go] == sorted({m["sequence"] for m in go})
@@ -218,6 +220,7 @@ def test_connection_loss_mid_trajectory_is_a_timeout_and_the_robot_reconnects(em
     sim_clock.advance(0.01)
     server.drop()
     assert _wait(lambda: robot._link_lost)
+    assert robot.health() == f"robot: rosbridge ws://127.0.0.1:{server.port} connection lost"
     sim_clock.advance(0.01)
     with pytest.raises(DeviceTimeout, match=r"robot: rosbridge ws://127.0.0.1:\d+ connection lost during trajectory "
                                             r"'press': streaming stopped"):

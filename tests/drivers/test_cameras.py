@@ -89,11 +89,10 @@ def test_a_scan_from_another_writer_plays_back(context, tmp_path):
     cv2.imwrite(str(root / "d" / "a.png"), np.full((24, 32), 900, np.uint16))
     for name, value in (("l1.png", 200), ("r1.png", 100), ("l2.png", 50), ("r2.png", 25)):
         cv2.imwrite(str(root / name), np.full((30, 40, 3), value, np.uint8))
-    eye = np.eye(4).tolist()
-    doc = {"format": "ironing-scan/1",
+    doc = {"format": "ironing-scan/1",  # two lists, not one twice: YAML would write an alias (refused)
            "depth_camera": {"intrinsics": K_DEPTH.as_dict(), "depth_scale": 1000.0,
-                            "frames": [{"image": "d/a.png", "T_table_camera": eye}]},
-           "color_camera": {"intrinsics": K_COLOR.as_dict(), "T_table_camera": eye,
+                            "frames": [{"image": "d/a.png", "T_table_camera": np.eye(4).tolist()}]},
+           "color_camera": {"intrinsics": K_COLOR.as_dict(), "T_table_camera": np.eye(4).tolist(),
                             "lights": [{"image": "l1.png", "reference": "r1.png"},
                                        {"image": "l2.png", "reference": "r2.png"}]},
            "work_area": {"min": [-0.2, -0.2], "max": [0.2, 0.2]}}

@@ -121,8 +121,10 @@ def test_fault_that_stays_names_axis_node_and_error_code(make_mount, sim_clock):
                                           r"\(continuous overcurrent\)\); one fault reset tried"):
         mount._wait_settled()
     assert mount.state is State.ACTIVE  # the tree may call reset_fault() later
+    assert mount.health() == "mount/tilt (node 12): emergency error code 0x2310 (continuous overcurrent)"
     drive.clear_injected_fault()
     mount.reset_fault()
+    assert mount.health() is None  # the drive sent its "error reset"
     assert mount.move_to(0.1, 0.1, timeout=5.0).tilt == pytest.approx(0.1, abs=1e-4)
 
 
@@ -168,6 +170,7 @@ def test_lost_heartbeat_is_a_timeout_naming_the_node(make_mount, sim_clock):
     sim_clock.advance(0.2)
     mount.poll()  # still within the limit
     sim_clock.advance(0.2)
+    assert mount.health().startswith("mount/pan (node 11): no heartbeat for 0.")  # seen without asking the bus
     with pytest.raises(DeviceTimeout, match=r"mount/pan \(node 11\): no heartbeat for 0\.[34]\d s"):
         mount.poll()
 

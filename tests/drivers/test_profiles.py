@@ -11,7 +11,9 @@ from drivers.profile import build_drivers, load_profile, make_clock
 
 
 def test_both_profiles_validate_with_the_real_drivers():
-    sim, lab = load_profile("sim"), load_profile("lab")
+    sim, lab, emulated = load_profile("sim"), load_profile("lab"), load_profile("lab_emulated")
+    assert {r: s.driver for r, s in emulated.devices.items()} == {
+        "mount": "cia402_mount", "lights": "cia401_lights", "camera": "sim_camera", "robot": "baxter_rosbridge"}
     assert {r: s.driver for r, s in sim.devices.items()} == {
         "mount": "cia402_mount", "lights": "cia401_lights", "camera": "sim_camera", "robot": "sim_baxter"}
     assert {r: s.driver for r, s in lab.devices.items()} == {
@@ -57,3 +59,37 @@ def test_lab_profile_without_its_hardware_fails_fast_naming_each_device():
     assert names["camera"].startswith("camera: Azure Kinect SDK missing")
     assert names["robot"].startswith("robot: no rosbridge ws://011502P0001.local:9090 within 3.0 s")
     assert all("\n" not in m for m in names.values())
+
+
+BAD_MOUNT = """format: ironing-hardware/1
+clock: wall
+devices:
+  mount:
+    driver: cia402_mount
+    params:
+      interface: socketcan
+      channel: can0
+      heartbeat_period: 0.5
+      heartbeat_timeout: 0.2
+      axes:
+        pan:  {node_id: 11, counts_per_rad: 32595.9, min: 0.5, max: -0.5, homing_method: 35}
+        tilt: {node_id: 12, counts_per_rad: 32595.9, min: -0.5, max: 0.5}
+"""
+
+
+def test_mount_parameters_a_schema_cannot_check_are_refused_at_their_line(tmp_path):
+    from drivers.yamlsource import ConfigError
+
+    path = tmp_path / "bad.yaml"
+    path.write_text(BAD_MOUNT)
+    with pytest.raises(ConfigError) as caught:
+        load_profile(path)
+    said = [f"{p.line}: {p.message}" for p in caught.value.problems]
+    assert said == [
+        "10: 0.2 s must be longer than heartbeat_period (0.5 s)",
+        "12: min (0.5) must be below max (-0.5)",
+        "12: method 35 makes the current position home: only where the mechanics put the mount at a known pose "
+        "at power-up (say so with home_pose_known: true), else use a switch or index method",
+        "13: homing_method is required for a real drive: the CiA 402 method that homes this axis (0 for none: "
+        "an absolute encoder)",
+    ]

@@ -20,7 +20,9 @@ As the Baxter SDK (RethinkRobotics/baxter_interface) sees the real robot:
   are ignored, as are joints of the other arm. Joint states go out at 100 Hz
   of the clock (``/robot/joint_states``, stamped with the clock).
 - **Grippers** (electric, ``/robot/end_effector/<side>_gripper/...``): state
-  at 10 Hz and on change, with their hardware ``id``; a command for another
+  at 10 Hz and on change, with their hardware ``id``; calibrated at start
+  only those in ``calibrated`` (the iron hand's: calibrating opens a gripper
+  fully, so it was done before the iron was fitted); a command for another
   id is ignored. ``calibrate`` takes ``calibration_time`` (not ready
   meanwhile), ``go`` with ``{"position": p}`` needs a calibration (else the
   command is ignored and the state reports ``missed``: the SDK's
@@ -51,7 +53,8 @@ JOINT_STATE_PERIOD, STATE_PERIOD = 0.01, 0.1
 
 class EmulatedBaxter:
     def __init__(self, server, clock, world=None, *, start: dict | None = None,
-                 gripper_ids: dict | None = None, calibration_time: float = 0.5) -> None:
+                 gripper_ids: dict | None = None, calibration_time: float = 0.5,
+                 calibrated: tuple[str, ...] = ("right",)) -> None:
         from ..rosbridge import baxter_arm_limits
 
         self.server = server
@@ -72,14 +75,20 @@ class EmulatedBaxter:
         self.answer_enable = True
         self.calibration_time = calibration_time
         ids = gripper_ids or {"left": 65664, "right": 65665}
-        self.grippers = {side: {"id": ids[side], "enabled": T.STATE_TRUE, "calibrated": T.STATE_FALSE,
-                                "ready": T.STATE_TRUE, "moving": T.STATE_FALSE, "gripping": T.STATE_FALSE,
+        closed = dict(getattr(getattr(world, "arms", None), "grippers", None) or {})
+        self.grippers = {side: {"id": ids[side], "enabled": T.STATE_TRUE,
+                                "calibrated": T.STATE_TRUE if side in calibrated else T.STATE_FALSE,
+                                "ready": T.STATE_TRUE, "moving": T.STATE_FALSE,
+                                "gripping": T.STATE_TRUE if closed.get(side) else T.STATE_FALSE,
                                 "missed": T.STATE_FALSE, "error": T.STATE_FALSE, "reverse": T.STATE_FALSE,
-                                "position": T.POSITION_OPEN, "force": 0.0, "state": "{}", "command": "",
-                                "command_sender": "", "command_sequence": 0} for side in SIDES}
+                                "position": T.POSITION_CLOSED if closed.get(side) else T.POSITION_OPEN, "force": 0.0,
+                                "state": "{}", "command": "", "command_sender": "", "command_sequence": 0}
+                         for side in SIDES}
         self._calibrating: dict[str, float] = {}
         self._q = np.array([(start or {}).get(n, 0.0) for n in JOINT_NAMES], float)
         self._target = self._q.copy()
+        self._commanded = self._q.copy()  # the latest set-point of every joint
+        self._holding_command = False  # False: no set-point since the last hold (the arms stay where they are)
         self._speed = np.asarray(self.limits.velocity, float).copy()
         self._t = clock.now()
         self._next_joints = self._next_state = self._t
@@ -168,15 +177,17 @@ class EmulatedBaxter:
             if not self.enabled or self.stopped or msg["mode"] not in (T.POSITION_MODE, T.RAW_POSITION_MODE):
                 return
             ratio = 1.0 if msg["mode"] == T.RAW_POSITION_MODE else self.speed_ratio[side]
-            target = self._current().copy()
+            if not self._holding_command:  # the set-points of both arms: a command for one keeps the other's
+                self._commanded = self._current().copy()
+                self._holding_command = True
             for name, value in zip(msg["names"], msg["command"]):
                 if name in JOINT_NAMES and name.startswith(side + "_"):
                     j = JOINT_NAMES.index(name)
-                    target[j] = min(max(float(value), self.limits.lower[j]), self.limits.upper[j])
+                    self._commanded[j] = min(max(float(value), self.limits.lower[j]), self.limits.upper[j])
             self.commands.append({"t": self.clock.now(), "side": side, "mode": msg["mode"]})
             if self.blocked:
                 return
-            self._go(target, np.asarray(self.limits.velocity, float) * max(ratio, 1e-6))
+            self._go(self._commanded.copy(), np.asarray(self.limits.velocity, float) * max(ratio, 1e-6))
 
     def _on_gripper(self, side: str, msg: dict) -> None:
         with self.lock:
@@ -226,6 +237,7 @@ class EmulatedBaxter:
             arms.start(np.array([0.0, duration]), np.vstack([q, target]), now, "emulated baxter")
 
     def _hold(self) -> None:
+        self._holding_command = False
         if self.world is None:
             self._target = self._q.copy()
             return

@@ -137,6 +137,7 @@ class Drive402Model(StrictNode):
         self.mechanics = mechanics
         self.setup = setup or DriveSetup()
         self.faults = faults
+        self._factors: tuple[float, float, float] | None = None
         super().__init__(node_id, eds, clock, device_type=device_type)
         if self.device_type is None and not (self._declared(0x1000) or 0) & 0xFFFF:
             self.device_type = 0x00020192  # a servo drive (CiA 402); used when the EDS gives no value
@@ -163,6 +164,7 @@ class Drive402Model(StrictNode):
 
     # ------------------------------------------------------------ power and resets
     def on_reset(self, communication_only: bool) -> None:
+        self._factors = None
         if communication_only:
             return
         for index in FACTORS:  # an unset factor is 1/1 (a drive's factory setting), not 0/0
@@ -222,7 +224,22 @@ class Drive402Model(StrictNode):
     def _ratio(self, index: int) -> float:
         return float(self.value(index, 1)) / float(self.value(index, 2))
 
+    def _factor_group(self) -> tuple[float, float, float]:
+        """(position, velocity, acceleration) factors, recomputed after a write to the factor group."""
+        if self._factors is None:
+            self._factors = (self._position_factor(), self._velocity_factor(), self._acceleration_factor())
+        return self._factors
+
     def position_factor(self) -> float:
+        return self._factor_group()[0]
+
+    def velocity_factor(self) -> float:
+        return self._factor_group()[1]
+
+    def acceleration_factor(self) -> float:
+        return self._factor_group()[2]
+
+    def _position_factor(self) -> float:
         if self.has(0x6093):
             return self._ratio(0x6093)
         f = 1.0
@@ -234,14 +251,14 @@ class Drive402Model(StrictNode):
             f /= self._ratio(0x6092)
         return f
 
-    def velocity_factor(self) -> float:
+    def _velocity_factor(self) -> float:
         for index in (0x6094, 0x6096):
             if self.has(index):
                 return self._ratio(index)
-        return self.position_factor()
+        return self._position_factor()
 
-    def acceleration_factor(self) -> float:
-        return self._ratio(0x6097) if self.has(0x6097) else self.velocity_factor()
+    def _acceleration_factor(self) -> float:
+        return self._ratio(0x6097) if self.has(0x6097) else self._velocity_factor()
 
     def _true(self, user_position: float) -> float:
         return self._zero + user_position * self.position_factor() / self.setup.counts_per_rad
@@ -391,6 +408,8 @@ class Drive402Model(StrictNode):
         return 0x21 if self.has(0x6098) or self.setup.homing_method is not None else 0x01
 
     def on_written(self, index: int, subindex: int, value) -> None:
+        if index in FACTORS:
+            self._factors = None
         if index == 0x6040:
             self._controlword(int(value))
         elif index == 0x6060:

@@ -89,6 +89,13 @@ def _is_map(index: int) -> bool:
     return 0x1600 <= index <= 0x17FF or 0x1A00 <= index <= 0x1BFF
 
 
+class _Pdo:
+    """A valid PDO as its communication and mapping objects say now."""
+
+    def __init__(self, can_id: int, kind: int, timer: float, entries: list[tuple[int, int, int]]) -> None:
+        self.can_id, self.kind, self.timer, self.entries = can_id, kind, timer, entries
+
+
 class _Consumer:
     def __init__(self, time_s: float) -> None:
         self.time = time_s
@@ -117,6 +124,7 @@ class StrictNode(canopen.LocalNode):
         self._sync_count = 0
         self._pending_rpdo: dict[int, bytes] = {}
         self._tpdo_sent: dict[int, tuple[bytes, float]] = {}
+        self._pdos: dict[int, _Pdo] = {}  # the valid PDOs by communication index, as configured now
 
     # ------------------------------------------------------------ bus
     def associate_network(self, network) -> None:
@@ -225,7 +233,7 @@ class StrictNode(canopen.LocalNode):
                 self._check_consumer(subindex, value)
             self.check_write(index, subindex, value)
             super().set_data(index, subindex, data)
-            if index == 0x1017 or index == 0x1016 or _is_comm(index):
+            if index == 0x1017 or index == 0x1016 or _is_comm(index) or _is_map(index):
                 self._reconfigure()
             self.on_written(index, subindex, value)
 
@@ -328,15 +336,21 @@ class StrictNode(canopen.LocalNode):
                     old = self._consumers.get(node)
                     consumers[node] = old if old is not None and old.time == time_ms / 1000.0 else _Consumer(time_ms / 1000.0)
         self._consumers = consumers
+        self._pdos = {}
+        for comm in self._rpdo_comms() + self._tpdo_comms():
+            if self._valid(comm):
+                timer = int(self.value(comm, 5)) / 1000.0 if self.has(comm, 5) else 0.0
+                self._pdos[comm] = _Pdo(self._cob(comm) & 0x7FF, int(self.value(comm, 2)), timer,
+                                        self._mapping(comm + 0x200))
         if not self.has_network():
             return
         for can_id, callback in self._dynamic_subs:
             if callback in self.network.subscribers.get(can_id, ()):
                 self.network.unsubscribe(can_id, callback)
         self._dynamic_subs = []
-        for comm in self._rpdo_comms():
-            if self._valid(comm):
-                self._dynamic_subs.append((self._cob(comm) & 0x7FF, self._on_rpdo))
+        for comm, pdo in self._pdos.items():
+            if comm < 0x1800:
+                self._dynamic_subs.append((pdo.can_id, self._on_rpdo))
         for node in self._consumers:
             self._dynamic_subs.append((0x700 + node, self._on_heartbeat))
         for can_id, callback in self._dynamic_subs:
@@ -394,15 +408,17 @@ class StrictNode(canopen.LocalNode):
         if self.muted or self.nmt_state != OPERATIONAL:
             return
         with self.lock:
-            for comm in self._rpdo_comms():
-                if self._valid(comm) and self._cob(comm) & 0x7FF == can_id:
-                    if int(self.value(comm, 2)) <= 240:
+            for comm, pdo in list(self._pdos.items()):
+                if comm < 0x1800 and pdo.can_id == can_id:
+                    if pdo.kind <= 240:
                         self._pending_rpdo[comm] = bytes(data)  # takes effect at the next SYNC
                     else:
                         self._apply_rpdo(comm, bytes(data))
 
     def _apply_rpdo(self, comm: int, data: bytes) -> None:
-        entries = self._mapping(comm + 0x200)
+        if comm not in self._pdos:  # made invalid since the frame came
+            return
+        entries = self._pdos[comm].entries
         length = sum(bits for _, _, bits in entries) // 8
         if len(data) != length:
             self.emergency(EMCY_PDO_LENGTH if len(data) < length else EMCY_PDO_TOO_LONG)
@@ -430,10 +446,10 @@ class StrictNode(canopen.LocalNode):
             pending, self._pending_rpdo = self._pending_rpdo, {}
             for comm, frame in pending.items():
                 self._apply_rpdo(comm, frame)
-            for comm in self._tpdo_comms():
-                if not self._valid(comm):
+            for comm, pdo in list(self._pdos.items()):
+                if comm < 0x1800:
                     continue
-                kind = int(self.value(comm, 2))
+                kind = pdo.kind
                 if 1 <= kind <= 240 and self._sync_count % kind == 0:
                     self._transmit(comm)
                 elif kind == 0 and self._tpdo_data(comm) != self._tpdo_sent.get(comm, (None,))[0]:
@@ -442,7 +458,7 @@ class StrictNode(canopen.LocalNode):
     # ------------------------------------------------------------ transmitted frames
     def _tpdo_data(self, comm: int) -> bytes:
         out = b""
-        for index, subindex, bits in self._mapping(comm + 0x200):
+        for index, subindex, bits in self._pdos[comm].entries:
             if index in DUMMY_BITS and subindex == 0:
                 out += bytes(bits // 8)
             else:
@@ -452,7 +468,7 @@ class StrictNode(canopen.LocalNode):
     def _transmit(self, comm: int) -> None:
         data = self._tpdo_data(comm)
         self._tpdo_sent[comm] = (data, self.clock.now())
-        self.send(self._cob(comm) & 0x7FF, data)
+        self.send(self._pdos[comm].can_id, data)
 
     def emergency(self, code: int, register: int = 0x01) -> None:
         self.events.append({"t": self.clock.now(), "event": "emcy", "code": code})
@@ -485,10 +501,10 @@ class StrictNode(canopen.LocalNode):
                 self.send(0x700 + self.id, bytes([self.nmt_state]))
                 self._hb_next = max(self._hb_next + self._hb_period, now)  # one frame per advance at most
             if self.nmt_state == OPERATIONAL:
-                for comm in self._tpdo_comms():
-                    if self._valid(comm) and int(self.value(comm, 2)) >= 254:
+                for comm, pdo in list(self._pdos.items()):
+                    if comm >= 0x1800 and pdo.kind >= 254:
                         last = self._tpdo_sent.get(comm)
-                        timer = int(self.value(comm, 5)) / 1000.0 if self.has(comm, 5) else 0.0
+                        timer = pdo.timer
                         if (last is None or self._tpdo_data(comm) != last[0]
                                 or (timer > 0 and now - last[1] >= timer - 1e-9)):
                             self._transmit(comm)

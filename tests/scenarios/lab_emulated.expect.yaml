@@ -1,0 +1,6 @@
+exit_code: 0
+outcome: clear
+hardware: lab_emulated
+iterations: {max: 3}
+pull_before_iron: true
+truth: {wrinkles_left: {max: 0}, bumps_left: {max: 0}, pulls: {min: 1}}
