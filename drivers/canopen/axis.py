@@ -279,6 +279,7 @@ class Axis402:
                   loss_reaction: str) -> None:
         """Check the drive, then heartbeats, loss-of-master reaction, units, limits, profile, homing and PDOs."""
         c = self.config
+        self.notes = []
         check_device_type(self.node, self.device, 402, "CiA 402 drive", self.sdo_timeout)
         if self.has(0x6502):
             modes = self.sdo_read(0x6502, what="(supported drive modes) ")

@@ -315,6 +315,11 @@ class CiA402Mount(Mount):
             bus, self.bus = self.bus, None
             bus.release()
 
+    @property
+    def notes(self) -> list[str]:
+        """What the drives lack and how the driver works around it (after configure), one line per axis and note."""
+        return [f"{axis.device}: {note}" for axis in self.axes for note in axis.notes]
+
     def health(self) -> str | None:
         """What the drives report without being asked: a heartbeat gone quiet, an emergency (EMCY) not reset.
 
