@@ -35,7 +35,7 @@ sys.path.insert(0, str(_HERE.parent))
 
 from drivers.canopen import DRIVE_EDS as DRIVE_EDS_PATH  # noqa: E402
 from drivers.canopen.axis import CW_CHANGE_IMMEDIATELY, CW_ENABLE, CW_NEW_SETPOINT, SW_SETPOINT_ACK  # noqa: E402
-from drivers.canopen.sim.mechanics import TrapezoidalMount  # noqa: E402
+from drivers.canopen.sim.mechanics import MountMechanics  # noqa: E402
 from drivers.canopen.mount import CiA402Mount  # noqa: E402
 from drivers.clock import SimClock  # noqa: E402
 from drivers.mount_model import sweep_path  # noqa: E402
@@ -98,7 +98,7 @@ def sdo_round_trip_virtual(clock, repeats: int) -> list[float]:
     device_side.connect(interface="virtual", channel="bench-virtual", receive_own_messages=False)
     master.connect(interface="virtual", channel="bench-virtual", receive_own_messages=False)
     try:
-        drive = Drive402Model(11, "pan", TrapezoidalMount(clock), clock)
+        drive = Drive402Model(11, "pan", MountMechanics(clock), clock)
         device_side.add_node(drive)
         drive.power_on()
         node = master.add_node(11, str(DRIVE_EDS_PATH))
@@ -121,7 +121,7 @@ def sweep(mount: CiA402Mount, clock: SimClock, frames: int) -> dict:
     wall, sim = time.perf_counter() - t_wall, clock.now() - t_sim
     # the same points on the bare mechanics, polled at the same period: the motion's own duration
     bare_clock = SimClock()
-    bare = TrapezoidalMount(bare_clock)
+    bare = MountMechanics(bare_clock)
     start = bare_clock.now()
     for point in path:
         for axis, target in zip(("pan", "tilt"), point):

@@ -743,7 +743,7 @@ class BaxterRosbridge(Robot):
         return None
 
     def poll_trajectory(self) -> TrajectoryStatus:
-        """State of the trajectory; DeviceTimeout once the link was lost or the arm does not arrive, DeviceFault on an e-stop."""
+        """State of the trajectory; DeviceTimeout: a lost link or an arm that does not arrive; DeviceFault: e-stop."""
         self.require_active("poll trajectory")
         with self._lock:
             failure = self._failure

@@ -40,3 +40,16 @@ def eds_path(name_or_path: str | None, default: Path) -> Path:
     if "/" not in name_or_path and shipped.exists():
         return shipped
     return Path(name_or_path)
+
+
+def resolve_eds_params(params: dict, default: Path, context) -> dict:
+    """``params`` with ``eds`` (and ``simulation.eds``) as paths: a shipped EDS by name, else profile-relative."""
+    def resolve(name_or_path) -> str:
+        eds = eds_path(name_or_path, default)
+        return str(eds if eds.is_absolute() else context.resolve(eds))
+
+    p = dict(params)
+    p["eds"] = resolve(p.pop("eds", None))
+    if "eds" in (p.get("simulation") or {}):
+        p["simulation"] = dict(p["simulation"], eds=resolve(p["simulation"]["eds"]))
+    return p

@@ -24,7 +24,6 @@ error names the axis and node, e.g. ``mount/tilt (node 12)``.
 
 from __future__ import annotations
 
-import struct
 import threading
 import time
 from dataclasses import dataclass, field
@@ -258,21 +257,26 @@ class Axis402:
         except SdoAbortedError as e:
             raise DeviceFault(self.device, f"{what} refused: {e}") from None
 
+    def _optional_upload(self, index: int, subindex: int) -> bytes | None:
+        """An object's data, or None if the drive does not have it (its EDS, or the drive, says so)."""
+        if not self.has(index, subindex):
+            return None
+        try:
+            return self.node.sdo.upload(index, subindex)
+        except SdoAbortedError as e:
+            if e.code in ABSENT:
+                return None
+            raise DeviceFault(self.device, f"SDO read of 0x{index:04X}:{subindex} refused: {e}") from None
+        except SdoCommunicationError:
+            raise DeviceTimeout(self.device, f"no SDO answer reading 0x{index:04X}:{subindex} within "
+                                             f"{self.sdo_timeout:.1f} s") from None
+
     def _present(self, index: int) -> bool:
         """The drive has the object: its EDS says so and the drive does not deny it."""
         if not self.has(index):
             return False
-        try:
-            self.node.sdo.upload(index, 1 if not isinstance(self.node.object_dictionary[index],
-                                                            canopen.objectdictionary.ODVariable) else 0)
-            return True
-        except SdoAbortedError as e:
-            if e.code in ABSENT:
-                return False
-            raise DeviceFault(self.device, f"SDO read of 0x{index:04X} refused: {e}") from None
-        except SdoCommunicationError:
-            raise DeviceTimeout(self.device, f"no SDO answer reading 0x{index:04X} within "
-                                             f"{self.sdo_timeout:.1f} s") from None
+        variable_only = isinstance(self.node.object_dictionary[index], canopen.objectdictionary.ODVariable)
+        return self._optional_upload(index, 0 if variable_only else 1) is not None
 
     # -- configuration (NMT PRE-OPERATIONAL) ---------------------------
     def configure(self, heartbeat_period: float, master_node_id: int, master_timeout: float,
@@ -296,25 +300,11 @@ class Axis402:
         self._configure_homing()
         self._configure_pdos()
 
-    def _optional_read(self, index: int, subindex: int, what: str):
-        """An object's value, or None if the drive does not have it (its EDS, or the drive, says so)."""
-        if not self.has(index, subindex):
-            return None
-        try:
-            return self.node.sdo[index][subindex].raw
-        except SdoAbortedError as e:
-            if e.code in ABSENT:
-                return None
-            raise DeviceFault(self.device, f"SDO read of 0x{index:04X} {what}refused: {e}") from None
-        except SdoCommunicationError:
-            raise DeviceTimeout(self.device, f"no SDO answer reading 0x{index:04X} {what}"
-                                             f"within {self.sdo_timeout:.1f} s") from None
-
     def _watch_master(self, master: int, timeout: float, reaction: str) -> None:
         self.watches_master = False
         entries = [s for s in self.node.object_dictionary[0x1016] if s > 0] if self.has(0x1016) else []
-        values = {s: self._optional_read(0x1016, s, "(consumer heartbeat time) ") for s in entries}
-        values = {s: v for s, v in values.items() if v is not None}
+        found = {s: self._optional_upload(0x1016, s) for s in entries}
+        values = {s: int.from_bytes(v[:4], "little") for s, v in found.items() if v is not None}
         if values:
             mine = [s for s, v in values.items() if (v >> 16) & 0xFF == master]
             free = [s for s, v in values.items() if not (v >> 16) & 0xFF or not v & 0xFFFF]
@@ -328,7 +318,8 @@ class Axis402:
         else:
             self.notes.append("no heartbeat consumer 0x1016: the drive cannot notice a dead master")
         if not self.sdo_write(0x6007, LOSS_REACTIONS[reaction], what="(abort connection option code) ", optional=True):
-            self.notes.append("no abort connection option code 0x6007: the drive's own reaction to a lost master applies")
+            self.notes.append("no abort connection option code 0x6007: the drive's own reaction to a lost master "
+                              "applies")
 
     def forget_master(self) -> None:
         """Before the master stops its heartbeat on purpose: take it off the drive's consumer list."""
@@ -403,7 +394,8 @@ class Axis402:
             if 0x1400 in od and 0x1600 in od:
                 self.rpdo = self._map(0x1400, 0x200 + nid, 255, [(0x6040, 0), (0x607A, 0)])
         except SdoCommunicationError:
-            raise DeviceTimeout(self.device, f"no SDO answer while mapping PDOs within {self.sdo_timeout:.1f} s") from None
+            raise DeviceTimeout(self.device, f"no SDO answer while mapping PDOs within "
+                                             f"{self.sdo_timeout:.1f} s") from None
         except SdoAbortedError as e:
             raise DeviceFault(self.device, f"drive refused the PDO configuration: {e}") from None
         if self.tpdo is not None:

@@ -41,7 +41,7 @@ from canopen.sdo import SdoAbortedError, SdoCommunicationError
 from ..base import Lights
 from ..cameras import LAMP_STATE_KEY
 from ..errors import CommandRefused, DeviceFault, DeviceTimeout, DeviceUnavailable
-from . import IO_EDS, eds_path, pdo
+from . import IO_EDS, pdo, resolve_eds_params
 from .bus import acquire_bus, check_device_type
 from .dictionary import EdsError, has, load_dictionary
 from .params import BUS_PROPERTIES, bus_answer_timeouts, timing_problems
@@ -118,16 +118,8 @@ class CiA401Lights(Lights):
 
     @classmethod
     def from_params(cls, name: str, params: dict, context) -> "CiA401Lights":
-        p = dict(params)
-        p["eds"] = cls._resolve_eds(p.pop("eds", None), context)
-        if "simulation" in p and "eds" in p["simulation"]:
-            p["simulation"] = dict(p["simulation"], eds=cls._resolve_eds(p["simulation"]["eds"], context))
+        p = resolve_eds_params(params, IO_EDS, context)
         return cls(name, int(p.pop("node_id")), context, **p)
-
-    @staticmethod
-    def _resolve_eds(name_or_path, context) -> str:
-        eds = eds_path(name_or_path, IO_EDS)
-        return str(eds if eds.is_absolute() else context.resolve(eds))  # a path is relative to the profile
 
     @classmethod
     def param_problems(cls, params: dict) -> list[tuple[tuple, str]]:
@@ -144,14 +136,16 @@ class CiA401Lights(Lights):
             raise DeviceUnavailable(self.device, f"EDS file {self.eds} not found")
         self.bus = acquire_bus(self.context, self.device, self.interface, self.channel, self.bitrate, self.simulate)
         try:
-            if self.node_id in self.bus.network or (self.bus.host is not None and self.node_id in self.bus.host.devices):
+            on_bus = self.bus.network.nodes.keys() | (self.bus.host.devices.keys() if self.bus.host else set())
+            if self.node_id in on_bus:
                 raise DeviceUnavailable(self.device, f"node id {self.node_id} is used twice on the bus")
             if self.simulate:
                 from .sim import add_io_module
 
                 sensors = None
                 if self.feedback:
-                    sensors = {k + 1: (self.feedback.get("subindex", 1), b) for k, b in enumerate(self.feedback["bits"])}
+                    sub = self.feedback.get("subindex", 1)
+                    sensors = {k + 1: (sub, b) for k, b in enumerate(self.feedback["bits"])}
                 outputs = {k + 1: (self.output_subindex, b) for k, b in enumerate(self.bits)}
                 self.sim_module = add_io_module(self.bus.host, self.context, self.name, self.node_id,
                                                 self.simulation.get("eds", self.eds), self.count, outputs, sensors)
@@ -274,7 +268,8 @@ class CiA401Lights(Lights):
         if lit[light - 1] != bool(on):
             sub, bit = self.feedback.get("subindex", 1), self.feedback["bits"][light - 1]
             raise DeviceFault(self.device, f"light {light} did not switch {'on' if on else 'off'}: its feedback "
-                                           f"(input bit {bit} of 0x6000:{sub}) reads {'on' if lit[light - 1] else 'off'}")
+                                           f"(input bit {bit} of 0x6000:{sub}) reads "
+                                           f"{'on' if lit[light - 1] else 'off'}")
 
     def states(self) -> tuple[bool, bool]:
         """With feedback: the lamps as their inputs report them; without: the outputs as commanded."""

@@ -60,7 +60,7 @@ from pathlib import Path
 
 from ..base import Mount, MountState
 from ..errors import DeviceError, DeviceFault, DeviceTimeout, DeviceUnavailable
-from . import DRIVE_EDS, eds_path
+from . import DRIVE_EDS, resolve_eds_params
 from .axis import (CURRENT_POSITION_METHODS, CW_CHANGE_IMMEDIATELY, CW_ENABLE, CW_FAULT_RESET, CW_HALT,
                    CW_NEW_SETPOINT, CW_SHUTDOWN, LOSS_REACTIONS, MODE_HOMING, MODE_PROFILE_POSITION, SW_HOMING_ERROR,
                    SW_SETPOINT_ACK, SW_TARGET_REACHED, Axis402, AxisConfig, describe_error)
@@ -182,15 +182,7 @@ class CiA402Mount(Mount):
                 position_window=float(a.get("position_window", 0.002)), time_base=float(a.get("time_base", 1.0)),
                 factors={k: tuple(v) for k, v in (a.get("factors") or {}).items()}))
         del p["axes"]
-        p["eds"] = cls._resolve_eds(p.pop("eds", None), context)
-        if "simulation" in p and "eds" in p["simulation"]:
-            p["simulation"] = dict(p["simulation"], eds=cls._resolve_eds(p["simulation"]["eds"], context))
-        return cls(name, axes, context, **p)
-
-    @staticmethod
-    def _resolve_eds(name_or_path, context) -> str:
-        eds = eds_path(name_or_path, DRIVE_EDS)
-        return str(eds if eds.is_absolute() else context.resolve(eds))  # a path is relative to the profile
+        return cls(name, axes, context, **resolve_eds_params(p, DRIVE_EDS, context))
 
     @classmethod
     def param_problems(cls, params: dict) -> list[tuple[tuple, str]]:
@@ -362,7 +354,7 @@ class CiA402Mount(Mount):
                                                                   f"(limit {self.heartbeat_timeout:.2f} s)"))
 
     def _wait_all(self, axes, done, what: str, timeout: float) -> None:
-        """Read status on the driver's clock until ``done(axis)`` for every axis; DeviceTimeout naming one that is not."""
+        """Read status on the driver's clock until ``done(axis)`` for every axis; DeviceTimeout naming one late."""
         start = self.clock.now()
         while True:
             self._read_status()
@@ -441,7 +433,7 @@ class CiA402Mount(Mount):
         self.referenced = True
 
     def _check_faults(self) -> None:
-        """DeviceFault for a drive in FAULT, after the one reset (of every faulted drive) the profile allows per move."""
+        """DeviceFault for a drive in FAULT, after the one reset (of every faulted drive) allowed per move."""
         faulted = [a for a in self.axes if a.faulted()]
         if not faulted:
             return

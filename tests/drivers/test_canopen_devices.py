@@ -18,7 +18,7 @@ from canopen.sdo import SdoAbortedError
 from drivers.canopen import DRIVE_EDS, IO_EDS
 from drivers.canopen.dictionary import load_dictionary
 from drivers.canopen.sim import (AxisSwitches, DeviceHost, Drive402Model, DriveSetup, IoModule401Model, LampBank,
-                                 TrapezoidalMount, in_process_network)
+                                 MountMechanics, in_process_network)
 
 from .conftest import vendor_eds
 
@@ -38,7 +38,7 @@ def bus(sim_clock):
 
 def _drive(bus, sim_clock, eds=DRIVE_EDS, **setup):
     master, host = bus
-    mechanics = TrapezoidalMount(sim_clock)
+    mechanics = MountMechanics(sim_clock)
     drive = Drive402Model(11, "pan", mechanics, sim_clock, DriveSetup(**setup), eds=str(eds))
     host.add(drive)
     node = canopen.RemoteNode(11, str(eds))
@@ -139,7 +139,8 @@ def _state(sw: int) -> str:
     # CiA 402 statusword table (bits 6, 5, 3, 2, 1, 0)
     for mask, bits, name in ((0x4F, 0x40, "SWITCH ON DISABLED"), (0x6F, 0x21, "READY TO SWITCH ON"),
                              (0x6F, 0x23, "SWITCHED ON"), (0x6F, 0x27, "OPERATION ENABLED"),
-                             (0x6F, 0x07, "QUICK STOP ACTIVE"), (0x4F, 0x08, "FAULT"), (0x4F, 0x0F, "FAULT REACTION ACTIVE"),
+                             (0x6F, 0x07, "QUICK STOP ACTIVE"), (0x4F, 0x08, "FAULT"),
+                             (0x4F, 0x0F, "FAULT REACTION ACTIVE"),
                              (0x4F, 0x00, "NOT READY TO SWITCH ON")):
         if sw & mask == bits:
             return name
@@ -278,7 +279,7 @@ def test_a_drive_without_optional_objects_answers_as_its_eds_says(bus, sim_clock
 
 def _drive_at(bus, sim_clock, node_id, eds):
     master, host = bus
-    drive = Drive402Model(node_id, "tilt", TrapezoidalMount(sim_clock), sim_clock, DriveSetup(), eds=str(eds))
+    drive = Drive402Model(node_id, "tilt", MountMechanics(sim_clock), sim_clock, DriveSetup(), eds=str(eds))
     host.add(drive)
     node = canopen.RemoteNode(node_id, str(eds))
     master.add_node(node)

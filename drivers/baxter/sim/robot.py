@@ -4,8 +4,9 @@ As the Baxter SDK (RethinkRobotics/baxter_interface) sees the real robot:
 
 - **Assembly state** (``/robot/state``, AssemblyState, at 10 Hz and on every
   change; like every state topic here, a new subscriber gets the latest at
-  once, as from a robot that publishes all the time): ``enabled`` follows ``/robot/set_super_enable`` unless the robot is
-  stopped. An e-stop press (:meth:`press_estop`, or the simulated world's
+  once, as from a robot that publishes all the time): ``enabled`` follows
+  ``/robot/set_super_enable`` unless the robot is stopped. An e-stop
+  press (:meth:`press_estop`, or the simulated world's
   ``robot/estop``) stops it: ``stopped``, button PRESSED, source USER, not
   enabled. Releasing the button leaves it stopped with the button RELEASED
   (AssemblyState's comment: "was pressed, is now known to be released, but
@@ -124,7 +125,8 @@ class EmulatedBaxter:
                             lambda m, side=side: self._on_gripper(side, m))
             s.ros_advertise(T.gripper(side, "state"), T.END_EFFECTOR_STATE)
             s.ros_publish(T.gripper(side, "properties"), {
-                "id": self.grippers[side]["id"], "ui_type": T.ELECTRIC_GRIPPER, "manufacturer": "Rethink Research Robot",
+                "id": self.grippers[side]["id"], "ui_type": T.ELECTRIC_GRIPPER,
+                "manufacturer": "Rethink Research Robot",
                 "product": "Electric Gripper", "has_calibration": True, "controls_grip": True, "senses_grip": True,
                 "controls_position": True, "senses_position": True}, latch=True)
             s.ros_advertise(T.gripper(side, "properties"), T.END_EFFECTOR_PROPERTIES)

@@ -4,7 +4,7 @@ They are devices, not drivers: the drivers (:mod:`drivers.canopen.mount`,
 :mod:`drivers.canopen.lights`) talk to them over CAN exactly as to real ones.
 A profile's ``simulate: true`` puts them on an in-process bus
 (:mod:`.bus`), bound to the simulated world's mount and lamps (or, without
-a world, to :class:`~.mechanics.TrapezoidalMount` / :class:`~.mechanics.LampBank`
+a world, to :class:`~.mechanics.MountMechanics` / :class:`~.mechanics.LampBank`
 shared in the rig's context).
 
 - :mod:`.node`: CiA 301 rules every simulated device holds its master to;
@@ -22,7 +22,7 @@ from .bus import DeviceHost, InProcessBus, InProcessChannel, in_process_network
 from .drive402 import Drive402Model, DriveSetup
 from .homing import AxisSwitches
 from .io401 import IoModule401Model
-from .mechanics import LampBank, TrapezoidalMount
+from .mechanics import LampBank, MountMechanics
 from .params import DRIVE_SIMULATION_SCHEMA, IO_SIMULATION_SCHEMA
 
 class WorldFaults:
@@ -73,7 +73,7 @@ def add_drives(host: DeviceHost, context, device: str, axes, eds: str | Path,
     world = context.world
     mechanics = getattr(world, "mount", None)
     if mechanics is None:
-        mechanics = context.shared.setdefault("sim_mount_mechanics", TrapezoidalMount(context.clock))
+        mechanics = context.shared.setdefault("sim_mount_mechanics", MountMechanics(context.clock))
     drives = {}
     for name, node_id, counts_per_rad in axes:
         drive = Drive402Model(node_id, name, mechanics, context.clock, _drive_setup(abs(counts_per_rad), simulation),
@@ -97,5 +97,5 @@ def add_io_module(host: DeviceHost, context, device: str, node_id: int, eds: str
 
 
 __all__ = ["DeviceHost", "InProcessBus", "InProcessChannel", "in_process_network", "Drive402Model", "DriveSetup",
-           "AxisSwitches", "IoModule401Model", "LampBank", "TrapezoidalMount", "WorldFaults", "add_drives",
+           "AxisSwitches", "IoModule401Model", "LampBank", "MountMechanics", "WorldFaults", "add_drives",
            "add_io_module", "DRIVE_SIMULATION_SCHEMA", "IO_SIMULATION_SCHEMA"]

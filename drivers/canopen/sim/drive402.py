@@ -2,7 +2,7 @@
 
 Built from a real EDS (:class:`~.node.StrictNode`: CiA 301 rules, absent
 objects absent) and bound to an axis of some mechanics (the simulated
-world's mount, or :class:`~.mechanics.TrapezoidalMount`). CiA 402
+world's mount, or :class:`~.mechanics.MountMechanics`). CiA 402
 (IEC 61800-7-201) as the drive implements it here:
 
 - **Controlword commands** decoded with the profile's masks on bits 7, 3, 2,
@@ -63,7 +63,8 @@ from .. import DRIVE_EDS
 from .homing import AxisSwitches, HomingImpossible, plan
 from .node import ABORT_INVALID_VALUE, OPERATIONAL, PRE_OPERATIONAL, STOPPED, StrictNode
 
-NOT_READY, DISABLED, READY, SWITCHED_ON = "NOT READY TO SWITCH ON", "SWITCH ON DISABLED", "READY TO SWITCH ON", "SWITCHED ON"
+NOT_READY, DISABLED = "NOT READY TO SWITCH ON", "SWITCH ON DISABLED"
+READY, SWITCHED_ON = "READY TO SWITCH ON", "SWITCHED ON"
 ENABLED, QUICK_STOP, REACTION, FAULT = "OPERATION ENABLED", "QUICK STOP ACTIVE", "FAULT REACTION ACTIVE", "FAULT"
 STATE_BITS = {NOT_READY: 0x0000, DISABLED: 0x0040, READY: 0x0021, SWITCHED_ON: 0x0023, ENABLED: 0x0027,
               QUICK_STOP: 0x0007, REACTION: 0x000F, FAULT: 0x0008}

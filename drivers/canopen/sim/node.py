@@ -334,7 +334,8 @@ class StrictNode(canopen.LocalNode):
                 node, time_ms = (raw >> 16) & 0xFF, raw & 0xFFFF
                 if node and time_ms:
                     old = self._consumers.get(node)
-                    consumers[node] = old if old is not None and old.time == time_ms / 1000.0 else _Consumer(time_ms / 1000.0)
+                    same = old is not None and old.time == time_ms / 1000.0
+                    consumers[node] = old if same else _Consumer(time_ms / 1000.0)
         self._consumers = consumers
         self._pdos = {}
         for comm in self._rpdo_comms() + self._tpdo_comms():
