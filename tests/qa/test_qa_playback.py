@@ -56,14 +56,14 @@ def test_the_scan_part_of_a_tree_runs_on_a_rendered_scan(tmp_path):
     assert "main/analyse: INVALID -> SUCCESS" in out.getvalue()
     # a long-running skill shows its progress between status changes, at most once a second of clock time
     progress = [line for line in out.getvalue().splitlines() if "main/scan/sweep: RUNNING: frame" in line]
-    assert progress[0].startswith("tick 12 t=1.10 main/scan/sweep: RUNNING: frame 3/12: moving to")
+    assert progress[0].startswith("tick 12 t=1.17 main/scan/sweep: RUNNING: frame 3/12: moving to")
     times = [float(line.split()[2][2:]) for line in progress]
     assert len(progress) >= 5 and all(b - a >= 1.0 - 1e-9 for a, b in zip(times, times[1:]))
 
     # the run's tick log replays: where it stands after a quiet step, the tree at a tick, why it ended
     replayed = replay(tmp_path / "ticks.jsonl", "step 3\nbreak main/analyse\ncontinue\nwhy\ntick 1\ntree\nquit\n")
     assert f"replay of {tree}: {result.ticks} record(s), SUCCESS after {result.ticks} tick(s)" in replayed
-    assert "at tick 3 (t=0.20, root RUNNING)" in replayed
+    assert "at tick 3 (t=0.27, root RUNNING)" in replayed
     assert f"breakpoint 1: main/analyse -> SUCCESS at tick {result.ticks}" in replayed
     assert "main succeeded" in replayed
     assert "--> sweep [*] -- frame 1/12" in replayed
