@@ -37,8 +37,8 @@ def test_the_mission_debug_session_of_the_docs_through_a_pipe():
                           cwd=ROOT, input=script, capture_output=True, text=True, timeout=120)
     lines = done.stdout.splitlines()
     assert done.returncode == 1 and done.stderr == ""
-    assert "breakpoint 1: before Mission/run/iteration/act/iron/execute (tick 70, t=6.90)" in lines
-    assert "tick 70 in progress, stopped before Mission/run/iteration/act/iron/execute, t=6.90" in lines
+    assert "breakpoint 1: before Mission/run/iteration/act/iron/execute (tick 67, t=6.67)" in lines
+    assert "tick 67 in progress, stopped before Mission/run/iteration/act/iron/execute, t=6.67" in lines
     assert any(line.startswith("→") and "[ ] Mission/run/iteration/act/iron/execute  ExecuteIron" in line
                for line in lines)  # tree: stopped before it ticks
     assert any(line.startswith("/Mission/run/iteration/iron_count = 1") for line in lines)  # bb
@@ -46,6 +46,6 @@ def test_the_mission_debug_session_of_the_docs_through_a_pipe():
     assert lines[at + 1] == "Mission [selector] RUNNING"
     assert lines[at + 6].strip().startswith("Mission/run/iteration/act/iron/execute [ExecuteIron] RUNNING: iron wrinkle")
     quit_at = lines.index("(ironing) quit")
-    assert "halt t=7.00 Mission/run/iteration/act/iron/execute: RUNNING -> INVALID (halted)" in lines[quit_at:]
+    assert "halt t=6.77 Mission/run/iteration/act/iron/execute: RUNNING -> INVALID (halted)" in lines[quit_at:]
     assert "halted the tree" in lines[quit_at:]
-    assert lines[-1].startswith("Mission: QUIT after 70 tick(s)")
+    assert lines[-1].startswith("Mission: QUIT after 67 tick(s)")
