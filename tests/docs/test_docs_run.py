@@ -7,7 +7,7 @@ doc that drifts from the code fails CI. New blocks are picked up by themselves.
   block may use what an earlier one wrote.
 - A command that runs the ironing mission (``ironing run|debug trees/ironing.yaml``) gets ``--max-ticks 30``:
   its options, files and first scan are checked; whole missions are the scenario suite's (tests/scenarios).
-  A command with ``--serve`` waits for a browser by design and is not run.
+  A command with ``--serve`` waits for a browser by design, and ``ray`` starts cluster daemons: neither is run.
 - A block passes when every command exits 0 or 1 (a tree may fail or be quit) with no traceback or internal
   error; exit 2 is a usage or input error: the doc is wrong.
 """
@@ -75,7 +75,7 @@ def test_doc_block_runs(case, scratch):
         return
     script = []
     for command in text.splitlines():
-        if "--serve" in command:
+        if "--serve" in command or command.lstrip().startswith("ray "):
             continue
         command = command.replace(".venv/bin/", "").replace("bash .ci/setup && ", "")
         script.append(MISSION.sub(r"\1 --max-ticks 30", command))
