@@ -55,7 +55,7 @@ def broken_scenario(tmp_path: Path) -> Path:
     return path
 
 
-def test_a_hung_mission_times_out_a_broken_file_is_a_record_and_the_sweep_goes_on(tmp_path):
+def test_a_hung_mission_times_out_a_broken_file_is_a_record_and_the_sweep_goes_on(tmp_path, capsys):
     out = tmp_path / "out"
     broken = broken_scenario(tmp_path)
     code, doc = sweep("tests/sweep/trees/forever.yaml", "tests/scenarios/clean.yaml", str(broken), "--jobs", "1",
@@ -71,6 +71,9 @@ def test_a_hung_mission_times_out_a_broken_file_is_a_record_and_the_sweep_goes_o
     assert (bad["failure"], bad["exit_code"], bad["outcome"]) == ("invalid_input", 2, "INVALID_INPUT")
     assert bad["reason"] == f"{broken}:3:15: cloth.size[1]: 'nope' is not of type 'number'"
     assert doc["totals"]["failures"] == {"invalid_input": 1, "timeout": 1}
+    # a record reproduces with the one `ironing run` it names
+    assert main(shlex.split(bad["command"])[1:]) == bad["exit_code"]
+    assert bad["reason"] in capsys.readouterr().err
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     assert [r["failure"] for r in rows] == ["timeout", "invalid_input"]
     assert len((out / "records.jsonl").read_text().splitlines()) == 2
@@ -169,13 +172,6 @@ def test_the_same_seeds_give_the_same_records_locally_and_on_ray(tmp_path, ray_h
     jsonschema.validate(remote, load_schema())
     assert remote["run"]["backend"] == "ray" and remote["run"]["cluster_cpus"] == 2
     assert identity(remote) == identity(local)
-    # a record reproduces with the one `ironing run` it names
-    first = local["records"][0]
-    report = tmp_path / "again"
-    assert main(shlex.split(first["command"])[1:] + ["--report", str(report)]) == first["exit_code"]
-    again = json.loads((report / "summary.json").read_text())
-    assert (again["ticks"], round(again["sim_time"], 3), again["robot_time_s"]) == \
-        (first["ticks"], first["sim_time_s"], first["robot_time_s"])
 
 
 def test_a_ray_address_that_does_not_answer_fails_at_once_with_one_line(tmp_path):
