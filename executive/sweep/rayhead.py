@@ -35,7 +35,8 @@ def loopback_env(directory: Path) -> dict:
     if not token.exists():
         token.write_text(secrets.token_hex(32))
     return dict(os.environ, RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_AUTH_TOKEN_PATH=str(token),
-                RAY_USAGE_STATS_ENABLED="0", RAY_GRACEFUL_SHUTDOWN_DRAIN_TIMEOUT_S="0")
+                RAY_USAGE_STATS_ENABLED="0", RAY_GRACEFUL_SHUTDOWN_DRAIN_TIMEOUT_S="0",
+                RAY_TMPDIR=str(directory))  # a driver's session files too: not in the machine's /tmp/ray
 
 
 class LocalHead:
