@@ -17,6 +17,9 @@ Writes OUT_DIR/control.json and OUT_DIR/reachability.png. Figures:
   segment kind summed over the layout (accel_x2: the same with the joint
   acceleration limits doubled, a sensitivity figure);
 - travel_m: greedy (the paper's rule, the baseline) vs optimised transit length;
+- pulls: 40 random bumps (the generator's sizes) anywhere on a cloth filling the work area, planned
+  with motions: how many can be pulled, by which arm, planning ms a bump, robot time a pull (with
+  the arm's park and, for the iron arm, setting the iron on its rest and taking it back);
 - reachability: fraction of the work area the iron arm reaches with the sole
   flat at all four yaws, 2.5 cm grid; base_study: the same on a 5 cm grid for
   a few robot base placements (the rig's default is the chosen one).
@@ -129,6 +132,33 @@ def bench_travel(rig) -> dict:
             "optimised_over_optimal": stats(ratios_o)}
 
 
+def bench_pulls(c: BaxterController, rig, n: int = 40) -> dict:
+    """Pull planning with motions on random bumps (the generator's sizes) anywhere on a cloth filling the work
+    area: how many are planned, by which arm, the planning time a bump, the robot time a pull."""
+    from skills.planning import BumpTarget, plan_pulls, rectangle_outline
+
+    rng = np.random.default_rng(11)
+    cloth = rectangle_outline(rig.work_area_min, rig.work_area_max)
+    planned, arms, ms, seconds, reasons = 0, {}, [], [], []
+    for _ in range(n):
+        s_long = float(rng.uniform(0.015, 0.06))
+        s_short = max(0.012, s_long * float(rng.uniform(0.35, 1.0)))
+        lo, hi = np.array(rig.work_area_min) + 1.5 * s_long, np.array(rig.work_area_max) - 1.5 * s_long
+        b = BumpTarget(tuple(rng.uniform(lo, hi)), (max(s_long, s_short), s_short), float(rng.uniform(0, np.pi)),
+                       min(float(rng.uniform(0.008, 0.03)), 1.2 * s_short), 1e-4)
+        t0 = time.perf_counter()
+        plan = plan_pulls([b], cloth, PlannerConfig.for_rig(rig), rig, reach=c.reach, motions=c)
+        ms.append((time.perf_counter() - t0) * 1e3)
+        if plan.actions:
+            planned += 1
+            arms[plan.actions[0].arm] = arms.get(plan.actions[0].arm, 0) + 1
+            seconds.append(sum(m.duration for _, m in plan.steps))
+        else:
+            reasons.append(plan.rejected[0].reason[:160])
+    return {"bumps": n, "planned": planned, "arms": arms, "planning_ms_per_bump": stats(ms),
+            "robot_s_per_pull_incl_parks_and_rest": stats(seconds) if seconds else None, "rejected": reasons}
+
+
 def reach_png(c: BaxterController, out: Path) -> dict:
     import matplotlib
     matplotlib.use("Agg")
@@ -166,25 +196,11 @@ def base_study() -> list[dict]:
     return rows
 
 
-def mission_press_time(path: Path = Path(__file__).resolve().parents[1] / "trees" / "act.yaml") -> float:
-    """The press time the mission tree gives PlanIroning (trees/act.yaml), else the planner's default."""
-    import yaml
+def mission_press_time(path: Path = Path(__file__).resolve().parents[1] / "trees" / "ironing.yaml") -> float:
+    """The press time the mission tree gives PlanActions (trees/act.yaml, read as ``ironing plan`` reads it)."""
+    from executive.commands.plan import tree_planner_params
 
-    def find(node):
-        if isinstance(node, dict):
-            if node.get("type") == "PlanIroning" and isinstance(node.get("ports"), dict) \
-                    and isinstance(node["ports"].get("press_time"), (int, float)):
-                return float(node["ports"]["press_time"])
-            return next((v for v in map(find, node.values()) if v is not None), None)
-        if isinstance(node, list):
-            return next((v for v in map(find, node) if v is not None), None)
-        return None
-
-    try:
-        found = find(yaml.safe_load(path.read_text()))
-    except (OSError, yaml.YAMLError):
-        found = None
-    return found if found is not None else PlannerConfig().press_time
+    return float(tree_planner_params(path).get("press_time", PlannerConfig().press_time))
 
 
 def main(argv: list[str]) -> int:
@@ -214,6 +230,7 @@ def main(argv: list[str]) -> int:
                           for name, ws in (("3_wrinkles_per_wrinkle_s", LAYOUT_3), ("6_wrinkles_per_wrinkle_s", LAYOUT_6))}
     result["trajectory_ms_per_action"] = stats(gen)
     result["mission_press_time_s"] = mission_press
+    result["pulls"] = bench_pulls(c, rig)
     result["paper_baseline"] = {"seconds_for_3": PAPER_SECONDS_FOR_3, "per_wrinkle_s": PAPER_SECONDS_FOR_3 / 3}
     result["load_average_1min"] = os.getloadavg()[0]  # the machine is shared: generation times scale with it
     result["travel"] = bench_travel(rig)

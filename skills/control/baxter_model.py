@@ -28,6 +28,7 @@ from drivers.robot_model import baxter_urdf_path, baxter_urdf_text
 
 ARM_JOINT_SUFFIXES = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 SOLE_FRAME = "iron_sole"
+LIMIT_SLACK = 1e-5  # rad: how far beyond a joint limit an IK solution may land by the solver's numerics
 
 # Baxter publishes no acceleration limits; these are conservative values
 # (rad/s^2) for smooth position-controlled motion: shoulder/elbow, then wrist.
@@ -103,3 +104,13 @@ class BaxterModel:
 
     def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> bool:
         return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+
+    def onto_limits(self, q: np.ndarray, slack: float = LIMIT_SLACK) -> np.ndarray:
+        """``q`` with the joints that are at most ``slack`` beyond a limit put on it: the QP's own numerical
+        slack (PlaCo keeps limits to ~1e-7 rad), which a driver checking strictly would refuse. Farther
+        beyond is left as it is, for the limit checks to refuse."""
+        out = np.array(q, float)
+        low = (out < self.lower) & (out >= self.lower - slack)
+        high = (out > self.upper) & (out <= self.upper + slack)
+        out[low], out[high] = self.lower[low], self.upper[high]
+        return out

@@ -139,4 +139,4 @@ class FrameIK:
         self.posture.configure("posture", "soft", self.posture_weight)
         if stay_near_seed:
             self.set_posture(self.nominal)
-        return IKResult(best_q, best[0], best[1], it)
+        return IKResult(model.onto_limits(best_q), best[0], best[1], it)

@@ -121,6 +121,12 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
         s = np.minimum(grid[idx] + v[idx] * tau + 0.5 * acc_s[idx] * tau * tau, grid[idx + 1])
         s[-1] = length = float(m - 1)
         q = spline(s)
+        if lower is not None and upper is not None and isinstance(spline, CubicSpline) and \
+                (np.any(q < lower) or np.any(q > upper)):
+            # the spline bulges past a limit between the checked points (waypoints on the limit): the monotone
+            # cubic never leaves its waypoints' range
+            spline = PchipInterpolator(knots, waypoints, axis=0)
+            q = spline(s)
         vel = np.gradient(q, times, axis=0)
         vel[0] = vel[-1] = 0.0
         step_vel = np.diff(q, axis=0) / dt  # what a driver checking successive samples sees

@@ -167,8 +167,9 @@ def _directions(bump: BumpTarget, config: PlannerConfig):
 
 
 def pull_options(k: int, bump: BumpTarget, bumps, pulled: set[int], cloth: ClothOutline, config: PlannerConfig,
-                 rig: Rig, reach: Reach | None, parks: dict, tried=()) -> tuple[list[PullOption], list[str]]:
-    """Every feasible way to pull bump ``k`` (cheapest first), and why the others are not (one reason per kind).
+                 rig: Rig, reach: Reach | None, parks: dict, tried=()) -> tuple[list[PullOption], dict[str, str]]:
+    """Every feasible way to pull bump ``k`` (cheapest first), and why the others are not: the first reason of
+    each kind, by the check that refused it (``reach left``, ``max_pull``, ``cloth_edge`` ...).
 
     ``parks``: arm -> (x, y) of where it waits (the cost of getting there); ``tried``: (bump, pull) of earlier
     iterations.
@@ -226,7 +227,7 @@ def pull_options(k: int, bump: BumpTarget, bumps, pulled: set[int], cloth: Cloth
                 + CORRIDOR_SECONDS * to_edge + (BORDER_SECONDS if border else 0.0)
             options.append(PullOption(action, u, to_edge, cost))
     options.sort(key=lambda o: (o.cost, o.action.arm != rig.pull_arm))
-    return options, list(why.values())
+    return options, why
 
 
 def _reachable_yaw(arm: str, grasp, end, u, config: PlannerConfig, reach: Reach | None):
@@ -317,7 +318,7 @@ def plan_pulls(bumps: list[BumpTarget], cloth=None, config: PlannerConfig | None
         if options:
             choices[k] = options
         else:
-            rejected.append(Rejected(f"bump {k}", _tried(config, rig) + "; ".join(reasons),
+            rejected.append(Rejected(f"bump {k}", _tried(config, rig) + "; ".join(reasons.values()),
                                      check=_main_check(reasons)))
     order = _order(bumps, {k: v[0] for k, v in choices.items()}, rejected)
     if motions is None:
@@ -332,14 +333,11 @@ def _tried(config: PlannerConfig, rig: Rig) -> str:
     return f"no pull is feasible; tried {n_dirs} directions x {len(GRASP_YAWS_DEG)} gripper yaws with {arms}: "
 
 
-def _main_check(reasons: list[str]) -> str:
-    """The check that refused most of a bump's options, as one word (reasons are keyed by kind in order)."""
-    text = " ".join(reasons)
-    for word, check in (("cannot reach", "reach"), ("more than one pull", "max_pull"), ("table", "table"),
-                        ("edge", "cloth_edge"), ("before and the bump still stands", "tried")):
-        if word in text:
-            return check
-    return "reach"
+def _main_check(reasons: dict[str, str]) -> str:
+    """The check to name for a bump no option of which works: the one that refused the options that came
+    farthest (an arm that cannot reach a grasp on the cloth's edge, before a grasp beyond the table ...)."""
+    kinds = {key.split()[0] for key in reasons}
+    return next((k for k in ("reach", "max_pull", "table", "tried", "cloth_edge") if k in kinds), "reach")
 
 
 def _with_motions(order, choices, bumps, rig, config, motions, start, rejected) -> PullPlan:
