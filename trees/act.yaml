@@ -22,7 +22,10 @@ trees:
       children:
         - type: PlanActions
           name: plan
-          ports: {order: optimal, press_depth: 0.010, press_time: 1.2, history: "{history}"}
+          # a 1.2 s press leaves < 10% of a wrinkle (the simulator's rule, press in and out included); a slide at
+          # 0.15 m/s covers each point 1.6 s, running a quarter of the iron (6 cm) past each end (its ends 1.2 s)
+          ports: {order: optimal, press_depth: 0.010, press_time: 1.2, slide_speed: 0.15, slide_overrun: 0.06,
+                  history: "{history}"}
         - type: sequence
           name: pull
           memory: true

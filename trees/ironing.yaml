@@ -27,7 +27,7 @@ trees:
             - type: subtree
               name: iteration
               tree: Iteration
-              repeat: 4                     # the iteration limit: then the mission fails with what is left
+              repeat: 6                     # the iteration limit: then the mission fails with what is left
               until: {key: "@finished", op: "==", value: true}
             - {type: MissionOutcome, name: outcome, ports: {outcome: "{@outcome}"}}
         - type: sequence

@@ -29,7 +29,7 @@ from skills.planning.surface import ClothSurface
 from .baxter_model import SOLE_FRAME, BaxterModel
 from .clearance import LEVER
 
-MARGIN = 0.01  # m the sole's lowest point keeps above the cloth's bound outside planned contact
+MARGIN = 0.005  # m the sole's lowest point keeps above the cloth's bound outside planned contact
 
 
 class SoleClearance:

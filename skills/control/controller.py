@@ -54,8 +54,8 @@ from .bounds import outside_work_area, unsafe
 from .contact import SoleClearance
 from .branches import ik_solutions
 from .ik import FrameIK
-from .motion_plan import (ActionPlan, Approach, ArmTransit, Hold, Line, MotionConfig, Rise, SegmentPlan, Tool,
-                          iron_plan, park_plan, pull_plan, rest_plan)
+from .motion_plan import (PARK_ROUTES, ActionPlan, Approach, ArmTransit, Hold, Line, MotionConfig, Rise,
+                          SegmentPlan, Tool, iron_plan, park_plan, pull_plan, rest_plan)
 from .motions import Motion, MotionResult, MotionSegment, Unreachable
 from .parks import nominal_posture, solve_home
 from .paths import PathSolver
@@ -243,9 +243,15 @@ class BaxterController:
             return self._with_branches(plan, q0, self.clearance_for(iron_on_rest=False), surface)
         if isinstance(action, ParkAction):
             tool = self.iron_tool if action.arm == self.iron_arm else self.tool("grip", action.arm)
-            plan = park_plan(action.label, tool, self.motion, home, self.model.pose(tool.frame, home))
-            return self._run_plan(plan, q0, min_clear_z=plan.floor_z, clearance=clearance,
-                                  surface=None if on_rest else surface)
+            first = None
+            for route in PARK_ROUTES:  # the first that keeps clear of the cloth and the other arm
+                plan = park_plan(action.label, tool, self.motion, home, self.model.pose(tool.frame, home), route)
+                parked = self._run_plan(plan, q0, min_clear_z=plan.floor_z, clearance=clearance,
+                                        surface=None if on_rest else surface)
+                if parked.ok:
+                    return parked
+                first = first or parked
+            return first
         if isinstance(action, IronAction):
             if on_rest:
                 return Unreachable(f"{action.label}: the iron is on its rest (take it back first)", segment="check")
@@ -360,14 +366,14 @@ class BaxterController:
         segments, q, t = [], q0, 0.0
         worst = (0.0, 0.0)
         for seg in plan.segments:
-            built = self._segment(plan, seg, q, min_clear_z, approach_goal, allow_joint=True)
+            built = self._segment(plan, seg, q, min_clear_z, approach_goal, allow_joint=True, surface=surface)
             if isinstance(built, Unreachable):
                 return built
             traj, errs, joint_route = built
             where = f"{plan.label}: {seg.label}"
             clash = self._clash(clearance, traj, where, seg.label) or self._sole_problem(seg, traj, surface, where)
             if clash is not None and joint_route:
-                built = self._segment(plan, seg, q, min_clear_z, approach_goal, allow_joint=False)
+                built = self._segment(plan, seg, q, min_clear_z, approach_goal, allow_joint=False, surface=surface)
                 if isinstance(built, Unreachable):
                     return built
                 traj, errs, _ = built
@@ -380,8 +386,19 @@ class BaxterController:
             q = traj.positions[-1]
         return Motion(plan.label, tuple(segments), worst)
 
-    def _segment(self, plan: ActionPlan, seg, q, min_clear_z, approach_goal, *, allow_joint: bool):
-        """One segment from ``q``: (trajectory, worst IK error, used a joint-space approach) or Unreachable."""
+    def _segment(self, plan: ActionPlan, seg, q, min_clear_z, approach_goal, *, allow_joint: bool, surface=None):
+        """One segment from ``q``: (trajectory, worst IK error, used a joint-space approach) or Unreachable.
+        While a "clear" segment of the iron is solved, its joint-space moves keep the sole's footprint above
+        ``surface`` at every waypoint (else a higher route is taken)."""
+        if surface is not None and seg.sole == "clear":
+            margin = self.sole_clearance.margin
+            self.paths.footprint_ok = lambda w: self.sole_clearance.gap(w, surface)[0] >= margin
+        try:
+            return self._solve_segment(plan, seg, q, min_clear_z, approach_goal, allow_joint=allow_joint)
+        finally:
+            self.paths.footprint_ok = None
+
+    def _solve_segment(self, plan: ActionPlan, seg, q, min_clear_z, approach_goal, *, allow_joint: bool):
         tool, where = plan.tool, f"{plan.label}: {seg.label}"
         parts = []
         worst = (0.0, 0.0)

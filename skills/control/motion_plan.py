@@ -207,8 +207,16 @@ def rest_plan(a: RestAction, rest: np.ndarray, tool: Tool, m: MotionConfig, park
     return ActionPlan(a.label, tool, segments, above, m.surface_z)
 
 
-def park_plan(label: str, tool: Tool, m: MotionConfig, park: np.ndarray, above: np.ndarray) -> ActionPlan:
-    """``tool``'s arm back to its joints in ``park`` (``above``: the park's tool pose): straight up to the
-    park's height first (a joint-space move from just above the cloth may tilt the sole into it)."""
-    pieces = (Rise(float(above[2, 3]), m.vertical_speed), ArmTransit(tool.arm, park, m.transit_speed))
-    return ActionPlan(label, tool, (SegmentPlan("park", pieces),), above, m.surface_z)
+PARK_ROUTES = ("joint", "rise", "approach")
+
+
+def park_plan(label: str, tool: Tool, m: MotionConfig, park: np.ndarray, above: np.ndarray,
+              route: str) -> ActionPlan:
+    """``tool``'s arm back to its joints in ``park`` (``above``: the park's tool pose) by ``route``: "joint"
+    (straight in joint space), "rise" (straight up to the park's height first: a joint-space move from just
+    above the cloth may tilt the sole into it), "approach" (to the park's pose as an approach goes, then to
+    its joints: a straight line where the joint-space one passes the other arm)."""
+    first = {"joint": (), "rise": (Rise(float(above[2, 3]), m.vertical_speed),),
+             "approach": (Approach(above, m.transit_speed),)}[route]
+    return ActionPlan(label, tool, (SegmentPlan("park", first + (ArmTransit(tool.arm, park, m.transit_speed),)),),
+                      above, m.surface_z)

@@ -33,6 +33,10 @@ class PathSolver:
         self.model = model
         self.motion = motion
         self.solve_anywhere = solve_anywhere
+        # while a segment that carries the iron is solved: the test its joint-space moves must pass at every
+        # waypoint (the sole's footprint above the cloth, skills.control.contact), so that a route that would
+        # dip it is given up for a higher one here rather than refused after timing
+        self.footprint_ok = None
 
     def cartesian(self, tool: Tool, corners, q, speed, where, name, min_clear_z):
         """Straight lines through ``corners`` from ``q``: [piece] or Unreachable (also when a corner-to-corner
@@ -135,11 +139,13 @@ class PathSolver:
 
     def joint_move(self, tool: Tool, q0, q1, speed, floor):
         """A straight joint-space path from q0 to q1 as a piece, or None if the tool would come below
-        ``floor`` on the way."""
+        ``floor`` on the way (or the sole's footprint too near the cloth, with ``footprint_ok``)."""
         n = max(2, int(np.ceil(np.max(np.abs(q1 - q0)) / JOINT_PATH_STEP)) + 1)
         waypoints = q0[None] + (q1 - q0)[None] * np.linspace(0.0, 1.0, n)[:, None]
         xyz = np.array([self.model.pose(tool.frame, w)[:3, 3] for w in waypoints])
         if xyz[:, 2].min() < floor - 1e-6:
+            return None
+        if self.footprint_ok is not None and not all(self.footprint_ok(w) for w in waypoints[1:]):
             return None
         lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xyz, axis=0), axis=1))])
         return waypoints, lengths, speed, (0.0, 0.0)

@@ -355,41 +355,38 @@ def _sequence(order, choices, rig, motions, start, *, iron_arm: bool):
     """(steps, rejected) from ``start``, or None when the iron set down could not be taken back.
 
     An arm stays where its pull ended while it pulls again; it is parked (``ParkAction``) before the other
-    arm moves and at the end, so that the idle arm is always clear of the one at work."""
+    arm moves and at the end, so that the idle arm is always clear of the one at work. An option is only
+    taken if its arm can also be parked from where it ends (that park is the one used)."""
     q = motions.home_configuration() if start is None else np.asarray(start, float)
-    on_rest, away = False, None  # the iron on its rest; the arm not at its park
+    on_rest = False
+    away = None  # (arm, its park: (action, motion)) of the arm that is not at its park
     steps_done, rejected = [], []
     for k in order:
         failures = []
         for option in [o for o in choices[k] if iron_arm or o.action.arm == rig.pull_arm][:MOTION_TRIES]:
             a = option.action
-            plan = []
-            if away is not None and away != a.arm:
-                plan.append(ParkAction(away))
-            if a.arm == rig.iron.arm and not on_rest:
-                plan.append(RestAction("set_down", rig.iron.arm))
-            plan.append(a)
-            steps, why = _motions(plan, q, on_rest, motions)
+            before = [away[1]] if away is not None and away[0] != a.arm else []
+            state = before[0][1].final_positions if before else q
+            plan = [RestAction("set_down", rig.iron.arm)] if a.arm == rig.iron.arm and not on_rest else []
+            steps, why = _motions(plan + [a, ParkAction(a.arm)], state, on_rest, motions)
             if why:
                 failures.append(f"{a.arm} arm towards ({a.direction[0]:+.2f}, {a.direction[1]:+.2f}): {why}")
                 continue
-            steps_done += steps
-            q, on_rest, away = steps[-1][1].final_positions, on_rest or a.arm == rig.iron.arm, a.arm
+            steps_done += before + steps[:-1]
+            q, on_rest, away = steps[-2][1].final_positions, on_rest or a.arm == rig.iron.arm, (a.arm, steps[-1])
             break
         else:
             why = "; ".join(failures[:3]) or "the only options need the iron arm, whose iron could not be taken back"
             rejected.append(Rejected(f"bump {k}", "no pull can be done: " + why, check="motion"))
-    end = []
-    if away is not None and not (on_rest and away == rig.iron.arm):  # taking the iron back ends at its park
-        end.append(ParkAction(away))
+    if away is not None and not (on_rest and away[0] == rig.iron.arm):  # taking the iron back ends at its park
+        steps_done.append(away[1])
+        q = away[1][1].final_positions
     if on_rest:
-        end.append(RestAction("take_back", rig.iron.arm))
-    steps, why = _motions(end, q, on_rest, motions)
-    if why:
-        if on_rest:
+        steps, why = _motions([RestAction("take_back", rig.iron.arm)], q, True, motions)
+        if why:
             return None
-        rejected.append(Rejected(f"{away} arm", f"could not be parked after its pulls: {why}", check="motion"))
-    return steps_done + steps, rejected
+        steps_done += steps
+    return steps_done, rejected
 
 
 def _motions(actions, q, on_rest: bool, motions):

@@ -1,6 +1,7 @@
-# A cloth larger than the work area: no edge of it is seen, so its bump cannot be pulled. Everything else is
-# still done (issue 11: the mission stopped with every wrinkle on the cloth): the wrinkles clear of the bump's
-# keep-out are ironed, and the mission ends "left: 1" with the bump and why.
+# A cloth larger than the work area: none of its edges is seen, and a pull where it meets the work area's border
+# grasps no edge (the edge lies beyond), so its bump cannot be pulled. Everything else is still done (issue 11:
+# the mission stopped with every wrinkle on the cloth): the wrinkles clear of the bump's keep-out are ironed, and
+# the mission ends "left: 1" with the bump and why (check "tried").
 format: ironing-scenario/1
 seed: 24
 cloth:
