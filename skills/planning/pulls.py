@@ -34,8 +34,10 @@ For each bump above the pulling threshold (``config.thresholds``):
   and the reason says what was tried and why each kind failed.
 
 Order: pull j would undo an earlier pull i when j's corridor holds bump i's centre and the two pulls
-are opposed (negative dot product): j then must come first. Otherwise larger bumps (by volume) go
-first. A cycle of such constraints cannot be ordered: the smallest bump *on the cycle* is rejected.
+are opposed (negative dot product): j then must come first. Otherwise the free arm's pulls go first
+and the iron arm's last (the iron is set down once and taken back at the end; every change of arm
+parks the other), each arm's larger bumps (by volume) first. A cycle of such constraints cannot be
+ordered: the smallest bump *on the cycle* is rejected.
 """
 
 from __future__ import annotations
@@ -320,7 +322,7 @@ def plan_pulls(bumps: list[BumpTarget], cloth=None, config: PlannerConfig | None
         else:
             rejected.append(Rejected(f"bump {k}", _tried(config, rig) + "; ".join(reasons.values()),
                                      check=_main_check(reasons)))
-    order = _order(bumps, {k: v[0] for k, v in choices.items()}, rejected)
+    order = _order(bumps, {k: v[0] for k, v in choices.items()}, rejected, rig.pull_arm)
     if motions is None:
         return PullPlan(tuple(choices[k][0].action for k in order), tuple(rejected))
     return _with_motions(order, choices, bumps, rig, config, motions, start, rejected)
@@ -404,8 +406,9 @@ def _motions(actions, q, on_rest: bool, motions):
     return steps, ""
 
 
-def _order(bumps, chosen: dict[int, PullOption], rejected: list[Rejected]) -> list[int]:
-    """The bumps of ``chosen`` in pulling order (see the module doc); a cycle's smallest bump is rejected."""
+def _order(bumps, chosen: dict[int, PullOption], rejected: list[Rejected], pull_arm: str = "left") -> list[int]:
+    """The bumps of ``chosen`` in pulling order (see the module doc); a cycle's smallest bump is rejected.
+    ``pull_arm``: the free arm (its pulls first)."""
     ids = list(chosen)
     before = {k: set() for k in ids}  # before[i]: pulls that must come before i
     for i in ids:
@@ -416,6 +419,7 @@ def _order(bumps, chosen: dict[int, PullOption], rejected: list[Rejected]) -> li
                 before[i].add(j)
     order: list[int] = []
     remaining = set(ids)
+    arm = None
     while remaining:
         free = [k for k in remaining if not (before[k] & remaining)]
         if not free:
@@ -426,7 +430,10 @@ def _order(bumps, chosen: dict[int, PullOption], rejected: list[Rejected]) -> li
                                      "(opposed pulls across each other); the larger bump is pulled", check="order"))
             remaining.remove(drop)
             continue
-        nxt = max(free, key=lambda k: (bumps[k].volume, -k))
+        # the arm at work keeps working, the free arm first: fewer parks, the iron set down once
+        nxt = max(free, key=lambda k: (chosen[k].action.arm == arm, chosen[k].action.arm == pull_arm,
+                                       bumps[k].volume, -k))
+        arm = chosen[nxt].action.arm
         order.append(nxt)
         remaining.remove(nxt)
     return order

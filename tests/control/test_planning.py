@@ -516,3 +516,19 @@ def test_a_pull_off_the_short_axis_is_lengthened_by_what_it_takes_up():
     off = math.degrees(math.acos(abs(a.direction[1])))
     assert a.distance >= only_cone.pull_distance(a.excess / pull_effect(ridge, a.direction)) - 1e-12
     assert off in (pytest.approx(0.0, abs=1e-6), pytest.approx(40.0))
+
+
+def test_the_free_arm_pulls_first_and_the_iron_arm_s_pulls_come_together():
+    class NearReach:  # the free (left) arm reaches x < 0.1 only; the iron arm everywhere
+        def check_iron(self, xy, yaw, z=0.0):
+            return ReachCheck(True)
+
+        def check_grasp(self, xy, yaw, z=0.0, arm=None):
+            ok = arm == RIG.iron.arm or xy[0] < 0.1
+            return ReachCheck(ok, 0.0 if ok else 0.05, 0.0)
+
+    bumps = [BumpTarget((0.20, 0.0), (0.05, 0.02), math.pi / 2, 0.015, 9e-5),   # iron arm, largest
+             BumpTarget((-0.20, 0.05), (0.05, 0.02), math.pi / 2, 0.015, 5e-5),  # free arm
+             BumpTarget((0.18, -0.15), (0.04, 0.02), 0.0, 0.012, 3e-5)]          # iron arm, smallest
+    plan = plan_pulls(bumps, None, CFG, RIG, reach=NearReach())
+    assert [(a.bump, a.arm) for a in plan.actions] == [(1, RIG.pull_arm), (0, RIG.iron.arm), (2, RIG.iron.arm)]
