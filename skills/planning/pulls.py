@@ -34,8 +34,10 @@ For each bump above the pulling threshold (``config.thresholds``):
   and the reason says what was tried and why each kind failed.
 
 Order: pull j would undo an earlier pull i when j's corridor holds bump i's centre and the two pulls
-are opposed (negative dot product): j then must come first. Otherwise larger bumps (by volume) go
-first. A cycle of such constraints cannot be ordered: the smallest bump *on the cycle* is rejected.
+are opposed (negative dot product): j then must come first. Otherwise the free arm's pulls go first
+and the iron arm's last (the iron is set down once and taken back at the end; every change of arm
+parks the other), each arm's larger bumps (by volume) first. A cycle of such constraints cannot be
+ordered: the smallest bump *on the cycle* is rejected.
 """
 
 from __future__ import annotations
@@ -167,8 +169,9 @@ def _directions(bump: BumpTarget, config: PlannerConfig):
 
 
 def pull_options(k: int, bump: BumpTarget, bumps, pulled: set[int], cloth: ClothOutline, config: PlannerConfig,
-                 rig: Rig, reach: Reach | None, parks: dict, tried=()) -> tuple[list[PullOption], list[str]]:
-    """Every feasible way to pull bump ``k`` (cheapest first), and why the others are not (one reason per kind).
+                 rig: Rig, reach: Reach | None, parks: dict, tried=()) -> tuple[list[PullOption], dict[str, str]]:
+    """Every feasible way to pull bump ``k`` (cheapest first), and why the others are not: the first reason of
+    each kind, by the check that refused it (``reach left``, ``max_pull``, ``cloth_edge`` ...).
 
     ``parks``: arm -> (x, y) of where it waits (the cost of getting there); ``tried``: (bump, pull) of earlier
     iterations.
@@ -226,7 +229,7 @@ def pull_options(k: int, bump: BumpTarget, bumps, pulled: set[int], cloth: Cloth
                 + CORRIDOR_SECONDS * to_edge + (BORDER_SECONDS if border else 0.0)
             options.append(PullOption(action, u, to_edge, cost))
     options.sort(key=lambda o: (o.cost, o.action.arm != rig.pull_arm))
-    return options, list(why.values())
+    return options, why
 
 
 def _reachable_yaw(arm: str, grasp, end, u, config: PlannerConfig, reach: Reach | None):
@@ -317,9 +320,9 @@ def plan_pulls(bumps: list[BumpTarget], cloth=None, config: PlannerConfig | None
         if options:
             choices[k] = options
         else:
-            rejected.append(Rejected(f"bump {k}", _tried(config, rig) + "; ".join(reasons),
+            rejected.append(Rejected(f"bump {k}", _tried(config, rig) + "; ".join(reasons.values()),
                                      check=_main_check(reasons)))
-    order = _order(bumps, {k: v[0] for k, v in choices.items()}, rejected)
+    order = _order(bumps, {k: v[0] for k, v in choices.items()}, rejected, rig.pull_arm)
     if motions is None:
         return PullPlan(tuple(choices[k][0].action for k in order), tuple(rejected))
     return _with_motions(order, choices, bumps, rig, config, motions, start, rejected)
@@ -332,14 +335,11 @@ def _tried(config: PlannerConfig, rig: Rig) -> str:
     return f"no pull is feasible; tried {n_dirs} directions x {len(GRASP_YAWS_DEG)} gripper yaws with {arms}: "
 
 
-def _main_check(reasons: list[str]) -> str:
-    """The check that refused most of a bump's options, as one word (reasons are keyed by kind in order)."""
-    text = " ".join(reasons)
-    for word, check in (("cannot reach", "reach"), ("more than one pull", "max_pull"), ("table", "table"),
-                        ("edge", "cloth_edge"), ("before and the bump still stands", "tried")):
-        if word in text:
-            return check
-    return "reach"
+def _main_check(reasons: dict[str, str]) -> str:
+    """The check to name for a bump no option of which works: the one that refused the options that came
+    farthest (an arm that cannot reach a grasp on the cloth's edge, before a grasp beyond the table ...)."""
+    kinds = {key.split()[0] for key in reasons}
+    return next((k for k in ("reach", "max_pull", "table", "tried", "cloth_edge") if k in kinds), "reach")
 
 
 def _with_motions(order, choices, bumps, rig, config, motions, start, rejected) -> PullPlan:
@@ -357,41 +357,38 @@ def _sequence(order, choices, rig, motions, start, *, iron_arm: bool):
     """(steps, rejected) from ``start``, or None when the iron set down could not be taken back.
 
     An arm stays where its pull ended while it pulls again; it is parked (``ParkAction``) before the other
-    arm moves and at the end, so that the idle arm is always clear of the one at work."""
+    arm moves and at the end, so that the idle arm is always clear of the one at work. An option is only
+    taken if its arm can also be parked from where it ends (that park is the one used)."""
     q = motions.home_configuration() if start is None else np.asarray(start, float)
-    on_rest, away = False, None  # the iron on its rest; the arm not at its park
+    on_rest = False
+    away = None  # (arm, its park: (action, motion)) of the arm that is not at its park
     steps_done, rejected = [], []
     for k in order:
         failures = []
         for option in [o for o in choices[k] if iron_arm or o.action.arm == rig.pull_arm][:MOTION_TRIES]:
             a = option.action
-            plan = []
-            if away is not None and away != a.arm:
-                plan.append(ParkAction(away))
-            if a.arm == rig.iron.arm and not on_rest:
-                plan.append(RestAction("set_down", rig.iron.arm))
-            plan.append(a)
-            steps, why = _motions(plan, q, on_rest, motions)
+            before = [away[1]] if away is not None and away[0] != a.arm else []
+            state = before[0][1].final_positions if before else q
+            plan = [RestAction("set_down", rig.iron.arm)] if a.arm == rig.iron.arm and not on_rest else []
+            steps, why = _motions(plan + [a, ParkAction(a.arm)], state, on_rest, motions)
             if why:
                 failures.append(f"{a.arm} arm towards ({a.direction[0]:+.2f}, {a.direction[1]:+.2f}): {why}")
                 continue
-            steps_done += steps
-            q, on_rest, away = steps[-1][1].final_positions, on_rest or a.arm == rig.iron.arm, a.arm
+            steps_done += before + steps[:-1]
+            q, on_rest, away = steps[-2][1].final_positions, on_rest or a.arm == rig.iron.arm, (a.arm, steps[-1])
             break
         else:
             why = "; ".join(failures[:3]) or "the only options need the iron arm, whose iron could not be taken back"
             rejected.append(Rejected(f"bump {k}", "no pull can be done: " + why, check="motion"))
-    end = []
-    if away is not None and not (on_rest and away == rig.iron.arm):  # taking the iron back ends at its park
-        end.append(ParkAction(away))
+    if away is not None and not (on_rest and away[0] == rig.iron.arm):  # taking the iron back ends at its park
+        steps_done.append(away[1])
+        q = away[1][1].final_positions
     if on_rest:
-        end.append(RestAction("take_back", rig.iron.arm))
-    steps, why = _motions(end, q, on_rest, motions)
-    if why:
-        if on_rest:
+        steps, why = _motions([RestAction("take_back", rig.iron.arm)], q, True, motions)
+        if why:
             return None
-        rejected.append(Rejected(f"{away} arm", f"could not be parked after its pulls: {why}", check="motion"))
-    return steps_done + steps, rejected
+        steps_done += steps
+    return steps_done, rejected
 
 
 def _motions(actions, q, on_rest: bool, motions):
@@ -409,8 +406,9 @@ def _motions(actions, q, on_rest: bool, motions):
     return steps, ""
 
 
-def _order(bumps, chosen: dict[int, PullOption], rejected: list[Rejected]) -> list[int]:
-    """The bumps of ``chosen`` in pulling order (see the module doc); a cycle's smallest bump is rejected."""
+def _order(bumps, chosen: dict[int, PullOption], rejected: list[Rejected], pull_arm: str = "left") -> list[int]:
+    """The bumps of ``chosen`` in pulling order (see the module doc); a cycle's smallest bump is rejected.
+    ``pull_arm``: the free arm (its pulls first)."""
     ids = list(chosen)
     before = {k: set() for k in ids}  # before[i]: pulls that must come before i
     for i in ids:
@@ -421,6 +419,7 @@ def _order(bumps, chosen: dict[int, PullOption], rejected: list[Rejected]) -> li
                 before[i].add(j)
     order: list[int] = []
     remaining = set(ids)
+    arm = None
     while remaining:
         free = [k for k in remaining if not (before[k] & remaining)]
         if not free:
@@ -431,7 +430,10 @@ def _order(bumps, chosen: dict[int, PullOption], rejected: list[Rejected]) -> li
                                      "(opposed pulls across each other); the larger bump is pulled", check="order"))
             remaining.remove(drop)
             continue
-        nxt = max(free, key=lambda k: (bumps[k].volume, -k))
+        # the arm at work keeps working, the free arm first: fewer parks, the iron set down once
+        nxt = max(free, key=lambda k: (chosen[k].action.arm == arm, chosen[k].action.arm == pull_arm,
+                                       bumps[k].volume, -k))
+        arm = chosen[nxt].action.arm
         order.append(nxt)
         remaining.remove(nxt)
     return order
