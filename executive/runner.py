@@ -69,6 +69,7 @@ from drivers.lifecycle import State
 from drivers.yamlsource import ConfigError
 from drivers.clock import SimClock, WallClock
 from drivers.profile import build_drivers, load_profile, make_clock
+from skills.safety import robot_stopped
 
 from .builder import BuiltTree, build_tree
 from .errors import UsageError
@@ -494,7 +495,7 @@ class Session:
                 state, unreadable = robot.poll_trajectory().state, None
             except Exception as e:
                 state, unreadable = None, e
-                if _estopped(robot):
+                if robot_stopped(robot):
                     self.out.write(f"halt t={self.clock.now():.2f}: {robot.name} is stopped by the e-stop: "
                                    "nothing moves\n")
                     return waited
@@ -612,13 +613,6 @@ class Session:
         if problems:
             result.summary["report_errors"] = problems
         (d / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
-
-
-def _estopped(robot) -> bool:
-    try:
-        return bool(robot.estopped())
-    except Exception:  # unknown: not said to be stopped
-        return False
 
 
 def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardware: str | Path | None = None,

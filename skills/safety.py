@@ -28,6 +28,14 @@ def sole_height(controller, robot) -> float:
     return float(controller.soleplate_pose(robot.joint_state())[2, 3]) - controller.motion.surface_z
 
 
+def robot_stopped(robot) -> bool:
+    """True if the robot says an e-stop stopped it (until the operator's reset); False if it cannot say."""
+    try:
+        return bool(robot.estopped())
+    except Exception:
+        return False
+
+
 def lift_iron(robot, controller, lift_height: float = 0.05) -> str:
     """Cancel the current motion and raise the iron straight up to ``lift_height`` above the cloth.
 
