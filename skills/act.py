@@ -26,7 +26,7 @@ from .planning.actions import PullAction, RestAction
 from .planning.config import MAX_PRESS_TIME, press_protected
 from .ports import Port
 from .resources import controller_of, rig_of
-from .safety import lift_iron
+from .safety import lift_iron, robot_stopped
 
 START_TOLERANCE = 1e-3  # rad: a planned motion is sent as it is when the robot is this close to its start
 ON_CLOTH = 0.005  # m: on its way down to or up from a contact, a sole this low counts as resting on the cloth
@@ -300,7 +300,7 @@ class ExecutePull(_ExecuteActions):
     def make_safe(self) -> None:
         steps = [self.robot.cancel]
         action = self._steps[self._index][0] if self._index < len(getattr(self, "_steps", [])) else None
-        if isinstance(action, PullAction):
+        if isinstance(action, PullAction) and not robot_stopped(self.robot):  # an e-stopped robot gets nothing
             steps.append(lambda: self.robot.set_gripper(action.arm, False))
         for step in steps:
             try:

@@ -114,3 +114,10 @@ def test_ironing_run_on_a_terminal_offers_the_reset_at_an_estop_prompt(tmp_path)
     assert proc.returncode == 3, text[-2000:]
     assert "THE IRON IS ON THE CLOTH" in text and "the iron is off the cloth" in text
     assert "(exit 3): robot: e-stop" in text and "Traceback" not in text
+
+
+def test_an_estop_mid_grasp_sends_the_gripper_nothing(reference):
+    case = run_case(reference, "estop_held", reference.phases["grasp"])
+    check_invariants(case, reference)
+    assert not [e for e in case.result.errors if e["phase"] == "terminate" and e["path"].endswith("pull/execute")]
+    assert case.truth.samples[-1].grippers == case.truth.after(case.at)[0].grippers  # still closed on the cloth
