@@ -27,7 +27,6 @@ reported at its line.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,7 +37,7 @@ from . import registry
 from .base import ROLES, DriverSet
 from .clock import Clock, SimClock, WallClock
 from .rig import RIG_SCHEMA, Rig, rig_problems
-from .yamlsource import ConfigError, Locator, Problem, format_path, load
+from .yamlsource import ConfigError, Locator, Problem, format_path, load, non_finite
 
 FORMAT = "ironing-hardware/1"
 PROFILE_DIR = Path(__file__).resolve().parent.parent / "trees" / "hardware"
@@ -81,17 +80,6 @@ def _schema_problems(schema: dict, value: Any, base: tuple, where: Locator) -> l
             continue
         out.append(where.problem(path, msg))
     return out
-
-
-def _non_finite(value: Any, path: tuple, where: Locator) -> list[Problem]:
-    """A problem for every NaN or infinite number in ``value`` (a YAML ``.nan``, ``.inf`` or ``1e999``)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return [where.problem(path, f"{value} is not a finite number")]
-    if isinstance(value, dict):
-        return [p for k, v in value.items() for p in _non_finite(v, path + (k,), where)]
-    if isinstance(value, list):
-        return [p for i, v in enumerate(value) for p in _non_finite(v, path + (i,), where)]
-    return []
 
 
 def _node_ids(value: Any, path: tuple) -> list[tuple[tuple, Any]]:
@@ -143,9 +131,9 @@ def load_profile(path: str | Path) -> Profile:
     clock = data.get("clock", "wall")
     if clock not in ("sim", "wall"):
         problems.append(where.problem(("clock",), f"clock is sim or wall, not {clock!r}"))
-    non_finite = _non_finite(data, (), where)
-    problems += non_finite
-    said = {p.path for p in non_finite}  # "nan is not a finite number" says enough: no "nan is not <= 2" too
+    infinite = non_finite(data, (), where)
+    problems += infinite
+    said = {p.path for p in infinite}  # "nan is not a finite number" says enough: no "nan is not <= 2" too
     rig_params = data.get("rig") or {}
     rig_schema = [p for p in _schema_problems(RIG_SCHEMA, rig_params, ("rig",), where) if p.path not in said]
     problems += rig_schema
@@ -184,7 +172,7 @@ def load_profile(path: str | Path) -> Profile:
                                                     at + ("params",), where) if p.path not in said]
         problems += param_schema
         check = getattr(cls, "param_problems", None)
-        if check is not None and not param_schema and not _non_finite(params, (), where):
+        if check is not None and not param_schema and not non_finite(params, (), where):
             problems += [where.problem(at + ("params",) + tuple(p), message) for p, message in check(params)]
         specs[role] = DeviceSpec(role, entry["driver"], params, cls)
     problems += _bus_problems(specs, where)

@@ -18,6 +18,7 @@ refused at the line where it goes too deep, and a file larger than
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -77,6 +78,18 @@ class Locator:
     def problem(self, path: PathKey, message: str) -> Problem:
         line, col = self.where(path)
         return Problem(self.file, line, col, format_path(path), message)
+
+
+def non_finite(value: Any, path: PathKey, where: Locator) -> list[Problem]:
+    """A problem for every NaN or infinite number in ``value`` (a YAML ``.nan``, ``.inf`` or ``1e999``):
+    JSON Schema lets them pass every bound, so each validator asks this too."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return [where.problem(path, f"{value} is not a finite number")]
+    if isinstance(value, dict):
+        return [p for k, v in value.items() for p in non_finite(v, tuple(path) + (k,), where)]
+    if isinstance(value, list):
+        return [p for i, v in enumerate(value) for p in non_finite(v, tuple(path) + (i,), where)]
+    return []
 
 
 def _build(node: yaml.Node, path: tuple, marks: dict, problems: list, file: str) -> Any:
