@@ -32,7 +32,7 @@ from typing import Any
 import jsonschema
 import numpy as np
 
-from ..yamlsource import ConfigError, Locator, Problem, loads, load
+from ..yamlsource import ConfigError, Locator, Problem, loads, load, non_finite
 from .geometry import Pose2D, arc_length
 
 FORMAT = "ironing-scenario/1"
@@ -270,17 +270,6 @@ def _schema_problems(data: Any, where: Locator) -> list[Problem]:
     return out
 
 
-def _non_finite(value: Any, path: tuple, where: Locator) -> list[Problem]:
-    """JSON Schema lets NaN and infinity pass every bound: name each one."""
-    if isinstance(value, float) and not np.isfinite(value):
-        return [where.problem(path, f"{value} is not a finite number")]
-    if isinstance(value, dict):
-        return [p for k, v in value.items() for p in _non_finite(v, path + (k,), where)]
-    if isinstance(value, list):
-        return [p for i, v in enumerate(value) for p in _non_finite(v, path + (i,), where)]
-    return []
-
-
 @dataclass(frozen=True)
 class _ClothArea:
     """The cloth rectangle as validation sees it: half sizes and pose."""
@@ -322,7 +311,7 @@ def _pose(d: dict | None) -> Pose2D:
 
 def _semantic_problems(data: dict, where: Locator) -> list[Problem]:
     """Checks the schema cannot express: finite numbers, everything inside the cloth, fault fields per kind."""
-    out: list[Problem] = _non_finite(data, (), where)
+    out: list[Problem] = non_finite(data, (), where)
     area = _cloth_area(data)
     for section, check in (("bumps", _check_bump), ("wrinkles", _check_wrinkle), ("faults", _check_fault)):
         items = data.get(section)
