@@ -38,7 +38,7 @@ from drivers.errors import CommandRefused
 
 IRON_DOWN = 0.02  # m: a sole lower than this above the cloth is down (descending, pressing, sliding, lifting off)
 HEALTH_WAIT = 3.0  # s the tree stays paused for a device that fell sick while the iron was down
-RELEASE_WAIT = 60.0  # s of simulated time the operator's reset waits for the scenario's e-stop release
+RELEASE_WAIT = 30.0  # s of simulated time the operator's reset waits for the scenario's e-stop release
 
 
 @dataclass(frozen=True)

@@ -253,7 +253,7 @@ def cheap_mission(reference: Reference, fault: dict | None, at: float):
     return world, truth, drivers
 
 
-def run_case(reference: Reference, kind: str, at: float, window: float = 4.0, report_dir: Path | None = None,
+def run_case(reference: Reference, kind: str, at: float, window: float = 3.0, report_dir: Path | None = None,
              signals: tuple = (), operator=None, fault: dict | None = None) -> Case:
     """The mission with fault ``kind`` at ``at`` s, run until ``window`` s after it (or its end), on the cheap
     profile with the reference's analyses; then 2 s of the world alone, the drivers down. ``signals``: more

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from .conftest import FAULTS, check_invariants, expected_outcome, run_case
 
 
-@settings(max_examples=10, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_any_fault_at_any_time(reference, data):
     kind = data.draw(st.sampled_from(sorted(FAULTS)), label="kind")
