@@ -72,7 +72,7 @@ class SafetyGuard:
     def __init__(self, drivers, clock) -> None:
         self.drivers = drivers
         self.clock = clock
-        self.handled: set[tuple[str, str]] = set()  # (device, problem) pairs a pause was already made for
+        self.handled: set[str] = set()  # devices a pause was already made for, sick since then
 
     def look(self) -> Verdict:
         robot = self.drivers.robot if self.drivers is not None else None
@@ -100,12 +100,12 @@ class SafetyGuard:
         return height is None or height < IRON_DOWN
 
     def new_problems(self, verdict: Verdict) -> dict:
-        """The sick devices of ``verdict`` not yet paused for; forgets a device's problems once it is healthy."""
-        self.handled = {(d, p) for d, p in self.handled if verdict.sick.get(d) == p}
-        return {d: p for d, p in verdict.sick.items() if (d, p) not in self.handled}
+        """The sick devices of ``verdict`` not yet paused for (a device is forgotten once it is well again)."""
+        self.handled &= set(verdict.sick)
+        return {d: p for d, p in verdict.sick.items() if d not in self.handled}
 
     def mark_handled(self, problems: dict) -> None:
-        self.handled |= set(problems.items())
+        self.handled |= set(problems)
 
 
 def iron_height(drivers) -> float | None:

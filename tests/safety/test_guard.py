@@ -28,3 +28,21 @@ def test_a_lamp_dying_mid_slide_lifts_the_iron_then_the_next_scan_stops_the_miss
     assert (case.result.outcome, case.result.exit_code) == ("FAILURE", 1)
     assert "lights/light 2: open load (dead lamp)" in case.out and "still sick after 3 s" in case.out
     assert any("light 2" in e["error"] and e["path"].endswith("scan/lights") for e in case.result.errors)
+
+
+def test_a_device_is_paused_for_once_while_it_stays_sick_whatever_it_says():
+    from drivers.base import DriverSet
+    from drivers.clock import SimClock
+    from executive.guard import SafetyGuard, Verdict
+
+    guard = SafetyGuard(DriverSet(), SimClock())
+
+    def sick(message):
+        return Verdict(None, {"mount": message} if message else {}, True)
+
+    first = guard.new_problems(sick("mount/pan: no heartbeat for 0.30 s"))
+    assert first == {"mount": "mount/pan: no heartbeat for 0.30 s"}
+    guard.mark_handled(first)
+    assert guard.new_problems(sick("mount/pan: no heartbeat for 0.40 s")) == {}  # the same sickness
+    assert guard.new_problems(sick(None)) == {}  # well again: forgotten
+    assert guard.new_problems(sick("mount: drive in FAULT")) == {"mount": "mount: drive in FAULT"}
