@@ -1,12 +1,15 @@
-"""Benchmark of the CANopen mount on simulated drives (python-can virtual bus, same process).
+"""Benchmark of the CANopen mount on the strict simulated drives (in-process bus, same process).
 
 Prints JSON:
 
 - ``ack_latency_ms``: command -> acknowledgement, from writing a set-point
   (RPDO: target + new-set-point bit) to reading the drive's set-point
   acknowledge (SYNC -> TPDO with statusword bit 12); median and p95;
-- ``sdo_round_trip_ms``: the baseline measured in the same run, one SDO
-  upload of the statusword (request -> answer);
+- ``sdo_round_trip_ms``: one SDO upload of the statusword (request ->
+  answer) on the in-process bus the simulated devices use, and as its
+  baseline, measured in the same run, ``sdo_round_trip_virtual_ms``: the same
+  upload from the same simulated drive through python-can's ``virtual``
+  interface (a queue and a receive thread per bus);
 - ``sweep``: a full scan sweep (``sweep_path``: both axes turning together
   over two turns) through ``move_to`` on a SimClock: wall seconds the driver
   needs, simulated seconds the motion takes, and the simulated seconds of the
@@ -30,15 +33,16 @@ _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 sys.path.insert(0, str(_HERE.parent))
 
+from drivers.canopen import DRIVE_EDS as DRIVE_EDS_PATH  # noqa: E402
 from drivers.canopen.axis import CW_CHANGE_IMMEDIATELY, CW_ENABLE, CW_NEW_SETPOINT, SW_SETPOINT_ACK  # noqa: E402
-from drivers.canopen.mechanics import TrapezoidalMount  # noqa: E402
+from drivers.canopen.sim.mechanics import MountMechanics  # noqa: E402
 from drivers.canopen.mount import CiA402Mount  # noqa: E402
 from drivers.clock import SimClock  # noqa: E402
 from drivers.mount_model import sweep_path  # noqa: E402
 from drivers.registry import DriverContext  # noqa: E402
 
 AXES = {name: {"node_id": nid, "counts_per_rad": 32595.9, "min": -0.5, "max": 0.5, "velocity": 1.0,
-               "acceleration": 4.0} for name, nid in (("pan", 11), ("tilt", 12))}
+               "acceleration": 4.0, "homing_method": 35} for name, nid in (("pan", 11), ("tilt", 12))}
 
 
 def stats(samples_s: list[float]) -> dict:
@@ -84,6 +88,31 @@ def sdo_round_trip(mount: CiA402Mount, repeats: int) -> list[float]:
     return out
 
 
+def sdo_round_trip_virtual(clock, repeats: int) -> list[float]:
+    """The same SDO upload against the same simulated drive, through python-can's virtual interface."""
+    import canopen
+
+    from drivers.canopen.sim import Drive402Model
+
+    device_side, master = canopen.Network(), canopen.Network()
+    device_side.connect(interface="virtual", channel="bench-virtual", receive_own_messages=False)
+    master.connect(interface="virtual", channel="bench-virtual", receive_own_messages=False)
+    try:
+        drive = Drive402Model(11, "pan", MountMechanics(clock), clock)
+        device_side.add_node(drive)
+        drive.power_on()
+        node = master.add_node(11, str(DRIVE_EDS_PATH))
+        out = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            node.sdo.upload(0x6041, 0)
+            out.append(time.perf_counter() - t0)
+        return out
+    finally:
+        master.disconnect()
+        device_side.disconnect()
+
+
 def sweep(mount: CiA402Mount, clock: SimClock, frames: int) -> dict:
     path = sweep_path(frames, amplitude=0.3)
     t_sim, t_wall = clock.now(), time.perf_counter()
@@ -92,7 +121,7 @@ def sweep(mount: CiA402Mount, clock: SimClock, frames: int) -> dict:
     wall, sim = time.perf_counter() - t_wall, clock.now() - t_sim
     # the same points on the bare mechanics, polled at the same period: the motion's own duration
     bare_clock = SimClock()
-    bare = TrapezoidalMount(bare_clock)
+    bare = MountMechanics(bare_clock)
     start = bare_clock.now()
     for point in path:
         for axis, target in zip(("pan", "tilt"), point):
@@ -116,6 +145,7 @@ def main(argv=None) -> None:
             "bench": "can",
             "ack_latency_ms": stats(ack_latency(mount, args.repeats)),
             "sdo_round_trip_ms": stats(sdo_round_trip(mount, args.repeats)),
+            "sdo_round_trip_virtual_ms": stats(sdo_round_trip_virtual(SimClock(), args.repeats)),
             "sweep": sweep(mount, clock, args.frames),
         }
     finally:

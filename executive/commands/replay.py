@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .._cli_util import read_commands
+from ..prompt import read_commands
 
 
 def replay(args: argparse.Namespace) -> int:
@@ -46,24 +46,22 @@ def _replay(args: argparse.Namespace, log, view, out) -> int:
         r.goto(index)
         r.do_tree([])
     else:
-        print(f"at {r.where()} (ticks 1..{r.last_tick()}); commands: step [N], continue, break PATH [on=STATUS], "
-              "tick N, tree, bb [KEY], activity, changes, why, quit")
+        print(f"at {r.where()} (ticks 1..{r.last_tick()}); `help` lists the commands")
     interactive = sys.stdin.isatty()
-    commands = read_commands(sys.stdin, interactive)
+    commands = read_commands(sys.stdin, interactive, r.completer())
     if view is not None:  # the browser's commands (and its timeline slider) join the terminal's
         view.announce()
         commands = view.commands(commands, r, out, echo=not interactive)
-    r.run(commands, echo=not interactive)
+    r.run(commands, echo=not interactive, repeat=interactive)
     return 0
 
 
 def register(subparsers) -> None:
-    from .. import replay as replay_module
+    from ..replay import help_text
 
-    doc = replay_module.__doc__
-    commands = " ".join(doc[doc.index("Commands,"):doc.index("Blackboard values")].replace("``", "").split())
-    parser = subparsers.add_parser("replay", help="step through a tick log", description=__doc__,
-                                   epilog=commands)
+    parser = subparsers.add_parser("replay", help="step through a tick log", description=__doc__.replace("``", ""),
+                                   epilog="commands at the prompt (or one per line from a pipe):\n\n" + help_text(),
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("file", help="a tick log (ironing run --log FILE)")
     parser.add_argument("--tick", type=int, default=None, help="show the tree as it stood after tick N")
     parser.add_argument("--serve", metavar="[HOST:]PORT", default=None,

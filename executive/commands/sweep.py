@@ -4,15 +4,17 @@ Runs one mission per scenario in the simulator on the fast clock, exactly as ``i
 --scenario S --fast`` would, on a local process pool (``--jobs``, default: the number of cores) or
 a Ray cluster (``--ray auto|HOST:PORT``), and writes ``DIR/sweep.json`` (format ironing-sweep/1),
 ``DIR/sweep.csv`` and ``DIR/records.jsonl``; drawn scenarios go to ``DIR/scenarios``, the reports
-kept to ``DIR/reports``. Exit 0 if every mission passed, 1 if one did not, 130 after Ctrl-C
-(what finished is written), 2 for bad input. docs/sweeps.md explains the records.
+kept to ``DIR/reports``. Exit 0 if every mission passed, 1 if one did not, 130 after Ctrl-C and
+143 after SIGTERM (what finished is written), 2 for bad input. docs/sweeps.md explains the records.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 from .run import positive_int
@@ -35,11 +37,26 @@ def _seconds(text: str) -> float:
     return value
 
 
+@contextmanager
+def _sigterm_stops():
+    """SIGTERM stops the sweep as Ctrl-C does (what finished is written; exit 143)."""
+    from ..signals import Interrupted
+
+    def stop(signum, frame):
+        raise Interrupted("SIGTERM")
+
+    old = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser("sweep", help="run a tree on many simulated scenarios (process pool or Ray)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("tree", help="the tree file (format ironing-tree/1)")
-    p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="scenario files to run as they are")
+    p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="scenario files to run as they are (right after TREE)")
     p.add_argument("--random", type=positive_int, metavar="N",
                    help="draw N scenarios from `ironing sim random`'s generator, seeds S..S+N-1")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="the first seed of --random (default 0); "
@@ -81,15 +98,13 @@ def _run(args: argparse.Namespace) -> int:
     from ..errors import UsageError
     from ..loader import load_document
     from ..sweep.backends import ProcessBackend, RayBackend, exclude_of
-    from ..sweep.driver import prepare_out, run_sweep
+    from ..sweep.driver import check_out, prepare_out, run_sweep
     from ..sweep.jobs import plan_missions
-    from ..sweep.progress import Progress, summary_lines
+    from ..sweep.progress import Progress, plural, summary_lines
 
-    seeds = list(args.seeds or [])
-    if args.random:
-        if args.seed < 0:
-            raise UsageError(f"--seed must be >= 0, not {args.seed}")
-        seeds += list(range(args.seed, args.seed + args.random))
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, not {args.seed}")
+    seeds = list(args.seeds or []) + (list(range(args.seed, args.seed + args.random)) if args.random else [])
     if not seeds and not args.scenarios:
         raise UsageError("ironing sweep: give --random N, --seeds LIST or scenario files")
     document = load_document(args.tree)  # a bad tree is one error now, not one per mission
@@ -97,21 +112,25 @@ def _run(args: argparse.Namespace) -> int:
     if profile.clock != "sim":
         raise UsageError(f"{profile.path}: a sweep runs in the simulator, but this profile has clock: wall")
     out = Path(args.out)
-    prepare_out(out)
-    timeout = args.timeout or None
-    jobs = plan_missions(args.tree, seeds=seeds, files=list(args.scenarios), out=out, hardware=args.hardware,
-                         faults=args.faults, fault_seed=args.seed, reports=args.reports, timeout_s=timeout)
-    if args.ray:
-        backend = RayBackend(args.ray, args.jobs, exclude=exclude_of(out))
-    else:
-        backend = ProcessBackend(args.jobs or os.cpu_count() or 1)
-    where = backend.describe()
-    print(f"sweep: {len(jobs)} missions of {args.tree} on {where['backend']} ({backend.slots} at once)"
+    check_out(out)
+    # the cluster first: an address that does not answer fails before any work
+    backend = RayBackend(args.ray, args.jobs, exclude=exclude_of(out)) if args.ray else \
+        ProcessBackend(args.jobs or os.cpu_count() or 1)
+    try:
+        prepare_out(out)
+        timeout = args.timeout or None
+        jobs = plan_missions(args.tree, seeds=seeds, files=list(args.scenarios), out=out, hardware=args.hardware,
+                             faults=args.faults, fault_seed=args.seed, reports=args.reports, timeout_s=timeout)
+    except BaseException:
+        backend.close(wait=False)
+        raise
+    print(f"sweep: {plural(len(jobs), 'mission')} of {args.tree} on {backend.kind} ({backend.slots} at once)"
           + (f" at {args.ray}" if args.ray else ""), flush=True)
     settings = {"tree": args.tree, "hardware": args.hardware, "faults": args.faults, "seeds": seeds,
                 "scenarios": list(args.scenarios), "timeout_s": timeout, "reports": args.reports}
     progress = Progress(len(jobs))
-    outcome = run_sweep(jobs, backend, out, settings, progress)
+    with _sigterm_stops():
+        outcome = run_sweep(jobs, backend, out, settings, progress)
     for line in summary_lines(outcome.document, outcome.written):
         print(line)
     return outcome.exit_code
