@@ -8,6 +8,7 @@ debugger, or ``run_tree(operator=...)``) waits for the release, resets the robot
 from __future__ import annotations
 
 import io
+import json
 import os
 import pty
 import select
@@ -23,9 +24,14 @@ from .conftest import REPLAY, ROOT, SCENARIO, SWEEP, TREE, cheap_mission, check_
 ESTOP_2S = {"device": "robot", "kind": "estop", "for_s": 2.0}
 
 
-def test_the_operator_resets_after_the_release_then_the_iron_is_lifted(reference):
+def test_the_operator_resets_after_the_release_then_the_iron_is_lifted(reference, tmp_path):
     at = reference.phases["press"]
-    case = run_case(reference, "estop_held", at, operator=["reset"], fault=ESTOP_2S)
+    case = run_case(reference, "estop_held", at, operator=["reset"], fault=ESTOP_2S, report_dir=tmp_path)
+    log = [json.loads(line) for line in (tmp_path / "ticks.jsonl").read_text().splitlines()]
+    assert log[-1]["type"] == "end" and log[-1]["exit_code"] == 3 and log[-1]["cause"]["kind"] == "estop"
+    assert any(r["type"] == "halt" and any(e["phase"] == "guard" and "e-stop" in e["error"] for e in r["errors"])
+               for r in log)  # the tick log names the e-stop where it stopped the tree
+    assert json.loads((tmp_path / "summary.json").read_text())["cause"]["device"] == "robot"
     world, out = case.world, case.out
     assert (case.result.outcome, case.result.exit_code) == ("ESTOP", 3)
     assert "THE IRON IS ON THE CLOTH" in out and "release the e-stop, then reset the robot" in out
