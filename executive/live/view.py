@@ -27,7 +27,7 @@ from .images import colorbar_png
 from .server import LiveServer, parse_address
 from ..jsondata import jsonable
 
-MAX_RATE = 15.0  # frames per second with a browser open
+MAX_RATE = 10.0  # frames per second with a browser open
 IDLE_RATE = 2.0  # frames per second with none (the latest frame is ready for the next one that opens)
 IMAGES_KEPT = 12
 CONSOLE_KEPT = 5000  # console lines kept for browsers that open late
@@ -109,6 +109,8 @@ class LiveView:
         self._stopping = False
         self._published = 0
         self._seq = 0
+        self._console_sent = 0  # console lines already sent in a frame
+        self._publisher_cpu = 0.0
         self.frames_built = 0
         self.server = LiveServer(host, port, self)
         self.server.start()
@@ -118,6 +120,11 @@ class LiveView:
     @property
     def url(self) -> str:
         return self.server.url
+
+    @property
+    def cpu_seconds(self) -> float:
+        """CPU time of the view's own threads so far: the publisher and the server (for bench/live.py)."""
+        return self._publisher_cpu + self.server.cpu_seconds
 
     def announce(self, stream: IO[str] | None = None) -> None:
         """Say where the page is (stderr: the run's own lines stay on stdout)."""
@@ -200,6 +207,7 @@ class LiveView:
                 self._publish(snap, seq)
             except Exception as e:  # a frame that cannot be built must not end the view
                 sys.stderr.write(f"warning: live view: frame {seq} not built: {type(e).__name__}: {e}\n")
+            self._publisher_cpu = time.thread_time()
             with self._cond:
                 self._published = seq
                 self._cond.notify_all()
@@ -212,7 +220,10 @@ class LiveView:
 
     def _publish(self, snap: Snapshot, seq: int) -> None:
         frame = self.builder.build(snap, seq)
-        frame["console"] = self.console.count
+        # the lines printed since the last frame ride along; a browser that missed a frame asks /console
+        batch = self.console.since(self._console_sent)
+        self._console_sent = batch["next"]
+        frame["console"] = {"from": batch["from"], "count": batch["count"], "lines": batch["lines"]}
         text = _dumps(frame)
         self.frames_built += 1
         self._latest, self._storage = text, snap.storage
