@@ -160,33 +160,42 @@ function updateHeader(frame) {
   const mid = frame.debug && frame.debug.mid_tick;
   setText("tick", mid ? `${frame.tick + 1} (stopped in it)` : String(frame.tick));
   setText("clock", fmt(frame.time, 2));
-  const root = $("root-status");
-  root.textContent = frame.root;
-  root.className = "status " + frame.root;
-  const s = $("state");
-  s.textContent = frame.state;
-  s.className = "state " + frame.state;
+  setText("root-status", frame.root);
+  setClass("root-status", "status " + frame.root);
+  setText("state", frame.state);
+  setClass("state", "state " + frame.state);
   setText("chain", frame.chain.map((p) => p.split("/").pop()).join(" › "));
   setText("feedback", frame.feedback ? "— " + frame.feedback : "");
   setText("why", (frame.why || []).join("\n"));
   if (frame.replay && state.tree && state.tree.records) {
     const t = $("timeline");
-    if (document.activeElement !== t) t.value = String(frame.replay.index);
+    if (document.activeElement !== t && t.value !== String(frame.replay.index)) t.value = String(frame.replay.index);
     timelineLabel(frame.replay.index);
   }
   if (frame.end) showEnd(frame.end);
 }
 
+// DOM writes only where something changed: an unchanged write still costs the browser a style pass
 function setText(id, text) {
   const e = $(id);
   if (e.textContent !== text) e.textContent = text;
 }
 
+function setClass(id, name) {
+  const e = $(id);
+  if (e.className !== name) e.className = name;
+}
+
+function setData(name, value) {
+  const v = String(value);
+  if (document.body.dataset[name] !== v) document.body.dataset[name] = v;
+}
+
 function timelineLabel(index) {
   const recs = state.tree.records;
   const r = index >= 0 ? recs[index] : null;
-  $("timeline-label").textContent = r ? `${r[2] === "tick" ? "tick " + r[0] : "halt"} · t=${fmt(r[1], 2)} s · record ${index + 1}/${recs.length}`
-    : `before the first tick · ${recs.length} records`;
+  setText("timeline-label", r ? `${r[2] === "tick" ? "tick " + r[0] : "halt"} · t=${fmt(r[1], 2)} s · record ${index + 1}/${recs.length}`
+    : `before the first tick · ${recs.length} records`);
 }
 
 function showEnd(end) {
@@ -542,10 +551,10 @@ function wireControls() {
 // ------------------------------------------------------------------ the stream
 function onFrame(frame) {
   state.frame = frame;
-  document.body.dataset.tick = frame.tick;
-  document.body.dataset.seq = frame.seq;
-  document.body.dataset.state = frame.state;
-  if (frame.replay) document.body.dataset.index = frame.replay.index;
+  setData("tick", frame.tick);
+  setData("seq", frame.seq);
+  setData("state", frame.state);
+  if (frame.replay) setData("index", frame.replay.index);
   updateHeader(frame);
   updateTree(frame);
   updateBlackboard(frame);
