@@ -6,10 +6,19 @@ where it stands, so that every validator can report
 ``file:line:col: path: message``. Duplicate mapping keys, which PyYAML
 accepts silently, are reported as problems. The executive's tree loader, the
 hardware profile and the scenario loader all read YAML through here.
+
+Bounds, so that no file can make a reader spin or run out of memory: YAML
+aliases (``*name``, which other writers such as PyYAML's dump use for shared
+values) are expanded only up to :data:`MAX_NODES` values in all (a few lines
+of anchors can expand to billions of nodes: such a file is refused at the
+alias that crosses the bound), nesting deeper than :data:`MAX_DEPTH` is
+refused at the line where it goes too deep, and a file larger than
+:data:`MAX_BYTES` is not read.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
@@ -17,6 +26,9 @@ from typing import Any, Iterable
 import yaml
 
 PathKey = tuple  # tuple of str | int
+MAX_DEPTH = 64  # nested mappings and sequences; the deepest file here has 12
+MAX_NODES = 200_000  # values once aliases are expanded; the largest file here has a few thousand
+MAX_BYTES = 4 * 1024 * 1024  # the largest file here is a few kB
 
 
 @dataclass(frozen=True)
@@ -86,7 +98,13 @@ def _build(node: yaml.Node, path: tuple, marks: dict, problems: list, file: str)
     return _scalar(node)
 
 
+# YAML 1.2 reads 1e-3 as a number; PyYAML (YAML 1.1) wants a dot (1.0e-3) and gives the string '1e-3'
+_EXPONENT_FLOAT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
+
+
 def _scalar(node: yaml.ScalarNode) -> Any:
+    if node.tag == "tag:yaml.org,2002:str" and node.style is None and _EXPONENT_FLOAT.match(node.value):
+        return float(node.value)  # a plain (unquoted) 1e-3 is the number a user means
     loader = yaml.SafeLoader("")
     try:
         return loader.construct_object(node, deep=True)
@@ -98,9 +116,58 @@ def _code(character: int | str) -> int:
     return character if isinstance(character, int) else ord(character)
 
 
+def _bounds_problem(text: str, file: str) -> Problem | None:
+    """The first place where the file would grow past :data:`MAX_NODES` once its aliases are expanded, or nest
+    deeper than :data:`MAX_DEPTH`, from the parser's events (iterative: no recursion, no expansion)."""
+    depth = 0
+    total = 0
+    sizes: dict[str, int] = {}  # anchor -> the number of nodes its value expands to
+    open_: list[list] = []  # per open collection: [expanded nodes so far, its anchor]
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        mark = event.start_mark
+        grown = 0
+        if isinstance(event, yaml.AliasEvent):
+            grown = sizes.get(event.anchor, 1)
+        elif isinstance(event, yaml.ScalarEvent):
+            grown = 1
+            if event.anchor:
+                sizes[event.anchor] = 1
+        elif isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            depth += 1
+            if depth > MAX_DEPTH:
+                return Problem(file, mark.line + 1, mark.column + 1, "",
+                               f"nested more than {MAX_DEPTH} levels deep")
+            open_.append([1, event.anchor])
+            total += 1
+            continue
+        elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            depth -= 1
+            size, anchor = open_.pop()
+            if anchor:
+                sizes[anchor] = size
+            if open_:
+                open_[-1][0] += size
+            continue
+        if not grown:
+            continue
+        total += grown
+        if open_:
+            open_[-1][0] += grown
+        if total > MAX_NODES:
+            what = f"YAML alias *{event.anchor}" if isinstance(event, yaml.AliasEvent) else "this value"
+            return Problem(file, mark.line + 1, mark.column + 1, "",
+                           f"{what} makes the file expand to more than {MAX_NODES} values "
+                           "(aliases that multiply: write the values out)")
+    return None
+
+
 def loads(text: str, file: str = "<string>") -> tuple[Any, Locator]:
-    """Parse YAML text; raise ConfigError (with the parser's line) on malformed YAML or duplicate keys."""
+    """Parse YAML text; raise ConfigError (with the parser's line) on malformed YAML, duplicate keys,
+    aliases that expand without bound or too deep a nesting."""
     try:
+        bounds = _bounds_problem(text, file)
+        if bounds is not None:
+            raise ConfigError([bounds])
         node = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
@@ -128,6 +195,10 @@ def load(path: str | Path) -> tuple[Any, Locator]:
     """Read and parse a YAML file; a missing or unreadable file is a ConfigError naming it."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise ConfigError([Problem(str(path), 0, 0, "", f"{size} bytes: larger than the {MAX_BYTES} bytes a "
+                                                            "configuration file may have")])
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError([Problem(str(path), 0, 0, "", "no such file")]) from None

@@ -24,14 +24,15 @@ from typing import Any
 
 import py_trees
 from py_trees.behaviour import Behaviour
-from py_trees.common import ParallelPolicy
+from py_trees.common import ParallelPolicy, Status
 
 from drivers.yamlsource import ConfigError, Problem, format_path
 from skills.base import Skill
-from skills.ports import REQUIRED, Binding, type_name
+from skills.ports import REQUIRED, Binding, coerce_literal, type_name
 
 from . import conditions
-from .decorators import BlackboardCondition, ClockTimeout, ConditionNode, Guard, Hooks, Loop, Retry, SkipIf
+from .decorators import (BlackboardCondition, ClockTimeout, ConditionNode, Delay, ForceStatus, Guard, Hooks,
+                         KeepRunningUntilFailure, Loop, Retry, RunOnce, SkipIf, Switch)
 from .spec import DECORATOR_NODES, Document, KeyRef, NodeSpec
 from .substitution import unused_problems
 
@@ -74,6 +75,8 @@ class BuiltTree:
 class _Scope:
     ns: str  # "" for the root scope, "/main/scan" for an instance
     aliases: dict[str, str]  # port name -> absolute key
+    constants: dict[str, Any] = field(default_factory=dict)  # port name -> the instance's constant (or default)
+    instance: str = ""  # the instance's path (for messages)
 
     def resolve(self, name: str, root: bool = False) -> str:
         if root or not self.ns:
@@ -91,11 +94,13 @@ class _Builder:
         self.paths: dict[int, str] = {}
         self.used: set[str] = set()
         self.key_uses: dict[str, list[tuple[Any, str, NodeSpec, str]]] = {}  # key -> (type, label, node, port)
+        self.skill_specs: list[tuple[Skill, NodeSpec]] = []
 
     def build(self) -> BuiltTree:
         main = self.doc.trees[self.doc.main]
         root = self.node(main.root, main.name, _Scope("", {}), None)
-        problems = unused_problems(self.substitutions, [n.path for n in self.nodes]) + self.type_conflicts()
+        problems = unused_problems(self.substitutions, [n.path for n in self.nodes]) + self.type_conflicts() + \
+            self.tree_problems()
         if problems:
             raise ConfigError(problems)
         behaviours = list(root.iterate())
@@ -114,9 +119,12 @@ class _Builder:
                 return self.substitute(rule, spec, path, scope, parent)
         if spec.kind == "subtree":
             return self.subtree(spec, path, scope, parent)
-        if spec.kind in ("sequence", "selector", "parallel"):
+        if spec.kind in ("sequence", "selector", "parallel", "switch"):
             children = [self.node(c, f"{path}/{c.name}", scope, path) for c in spec.children]
-            if spec.kind == "sequence":
+            if spec.kind == "switch":
+                inner: Behaviour = Switch(name, children, spec.cases,
+                                          scope.resolve(spec.variable.name, spec.variable.root))
+            elif spec.kind == "sequence":
                 inner: Behaviour = py_trees.composites.Sequence(name, memory=spec.memory, children=children)
             elif spec.kind == "selector":
                 inner = py_trees.composites.Selector(name, memory=spec.memory, children=children)
@@ -130,6 +138,14 @@ class _Builder:
                 inner = ClockTimeout(name, child, spec.value)
             elif spec.kind == "inverter":
                 inner = py_trees.decorators.Inverter(name, child)
+            elif spec.kind in ("force_success", "force_failure"):
+                inner = ForceStatus(name, child, Status.SUCCESS if spec.kind == "force_success" else Status.FAILURE)
+            elif spec.kind == "run_once":
+                inner = RunOnce(name, child)
+            elif spec.kind == "delay":
+                inner = Delay(name, child, spec.value)
+            elif spec.kind == "keep_running_until_failure":
+                inner = KeepRunningUntilFailure(name, child)
             else:
                 inner = Loop(name, child, spec.value, None)
         elif spec.kind == "condition":
@@ -166,7 +182,7 @@ class _Builder:
         tree = self.doc.trees[spec.tree]
         ns = "/" + path
         aliases: dict[str, str] = {}
-        inner_scope = _Scope(ns, aliases)
+        inner_scope = _Scope(ns, aliases, {}, path)
         for decl in tree.ports.values():
             value = spec.ports.get(decl.name, REQUIRED)
             if isinstance(value, KeyRef):
@@ -175,8 +191,10 @@ class _Builder:
                     (decl.type, f"{path} (subtree {spec.tree}.{decl.name})", spec, decl.name))
             elif value is not REQUIRED:
                 self.initial.append((f"{ns}/{decl.name}", value))
+                inner_scope.constants[decl.name] = value
             elif decl.default is not REQUIRED:
                 self.initial.append((f"{ns}/{decl.name}", decl.default))
+                inner_scope.constants[decl.name] = decl.default
         # the tree's own root decorators sit inside the instance's
         return self.node(tree.root, path, inner_scope, parent, instance=spec, instance_scope=scope)
 
@@ -197,6 +215,18 @@ class _Builder:
                                         f"{type_name(first[0])} for {first[1]} ({first[2].file}:{first[2].line})"))
         return problems
 
+    def tree_problems(self) -> list[Problem]:
+        """What a skill finds wrong in how it meets the other skills of the tree: its class's
+        ``tree_problems(skill, others) -> [(port, message)]``, at that port's line."""
+        skills = [skill for skill, _ in self.skill_specs]
+        problems = []
+        for skill, spec in self.skill_specs:
+            check = getattr(type(skill), "tree_problems", None)
+            for port, message in (check(skill, skills) if check is not None else ()):
+                line, col = spec.port_lines.get(port, (spec.line, spec.col))
+                problems.append(Problem(spec.file, line, col, format_path(spec.yaml_path + ("ports", port)), message))
+        return problems
+
     def policy(self, spec: NodeSpec, children: list[Behaviour]) -> Any:
         if spec.policy == "one":
             return ParallelPolicy.SuccessOnOne()
@@ -210,6 +240,14 @@ class _Builder:
         for port in spec.cls.PORTS:
             given = spec.ports.get(port.name, REQUIRED)
             if port.direction == "param":
+                if isinstance(given, KeyRef):  # a param taking a subtree port: the instance's constant
+                    if given.name not in scope.constants:
+                        line, col = spec.port_lines.get(port.name, (spec.line, spec.col))
+                        raise ConfigError([Problem(spec.file, line, col,
+                                                   format_path(spec.yaml_path + ("ports", port.name)),
+                                                   f"param {port.name!r} takes subtree port {given.name!r}, which "
+                                                   f"{scope.instance} remaps to a key: a param needs a constant")])
+                    given = coerce_literal(port.type, scope.constants[given.name])
                 if given is not REQUIRED:
                     values[port.name] = given
                 continue
@@ -229,6 +267,8 @@ class _Builder:
                                        f"cannot create {spec.type}: {type(e).__name__}: {e}")]) from None
         skill.path = path
         skill.errors = self.errors
+        skill.tree_file = spec.file  # where the node is written (params naming files are relative to it)
+        self.skill_specs.append((skill, spec))
         object.__setattr__(skill.blackboard, "name", path)  # activity shows the node's path
         return skill
 

@@ -17,7 +17,8 @@ def rig_of(drivers) -> Rig:
 
 
 def analysis_dict(analysis) -> dict:
-    """An analysis as its ``ironing-analysis/1`` mapping (a perception Analysis, or that mapping already)."""
+    """An analysis as its ``ironing-analysis/1`` mapping, for reports and files (the edges of a process; skills
+    read the typed analysis itself)."""
     return analysis if isinstance(analysis, dict) else analysis.to_json()
 
 
