@@ -43,10 +43,12 @@ the end (``closed(None)`` when an error ended the run); each method is optional.
 quick (queue the work); one that raises is dropped with a warning and never
 changes the run's outcome.
 
-Reports: with ``report_dir`` the runner writes ``summary.json`` and the tick
-log ``ticks.jsonl`` there; every callable in :data:`REPORT_CONTRIBUTORS` (and
-in the ``report_contributors`` argument) is called as ``f(result, dir)`` and
-the dict it returns is merged into the summary.
+Reports: every callable in :data:`REPORT_CONTRIBUTORS` (and in the
+``report_contributors`` argument) is called as ``f(result, dir)`` at the end
+and the dict it returns is merged into ``result.summary`` (``dir`` is None
+without a report: the summary is the same, without figures). With
+``report_dir`` the runner writes ``summary.json`` and the tick log
+``ticks.jsonl`` there.
 """
 
 from __future__ import annotations
@@ -592,17 +594,23 @@ class Session:
             if result.cause:
                 end["cause"] = result.cause
             self.log.close(end)
-        if self.report_dir is not None:
-            try:
-                self._write_report(result)
-            except OSError as e:  # the run happened; say why its report is missing
-                self.out.write(f"warning: cannot write the report to {self.report_dir}: {e.strerror or e}\n")
-
-    def _write_report(self, result: RunResult) -> None:
         d = self.report_dir
-        d.mkdir(parents=True, exist_ok=True)
-        if self.log_path is not None and self.log_path.resolve() != (d / "ticks.jsonl").resolve():
-            shutil.copyfile(self.log_path, d / "ticks.jsonl")
+        if d is not None:
+            try:
+                d.mkdir(parents=True, exist_ok=True)
+            except OSError as e:  # the run happened; say why its report is missing
+                self.out.write(f"warning: cannot write the report to {d}: {e.strerror or e}\n")
+                d = None
+        self._contribute(result, d)
+        if d is not None:
+            try:
+                if self.log_path is not None and self.log_path.resolve() != (d / "ticks.jsonl").resolve():
+                    shutil.copyfile(self.log_path, d / "ticks.jsonl")
+                (d / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
+            except OSError as e:
+                self.out.write(f"warning: cannot write the report to {d}: {e.strerror or e}\n")
+
+    def _contribute(self, result: RunResult, d: Path | None) -> None:
         problems = []
         for contributor in self.contributors:
             try:
@@ -612,7 +620,6 @@ class Session:
                 problems.append(f"{getattr(contributor, '__name__', contributor)}: {type(e).__name__}: {e}")
         if problems:
             result.summary["report_errors"] = problems
-        (d / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
 
 
 def run_tree(tree_path: str | Path, *, scenario: str | Path | None = None, hardware: str | Path | None = None,

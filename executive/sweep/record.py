@@ -83,12 +83,12 @@ def of_error(job: MissionJob, exit_code: int, message: str) -> dict:
 def of_run(job: MissionJob, result, said: str, cause: Cause | None) -> dict:
     """The record of a finished run (:class:`~executive.runner.RunResult`); ``said``: its errors and
     output (where a fault must be named); ``cause``: :func:`failure_cause` of its tick log."""
-    from executive.mission_report import ground_truth, mission_summary
+    from executive.mission_report import ground_truth
 
     from .safety import always_problems, fault_verdict
 
     record = base(job)
-    mission = mission_summary(result, None)
+    mission = result.summary  # the runner's report contributors filled it (executive.mission_report)
     record.update(exit_code=result.exit_code, outcome=result.outcome, ticks=result.ticks,
                   sim_time_s=round(result.sim_time, 3), mission_outcome=mission.get("mission_outcome"),
                   iterations=mission.get("iterations"), robot_time_s=mission.get("robot_time_s"))

@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import jsonschema
@@ -181,18 +182,32 @@ def test_replay_refuses_malformed_logs(tmp_path, capsys):
         assert capsys.readouterr().err.strip().startswith(f"{path}{expected}"), name
 
 
+def _interruptible() -> None:
+    # a test runner's worker may ignore SIGINT, and an ignored signal stays ignored in its children (as in a
+    # shell's background job): give the debugger the terminal user's default
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_at_the_debugger_prompt_halts_and_exits_130():
     env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
     proc = subprocess.Popen([sys.executable, "-m", "executive.cli", "debug", "trees/demo.yaml", "--fast"],
                             cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env)
+                            text=True, env=env, preexec_fn=_interruptible)
     proc.stdin.write("step 2\ntree\n")
     proc.stdin.flush()
     for line in proc.stdout:  # after `tree` has answered, the debugger waits for the next command
         if line.startswith("after tick 2, t=0.20"):
             break
     proc.send_signal(signal.SIGINT)
-    rest, err = proc.communicate(timeout=30)
-    assert proc.returncode == 130, err
+    # stdin stays open (closing it first could read as `quit` before the signal lands); stdout is read
+    # to its end, so the debugger never blocks on a full pipe
+    watchdog = threading.Timer(30, proc.kill)
+    watchdog.start()
+    try:
+        rest, err = proc.stdout.read(), proc.stderr.read()
+        proc.wait()
+    finally:
+        watchdog.cancel()
+    assert proc.returncode == 130, f"{rest[-2000:]}\n{err}"
     assert "main/iteration/scan/home/slow_home: RUNNING -> INVALID (halted)" in rest
     assert "main: INTERRUPTED after 2 tick(s)" in rest and "Traceback" not in err

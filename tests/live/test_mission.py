@@ -219,9 +219,9 @@ def test_timestamps_follow_the_clock(recording):
     assert times == sorted(times)
     tick_records = [d for _, d in ticks if d["event"] == "tick"]
     assert [d["tick"] for d in tick_records] == list(range(1, MAX_TICKS + 1))
-    t0 = ticks[0][0]
+    t0, clock0 = ticks[0][0], ticks[0][1]["time"]  # setup may take simulated time before the first tick
     for t, d in ticks:  # log time = start + the simulated clock: 0.1 s a tick under --fast
-        assert abs((t - t0) / 1e9 - d["time"]) < 1e-6
+        assert abs((t - t0) / 1e9 - (d["time"] - clock0)) < 1e-6
         assert d["timestamp"]["sec"] * 10**9 + d["timestamp"]["nsec"] == t
         assert len(d["nodes"]) == NODES
     assert abs(t0 / 1e9 - time.time()) < 3600  # a real date, not 1970
