@@ -32,7 +32,8 @@ from drivers.rig import Rig
 from .actions import IronAction, ParkAction, Rejected
 from .checks import Reach
 from .config import PlannerConfig
-from .ironing import IroningPlan, plan_ironing
+from .footprint import inside_polygon, placed
+from .ironing import COVER_MARGIN, IroningPlan, plan_ironing
 from .pulls import PullPlan, plan_pulls
 from .surface import ClothSurface
 from .targets import Targets
@@ -144,24 +145,51 @@ class _WithSurface:
 
 
 def _ironing_motions(plan: IroningPlan, motions, start, rig: Rig, park: bool) -> IroningPlan:
-    """``plan`` with each action's motion in order from ``start``; an action the controller refuses is
-    rejected (check ``motion``) and the next one starts where the last one that can be done ended."""
+    """``plan`` with each action's motion in order from ``start``. An action the controller refuses from
+    where the last one ended is tried, in turn, turned round (:meth:`IronAction.reversed`: a press's V-point
+    the other way; the controller itself already tries a slide the other way), then from the iron's park
+    (a :class:`ParkAction` step first, as planned and turned round): which pose the arm comes from
+    decides which IK branch it is on. Only an action none of these can do is rejected (check ``motion``,
+    with the refusal from where it was planned); the next one starts where the last step ended."""
     q = start
     steps, rejected = [], list(plan.rejected)
+    back = ParkAction(rig.iron.arm)
+    shape = rig.iron.footprint()
     for a in plan.actions:
-        m = motions.trajectory_for(a, q, iron_on_rest=False)
-        if not m.ok:
-            rejected.append(Rejected(_name(a), f"the controller refused it: {m.reason}", a, check="motion"))
+        found, first = _motion_of(a, q, motions, shape)
+        if found is None:
+            parked = motions.trajectory_for(back, q, iron_on_rest=False)
+            if parked.ok:
+                found, _ = _motion_of(a, parked.final_positions, motions, shape)
+                if found is not None:
+                    steps.append((back, parked))
+        if found is None:
+            rejected.append(Rejected(_name(a), f"the controller refused it: {first.reason}", a, check="motion"))
             continue
-        steps.append((a, m))
-        q = m.final_positions
+        steps.append(found)
+        q = found[1].final_positions
     if park and steps:
-        back = ParkAction(rig.iron.arm)
         m = motions.trajectory_for(back, q, iron_on_rest=False)
         if m.ok:
             steps.append((back, m))
     return replace(plan, actions=tuple(a for a, _ in steps if isinstance(a, IronAction)), rejected=tuple(rejected),
                    steps=tuple(steps))
+
+
+def _motion_of(a: IronAction, q, motions, shape):
+    """((action, motion), None) for ``a`` or, if the controller refuses it from ``q``, ``a`` turned round (a press
+    whose piece stays under the sole's outline ``shape`` turned round; its keep-out is the same rectangle); else
+    (None, the refusal of ``a``)."""
+    first = motions.trajectory_for(a, q, iron_on_rest=False)
+    if first.ok:
+        return (a, first), None
+    turned = a.reversed()
+    if a.kind == "static" and all(inside_polygon(placed(shape, turned.start, turned.yaw), p, COVER_MARGIN)
+                                  for p in turned.target):
+        m = motions.trajectory_for(turned, q, iron_on_rest=False)
+        if m.ok:
+            return (turned, m), None
+    return None, first
 
 
 def _name(a: IronAction) -> str:
