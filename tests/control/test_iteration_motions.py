@@ -1,0 +1,88 @@
+"""The iteration plan's motions: an action the controller refuses from where the last one ended is
+tried turned round, then from the iron's park, before it is left (check ``motion``).
+
+The controller here is a model of the rule that matters (which posture an action can start from), not
+the IK: fast, and it fails the planner exactly where the real one did (six_wrinkles: an approach refused
+from the previous press's posture, fine from the park).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from drivers.rig import Rig
+from skills.planning import PlannerConfig
+from skills.planning.actions import IronAction, ParkAction
+from skills.planning.iteration import plan_iteration
+from skills.planning.targets import Targets, WrinkleTarget
+
+HOME = np.zeros(14)
+
+
+@dataclass
+class _Motion:
+    ok: bool
+    final_positions: np.ndarray
+    reason: str = ""
+
+
+class _Controller:
+    """Presses end away from home (q[0] = 1); ``from_home_only`` presses start only at home; ``bad_yaw``
+    presses at that yaw are refused from anywhere; ``refuse`` refuses every press."""
+
+    def __init__(self, from_home_only=(), bad_yaw=None, refuse=False):
+        self.from_home_only, self.bad_yaw, self.refuse = set(from_home_only), bad_yaw, refuse
+
+    def home_configuration(self):
+        return HOME.copy()
+
+    def soleplate_pose(self, q):
+        T = np.eye(4)
+        T[:3, 3] = (0.0, -0.3, 0.1)
+        return T
+
+    def trajectory_for(self, action, q, **kw):
+        if isinstance(action, ParkAction):
+            return _Motion(True, HOME.copy())
+        end = HOME.copy()
+        end[0] = 1.0
+        if self.refuse or (self.bad_yaw is not None and abs(action.yaw - self.bad_yaw) < 1e-6):
+            return _Motion(False, q, f"{action.label}: approach: unreachable")
+        if action.wrinkle in self.from_home_only and np.any(q != HOME):
+            return _Motion(False, q, f"{action.label}: approach: pose unreachable from here")
+        return _Motion(True, end)
+
+
+def _plan(controller, wrinkles):
+    rig = Rig()
+    targets = Targets((), tuple(wrinkles))
+    return plan_iteration(targets, PlannerConfig.for_rig(rig), rig, motions=controller, order="greedy")
+
+
+def _press(x, y, p=0.9):
+    return WrinkleTarget((x, y - 0.03), (x, y + 0.03), p)
+
+
+def test_an_action_refused_from_the_last_posture_is_done_from_the_park():
+    plan = _plan(_Controller(from_home_only={1}), [_press(-0.1, 0.0), _press(0.1, 0.0, 0.8)])
+    steps = [type(a).__name__ + (f" {a.wrinkle}" if isinstance(a, IronAction) else "") for a, _ in plan.ironing.steps]
+    assert steps == ["IronAction 0", "ParkAction", "IronAction 1", "ParkAction"]
+    assert plan.left == ()
+
+
+def test_a_press_refused_at_its_yaw_is_turned_round():
+    plan = _plan(_Controller(bad_yaw=math.pi / 2), [_press(0.0, 0.0)])
+    (a,) = plan.ironing.actions
+    assert math.isclose(a.yaw, -math.pi / 2, abs_tol=1e-9)
+    assert a.target == ((0.0, 0.03), (0.0, -0.03))  # the same piece, covered from the other end
+    assert plan.left == ()
+
+
+def test_an_action_no_posture_helps_is_left_with_the_controller_s_reason():
+    plan = _plan(_Controller(refuse=True), [_press(0.0, 0.0)])
+    assert plan.kind == "none" and plan.ironing.actions == ()
+    (left,) = plan.left
+    assert left.check == "motion" and "unreachable" in left.why
