@@ -3,7 +3,7 @@
 Each scan is paired, in order, with one label: a PNG mask over the light images (wrinkle pixels non-zero),
 or a directory holding ``<scan name>.png`` or ``label.png``. A single ``--labels`` directory serves all scans;
 without ``--labels`` each scan directory's own ``label.png`` is used (``ironing sim render`` writes one).
-Progress goes to stderr, one line per scan; the summary is JSON on stdout. The model is written to
+Progress goes to stderr (a bar on a terminal, one line per scan elsewhere); the summary is JSON on stdout. The model is written to
 ``--out``; use it with ``model: PATH`` in an analysis config. Errors (a missing label, no wrinkle pixel, a bad
 scan, an output that cannot be written) are one line naming the file; exit 2.
 """
@@ -51,18 +51,21 @@ def run(args) -> int:
     out = Path(args.out)
     _check_out(out)  # before the work, so a long training is not lost to a typo
 
-    def progress(p: ScanProgress) -> None:
-        print(f"[{p.index:>{len(str(p.total))}}/{p.total}] {p.scan}: {p.samples} samples, {p.positives} on wrinkles "
-              f"({p.seconds:.1f} s)" + ("; fitting the classifier ..." if p.index == p.total else ""),
-              file=sys.stderr, flush=True)
+    from executive.progress import ItemProgress
 
-    try:
-        model, summary = train_on_scans(scans, labels, seed=args.seed, progress=progress)
+    with ItemProgress(len(scans), "train") as bar:
+        def progress(p: ScanProgress) -> None:
+            bar.done(f"{p.scan}: {p.samples} samples, {p.positives} on wrinkles ({p.seconds:.1f} s)")
+            if p.index == p.total:
+                bar.note("fitting the classifier ...")
+
         try:
-            model.save(out)
-        except OSError as e:
-            raise UsageError(f"{out}: cannot write: {e.strerror}") from None
-    except PerceptionError as e:
-        raise UsageError(str(e)) from None
+            model, summary = train_on_scans(scans, labels, seed=args.seed, progress=progress)
+            try:
+                model.save(out)
+            except OSError as e:
+                raise UsageError(f"{out}: cannot write: {e.strerror}") from None
+        except PerceptionError as e:
+            raise UsageError(str(e)) from None
     print(json.dumps({"model": str(out), **summary}))
     return 0

@@ -155,3 +155,17 @@ def test_the_continuation_of_a_fold_on_a_bump_is_held_off_too():
     by_y = {(round(x.p0[0], 3), round(x.p0[1], 3)): x for x in w}
     assert by_y[(0.151, 0.101)].Q == pytest.approx(by_y[(0.081, 0.101)].Q) and by_y[(0.151, 0.101)].Q < 0.01
     assert by_y[(0.151, 0.161)].Q > 0.9
+
+
+def test_analyze_many_scans_writes_one_analysis_each_and_goes_on_past_a_bad_one(scan_master, tmp_path, capsys):
+    bad = tmp_path / "empty"
+    bad.mkdir()
+    out = tmp_path / "out"
+    assert main(["analyze", str(scan_master), str(bad), "--out", str(out), "--figures"]) == 2
+    captured = capsys.readouterr()
+    name = scan_master.resolve().name
+    assert json.loads((out / f"{name}.json").read_text())["format"] == "ironing-analysis/1"
+    assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+    assert f"[2/2] error: {bad}" in captured.err and "1 scan(s) failed" in captured.out
+    assert main(["analyze", str(scan_master), str(bad)]) == 2  # several scans need --out DIR
+    assert "--out DIR" in capsys.readouterr().err

@@ -39,3 +39,23 @@ def test_bad_scenario_is_reported_without_traceback(tmp_path, capsys):
     assert err == [f"{bad}:4:6: bumps[0].center: bump centre [0.4, 0.0] is outside the cloth (|x| <= 0.25, |y| <= 0.2)"]
     assert main(["sim", "show", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "s.png")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_render_many_writes_one_scan_per_scenario_and_checks_all_first(tmp_path, capsys):
+    """Several scenarios or --random N: DIR/NAME/ each (a training set); a bad file stops it before rendering."""
+    out = tmp_path / "set"
+    assert main(["sim", "render", "--random", "2", "--seed", "7", "--out", str(out), "--frames", "1"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.startswith(f"wrote 2 scans to {out}/")
+    assert captured.err.splitlines()[0].startswith(f"[1/2] {out / 'seed-7'}: ")  # not a terminal: lines
+    for seed in (7, 8):
+        assert load_scenario(out / f"seed-{seed}" / "scenario.yaml").seed == seed
+        assert (out / f"seed-{seed}" / "label.png").is_file() and read_scan(out / f"seed-{seed}").depth_frames
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("format: ironing-scenario/1\ncloth: {size: [0.5, 0.4]}\nbumps: 3\n")
+    assert main(["sim", "render", str(DEFAULT), str(bad), "--out", str(tmp_path / "two")]) == 2
+    assert not (tmp_path / "two").exists()
+    assert main(["sim", "render", str(DEFAULT), str(DEFAULT), "--out", str(tmp_path / "two")]) == 2
+    assert "same directory" in capsys.readouterr().err
+    assert main(["sim", "render", str(DEFAULT), "--random", "2", "--out", str(tmp_path / "x")]) == 2
+    assert main(["sim", "render", "--out", str(tmp_path / "x")]) == 2
