@@ -32,7 +32,8 @@ Choices where the paper leaves one (each measured or argued in docs/control.md):
   (yaw = direction of motion), so the direction is part of the plan: the
   optimiser picks it among the directions that are reachable. On a press
   the V-point faces away from the robot, or towards it when only that is
-  reachable (both lie on the wrinkle's axis).
+  reachable (both lie on the wrinkle's axis). With the controller, each action
+  is then done the quicker way round (:mod:`.iteration`).
 - Checks: both ends inside the work area (sole centre), and, with a
   ``reach`` model, the sole flat at press depth every ``reach_step`` along
   the piece plus at lift height over both ends. A piece that fails is

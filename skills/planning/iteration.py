@@ -145,11 +145,10 @@ class _WithSurface:
 
 
 def _ironing_motions(plan: IroningPlan, motions, start, rig: Rig, park: bool) -> IroningPlan:
-    """``plan`` with each action's motion in order from ``start``. An action the controller refuses from
-    where the last one ended is tried, in turn, turned round (:meth:`IronAction.reversed`: a press's V-point
-    the other way; the controller itself already tries a slide the other way), then from the iron's park
-    (a :class:`ParkAction` step first, as planned and turned round): which pose the arm comes from
-    decides which IK branch it is on. Only an action none of these can do is rejected (check ``motion``,
+    """``plan`` with each action's motion in order from ``start``, each done the quicker way round
+    (:func:`_motion_of`). An action the controller refuses both ways from where the last one ended is
+    tried from the iron's park (a :class:`ParkAction` step first): which pose the arm comes from decides
+    which IK branch it is on. Only an action none of these can do is rejected (check ``motion``,
     with the refusal from where it was planned); the next one starts where the last step ended."""
     q = start
     steps, rejected = [], list(plan.rejected)
@@ -177,19 +176,24 @@ def _ironing_motions(plan: IroningPlan, motions, start, rig: Rig, park: bool) ->
 
 
 def _motion_of(a: IronAction, q, motions, shape):
-    """((action, motion), None) for ``a`` or, if the controller refuses it from ``q``, ``a`` turned round (a press
-    whose piece stays under the sole's outline ``shape`` turned round; its keep-out is the same rectangle); else
-    (None, the refusal of ``a``)."""
+    """((action, motion), None) for ``a`` from ``q``, or (None, the refusal of ``a``).
+
+    It is also tried turned round (:meth:`IronAction.reversed`: a slide run the other way sweeps the same
+    area between the same ends; a press keeps its centre and keep-out rectangle, and is turned only when its
+    piece stays under the sole's outline ``shape``) and the quicker of the two is taken:
+    the sole's turn between two actions is the wrist's, and it dominates short transits (measured from a
+    press 10 cm away: approach 0.69 s at the same yaw, 1.21 s turned 90 deg, 1.93 s turned 180 deg)."""
     first = motions.trajectory_for(a, q, iron_on_rest=False)
-    if first.ok:
-        return (a, first), None
+    found = [(a, first)] if first.ok else []
     turned = a.reversed()
-    if a.kind == "static" and all(inside_polygon(placed(shape, turned.start, turned.yaw), p, COVER_MARGIN)
+    if a.kind == "slide" or all(inside_polygon(placed(shape, turned.start, turned.yaw), p, COVER_MARGIN)
                                   for p in turned.target):
         m = motions.trajectory_for(turned, q, iron_on_rest=False)
         if m.ok:
-            return (turned, m), None
-    return None, first
+            found.append((turned, m))
+    if not found:
+        return None, first
+    return min(found, key=lambda step: step[1].duration), None
 
 
 def _name(a: IronAction) -> str:

@@ -1,5 +1,6 @@
 """The iteration plan's motions: an action the controller refuses from where the last one ended is
-tried turned round, then from the iron's park, before it is left (check ``motion``).
+tried turned round, then from the iron's park, before it is left (check ``motion``); a press is done the
+quicker way round.
 
 The controller here is a model of the rule that matters (which posture an action can start from), not
 the IK: fast, and it fails the planner exactly where the real one did (six_wrinkles: an approach refused
@@ -27,14 +28,17 @@ class _Motion:
     ok: bool
     final_positions: np.ndarray
     reason: str = ""
+    duration: float = 4.0
 
 
 class _Controller:
     """Presses end away from home (q[0] = 1); ``from_home_only`` presses start only at home; ``bad_yaw``
-    presses at that yaw are refused from anywhere; ``refuse`` refuses every press."""
+    presses at that yaw are refused from anywhere; ``refuse`` refuses every press; a press at ``slow_yaw``
+    takes 2 s longer."""
 
-    def __init__(self, from_home_only=(), bad_yaw=None, refuse=False):
+    def __init__(self, from_home_only=(), bad_yaw=None, refuse=False, slow_yaw=None):
         self.from_home_only, self.bad_yaw, self.refuse = set(from_home_only), bad_yaw, refuse
+        self.slow_yaw = slow_yaw
 
     def home_configuration(self):
         return HOME.copy()
@@ -53,7 +57,8 @@ class _Controller:
             return _Motion(False, q, f"{action.label}: approach: unreachable")
         if action.wrinkle in self.from_home_only and np.any(q != HOME):
             return _Motion(False, q, f"{action.label}: approach: pose unreachable from here")
-        return _Motion(True, end)
+        slow = self.slow_yaw is not None and abs(action.yaw - self.slow_yaw) < 1e-6
+        return _Motion(True, end, duration=6.0 if slow else 4.0)
 
 
 def _plan(controller, wrinkles):
@@ -79,6 +84,13 @@ def test_a_press_refused_at_its_yaw_is_turned_round():
     assert math.isclose(a.yaw, -math.pi / 2, abs_tol=1e-9)
     assert a.target == ((0.0, 0.03), (0.0, -0.03))  # the same piece, covered from the other end
     assert plan.left == ()
+
+
+def test_a_press_is_done_the_quicker_way_round():
+    (a,) = _plan(_Controller(slow_yaw=math.pi / 2), [_press(0.0, 0.0)]).ironing.actions
+    assert math.isclose(a.yaw, -math.pi / 2, abs_tol=1e-9)
+    (a,) = _plan(_Controller(slow_yaw=-math.pi / 2), [_press(0.0, 0.0)]).ironing.actions
+    assert math.isclose(a.yaw, math.pi / 2, abs_tol=1e-9)
 
 
 def test_an_action_no_posture_helps_is_left_with_the_controller_s_reason():
