@@ -8,8 +8,7 @@
    (:mod:`perception.discontinuity`) and its outline in the table frame (:mod:`perception.outline`);
 4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
 5. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
-   merge, NMS, boundary exclusion (:mod:`perception.segments`);
-6. ``probability``: R = mean S along each segment (each sample the best S within half ``band_close`` across
+   merge, NMS, boundary exclusion (:mod:`perception.segments`); then R = mean S along each segment (each sample the best S within half ``band_close`` across
    it, so a segment along a fold's centre reads the scores of its edges), Q from the bump Gaussians (worst case over the segment's points
    by default, see :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
 """
@@ -30,7 +29,7 @@ from .discontinuity import Discontinuity, cloth_mask, discontinuity_scan
 from .fusion import HeightMap, fuse_height_map
 from .outline import ClothOutline, cloth_outline
 from .scan import Scan
-from .segments import Segment, boundary_band, hough_segments, merge_collinear, near_boundary, sample_along, suppress
+from .segments import Segment, along_edge, hough_segments, merge_collinear, near_boundary, sample_along, suppress
 from .thresholds import Thresholds
 
 FORMAT = "ironing-analysis/1"
@@ -131,17 +130,20 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
     outline = cloth_outline(cloth, disc.valid, hm, scan.work_area)
     t["discontinuity"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    S = clf.score_map(disc, mask=cloth, stride=cfg.stride) * cloth
+    S = clf.score_map(disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
     t["classifier"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    segs = find_segments(S, cloth, hm, cfg, bumps, disc)
+    wrinkles = wrinkles_from_scores(S, cloth, hm, cfg, bumps, disc, outline)
     t["segments"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    wrinkles = score_segments(segs, S, bumps, hm, cfg.q_mode, cfg.bump_reach,
-                              band_halfwidth(hm.cell, cfg.band_close))
-    t["probability"] = time.perf_counter() - t0
     t["total"] = sum(t.values())
     return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, outline, t)
+
+
+def wrinkles_from_scores(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],
+                         disc: Discontinuity | None = None, outline: ClothOutline | None = None) -> list[Wrinkle]:
+    """Stage 5: the score map to wrinkles with R, Q and P, sorted by P (highest first)."""
+    segs = find_segments(S, cloth, hm, cfg, bumps, disc, outline)
+    return score_segments(segs, S, bumps, hm, cfg.q_mode, cfg.bump_reach, band_halfwidth(hm.cell, cfg.band_close))
 
 
 def close_bands(mask: np.ndarray, cell: float, width: float) -> np.ndarray:
@@ -165,8 +167,14 @@ def band_halfwidth(cell: float, width: float) -> int:
 
 
 def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig,
-                  bumps: list[Bump] = (), disc: Discontinuity | None = None) -> list[Segment]:
+                  bumps: list[Bump] = (), disc: Discontinuity | None = None,
+                  outline: ClothOutline | None = None) -> list[Segment]:
     """Line segments of the wrinkle cells (S > ``wrinkle_pixel``), merged, suppressed, off the cloth's edge.
+
+    The cloth's edge: a segment mostly off the cloth mask, or running along a seen edge of ``outline``
+    (within ``boundary_band``, within 20 degrees of its direction) over a surface that does not stand up
+    (:func:`ridge_height` below ``min_ridge_height``: the edge is a step down to the table) is the edge's own
+    shading or shadow. A wrinkle just inside the edge, along it or across it, is kept.
 
     With ``disc``, a segment that separates two sides of different shading *ratio* (:func:`shadow_step`)
     over a surface that does not stand up (:func:`ridge_height` below ``min_ridge_height``) is the edge of a
@@ -188,11 +196,15 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     # bump escape its Q: long gaps are bridged there only
     merged = merge_collinear(raw, max_offset=0.006 / cell, max_gap=0.012 / cell, long_gap=0.06 / cell,
                              bridge_ok=across_bump)
-    band = boundary_band(cloth, cfg.boundary_band / cell)
+    edges = [] if outline is None else \
+        [tuple((np.asarray(p) - np.asarray(hm.origin)) / cell - 0.5 for p in (a, b))
+         for a, b, clipped in outline.edges() if not clipped]
     out = []
     for s in merged:
-        if s.length < min_len or near_boundary(s, band) > 0.5 or near_boundary(s, ~cloth) > 0.5:
+        if s.length < min_len or near_boundary(s, ~cloth) > 0.5:
             continue
+        if along_edge(s, edges, cfg.boundary_band / cell) and ridge_height(hm, s) < cfg.min_ridge_height:
+            continue  # the edge's own shading: a step down to the table, where a wrinkle stands up
         if log_ratio is not None and shadow_step(log_ratio, disc.valid, s, cell) > cfg.max_shadow_step \
                 and ridge_height(hm, s) < cfg.min_ridge_height:
             continue  # the edge of a cast shadow on flat cloth

@@ -27,8 +27,12 @@ class AnalysisConfig:
       :class:`perception.bumps.BumpParams`.
     - ``wrinkle_pixel``: S above which a cell is a wrinkle pixel for the Hough transform;
       ``min_wrinkle_length`` (m) shorter segments are dropped; ``boundary_band`` (m): segments mostly this
-      close to the cloth's edge against the table are the edge, not wrinkles (2 cm: under a grazing light
-      the cloth's own edge casts a shadow about a centimetre wide on the table, which the mask includes).
+      close to a seen edge of the cloth's outline and parallel to it (within 20 degrees), over a surface that
+      does not stand ``min_ridge_height`` above its sides, are the edge, not wrinkles (1 cm: the outline lies
+      within about 2 mm of the true edge, the edge's own shading within about 5 mm of it; the edge's shadow
+      on the table lies off the cloth mask, and so do segments along it). A wrinkle that stands up is kept
+      however close to the edge it runs (the 2 cm band around the mask used before dropped the 1.4 mm
+      wrinkle 1 cm inside the edge of ``ironing sim random 4``).
     - ``band_close`` (m): the score map is closed across this width before the Hough transform (both edges
       of a wide fold become one band; see :func:`perception.analysis.close_bands`).
     - ``max_shadow_step``: a segment whose two sides differ by more than this in the median of
@@ -59,7 +63,7 @@ class AnalysisConfig:
     bump_min_volume: float = 1.0e-5
     wrinkle_pixel: float = 0.5
     min_wrinkle_length: float = 0.03
-    boundary_band: float = 0.02
+    boundary_band: float = 0.01
     band_close: float = 0.012
     max_shadow_step: float = 0.5
     min_ridge_height: float = 0.0005

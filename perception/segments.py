@@ -16,8 +16,9 @@ the table frame. Steps, each a small function:
    spanning the whole wrinkle too (measured on ``bench/perception.py``: 51 duplicates on 70 scenes ranked
    by score, 4 ranked by length, with F1 up on both renderers). A segment below ``min_score`` never
    suppresses a wrinkle segment, so a long faint line cannot hide a short clear wrinkle.
-4. ``near_boundary``: the fraction of a segment's length within ``band`` of the cloth's own boundary
-   against the table; such segments are the cloth's edge, not wrinkles.
+4. ``near_boundary``: the fraction of a segment's length inside a mask (the analysis: off the cloth);
+   ``along_edge``: whether it runs along the cloth's own edge (its outline's seen edges): such segments
+   are the cloth's edge, not wrinkles.
 """
 
 from __future__ import annotations
@@ -63,37 +64,33 @@ def hough_segments(mask: np.ndarray, min_length: float, max_gap: float, votes: i
     return [Segment(float(a), float(b), float(c), float(d)) for a, b, c, d in np.asarray(lines).reshape(-1, 4)]
 
 
-def _line_distance(p: np.ndarray, s: Segment) -> np.ndarray:
-    """Perpendicular distance of points p (N, 2) to the infinite line of s."""
-    d = s.direction
-    q = p - np.array([s.c0, s.r0])
-    return np.abs(q[:, 0] * d[1] - q[:, 1] * d[0])
-
-
-def _angle_between(a: Segment, b: Segment) -> float:
-    c = abs(float(a.direction @ b.direction))
-    return math.acos(min(1.0, c))
+def _unit(s: Segment) -> tuple[float, float]:
+    dx, dy = s.c1 - s.c0, s.r1 - s.r0
+    n = max(math.hypot(dx, dy), 1e-9)
+    return dx / n, dy / n
 
 
 def _can_merge(a: Segment, b: Segment, max_angle: float, max_offset: float, max_gap: float,
                long_gap: float = 0.0, bridge_ok=None) -> bool:
-    if _angle_between(a, b) > max_angle:
+    # plain floats: this runs for every pair of Hough pieces (thousands a scan)
+    (dx, dy), (ex, ey) = _unit(a), _unit(b)
+    if math.acos(min(1.0, abs(dx * ex + dy * ey))) > max_angle:
         return False
-    pa = np.array([[a.c0, a.r0], [a.c1, a.r1]])
-    pb = np.array([[b.c0, b.r0], [b.c1, b.r1]])
-    if min(_line_distance(pb, a).max(), _line_distance(pa, b).max()) > max_offset:
+    pa = ((a.c0, a.r0), (a.c1, a.r1))
+    pb = ((b.c0, b.r0), (b.c1, b.r1))
+    off_b = max(abs((x - a.c0) * dy - (y - a.r0) * dx) for x, y in pb)
+    off_a = max(abs((x - b.c0) * ey - (y - b.r0) * ex) for x, y in pa)
+    if min(off_a, off_b) > max_offset:
         return False
-    d = a.direction
-    o = np.array([a.c0, a.r0])
-    ta = ((pa - o) @ d)
-    tb = ((pb - o) @ d)
-    if tb.min() - ta.max() >= ta.min() - tb.max():  # b after a
-        gap, ea, eb = tb.min() - ta.max(), pa[int(np.argmax(ta))], pb[int(np.argmin(tb))]
+    ta = [(x - a.c0) * dx + (y - a.r0) * dy for x, y in pa]
+    tb = [(x - a.c0) * dx + (y - a.r0) * dy for x, y in pb]
+    if min(tb) - max(ta) >= min(ta) - max(tb):  # b after a
+        gap, ea, eb = min(tb) - max(ta), pa[ta.index(max(ta))], pb[tb.index(min(tb))]
     else:
-        gap, ea, eb = ta.min() - tb.max(), pa[int(np.argmin(ta))], pb[int(np.argmax(tb))]
+        gap, ea, eb = min(ta) - max(tb), pa[ta.index(min(ta))], pb[tb.index(max(tb))]
     if gap <= max_gap:
         return True
-    return bool(bridge_ok is not None and gap <= long_gap and bridge_ok(ea, eb))
+    return bool(bridge_ok is not None and gap <= long_gap and bridge_ok(np.array(ea), np.array(eb)))
 
 
 def _union(segs: list[Segment]) -> Segment:
@@ -158,7 +155,7 @@ def suppress(segs: list[Segment], tol: float = 4.0, min_score: float = 0.5) -> l
 
 
 def near_boundary(s: Segment, band_mask: np.ndarray) -> float:
-    """Fraction of the segment's samples inside ``band_mask`` (True near the cloth's boundary)."""
+    """Fraction of the segment's samples inside ``band_mask``."""
     p = np.round(s.samples(1.0)).astype(int)
     h, w = band_mask.shape
     p[:, 0] = np.clip(p[:, 0], 0, w - 1)
@@ -166,16 +163,27 @@ def near_boundary(s: Segment, band_mask: np.ndarray) -> float:
     return float(np.mean(band_mask[p[:, 1], p[:, 0]]))
 
 
-def boundary_band(cloth: np.ndarray, width_cells: float) -> np.ndarray:
-    """Cells within ``width_cells`` of the cloth mask's boundary (inside or outside)."""
-    m = cloth.astype(np.uint8)
-    inside = cv2.distanceTransform(m, cv2.DIST_L2, 3)
-    outside = cv2.distanceTransform(1 - m, cv2.DIST_L2, 3)
-    edge = np.where(m > 0, inside, outside)
-    band = edge <= width_cells
-    if m.all():  # no table in view: the boundary is the grid's border
-        band = np.zeros_like(m, bool)
-    return band
+def along_edge(s: Segment, edges: list, band: float, max_angle: float = math.radians(20)) -> bool:
+    """Whether the segment runs along one of ``edges`` ((a, b) end points in cells: the cloth's seen edges):
+    more than half its length within ``band`` cells of them, nearly parallel (``max_angle``) to the nearest."""
+    if not edges:
+        return False
+    p = s.samples(1.0)
+    best = np.full(len(p), np.inf)
+    which = np.zeros(len(p), int)
+    for k, (a, b) in enumerate(edges):
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        ab = b - a
+        t = np.clip(((p - a) @ ab) / max(float(ab @ ab), 1e-9), 0, 1)
+        d = np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
+        closer = d < best
+        best[closer], which[closer] = d[closer], k
+    near = best <= band
+    if near.mean() <= 0.5:
+        return False
+    a, b = (np.asarray(v, float) for v in edges[int(np.bincount(which[near]).argmax())])
+    e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-9)
+    return math.acos(min(1.0, abs(float(e @ s.direction)))) <= max_angle
 
 
 def sample_along(S: np.ndarray, s: Segment, halfwidth: int = 1) -> np.ndarray:

@@ -155,3 +155,30 @@ def test_the_continuation_of_a_fold_on_a_bump_is_held_off_too():
     by_y = {(round(x.p0[0], 3), round(x.p0[1], 3)): x for x in w}
     assert by_y[(0.151, 0.101)].Q == pytest.approx(by_y[(0.081, 0.101)].Q) and by_y[(0.151, 0.101)].Q < 0.01
     assert by_y[(0.151, 0.161)].Q > 0.9
+
+
+def test_a_wrinkle_along_the_cloths_edge_is_kept_and_the_edge_itself_is_not_reported():
+    from perception.analysis import find_segments
+    from perception.outline import ClothOutline
+
+    cell = 0.0015
+    h, w = 200, 240  # 0.30 x 0.36 m; the cloth covers y < 0.20 m, 1 mm thick on the table
+    _, y = np.meshgrid((np.arange(w) + 0.5) * cell, (np.arange(h) + 0.5) * cell)
+    cloth = y < 0.20
+    outline = ClothOutline(((0.0, 0.0), (0.36, 0.0), (0.36, 0.2), (0.0, 0.2)), (0, 1, 3), False)
+    edge_shading = np.abs(y - 0.1985) < 0.0015  # what the classifier scores just inside the edge
+    wrinkle_y = 0.192  # 8 mm inside the edge, along it: 1.4 mm high, about 9 mm wide
+    flat = np.where(cloth, 0.001, 0.0)
+    wrinkled = flat + np.where(cloth, 0.0014 * np.exp(-0.5 * ((y - wrinkle_y) / 0.0025) ** 2), 0.0)
+
+    def found(height, lines):
+        S = np.where(lines, 0.95, 0.0).astype(np.float32)
+        S[:, :20] = S[:, -20:] = 0  # 30 cm long
+        hm = HeightMap(height.astype(np.float32), np.ones((h, w), bool), (0.0, 0.0), cell)
+        return [float(hm.to_xy(0, (s.r0 + s.r1) / 2)[1])
+                for s in find_segments(S, cloth, hm, AnalysisConfig(), outline=outline)]
+
+    assert found(flat, edge_shading) == []
+    # the edge's shading and the wrinkle's close into one band: one segment, over the wrinkle's flank
+    kept = found(wrinkled, edge_shading | (np.abs(y - wrinkle_y) < 0.002))
+    assert len(kept) == 1 and abs(kept[0] - wrinkle_y) < 0.005, kept

@@ -73,3 +73,15 @@ def test_a_long_faint_line_never_hides_a_short_clear_wrinkle():
     faint, clear = Segment(0, 0, 200, 0, 0.3), Segment(50, 1, 90, 1, 0.95)
     kept = suppress([faint, clear], tol=4, min_score=0.5)
     assert kept[0] is clear  # ranked first: it suppresses, it is not suppressed by the longer faint line
+
+
+def test_a_segment_along_the_cloths_edge_is_the_edge_and_one_inside_or_across_it_is_not():
+    from perception.segments import along_edge
+
+    edges = [((0.0, 0.0), (200.0, 0.0)), ((200.0, 0.0), (200.0, 150.0))]  # cells
+    band = 6.7  # 1 cm at 1.5 mm
+    assert along_edge(Segment(20, 3, 120, 4), edges, band)  # on the edge
+    assert along_edge(Segment(197, 30, 196, 100), edges, band)  # on the other edge
+    assert not along_edge(Segment(20, 10, 120, 11), edges, band)  # 1.5 cm inside, parallel: a wrinkle
+    assert not along_edge(Segment(60, -4, 66, 60), edges, band)  # across the edge
+    assert not along_edge(Segment(20, 3, 120, 4), [], band)  # no seen edge (clipped cloth)
