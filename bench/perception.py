@@ -73,7 +73,7 @@ def literal_baseline(train_dirs, eval_dirs, cfg, clf) -> dict:
         hm, disc, cloth, fm = prepare(scan, cfg)
         label = label_from_image(load_label_png(find_label_file(None, d), scan.image_shape), hm, scan)
         s = samples_from_scan(scan, label, hm, disc, cloth, fm, rng, n_pos=150, n_random=150, n_hard=200)
-        X.append(sift_at(fm.images["combined"], s.rows, s.cols, 12.0))
+        X.append(sift_at(fm.sift_image, s.rows, s.cols, 12.0))
         y.append(s.y)
     svc = SVC(kernel="rbf", gamma="scale", C=1.0, class_weight="balanced").fit(np.concatenate(X), np.concatenate(y))
     rows, secs, ours = [], [], []
@@ -84,7 +84,7 @@ def literal_baseline(train_dirs, eval_dirs, cfg, clf) -> dict:
         rr, cc = np.nonzero(disc.valid)
         S = np.zeros(hm.shape, np.float32)
         for i in range(0, len(rr), 20000):
-            f = svc.decision_function(sift_at(fm.images["combined"], rr[i:i + 20000], cc[i:i + 20000], 12.0))
+            f = svc.decision_function(sift_at(fm.sift_image, rr[i:i + 20000], cc[i:i + 20000], 12.0))
             S[rr[i:i + 20000], cc[i:i + 20000]] = 1 / (1 + np.exp(-f))
         bumps, _ = find_bumps(hm, BumpParams())
         wr = A.wrinkles_from_scores(S, cloth, hm, cfg, bumps, disc)

@@ -1,4 +1,4 @@
-"""Scoring perception against a rendered scene's truth (``bench/perception.py``, ``bench/sift_sources.py``).
+"""Scoring perception against a rendered scene's truth (``bench/perception.py``).
 
 With a 1.5 cm tolerance (curved wrinkles are polylines; reported wrinkles are straight):
 

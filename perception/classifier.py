@@ -1,27 +1,34 @@
-"""The per-pixel wrinkle classifier: features of a cell (:mod:`perception.features`), an SVM, a sigmoid.
+"""The per-pixel wrinkle classifier: a SIFT descriptor per cell plus shading features, an SVM, a sigmoid.
 
-Paper: ``S(I_uv) = sigmoid(sum_j a_j y_j k(x_j, x) + b)`` with a SIFT descriptor per pixel. Here:
+Paper: ``S(I_uv) = sigmoid(sum_j a_j y_j k(x_j, x) + b)`` with a SIFT descriptor per pixel. Here, on the
+rectified table grid of :mod:`perception.discontinuity`:
 
-- the features: the dense SIFT descriptors of the model's ``sift_source`` images plus the shading and relief
-  scalars (:mod:`perception.features`; the source chosen by measurement is in docs/perception.md);
+- features of a cell: the upright SIFT descriptor (OpenCV, fixed size ``sift_size`` cells) of the log of the
+  combined image (``sift_source``: or of the albedo-free log ratio, or both), L2-normalised as SIFT is,
+  plus ``N_SHADING`` scalar shading features (ridge strength at three scales and gradient of each
+  log-normalised image and of their log ratio, local contrast). SIFT alone normalises the contrast away;
+  the scalars keep it, and the ratio's are blind to printed albedo. Measured on 20 + 20 + 10 scenes
+  (simulator / alt_render / simulator striped): SIFT of the combined image 0.98 / 0.89 / 0.94 F1, of the
+  ratio 0.93 / 0.82 / 0.97, both 0.93 / 0.76 / 0.97: the combined image is shipped.
 - the kernel: an RBF kernel approximated by a Nystroem map (``n_components`` landmarks) followed by a linear
-  SVM, so a decision costs one small matrix product instead of a sum over thousands of support vectors;
+  SVM, so a decision costs one small matrix product instead of a sum over thousands of support vectors.
 - the sigmoid: Platt's ``1 / (1 + exp(A f + B))`` fitted on held-out decision values, so ``S`` is a
-  calibrated probability (the paper's bare sigmoid of the decision value is the case A = -1, B = 0);
-- speed: only *candidate* cells are classified (:func:`perception.features.candidate_strength` above
-  ``candidate_threshold``, set at training time to keep 99% of the labelled wrinkle cells) and, with a
-  stride > 1, only every stride-th of them in each direction, the score spread to the skipped cells by a
-  max filter. The descriptors of all cells come from a few filters over the whole image (dense SIFT), so a
-  candidate costs its row of the kernel matrix.
+  calibrated probability (the paper's bare sigmoid of the decision value is the case A = -1, B = 0).
+- speed: only *candidate* cells are classified (:func:`candidate_strength` above ``candidate_threshold``,
+  set at training time to keep 99% of the labelled wrinkle cells: about 15-30% of the cloth) and, with
+  ``stride`` > 1, only every stride-th of them in each direction, the score spread to the skipped cells by a
+  max filter. Measured on 10 + 10 scenes: stride 1 F1 1.00 / 0.97 at 1.1-1.8 s of classifier, stride 2
+  0.97 / 0.99 at 0.25-0.33 s, stride 3 1.00 / 0.96 at 0.23-0.26 s; ``bench/perception.py`` compares the
+  whole pipeline with the literal one (dense SIFT at every cell + exact RBF SVM).
 
-The model is an ``.npz`` of plain arrays and one JSON string of settings (no pickle: safe to load from
-anywhere, independent of the scikit-learn version it was trained with). Format ``ironing-wrinkle-svm/2``;
-a model of the earlier format (other features) is refused with a message to retrain it.
+The model is an ``.npz`` of plain arrays (no pickle: safe to load from anywhere, independent of the
+scikit-learn version it was trained with).
 """
 
 from __future__ import annotations
 
 import json
+
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,33 +36,115 @@ import cv2
 import numpy as np
 
 from .discontinuity import Discontinuity
+from .dsift import DenseSift
 from .errors import ModelError
-from .features import FeatureMaps, feature_maps, features_at, n_features, source_images
-from .fusion import HeightMap
 
+N_SHADING = 14
 DEFAULT_MODEL = Path(__file__).with_name("models") / "wrinkle_svm.npz"
-FORMAT = "ironing-wrinkle-svm/2"
+FORMAT = "ironing-wrinkle-svm/1"
 
 _SIFT = None
 
 
-def sift_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: float) -> np.ndarray:
-    """OpenCV's upright SIFT descriptors (N, 128), L2-normalised, one keypoint at a time (the literal pipeline
-    of ``bench/perception.py``, and the reference for :mod:`perception.dsift`)."""
+def _sift():
     global _SIFT
     if _SIFT is None:
         _SIFT = cv2.SIFT_create()
+    return _SIFT
+
+
+def _log_images(d: Discontinuity) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """log I'_1, log I'_2 and log of the combined image, each minus its median on the valid cells."""
+    out = []
+    for img in (d.norm1, d.norm2, d.combined):
+        L = np.log(np.maximum(img, 1e-3))
+        med = float(np.median(L[d.valid])) if d.valid.any() else 0.0
+        out.append(np.where(d.valid, L - med, 0).astype(np.float32))
+    return out[0], out[1], out[2]
+
+
+def _hessian_strength(L: np.ndarray, sigma: float) -> np.ndarray:
+    """Largest |eigenvalue| of the scale-normalised Hessian of L at ``sigma`` cells (a ridge or valley)."""
+    g = cv2.GaussianBlur(L, (0, 0), sigma)
+    lxx = cv2.Sobel(g, cv2.CV_32F, 2, 0, ksize=3)
+    lyy = cv2.Sobel(g, cv2.CV_32F, 0, 2, ksize=3)
+    lxy = cv2.Sobel(g, cv2.CV_32F, 1, 1, ksize=3)
+    rad = np.sqrt(0.25 * (lxx - lyy) ** 2 + lxy * lxy)
+    return (sigma * sigma) * (np.abs(0.5 * (lxx + lyy)) + rad)
+
+
+def _gradient(L: np.ndarray, sigma: float) -> np.ndarray:
+    g = cv2.GaussianBlur(L, (0, 0), sigma)
+    return sigma * np.hypot(cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)) / 8
+
+
+CANDIDATE_RIDGES = (0, 1, 2, 4, 5, 6)  # Hessian strengths of log I'_1 and log I'_2 at three scales
+CANDIDATE_EDGES = (3, 7, 11)  # gradients of log I'_1, log I'_2 and of their log ratio
+EDGE_WEIGHT = 2.0
+
+
+def candidate_strength(shading: np.ndarray) -> np.ndarray:
+    """The candidate criterion from the shading features (first axis = feature; maps or sample columns).
+
+    A ridge or valley at any scale in either normalised image, or a shading edge: the apex of a sharp
+    (triangular) fold is a step between a lit and an unlit flank, which a Hessian does not see at its centre.
+    """
+    return np.maximum(np.max(shading[list(CANDIDATE_RIDGES)], axis=0),
+                      EDGE_WEIGHT * np.max(shading[list(CANDIDATE_EDGES)], axis=0))
+
+
+@dataclass
+class FeatureMaps:
+    """Dense per-cell maps the features are cut from; ``ridge`` is the candidate criterion."""
+
+    sift_image: np.ndarray  # uint8, log of the combined image (the paper's)
+    shading: np.ndarray  # (N_SHADING, H, W) float32
+    ridge: np.ndarray
+    sift_ratio_image: np.ndarray | None = None  # uint8, log I'_1 - log I'_2 (albedo-free)
+    _dense: dict = field(default_factory=dict, repr=False)
+
+    def dense_sift(self, source: str, size: float) -> DenseSift:
+        """The dense SIFT of ``source`` ("combined" or "ratio") at keypoint ``size``, computed once."""
+        key = (source, size)
+        if key not in self._dense:
+            self._dense[key] = DenseSift(self.sift_image if source == "combined" else self.sift_ratio_image, size)
+        return self._dense[key]
+
+
+def feature_maps(d: Discontinuity) -> FeatureMaps:
+    L1, L2, LC = _log_images(d)
+    LR = L1 - L2
+    maps = []
+    for L in (L1, L2, LR):
+        maps += [_hessian_strength(L, 1.0), _hessian_strength(L, 2.0), _hessian_strength(L, 3.5), _gradient(L, 1.0)]
+    ridge = candidate_strength(np.stack(maps[:12]))
+    local = cv2.GaussianBlur(LC, (0, 0), 3.0)
+    maps.append(np.abs(LC - local))
+    maps.append(np.sqrt(np.maximum(cv2.GaussianBlur(LR * LR, (0, 0), 3.0) - cv2.GaussianBlur(LR, (0, 0), 3.0) ** 2, 0)))
+    shading = np.stack(maps).astype(np.float32)
+    sift_image = np.clip(128 + 400 * LC, 0, 255).astype(np.uint8)
+    sift_ratio = np.clip(128 + 200 * LR, 0, 255).astype(np.uint8)
+    return FeatureMaps(sift_image, shading, ridge.astype(np.float32), sift_ratio)
+
+
+def sift_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: float, octave: int = 0) -> np.ndarray:
+    """Upright SIFT descriptors (N, 128), L2-normalised, at the given cells.
+
+    ``octave`` is the pyramid octave OpenCV reads the descriptor from (0 = full resolution). OpenCV takes a
+    hand-made keypoint's octave as given; left at 0, a size-12 descriptor is computed from a 64-pixel-wide
+    full-resolution window, 9x slower than from octave 1 or 2 where its scale belongs.
+    """
     if len(rows) == 0:
         return np.zeros((0, 128), np.float32)
-    kps = [cv2.KeyPoint(float(c), float(r), size, 0.0, 0.0, 0) for r, c in zip(rows.tolist(), cols.tolist())]
-    kps2, desc = _SIFT.compute(img, kps)
+    kps = [cv2.KeyPoint(float(c), float(r), size, 0.0, 0.0, octave) for r, c in zip(rows.tolist(), cols.tolist())]
+    kps2, desc = _sift().compute(img, kps)
     if desc is None or len(kps2) != len(kps):
         # OpenCV drops keypoints too close to the border: pad the image so none is dropped
         pad = int(size * 2) + 2
         big = cv2.copyMakeBorder(img, pad, pad, pad, pad, cv2.BORDER_REFLECT)
-        kps = [cv2.KeyPoint(float(c + pad), float(r + pad), size, 0.0, 0.0, 0)
+        kps = [cv2.KeyPoint(float(c + pad), float(r + pad), size, 0.0, 0.0, octave)
                for r, c in zip(rows.tolist(), cols.tolist())]
-        kps2, desc = _SIFT.compute(big, kps)
+        kps2, desc = _sift().compute(big, kps)
         if desc is None or len(kps2) != len(kps):
             raise RuntimeError("SIFT dropped keypoints")
     desc = desc.astype(np.float32)
@@ -63,9 +152,28 @@ def sift_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: float) ->
     return desc
 
 
+SIFT_SOURCES = ("combined", "ratio", "both")
+
+
+def features_at(fm: FeatureMaps, rows: np.ndarray, cols: np.ndarray, sift_size: float,
+                use_sift: bool = True, use_shading: bool = True, sift_octave: int = 0,
+                sift_source: str = "combined") -> np.ndarray:
+    """Feature rows at the cells: SIFT of ``sift_source`` ("combined", "ratio" or "both") + shading scalars."""
+    parts = []
+    for source in (("combined", "ratio") if sift_source == "both" else (sift_source,)) if use_sift else ():
+        if sift_octave == 0:
+            parts.append(fm.dense_sift(source, sift_size).at(rows, cols))
+        else:  # a model read from a coarser octave: OpenCV's own descriptor
+            img = fm.sift_image if source == "combined" else fm.sift_ratio_image
+            parts.append(sift_at(img, rows, cols, sift_size, sift_octave))
+    if use_shading:
+        parts.append(fm.shading[:, rows, cols].T)
+    return np.concatenate(parts, axis=1).astype(np.float32)
+
+
 @dataclass
 class PixelClassifier:
-    """A trained model: standardisation, Nystroem map, linear SVM, Platt sigmoid and its feature settings."""
+    """A trained model: standardisation, Nystroem map, linear SVM, Platt sigmoid and speed settings."""
 
     mean: np.ndarray
     scale: np.ndarray
@@ -77,8 +185,12 @@ class PixelClassifier:
     platt_a: float
     platt_b: float
     candidate_threshold: float
-    sift_source: str = "combined"
     sift_size: float = 12.0
+    use_sift: bool = True
+    use_shading: bool = True
+    stride: int = 1
+    sift_octave: int = 0
+    sift_source: str = "combined"
     info: dict = field(default_factory=dict)
 
     # -------------------------------------------------------------------------- inference
@@ -94,38 +206,45 @@ class PixelClassifier:
         f = self.decision(X)
         return 1.0 / (1.0 + np.exp(np.clip(self.platt_a * f + self.platt_b, -50, 50)))
 
-    def candidates(self, fm: FeatureMaps, mask: np.ndarray, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    def candidates(self, fm: FeatureMaps, mask: np.ndarray, stride: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        s = self.stride if stride is None else stride
         c = (fm.ridge >= self.candidate_threshold) & mask
-        if stride > 1:
+        if s > 1:
             lattice = np.zeros_like(c)
-            lattice[::stride, ::stride] = True
+            lattice[::s, ::s] = True
             c &= lattice
         return np.nonzero(c)
 
-    def score_map(self, d: Discontinuity, mask: np.ndarray | None = None, stride: int = 1,
-                  fm: FeatureMaps | None = None, hm: HeightMap | None = None) -> np.ndarray:
-        """S for every cell (0 where not a candidate or outside ``mask``); ``hm`` gives the relief features."""
-        fm = fm or feature_maps(d, hm)
+    def score_map(self, d: Discontinuity, mask: np.ndarray | None = None, stride: int | None = None,
+                  fm: FeatureMaps | None = None) -> np.ndarray:
+        """S for every cell (0 where not a candidate or outside ``mask``)."""
+        fm = fm or feature_maps(d)
         mask = d.valid if mask is None else (mask & d.valid)
         rows, cols = self.candidates(fm, mask, stride)
         S = np.zeros(d.valid.shape, np.float32)
         if len(rows):
-            S[rows, cols] = self.probability(features_at(fm, rows, cols, self.sift_source, self.sift_size))
-        if stride > 1:
-            S = cv2.dilate(S, np.ones((stride, stride), np.uint8)) * mask
+            S[rows, cols] = self.probability(features_at(fm, rows, cols, self.sift_size, self.use_sift,
+                                                         self.use_shading, self.sift_octave, self.sift_source))
+        s = self.stride if stride is None else stride
+        if s > 1:
+            S = cv2.dilate(S, np.ones((s, s), np.uint8)) * mask
         return S
 
     # -------------------------------------------------------------------------- files
     def save(self, path: str | Path) -> None:
         """Write the model to ``path`` exactly (numpy would append ``.npz`` to a name without it)."""
-        settings = {"gamma": self.gamma, "intercept": self.intercept, "platt_a": self.platt_a,
-                    "platt_b": self.platt_b, "candidate_threshold": self.candidate_threshold,
-                    "sift_source": self.sift_source, "sift_size": self.sift_size,
-                    "info": jsonable_info({k: v for k, v in self.info.items() if k != "source"})}
         with open(path, "wb") as f:
-            np.savez_compressed(f, format=np.array(FORMAT), mean=self.mean, scale=self.scale,
-                                landmarks=self.landmarks, normalization=self.normalization, coef=self.coef,
-                                settings=np.array(json.dumps(settings)))
+            self._write(f)
+
+    def _write(self, f) -> None:
+        np.savez_compressed(f, format=np.array(FORMAT), mean=self.mean, scale=self.scale,
+                            landmarks=self.landmarks, normalization=self.normalization,
+                            coef=self.coef, scalars=np.array([self.gamma, self.intercept, self.platt_a, self.platt_b,
+                                                              self.candidate_threshold, self.sift_size,
+                                                              float(self.use_sift), float(self.use_shading),
+                                                              float(self.stride), float(self.sift_octave),
+                                                              float(SIFT_SOURCES.index(self.sift_source))]),
+                            info=np.array(json.dumps(jsonable_info(self.info))))
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> "PixelClassifier":
@@ -133,21 +252,14 @@ class PixelClassifier:
         p = Path(path) if path else DEFAULT_MODEL
         try:
             z = np.load(p, allow_pickle=False)
-            fmt = str(z["format"]) if "format" in z else "?"
-            if fmt == "ironing-wrinkle-svm/1":
-                raise ModelError(p, "a model of an earlier version (other features): retrain it with "
-                                    "ironing train-classifier")
-            if fmt != FORMAT:
-                raise ModelError(p, f"not a wrinkle classifier model (format {fmt})")
-            s = json.loads(str(z["settings"]))
-            model = cls(z["mean"], z["scale"], z["landmarks"], z["normalization"], float(s["gamma"]), z["coef"],
-                        float(s["intercept"]), float(s["platt_a"]), float(s["platt_b"]),
-                        float(s["candidate_threshold"]), str(s["sift_source"]), float(s["sift_size"]),
-                        dict(s.get("info", {}), source=str(p)))
-            source_images(model.sift_source)
-            if model.mean.shape != (n_features(model.sift_source),) or model.landmarks.shape[1] != len(model.mean):
-                raise ModelError(p, f"feature size {model.mean.shape} does not match source {model.sift_source!r}")
-            return model
+            if str(z["format"]) != FORMAT:
+                raise ModelError(p, f"not a wrinkle classifier model (format {z['format']!s})")
+            sc = z["scalars"]
+            return cls(z["mean"], z["scale"], z["landmarks"], z["normalization"], float(sc[0]), z["coef"],
+                       float(sc[1]), float(sc[2]), float(sc[3]), float(sc[4]), float(sc[5]), bool(sc[6]),
+                       bool(sc[7]), int(sc[8]), int(sc[9]) if len(sc) > 9 else 0,
+                       SIFT_SOURCES[int(sc[10])] if len(sc) > 10 else "combined",
+                       {**_saved_info(z), "source": str(p)})
         except FileNotFoundError:
             raise ModelError(p, "classifier model file missing") from None
         except ModelError:
@@ -161,6 +273,17 @@ def jsonable_info(info: dict) -> dict:
     return json.loads(json.dumps(info, default=lambda v: v.tolist() if hasattr(v, "tolist") else str(v)))
 
 
+def _saved_info(z) -> dict:
+    """The ``info`` a model file keeps (JSON; older files kept a repr, which is not read back)."""
+    if "info" not in z:
+        return {}
+    try:
+        data = json.loads(str(z["info"]))
+    except ValueError:
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
 def fit_platt(f: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     """Platt's sigmoid ``1/(1+exp(A f + B))`` fitted to decision values f and labels y in {0, 1}."""
     from sklearn.linear_model import LogisticRegression
@@ -170,9 +293,10 @@ def fit_platt(f: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     return -float(lr.coef_[0, 0]), -float(lr.intercept_[0])
 
 
-def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, sift_source: str,
-                     sift_size: float = 12.0, n_components: int = 300, C: float = 1.0,
-                     seed: int = 0) -> PixelClassifier:
+def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, sift_size: float = 12.0,
+                     use_sift: bool = True, use_shading: bool = True, n_components: int = 300, C: float = 1.0,
+                     stride: int = 1, seed: int = 0, sift_octave: int = 0,
+                     sift_source: str = "combined") -> PixelClassifier:
     """Fit scaler, Nystroem RBF map, linear SVM on 80% of (X, y) and Platt's sigmoid on the other 20%."""
     from sklearn.kernel_approximation import Nystroem
     from sklearn.svm import LinearSVC
@@ -192,7 +316,8 @@ def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, s
     model = PixelClassifier(mean.astype(np.float32), scale.astype(np.float32),
                             ny.components_.astype(np.float32), ny.normalization_.astype(np.float32), gamma,
                             svm.coef_[0].astype(np.float32), float(svm.intercept_[0]), -1.0, 0.0,
-                            candidate_threshold, sift_source, sift_size)
+                            candidate_threshold, sift_size, use_sift, use_shading, stride, sift_octave,
+                            sift_source)
     a, b = fit_platt(model.decision(X[va]), y[va])
     model.platt_a, model.platt_b = a, b
     return model

@@ -126,8 +126,10 @@ def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thicknes
     - *height*: the smoothed surface stands more than ``thickness`` above the table.
 
     The largest closed-and-opened region of evidence, holes filled, is the cloth if it is solid (area /
-    convex hull area >= ``min_solidity``, a cloth lying flat is). Otherwise — a cloth seen in none of these
-    ways — the whole valid area is returned: no boundary to exclude is better than a wrong one.
+    convex hull area >= ``min_solidity``, a cloth lying flat is). If it is not (the noisy, dim far side of
+    the table passing the albedo test and joining the cloth), the height evidence alone is tried, which no
+    light affects. Otherwise — a cloth seen in none of these ways — the whole valid area is returned: no
+    boundary to exclude is better than a wrong one.
     """
     n1 = cv2.GaussianBlur(d.norm1, (0, 0), 1.0)
     n2 = cv2.GaussianBlur(d.norm2, (0, 0), 1.0)
@@ -138,17 +140,25 @@ def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thicknes
     # the fused surface is smooth across the cloth's edge (4 mm voxels, then this blur): a few cells onto the table
     raised = _morph((cv2.GaussianBlur(hm.height, (0, 0), 3.0) > thickness).astype(np.uint8), cv2.MORPH_ERODE,
                     0.006 / hm.cell) > 0
-    m = (albedo | texture | raised) & d.valid
-    m = _morph(m.astype(np.uint8), cv2.MORPH_CLOSE, 0.01 / hm.cell)
-    m = _morph(m, cv2.MORPH_OPEN, 0.01 / hm.cell)
+    for evidence in (albedo | texture | raised, raised):
+        region = _solid_region(evidence & d.valid, hm.cell, min_solidity)
+        if region is not None:
+            return region
+    return d.valid.copy()
+
+
+def _solid_region(evidence: np.ndarray, cell: float, min_solidity: float) -> np.ndarray | None:
+    """The largest closed-and-opened region of ``evidence``, holes filled, if it is solid enough; else None."""
+    m = _morph(evidence.astype(np.uint8), cv2.MORPH_CLOSE, 0.01 / cell)
+    m = _morph(m, cv2.MORPH_OPEN, 0.01 / cell)
     # bridge the notches a print leaves where its patches match the table (a check's light squares)
-    m = _morph(m, cv2.MORPH_CLOSE, 0.03 / hm.cell)
+    m = _morph(m, cv2.MORPH_CLOSE, 0.03 / cell)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
     if n <= 1:
-        return d.valid.copy()
+        return None
     big = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     if stats[big, cv2.CC_STAT_AREA] < 0.05 * m.size:
-        return d.valid.copy()
+        return None
     m = (lab == big).astype(np.uint8)
     # fill holes: everything not reachable from the border through non-cloth
     inv = 1 - m
@@ -158,5 +168,5 @@ def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thicknes
     contours, _ = cv2.findContours(filled.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     hull = cv2.contourArea(cv2.convexHull(np.concatenate(contours))) if contours else 0.0
     if hull <= 0 or filled.sum() / hull < min_solidity:
-        return d.valid.copy()
+        return None
     return filled

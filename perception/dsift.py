@@ -43,21 +43,17 @@ class DenseSift:
         dy = np.zeros_like(L)
         dx[1:-1, 1:-1] = L[1:-1, 2:] - L[1:-1, :-2]
         dy[1:-1, 1:-1] = L[:-2, 1:-1] - L[2:, 1:-1]
-        mag = np.hypot(dx, dy).ravel()
-        obin = (np.arctan2(dy, dx).ravel() % (2 * math.pi)) * (N_BINS / (2 * math.pi))
-        o0 = np.floor(obin).astype(np.int64)
-        frac = (obin - o0).astype(np.float32)
-        o0 %= N_BINS
-        h, w = L.shape
-        binned = np.zeros((N_BINS, h * w), np.float32)
-        cells = np.arange(h * w)
-        binned[o0, cells] = mag * (1 - frac)
-        binned[(o0 + 1) % N_BINS, cells] = mag * frac  # never the same bin as o0
-        k = int(math.floor(self.cell))
-        tri = np.maximum(0.0, 1.0 - np.abs(np.arange(-k, k + 1, dtype=np.float32)) / self.cell).astype(np.float32)
-        maps = np.zeros((N_BINS, h + 2 * self.pad, w + 2 * self.pad), np.float32)
+        mag = np.hypot(dx, dy)
+        obin = (np.arctan2(dy, dx) % (2 * math.pi)) * (N_BINS / (2 * math.pi))
+        o0 = np.floor(obin).astype(np.int32) % N_BINS
+        frac = (obin - np.floor(obin)).astype(np.float32)
+        half = int(math.floor(self.cell))
+        t = np.arange(-half, half + 1, dtype=np.float32)
+        tri = np.maximum(0.0, 1.0 - np.abs(t) / self.cell).astype(np.float32)
+        maps = np.zeros((N_BINS,) + tuple(s + 2 * self.pad for s in L.shape), np.float32)
         for o in range(N_BINS):
-            m = cv2.copyMakeBorder(binned[o].reshape(h, w), self.pad, self.pad, self.pad, self.pad,
+            m = np.where(o0 == o, mag * (1 - frac), 0) + np.where((o0 + 1) % N_BINS == o, mag * frac, 0)
+            m = cv2.copyMakeBorder(m.astype(np.float32), self.pad, self.pad, self.pad, self.pad,
                                    cv2.BORDER_CONSTANT, value=0)
             maps[o] = cv2.sepFilter2D(m, cv2.CV_32F, tri, tri, borderType=cv2.BORDER_CONSTANT)
         self.maps = maps

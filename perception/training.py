@@ -22,19 +22,18 @@ from typing import Callable
 import cv2
 import numpy as np
 
-from .classifier import PixelClassifier, train_classifier
-from .features import candidate_strength, feature_maps, features_at, scalars_of, source_images
+from .classifier import N_SHADING, PixelClassifier, candidate_strength, feature_maps, features_at, train_classifier
 from .config import AnalysisConfig
 from .discontinuity import cloth_mask, discontinuity_scan, projection_maps
 from .errors import TrainingError
 from .fusion import HeightMap, fuse_height_map
 from .scan import Scan, load_scan
 
-# descriptor size 12 cells (1.8 cm) read at full resolution. Reading it from a coarser octave was 3-9x faster
-# with OpenCV's per-keypoint SIFT but generalised worse across renderers (measured: alt_render F1 0.58 at
-# octave 2, 0.17 for size 8 at octave 1, against 0.96 here, with the simulator's F1 unchanged); the dense
-# SIFT costs the same at any size.
+# descriptor size 12 cells (1.8 cm) read at full resolution. Reading it from a coarser octave is 3-9x faster
+# but generalised worse across renderers (measured: alt_render F1 0.58 at octave 2, 0.17 for size 8 at
+# octave 1, against 0.96 here, with the simulator's F1 unchanged).
 SIFT_SIZE = 12.0
+SIFT_OCTAVE = 0
 DEFAULT_SIFT_SOURCE = "combined"
 
 
@@ -77,12 +76,13 @@ def prepare(scan: Scan, cfg: AnalysisConfig | None = None):
     hm = fuse_height_map(scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
     disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
     cloth = cloth_mask(disc, hm)
-    return hm, disc, cloth, feature_maps(disc, hm)
+    return hm, disc, cloth, feature_maps(disc)
 
 
 def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, rng: np.random.Generator,
                       n_pos: int = 600, n_random: int = 600, n_hard: int = 900, exclusion: float = 0.006,
-                      sift_size: float = SIFT_SIZE, sift_source: str = DEFAULT_SIFT_SOURCE) -> Samples:
+                      sift_size: float = SIFT_SIZE, sift_octave: int = SIFT_OCTAVE,
+                      sift_source: str = DEFAULT_SIFT_SOURCE) -> Samples:
     valid = disc.valid & cloth
     pos = label_cells & valid
     k = int(round(2 * exclusion / hm.cell)) | 1
@@ -105,12 +105,12 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
     r, c = np.concatenate(rows), np.concatenate(cols)
     y = np.zeros(len(r), np.int32)
     y[:len(pr)] = 1
-    X = features_at(fm, r, c, sift_source, sift_size)
+    X = features_at(fm, r, c, sift_size, sift_octave=sift_octave, sift_source=sift_source)
     return Samples(X, y, fm.ridge[pr, pc], r, c)
 
 
 def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: float = SIFT_SIZE,
-                       sift_source: str = DEFAULT_SIFT_SOURCE, **kw) -> PixelClassifier:
+                       sift_octave: int = SIFT_OCTAVE, sift_source: str = DEFAULT_SIFT_SOURCE, **kw) -> PixelClassifier:
     """Fit the classifier on pooled samples; the candidate threshold keeps ``recall`` of the positives."""
     X = np.concatenate([s.X for s in samples])
     y = np.concatenate([s.y for s in samples])
@@ -122,12 +122,13 @@ def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: 
     thr = float(np.quantile(ridge, 1.0 - recall))
     # the classifier only ever sees candidates: train it on candidates
     neg_keep = (y == 1) | (_ridge_of(X) >= thr)
-    return train_classifier(X[neg_keep], y[neg_keep], thr, sift_source, sift_size=sift_size, **kw)
+    return train_classifier(X[neg_keep], y[neg_keep], thr, sift_size=sift_size, sift_octave=sift_octave,
+                            sift_source=sift_source, **kw)
 
 
 def _ridge_of(X: np.ndarray) -> np.ndarray:
-    """The candidate criterion recovered from the scalar features (see features.feature_maps)."""
-    return candidate_strength(scalars_of(X))
+    """The candidate criterion recovered from the shading features (see classifier.feature_maps)."""
+    return candidate_strength(X[:, -N_SHADING:].T)
 
 
 def load_label_png(path: Path, shape) -> np.ndarray:
@@ -179,7 +180,6 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
     """
     rng = np.random.default_rng(seed)
     src = sift_source or DEFAULT_SIFT_SOURCE
-    source_images(src)  # an unknown source fails here, before the work
     samples = []
     t0 = time.perf_counter()
     for i, (scan_dir, lab) in enumerate(zip(scans, labels)):

@@ -41,21 +41,17 @@ def test_platt_sigmoid_is_increasing_in_the_decision_value():
     assert s[0] < 0.1 < s[1] < 0.9 < s[2]
 
 
-def test_a_model_of_the_earlier_format_is_refused_with_a_way_out(tmp_path):
-    old = tmp_path / "old.npz"
-    np.savez(old, format=np.array("ironing-wrinkle-svm/1"), scalars=np.zeros(11))
-    with pytest.raises(ModelError, match="retrain it with ironing train-classifier") as e:
-        PixelClassifier.load(old)
-    assert str(e.value).startswith(str(old))
-
-
 def test_the_models_info_is_saved_as_json_and_kept_on_load(tmp_path):
     import json
+
+    import numpy as np
+
+    from perception.classifier import PixelClassifier
 
     model = PixelClassifier.load()
     model.info.update({"scans": 4, "f1": np.float32(0.5), "labels": ["a", "b"]})
     path = tmp_path / "m.npz"
     model.save(path)
-    assert json.loads(str(np.load(path)["settings"]))["info"]["labels"] == ["a", "b"]  # JSON, not a repr
+    assert json.loads(str(np.load(path)["info"]))["labels"] == ["a", "b"]  # JSON, not a repr
     info = PixelClassifier.load(path).info
     assert info["scans"] == 4 and info["f1"] == 0.5 and info["source"] == str(path)
