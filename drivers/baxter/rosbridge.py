@@ -140,7 +140,7 @@ def _until(test, timeout: float, body=None, period: float = 0.1, wake: threading
 class BaxterRosbridge(Robot):
     CONFIRM_STEP = 0.02  # s of the driver's clock between two looks at a confirmation (the robot's time passes)
     CONFIRM_WAIT = 0.05  # real s for the socket to deliver after each such step
-    SYNC_WAIT = 0.05  # real s to wait for the emulated robot's state of a SimClock instant (see _on_clock)
+    SETTLE_WAIT = 5.0  # real s for the server to answer a settling round trip (see _settle)
 
     PARAMS = {
         "type": "object",
@@ -188,6 +188,7 @@ class BaxterRosbridge(Robot):
         self.grippers = {side: dict(g) for side, g in (grippers if grippers is not None else
                                                        {"left": {"finger_length": 0.1127, "calibrate": True}}).items()}
         self.simulate = simulate
+        self._simulated_clock = bool(getattr(context.clock, "simulated", False))
         self.emulator = None
         self.ros = None
         self._topics: dict[str, object] = {}
@@ -207,6 +208,7 @@ class BaxterRosbridge(Robot):
         self._t0 = 0.0
         self._next_send = 0.0
         self._last_sent: dict[str, float] = {}
+        self._sent_count = 0
         self._sent_all_at: float | None = None
         self._status = TrajectoryStatus(TrajectoryState.IDLE)
         self._failure: Exception | None = None
@@ -432,12 +434,40 @@ class BaxterRosbridge(Robot):
                 return f"{self.name}: {self.endpoint} reported {pending[0]}"
         return super().health()
 
-    def _publish(self, key: str, msg: dict) -> None:
+    def _publish(self, key: str, msg: dict, settle: bool = True) -> None:
+        """Publish on the topic ``key``; under a SimClock (``settle``) also wait until the robot has taken it."""
         import roslibpy
 
         if self._link_lost or self.ros is None or not self.ros.is_connected:
             raise self.enter_error(DeviceTimeout(self.name, f"{self.endpoint} is not connected"))
         self._topics[key].publish(roslibpy.Message(msg))
+        if settle:
+            self._settle()
+
+    def _settle(self) -> None:
+        """Under a SimClock: a ``/rosapi/get_time`` round trip, so that the robot has taken what was sent.
+
+        rosbridge reads a client's messages in order, so its answer comes after
+        every message sent before it took effect, and after what the robot
+        published before it (the emulated robot's state of the clock's now).
+        Under a simulated clock the executive runs faster than real time: without
+        this a command would take effect at whatever simulated time the socket
+        happened to deliver it (a tick later, or two, with the machine's load), and
+        a mission would not repeat. Under a wall clock the robot's time is real
+        time: nothing to wait for. Must not be called holding ``_lock`` (the
+        answer comes on the transport thread, which takes it).
+        """
+        if not self._simulated_clock or self.ros is None or self._link_lost:
+            return
+        import roslibpy
+
+        try:
+            roslibpy.Service(self.ros, *T.GET_TIME).call(roslibpy.ServiceRequest(), timeout=self.SETTLE_WAIT)
+        except Exception as e:  # roslibpy's timeout, a ServiceException (no rosapi), a closed socket
+            if self._link_lost:
+                return  # the close handler reports it
+            raise DeviceTimeout(self.name, f"{self.endpoint} did not answer {T.GET_TIME[0]} within "
+                                           f"{self.SETTLE_WAIT:.0f} s ({type(e).__name__}: {e})") from None
 
     # -- Robot interface -----------------------------------------------
     @property
@@ -618,6 +648,7 @@ class BaxterRosbridge(Robot):
             self._sent_all_at = None
             self._status = TrajectoryStatus(TrajectoryState.RUNNING, 0.0, trajectory.duration, trajectory.label)
         self._stream(self._t0)
+        self._settle()
 
     def _check(self, tr: JointTrajectory) -> None:
         limits = self.joint_limits()
@@ -664,13 +695,16 @@ class BaxterRosbridge(Robot):
         times, q = np.asarray(tr.times, float), np.asarray(tr.positions, float)
         return np.array([np.interp(t, times, q[:, j]) for j in range(q.shape[1])])
 
-    def _send(self, names, positions) -> None:
+    def _send(self, names, positions, settle: bool = True) -> None:
         for side in SIDES:
             cols = [j for j, n in enumerate(names) if n.startswith(side + "_")]
             if cols:
                 self._publish(side, {"mode": self.mode, "command": [float(positions[j]) for j in cols],
-                                     "names": [names[j] for j in cols]})
+                                     "names": [names[j] for j in cols]}, settle=False)
         self._last_sent.update({n: float(p) for n, p in zip(names, positions)})
+        self._sent_count += 1
+        if settle:
+            self._settle()
 
     def _stream(self, now: float) -> None:
         """Send the command due at ``now`` (at most one per period); after the last one, watch the arrival."""
@@ -688,7 +722,7 @@ class BaxterRosbridge(Robot):
             if not done and now + 1e-9 < self._next_send:
                 return
             try:
-                self._send(tr.names, self._setpoint(min(t, tr.duration)))
+                self._send(tr.names, self._setpoint(min(t, tr.duration)), settle=False)  # _stream holds the lock
             except DeviceTimeout as e:
                 self._failure = DeviceTimeout(self.name, f"{e.message} during trajectory {self._label()}: "
                                                          "streaming stopped")
@@ -704,16 +738,24 @@ class BaxterRosbridge(Robot):
                 self._sent_all_at = now
 
     def _on_clock(self, now: float) -> None:
-        """Under a SimClock: before the command of ``now``, the joint state of ``now`` (bounded, real time).
+        """Under a SimClock: the robot's state of ``now`` delivered, then the command of ``now`` taken at ``now``.
 
-        The emulated robot publishes its state as the clock moves and the socket carries it a moment later;
-        waiting for it keeps the robot at most one command behind the simulated time, where an executive
-        running faster than real time would otherwise leave a backlog of commands on the socket.
+        The emulated robot publishes its state as the clock moves; a settling round trip (:meth:`_settle`)
+        before the command makes the driver see it, one after the command makes the robot act on it at the
+        simulated instant it was meant for, whatever the machine's load.
         """
-        if self._status.state is TrajectoryState.RUNNING and not self._link_lost:
-            _until(lambda: self._joints_stamp is not None and self._joints_stamp >= now - 1e-9 or self._link_lost,
-                   self.SYNC_WAIT, wake=self._changed)
-        self._stream(now)
+        if self._link_lost or self.state.value != "active":
+            return
+        try:
+            self._settle()
+            sent = self._sent_count
+            self._stream(now)
+            if self._sent_count != sent:
+                self._settle()
+        except DeviceTimeout as e:
+            with self._lock:
+                if self._status.state is TrajectoryState.RUNNING and self._failure is None:
+                    self._failure = e
 
     def _run_stream(self) -> None:
         while not self._stop_stream.wait(self.period / 4):

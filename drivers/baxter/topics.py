@@ -42,6 +42,10 @@ def command_timeout(side: str) -> str:
     return f"/robot/limb/{side}/joint_command_timeout"
 
 
+# rosapi (RobotWebTools/rosbridge_suite, started with rosbridge_websocket.launch): the time of the ROS side
+GET_TIME = ("/rosapi/get_time", "rosapi/GetTime")  # request {}, response {"time": {"secs", "nsecs"}}
+
+
 # gripper.py
 END_EFFECTOR_COMMAND = "baxter_core_msgs/EndEffectorCommand"
 END_EFFECTOR_STATE = "baxter_core_msgs/EndEffectorState"

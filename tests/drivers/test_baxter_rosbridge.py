@@ -112,6 +112,18 @@ def test_a_trajectory_streams_raw_position_commands_and_succeeds_only_once_the_a
     assert _published(server, "/robot/limb/left/joint_command") == []
 
 
+def test_under_a_sim_clock_every_command_takes_effect_at_the_instant_it_was_sent(emulator, robot, sim_clock):
+    """The executive steps the clock faster than real time (0.1 s a tick with --fast): a command the socket
+    delivered a tick late would move the arm a tick late, by how busy the machine is (the mission would not
+    repeat). Each is taken at the clock's time it was sent, the robot's state of that time read before."""
+    _, emulated = emulator
+    robot.execute(JointTrajectory(("left_s0",), np.array([0.0, 0.45]), np.array([[0.0], [0.3]])))
+    start = sim_clock.now()
+    assert _run(sim_clock, robot, step=0.1).state is TrajectoryState.SUCCEEDED
+    assert [round(c["t"] - start, 6) for c in emulated.commands] == [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
+    assert robot._joints_stamp == pytest.approx(sim_clock.now())
+
+
 def test_an_arm_that_does_not_arrive_fails_naming_the_joint(emulator, robot, sim_clock):
     _, emulated = emulator
     emulated.blocked = True
@@ -330,6 +342,9 @@ def test_the_server_answers_protocol_errors_with_status_messages(emulator):
         ws.send(json.dumps({"op": "set_level", "level": "warning"}))
         partial = ask({"op": "publish", "id": "p3", "topic": T.ENABLE[0], "msg": {}})
         assert partial["level"] == "warning" and "'data' missing" in partial["msg"]
+        assert ask({"op": "call_service", "id": "t1", "service": T.GET_TIME[0]}) == {
+            "op": "service_response", "service": T.GET_TIME[0], "id": "t1", "result": True,
+            "values": {"time": {"secs": 0, "nsecs": 0}}}
         ws.send(json.dumps({"op": "call_service", "id": "s1", "service": "/rosapi/topics"}))
         answers = [json.loads(ws.recv(timeout=2.0)) for _ in range(2)]
         assert {a["op"] for a in answers} == {"status", "service_response"}

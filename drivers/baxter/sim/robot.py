@@ -34,6 +34,9 @@ As the Baxter SDK (RethinkRobotics/baxter_interface) sees the real robot:
   with its physics), the grippers its grippers, the e-stop its
   ``robot/estop`` fault.
 
+``/rosapi/get_time`` answers with the clock's time (rosapi runs beside every
+rosbridge server).
+
 Everything steps on the clock (SimClock listener, or a thread every 10 ms
 under a wall clock); command callbacks come from the server's thread and
 take effect at the clock's time they arrive.
@@ -116,6 +119,7 @@ class EmulatedBaxter:
         s.ros_subscribe(*T.STOP, lambda msg: self._stop(T.ESTOP_BUTTON_UNKNOWN, T.ESTOP_SOURCE_UNKNOWN))
         s.ros_advertise(*T.STATE)
         s.ros_advertise(*T.JOINT_STATES)
+        s.ros_service(*T.GET_TIME, lambda args: {"time": self._stamp(self.clock.now())})
         for side in SIDES:
             s.ros_subscribe(T.joint_command(side), T.JOINT_COMMAND_TYPE, lambda m, side=side: self._on_command(side, m))
             s.ros_subscribe(T.speed_ratio(side), T.FLOAT64, lambda m, side=side: self._on_speed(side, m))

@@ -19,8 +19,14 @@ It follows ROSBRIDGE_PROTOCOL.md (RobotWebTools/rosbridge_suite, ros1 branch):
   a type other than the topic's: error; ``queue_length`` keeps the newest
   messages when the client's socket is slower than the topic (the oldest is
   dropped when the queue is full);
-- **unsubscribe** (3.4.5), **call_service** (3.4.8: a service that does not
-  exist is an error status and a ``service_response`` with ``result: false``);
+- **unsubscribe** (3.4.5), **call_service** (3.4.8): a service of the ROS
+  side (:meth:`ros_service`) answers with ``values`` and ``result: true``;
+  one that does not exist is an error status and a ``service_response``
+  with ``result: false``. As rosbridge_server reads a client's messages in
+  order, a service answer comes after everything the client sent before it
+  took effect; everything goes out on a client's socket in the order it was
+  produced (a service answer after the topic messages the ROS side
+  published before it);
 - an unknown op, or a message without ``op``: error status.
 
 The ROS side (:meth:`ros_subscribe`, :meth:`ros_advertise`,
@@ -48,6 +54,7 @@ LEVELS = {"info": 0, "warning": 1, "error": 2, "none": 3}
 @dataclass
 class _Subscription:
     id: object
+    topic: str
     queue: collections.deque
 
 
@@ -57,6 +64,7 @@ class _Client:
     level: int = LEVELS["error"]
     subscriptions: dict = field(default_factory=dict)  # topic -> {sub id: _Subscription}
     advertised: set = field(default_factory=set)
+    outbox: collections.deque = field(default_factory=collections.deque)  # answers and subscriptions, in order
     wakeup: asyncio.Event = field(default_factory=asyncio.Event)
 
 
@@ -66,6 +74,7 @@ class RosbridgeServer:
         self.received: list[dict] = []
         self.topics: dict[str, str] = {}  # topic -> type, as the ROS graph knows it
         self._ros_callbacks: dict[str, list] = {}
+        self._services: dict[str, tuple[str, object]] = {}  # name -> (type, handler)
         self._latched: dict[str, dict] = {}
         self._clients: list[_Client] = []
         self._cond = threading.Condition()
@@ -86,6 +95,10 @@ class RosbridgeServer:
         """``callback(msg)`` for every message published on ``topic`` (in the server's thread)."""
         self.topics.setdefault(topic, kind)
         self._ros_callbacks.setdefault(topic, []).append(callback)
+
+    def ros_service(self, name: str, kind: str, handler) -> None:
+        """A service ``name`` of type ``kind``: ``handler(args) -> values`` (in the server's thread)."""
+        self._services[name] = (kind, handler)
 
     def ros_publish(self, topic: str, msg: dict, latch: bool = False) -> None:
         """Publish from the ROS side (any thread): to every client subscribed to ``topic``."""
@@ -139,7 +152,8 @@ class RosbridgeServer:
         self._send(client, out)
 
     def _send(self, client: _Client, out: dict) -> None:
-        asyncio.ensure_future(self._send_now(client, out))
+        client.outbox.append(out)
+        client.wakeup.set()
 
     @staticmethod
     async def _send_now(client: _Client, out: dict) -> None:
@@ -149,13 +163,17 @@ class RosbridgeServer:
             pass
 
     async def _send_queued(self, client: _Client) -> None:
+        """Everything in the order it was produced; a subscription's entry sends its queue's oldest message."""
         while True:
             await client.wakeup.wait()
             client.wakeup.clear()
-            for topic, subs in list(client.subscriptions.items()):
-                for sub in list(subs.values()):
-                    while sub.queue:
-                        await self._send_now(client, {"op": "publish", "topic": topic, "msg": sub.queue.popleft()})
+            while client.outbox:
+                entry = client.outbox.popleft()
+                if isinstance(entry, _Subscription):
+                    if not entry.queue:
+                        continue  # its message was dropped (queue_length) and a newer one already went
+                    entry = {"op": "publish", "topic": entry.topic, "msg": entry.queue.popleft()}
+                await self._send_now(client, entry)
 
     def _deliver(self, topic: str, msg: dict, origin: _Client | None) -> None:
         if origin is not None:
@@ -164,6 +182,7 @@ class RosbridgeServer:
         for client in self._clients:
             for sub in client.subscriptions.get(topic, {}).values():
                 sub.queue.append(msg)
+                client.outbox.append(sub)
                 client.wakeup.set()
 
     def _react(self, client: _Client, msg: dict) -> None:
@@ -236,25 +255,32 @@ class RosbridgeServer:
         self.topics.setdefault(topic, kind)
         length = msg.get("queue_length") or 0
         queue = collections.deque(maxlen=length if length > 0 else None)
-        client.subscriptions.setdefault(topic, {})[op_id] = _Subscription(op_id, queue)
+        sub = client.subscriptions.setdefault(topic, {})[op_id] = _Subscription(op_id, topic, queue)
         if topic in self._latched:
             queue.append(self._latched[topic])
+            client.outbox.append(sub)
             client.wakeup.set()
 
     def _op_unsubscribe(self, client: _Client, msg: dict, op_id) -> None:
         subs = client.subscriptions.get(msg.get("topic"), {})
-        if op_id is None:
-            subs.clear()
-        else:
-            subs.pop(op_id, None)
+        for sub in list(subs.values()) if op_id is None else [subs.get(op_id)]:
+            if sub is not None:
+                sub.queue.clear()  # nothing more of it goes out
+                subs.pop(sub.id, None)
 
     def _op_call_service(self, client: _Client, msg: dict, op_id) -> None:
         service = msg.get("service")
-        self._status(client, "error", f"call_service: service {service} does not exist", op_id)
-        out = {"op": "service_response", "service": service, "result": False}
+        out = {"op": "service_response", "service": service}
         if op_id is not None:
             out["id"] = op_id
-        self._send(client, out)
+        if service in self._services:
+            _, handler = self._services[service]
+            out.update(values=handler(msg.get("args") or {}), result=True)
+        else:
+            self._status(client, "error", f"call_service: service {service} does not exist", op_id)
+            out.update(values={}, result=False)
+        # after what the ROS side published from other threads until now (call_soon_threadsafe before this)
+        self._loop.call_soon(self._send, client, out)
 
     # ------------------------------------------------------------ control
     async def _drop_all(self) -> None:
