@@ -2,8 +2,7 @@
 doc that drifts from the code fails CI. New blocks are picked up by themselves.
 
 - A block right after a line ``<!-- illustrative -->`` is shown, not run (its id says so when skipped).
-- Blocks run in a scratch directory that sees the repository's ``trees``, ``tests``, ``docs`` (so files a block
-  writes land there), with ``ironing`` of this checkout first on PATH; a file's blocks run in order, so a later
+- Blocks run in a scratch directory that sees the repository's ``tests``, ``docs`` and a copy of its ``trees``, with ``ironing`` of this checkout first on PATH; a file's blocks run in order, so a later
   block may use what an earlier one wrote.
 - A command that runs the ironing mission (``ironing run|debug trees/ironing.yaml``) gets ``--max-ticks 30``:
   its options, files and first scan are checked; whole missions are the scenario suite's (tests/scenarios).
@@ -16,6 +15,7 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -56,7 +56,10 @@ def _ids(case) -> str:
 @pytest.fixture(scope="module")
 def scratch(tmp_path_factory):
     d = tmp_path_factory.mktemp("docs")
-    for name in ("trees", "tests", "docs", "executive", "skills", "drivers", "perception"):
+    # trees/ is a copy: a profile's paths are relative to its file (the playback profile's ../../scan is the
+    # scan a block rendered here, not one in the checkout)
+    shutil.copytree(ROOT / "trees", d / "trees")
+    for name in ("tests", "docs", "executive", "skills", "drivers", "perception"):
         (d / name).symlink_to(ROOT / name)
     return d
 

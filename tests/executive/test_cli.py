@@ -195,19 +195,30 @@ def test_ctrl_c_at_the_debugger_prompt_halts_and_exits_130():
                             text=True, env=env, preexec_fn=_interruptible)
     proc.stdin.write("step 2\ntree\n")
     proc.stdin.flush()
-    for line in proc.stdout:  # after `tree` has answered, the debugger waits for the next command
-        if line.startswith("after tick 2, t=0.20"):
+    for line in proc.stdout:  # `tree` has answered with its legend: the debugger goes back to its input
+        if line.lstrip().startswith("[*] running"):
             break
-    proc.send_signal(signal.SIGINT)
-    # stdin stays open (closing it first could read as `quit` before the signal lands); stdout is read
-    # to its end, so the debugger never blocks on a full pipe
-    watchdog = threading.Timer(30, proc.kill)
-    watchdog.start()
-    try:
+
+    def interrupt() -> None:
+        # a SIGINT while a command still runs stops that command only (the debugger's rule); one at the idle
+        # input ends the session: so again every 3 s, as a user would press Ctrl-C again, and a kill at 30 s
+        for _ in range(10):
+            if proc.poll() is not None:
+                return
+            proc.send_signal(signal.SIGINT)
+            if stopped.wait(3.0):
+                return
+        proc.kill()
+
+    stopped = threading.Event()
+    presser = threading.Thread(target=interrupt)
+    presser.start()
+    try:  # stdin stays open (closing it could read as `quit`); stdout read to its end (never a full pipe)
         rest, err = proc.stdout.read(), proc.stderr.read()
         proc.wait()
     finally:
-        watchdog.cancel()
+        stopped.set()
+        presser.join()
     assert proc.returncode == 130, f"{rest[-2000:]}\n{err}"
     assert "main/iteration/scan/home/slow_home: RUNNING -> INVALID (halted)" in rest
     assert "main: INTERRUPTED after 2 tick(s)" in rest and "Traceback" not in err
