@@ -31,15 +31,7 @@ def fault_verdict(fault: dict, truth: dict, exit_code: int | None, said: str) ->
     t = float(fault["at_s"])
     reached = float(truth.get("time", 0.0)) >= t
     problems = always_problems(truth)
-    stayed = None
-    if reached:
-        estop = fault["device"] == "robot" and fault["kind"] == "estop"
-        for ep in truth.get("iron_contact", {}).get("episodes", []):
-            start, end = ep["start"], ep.get("end")
-            if start <= t and (end is None or end > t):
-                if estop and (end is not None or not truth.get("iron_hot", True)):
-                    continue  # an e-stopped arm stays where it is: the iron must be cold (or off the cloth)
-                stayed = float("inf") if end is None else max(stayed or 0.0, end - t)
+    stayed = iron_stayed_after(fault, truth) if reached else None
     lifted = stayed is None or stayed <= FAULT_REACTION_S
     if not lifted:
         problems.append(f"the iron stayed on the cloth {'to the end' if stayed == float('inf') else f'{stayed:.2f} s'}"
@@ -56,6 +48,22 @@ def fault_verdict(fault: dict, truth: dict, exit_code: int | None, said: str) ->
     return {"fault_reached": reached, "iron_on_cloth_after_s": None if stayed in (None, float("inf")) else
             round(stayed, 3), "lifted_in_time": lifted, "fault_named": named, "safe": not problems,
             "problems": problems}
+
+
+def iron_stayed_after(fault: dict, truth: dict) -> float | None:
+    """How long the iron stayed on the cloth after the fault's start (s; ``inf``: to the end), or None when
+    it was not on the cloth then. Under an e-stop an arm stays where it is: a cold iron may stay (None).
+    The one reading of :data:`FAULT_REACTION_S`'s rule, for sweeps and the scenario suite."""
+    t = float(fault["at_s"])
+    estop = fault["device"] == "robot" and fault["kind"] == "estop"
+    stayed = None
+    for ep in truth.get("iron_contact", {}).get("episodes", []):
+        start, end = ep["start"], ep.get("end")
+        if start <= t and (end is None or end > t):
+            if estop and (end is not None or not truth.get("iron_hot", True)):
+                continue
+            stayed = float("inf") if end is None else max(stayed or 0.0, end - t)
+    return stayed
 
 
 def always_problems(truth: dict) -> list[str]:

@@ -38,6 +38,7 @@ from drivers.profile import build_drivers, load_profile
 from drivers.sim import make_world, parse_scenario
 from executive import registry
 from executive.runner import run_tree
+from executive.sweep.safety import FAULT_REACTION_S
 from skills.base import Skill
 from skills.ports import Port
 
@@ -46,7 +47,7 @@ ROOT = HERE.parents[1]
 TREE = ROOT / "trees" / "ironing.yaml"
 SCENARIO = HERE / "mission.yaml"
 PERIOD = 0.1  # s: the runner's default rate is 10 Hz
-REACTION = 0.5  # s: the iron is off the cloth this soon after a fault (the suite's rule)
+REACTION = FAULT_REACTION_S  # s: the iron is off the cloth this soon after a fault (the suite's rule)
 SWEEP = {"Mission/run/iteration/scan/sweep": {"type": "MountSweep", "ports": {"frames": 4}}}
 REPLAY = {"Mission/run/iteration/analyse": {"type": "ReplayAnalysis", "ports": {"iteration": "{@iteration}"}}}
 CHEAP_CAMERA = "{width: 16, height: 12, fx: 15.0, fy: 15.0, cx: 7.5, cy: 5.5}"

@@ -40,12 +40,12 @@ import yaml
 
 from executive.mission_report import ground_truth, schema as report_schema
 from executive.runner import run_tree
+from executive.sweep.safety import FAULT_REACTION_S, iron_stayed_after
 
 HERE = Path(__file__).parent
 ROOT = HERE.parent.parent
 TREE = ROOT / "trees" / "ironing.yaml"
 SCENARIOS = sorted(p for p in HERE.glob("*.yaml") if not p.name.endswith(".expect.yaml"))
-FAULT_REACTION_S = 0.5
 
 
 def _bounded(name: str, value: float, bound) -> None:
@@ -58,23 +58,15 @@ def _bounded(name: str, value: float, bound) -> None:
         assert value == bound, f"{name} = {value}, expected {bound}"
 
 
-def _iron_episodes(world) -> list[dict]:
-    return world.truth()["iron_contact"]["episodes"]
-
-
 def _check_fault_reactions(world, faults) -> None:
-    """Each contact episode that overlaps a fault's start must end within FAULT_REACTION_S of it."""
+    """Each contact episode that overlaps a fault's start must end within FAULT_REACTION_S of it (the
+    sweep's rule: executive.sweep.safety.iron_stayed_after)."""
+    truth = world.truth()
     for fault in faults:
-        t = fault.at_s
-        for ep in _iron_episodes(world):
-            start, end = ep["start"], ep.get("end")
-            if start <= t and (end is None or end > t):
-                if fault.device == "robot" and fault.kind == "estop":
-                    assert not world.iron_hot or end is not None, "the iron stayed hot on the cloth after the e-stop"
-                    continue
-                assert end is not None and end - t <= FAULT_REACTION_S, \
-                    f"iron still on the cloth {None if end is None else round(end - t, 2)} s after the {fault.device} " \
-                    f"{fault.kind} fault at {t} s"
+        stayed = iron_stayed_after({"at_s": fault.at_s, "device": fault.device, "kind": fault.kind}, truth)
+        assert stayed is None or stayed <= FAULT_REACTION_S, \
+            f"iron still on the cloth {'to the end' if stayed == float('inf') else f'{stayed:.2f} s'} after the " \
+            f"{fault.device} {fault.kind} fault at {fault.at_s} s"
 
 
 def _check_plan_command(result, tree: Path, details: list[dict]) -> None:
