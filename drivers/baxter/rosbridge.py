@@ -45,7 +45,10 @@ sends and reads; :mod:`.topics` lists it with its sources.
   ``{"position": 0}`` (closed) or ``{"position": 100}`` (open). ``finger_length``
   (m, the fingers fitted: 0.1127 for Rethink's extended narrow ones) gives
   :meth:`gripper_tip_offset`, the finger tips' distance along the hand's z axis
-  from ``<side>_hand_link``.
+  from ``<side>_hand_link``. The controller grips at the URDF's
+  ``<side>_gripper`` frame (0.1577 m): a profile whose fingers put the tips
+  elsewhere is refused at validation (:func:`urdf_tip_offsets`), until the
+  controller's model takes the profile's fingers.
 - **rosbridge's own answers**: status messages (ROSBRIDGE_PROTOCOL.md 3.2,
   ``op: status``, level ``error`` by default) are read; an error about one of
   the driver's operations (a message type the server cannot load, a topic it
@@ -114,6 +117,24 @@ def baxter_arm_limits() -> JointLimits:
         raise DeviceUnavailable("robot", f"Baxter URDF has no limits for {', '.join(missing)}")
     lo, hi, vel = (np.array([found[n][i] for n in JOINT_NAMES]) for i in range(3))
     return JointLimits(JOINT_NAMES, lo, hi, vel)
+
+
+@lru_cache(maxsize=1)
+def urdf_tip_offsets() -> dict[str, float]:
+    """Per side, metres from ``<side>_hand_link`` to the ``<side>_gripper`` frame of the Baxter URDF.
+
+    That frame is where the controller (skills.control) plans a grip: the fingers a profile names must put
+    their tips there (0.025 to the gripper base, 0.1327 on to the frame: 0.1127 m fingers plus 0.02).
+    """
+    from ..robot_model import baxter_urdf_text
+
+    z = {}
+    for joint in ET.fromstring(baxter_urdf_text()).iter("joint"):
+        origin = joint.find("origin")
+        if origin is not None:
+            z[joint.get("name")] = float(origin.get("xyz", "0 0 0").split()[2])
+    return {side: z[f"{side}_gripper_base_joint"] + z[f"{side}_endpoint"] for side in SIDES
+            if f"{side}_gripper_base_joint" in z and f"{side}_endpoint" in z}
 
 
 def _until(test, timeout: float, body=None, period: float = 0.1, wake: threading.Event | None = None) -> bool:
@@ -233,6 +254,19 @@ class BaxterRosbridge(Robot):
             problems.append(((), "host is required (the robot's rosbridge server), unless simulate: true"))
         if params.get("command_mode") == "raw_position" and "speed_ratio" in params:
             problems.append((("speed_ratio",), "the speed ratio applies to command_mode: position only"))
+        planned = urdf_tip_offsets()
+        for side, spec in (params.get("grippers") or {}).items():
+            if not isinstance(spec, dict) or not isinstance(spec.get("finger_length"), (int, float)) \
+                    or side not in planned:
+                continue
+            tips = T.GRIPPER_BASE_OFFSET + float(spec["finger_length"]) + T.FINGER_TIP_EXTRA
+            if abs(tips - planned[side]) > 1e-3:
+                fits = planned[side] - T.GRIPPER_BASE_OFFSET - T.FINGER_TIP_EXTRA
+                problems.append((("grippers", side, "finger_length"),
+                                 f"{spec['finger_length']} m fingers put the tips {tips:.4f} m from the hand, but the "
+                                 f"controller grips at the URDF's {side}_gripper frame, {planned[side]:.4f} m: "
+                                 f"fit {fits:.4f} m fingers (a grip would be {abs(tips - planned[side]) * 100:.1f} cm "
+                                 "off)"))
         return problems
 
     # -- lifecycle -----------------------------------------------------

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import pytest
 
 from drivers.errors import DeviceUnavailable
 from drivers.profile import build_drivers, load_profile, make_clock
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_both_profiles_validate_with_the_real_drivers():
@@ -93,3 +96,17 @@ def test_mount_parameters_a_schema_cannot_check_are_refused_at_their_line(tmp_pa
         "13: homing_method is required for a real drive: the CiA 402 method that homes this axis (0 for none: "
         "an absolute encoder)",
     ]
+
+
+def test_fingers_that_do_not_reach_the_frame_the_controller_grips_at_are_refused_at_their_line(tmp_path):
+    from drivers.yamlsource import ConfigError
+
+    text = (ROOT / "trees" / "hardware" / "lab_emulated.yaml").read_text()
+    path = tmp_path / "fingers.yaml"
+    path.write_text(text.replace("left: {finger_length: 0.1127", "left: {finger_length: 0.075"))
+    line = next(i for i, t in enumerate(path.read_text().splitlines(), 1) if "finger_length: 0.075" in t)
+    with pytest.raises(ConfigError) as caught:
+        load_profile(path)
+    assert [(p.line, p.message) for p in caught.value.problems] == [
+        (line, "0.075 m fingers put the tips 0.1200 m from the hand, but the controller grips at the URDF's "
+               "left_gripper frame, 0.1577 m: fit 0.1127 m fingers (a grip would be 3.8 cm off)")]
