@@ -66,7 +66,7 @@ def _barrier(server, robot):
                                             and m["op"] == "publish"]) > n)
 
 
-def _run(sim_clock, robot, limit=3.0, step=0.01):
+def _run(sim_clock, robot, limit=3.0, step=0.05):
     while True:
         sim_clock.advance(step)
         status = robot.poll_trajectory()
