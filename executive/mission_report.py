@@ -67,12 +67,6 @@ def ground_truth(world) -> dict:
     }
 
 
-def _split_left(left: list[dict]) -> tuple[list[dict], list[dict]]:
-    """An iteration's ``left`` items (the planner's {what, why, check}) as (bumps, wrinkles)."""
-    bumps = [x for x in left if str(x.get("what", "")).startswith("bump")]
-    return bumps, [x for x in left if x not in bumps]
-
-
 def overview(blackboard: dict) -> dict | None:
     """The mission in figures (None if the blackboard holds no iteration records: not a mission)."""
     records = blackboard.get("/iterations") or []
@@ -104,13 +98,7 @@ def mission_summary(result, report_dir: Path | None) -> dict:
             summary["planned_contacts"] = int(bb.get("/planned_contacts") or 0)
     else:
         summary["planned_contacts"] = int(bb.get("/planned_contacts") or 0)  # the iron's planned contacts
-        per_iteration = []
-        for record in bb.get("/iterations") or []:
-            entry = jsonable(record)
-            # what this iteration left, with why (the planner's `left`), not what its scan found to do
-            entry["bumps_left"], entry["wrinkles_left"] = _split_left(entry.get("left") or [])
-            per_iteration.append(entry)
-        summary["per_iteration"] = per_iteration
+        summary["per_iteration"] = [jsonable(record) for record in bb.get("/iterations") or []]
         if result.world is not None:
             summary["ground_truth"] = ground_truth(result.world)
         if report_dir is not None:

@@ -21,8 +21,10 @@ from .ports import Port
 _RESET = ("plan", "pull_plan", "iron_plan", "pulled", "pull_skipped", "ironed", "iron_skipped")
 
 
-def _wrinkle_left(w) -> dict:
-    return {"p0": list(w.p0), "p1": list(w.p1), "probability": w.probability}
+def _split_left(left: list[dict]) -> tuple[list[dict], list[dict]]:
+    """An iteration's ``left`` items (the planner's {what, why, check}) as (bumps, wrinkles)."""
+    bumps = [x for x in left if str(x.get("what", "")).startswith("bump")]
+    return bumps, [x for x in left if x not in bumps]
 
 
 class BeginIteration(Skill):
@@ -105,10 +107,11 @@ class EndIteration(Skill):
             "iron_actions_planned": len(iron_plan.actions) if iron_plan is not None else 0,
             "done": done, "skipped": skipped, "rejected": rejected,
             "left": [item.as_dict() for item in left],
+            # what this iteration left, with why (not what its scan found to do)
+            **dict(zip(("bumps_left", "wrinkles_left"), _split_left([item.as_dict() for item in left]))),
             "robot_time_s": round(sum(d.get("robot_time", 0.0) for d in done), 3),
             "travel_m": float(iron_plan.travel) if iron_plan is not None else 0.0,
             "planned_contacts": int(self.read("contacts") or 0),
-            "wrinkles_left": [_wrinkle_left(targets.wrinkles[k]) for k in to_iron],
             "clear": clear,
         }
         records = list(self.read("iterations") or []) + [record]
