@@ -182,3 +182,17 @@ def test_a_wrinkle_along_the_cloths_edge_is_kept_and_the_edge_itself_is_not_repo
     # the edge's shading and the wrinkle's close into one band: one segment, over the wrinkle's flank
     kept = found(wrinkled, edge_shading | (np.abs(y - wrinkle_y) < 0.002))
     assert len(kept) == 1 and abs(kept[0] - wrinkle_y) < 0.005, kept
+
+
+def test_analyze_many_scans_writes_one_analysis_each_and_goes_on_past_a_bad_one(scan_master, tmp_path, capsys):
+    bad = tmp_path / "empty"
+    bad.mkdir()
+    out = tmp_path / "out"
+    assert main(["analyze", str(scan_master), str(bad), "--out", str(out), "--figures"]) == 2
+    captured = capsys.readouterr()
+    name = scan_master.resolve().name
+    assert json.loads((out / f"{name}.json").read_text())["format"] == "ironing-analysis/1"
+    assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+    assert f"[2/2] error: {bad}" in captured.err and "1 scan(s) failed" in captured.out
+    assert main(["analyze", str(scan_master), str(bad)]) == 2  # several scans need --out DIR
+    assert "--out DIR" in capsys.readouterr().err
