@@ -8,9 +8,10 @@
    (:mod:`perception.discontinuity`) and its outline in the table frame (:mod:`perception.outline`);
 4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
 5. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
-   merge, NMS, boundary exclusion (:mod:`perception.segments`); then R = mean S along each segment (each sample the best S within half ``band_close`` across
-   it, so a segment along a fold's centre reads the scores of its edges), Q from the bump Gaussians (worst case over the segment's points
-   by default, see :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
+   merge, NMS, boundary exclusion (:mod:`perception.segments`); then R = mean S along each segment (each
+   sample the best S within half ``band_close`` across it, so a segment along a fold's centre reads the
+   scores of its edges), Q from the bump Gaussians (worst case over the segment's points by default, see
+   :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
 """
 
 from __future__ import annotations
