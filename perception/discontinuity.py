@@ -128,7 +128,7 @@ def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thicknes
     The largest closed-and-opened region of evidence, holes filled, is the cloth if it is solid (area /
     convex hull area >= ``min_solidity``, a cloth lying flat is). If it is not (the noisy, dim far side of
     the table passing the albedo test and joining the cloth), the height evidence alone is tried, which no
-    light affects. Otherwise — a cloth seen in none of these ways — the whole valid area is returned: no
+    light affects, if its region holds at least 60% of the albedo evidence. Otherwise — a cloth seen in none of these ways — the whole valid area is returned: no
     boundary to exclude is better than a wrong one.
     """
     n1 = cv2.GaussianBlur(d.norm1, (0, 0), 1.0)
@@ -140,10 +140,14 @@ def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thicknes
     # the fused surface is smooth across the cloth's edge (4 mm voxels, then this blur): a few cells onto the table
     raised = _morph((cv2.GaussianBlur(hm.height, (0, 0), 3.0) > thickness).astype(np.uint8), cv2.MORPH_ERODE,
                     0.006 / hm.cell) > 0
-    for evidence in (albedo | texture | raised, raised):
-        region = _solid_region(evidence & d.valid, hm.cell, min_solidity)
-        if region is not None:
-            return region
+    region = _solid_region((albedo | texture | raised) & d.valid, hm.cell, min_solidity)
+    if region is not None:
+        return region
+    region = _solid_region(raised & d.valid, hm.cell, min_solidity)
+    # the height alone must hold most of the albedo evidence: a cloth too thin to stand up leaves only its
+    # bumps raised, and a bump is not the cloth
+    if region is not None and albedo.any() and (albedo & region).sum() >= 0.6 * albedo.sum():
+        return region
     return d.valid.copy()
 
 
