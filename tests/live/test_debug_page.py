@@ -63,6 +63,10 @@ def test_click_a_node_to_break_there_then_continue(debug_session, page, tmp_path
     page.wait_for_function("() => document.body.dataset.state == 'paused'")
     assert page.locator("#tree g.node").count() == len(d.session.built.nodes)
     assert page.is_visible("#debug-bar") and not page.is_visible("#replay-bar")
+    assert page.get_attribute("body", "data-tick") == "0"
+    page.click("#debug-bar button[data-cmd=step]")
+    page.wait_for_function("() => document.body.dataset.tick == '1'")
+    assert d.session.ticker.count == 1
     page.click(f'#tree g.node[data-path="{TARGET}"]')
     page.wait_for_selector(f'#tree g.node.has-bp[data-path="{TARGET}"]')
     assert [bp.path for bp in d.target.breaks.values()] == [TARGET]
@@ -118,3 +122,48 @@ def test_a_replay_follows_its_timeline_slider(tmp_path, page):
     finally:
         driven.stop()
     assert driven.code == [0]
+
+
+def test_the_cloth_shows_the_plans_in_order_and_the_iron_contact(page):
+    """The cloth panel of a frame the view's own functions build: plans numbered in order, the sole's contact."""
+    import json
+
+    import numpy as np
+
+    from executive.live import scene
+    from executive.runner import run_tree
+    from skills.planning.actions import IronAction, PullAction
+    from skills.planning.ironing import IroningPlan
+    from skills.planning.pulls import PullPlan
+
+    view = LiveView("127.0.0.1:0")
+    try:
+        run_tree(DEMO, fast=True, out=view.tee(io.StringIO()), observers=[view])
+        view.flush()
+        frame = json.loads(view.latest_frame())
+        pulls = PullPlan(tuple(PullAction("left", b, (-0.2, 0.1 * b - 0.1), (-1.0, 0.0), 0.05, 0.01)
+                               for b in range(3)), ())
+        irons = IroningPlan((IronAction("slide", (0.0, 0.1), (0.1, 0.1), 0.0, 0.01, 1.0, 0.1, wrinkle=0, piece=0),
+                             IronAction("static", (0.05, -0.1), (0.05, -0.1), 0.0, 0.01, 1.0, 0.1, wrinkle=1,
+                                        piece=0)), travel=0.3)
+        sole = np.eye(4)
+        sole[:3, 3] = (0.05, -0.1, 0.01)
+        page.goto(view.url)
+        page.wait_for_function("() => document.body.dataset.state == 'ended'")
+        seq = frame["seq"]
+        for contact, how in (((True, True), "pressed"), ((True, False), "touching"), ((False, False), "lifted")):
+            seq += 1
+            rig = scene.RigState(0.0, sole=sole, contact={"touching": contact[0], "pressed": contact[1], "depth": 0.0},
+                                 hot=True)
+            frame["cloth"].update(pulls=scene.plan_json(pulls), irons=scene.plan_json(irons), **rig.to_json())
+            frame["seq"] = seq
+            view.server.broadcast("frame", json.dumps(frame))
+            page.wait_for_function(f"() => document.body.dataset.seq == '{seq}'")
+            sole_class = page.get_attribute("#rig path", "class")
+            assert sole_class == ("sole" if how == "lifted" else f"sole {how}")
+            assert f"iron {how} at (0.050, -0.100)" in page.inner_text("#cloth-facts")
+        assert page.locator("#cloth line.pull").count() == 3 and page.locator("#cloth line.iron-action").count() == 2
+        assert page.locator("#cloth .order-text").all_text_contents() == ["1", "2", "3", "1", "2"]
+        assert "pull bump 2" in page.inner_text("#plan") and "iron wrinkle" in page.inner_text("#plan")
+    finally:
+        view.close()

@@ -32,7 +32,9 @@ from .conftest import ROOT, assert_not_blank
 pytestmark = pytest.mark.xdist_group("live-mission")  # one mission run and one Chromium for the whole module
 
 MISSION = ROOT / "trees" / "ironing.yaml"
-EARLY, AFTER_PLAN = 5, 72  # the first sweep runs at tick 5; the analysis and the pull plan are done by tick 72
+EARLY = 5  # the first sweep runs at tick 5
+PLANNED = "planned"  # the tick on which the first pull plan appears (tick 67 today)
+PULL_PLAN = "/Mission/run/iteration/pull_plan"
 MAX_TICKS = 80
 
 
@@ -46,24 +48,35 @@ def _yaml_nodes(tree: Path) -> int:
 NODES = _yaml_nodes(MISSION)  # YAML nodes of trees/ironing.yaml, as the page must draw them
 
 
+def _planned() -> bool:
+    plan = py_trees.blackboard.Blackboard.storage.get(PULL_PLAN)
+    return bool(getattr(plan, "actions", None))
+
+
 class Gate:
-    """Holds the tick thread after the given ticks until the test lets it go."""
+    """Holds the tick thread after the given ticks (PLANNED: the first tick that made a pull plan) until released."""
 
     def __init__(self, view: LiveView, ticks):
         self.view = view
         self.events = {t: (threading.Event(), threading.Event()) for t in ticks}
+        self.planned_at: int | None = None
 
     def record(self, record) -> None:
-        events = self.events.get(record.tick) if record.event == "tick" else None
+        if record.event != "tick":
+            return
+        events = self.events.get(record.tick)
+        if events is None and self.planned_at is None and _planned():
+            self.planned_at = record.tick
+            events = self.events.get(PLANNED)
         if events is not None:
             self.view.capture("running", force=True)  # a frame of exactly this tick
             events[0].set()
             events[1].wait(120)
 
-    def reached(self, tick: int) -> None:
+    def reached(self, tick) -> None:
         assert self.events[tick][0].wait(180), f"the run did not reach tick {tick}"
 
-    def release(self, tick: int | None = None) -> None:
+    def release(self, tick=None) -> None:
         for t, (_, go) in self.events.items():
             if tick is None or t == tick:
                 go.set()
@@ -74,7 +87,7 @@ def mission(tmp_path_factory, browser):
     out = tmp_path_factory.mktemp("mission")
     view = LiveView("127.0.0.1:0")
     recorder = McapRecorder(out / "run.mcap")
-    gate = Gate(view, (EARLY, AFTER_PLAN))
+    gate = Gate(view, (EARLY, PLANNED))
     console = view.tee(recorder.tee(io.StringIO()))
     done: dict = {}
 
@@ -111,14 +124,15 @@ def test_the_page_follows_the_mission(mission, page):
     assert "frame" in page.inner_text("#feedback")
 
     mission.gate.release(EARLY)
-    mission.gate.reached(AFTER_PLAN)
-    page.wait_for_function(f"() => document.body.dataset.tick == '{AFTER_PLAN}'")
+    mission.gate.reached(PLANNED)
+    planned = mission.gate.planned_at
+    page.wait_for_function(f"() => document.body.dataset.tick == '{planned}'")
     late = {n: page.get_attribute(f'#tree g.node[data-path="{n}"]', "data-status") for n in early}
     assert late == {"Mission/run/iteration/scan/sweep": "SUCCESS", "Mission/run/iteration/analyse": "SUCCESS"}
     # the cloth: what the analysis and the plan on the blackboard hold (read while the tick thread is held)
     storage = py_trees.blackboard.Blackboard.storage
     analysis = storage["/Mission/run/iteration/analysis"]
-    plan = storage["/Mission/run/iteration/pull_plan"]
+    plan = storage[PULL_PLAN]
     page.wait_for_selector("#cloth-base image.height-map")
     assert page.locator("#cloth line.wrinkle").count() == len(analysis.wrinkles)
     assert page.locator("#cloth ellipse.bump").count() == len(analysis.bumps)
@@ -130,14 +144,22 @@ def test_the_page_follows_the_mission(mission, page):
     assert sorted(p_labels) == sorted(f"W{i} P={w.probability:.2f}" for i, w in enumerate(analysis.wrinkles))
     assert page.locator(".light img").count() == 2
     page.wait_for_function("() => [...document.querySelectorAll('.light img')].every(i => i.naturalWidth > 0)")
+    contact = world.iron_contact()  # the iron is lifted while the scan's plan is made
+    assert not contact.touching and page.get_attribute("#rig path", "class") == "sole"
+    assert page.locator("#cloth .order-text").all_text_contents() == [str(i + 1) for i in range(len(plan.actions))]
+    frame = json.loads(mission.view.latest_frame())
     changed = page.locator("#bb tr.changed td:first-child").all_inner_texts()
-    assert "/Mission/run/iteration/pull_plan" not in changed  # planned on tick 70, not on the last tick
+    assert changed == [row["key"] for row in frame["blackboard"] if row["changed"] == planned]
+    assert PULL_PLAN in changed and "/Mission/run/iteration/analysis" in changed  # both made on this tick
+    page.check("#bb-changed")
+    page.wait_for_function(f"() => document.querySelectorAll('#bb tbody tr').length == {len(changed)}")
+    page.uncheck("#bb-changed")
     page.fill("#bb-filter", "pull_plan")
     page.wait_for_function("() => document.querySelectorAll('#bb tbody tr').length == 1")
     shot = page.screenshot(full_page=True)
     (mission.dir / "mission.png").write_bytes(shot)
     assert_not_blank(shot)
-    mission.gate.release(AFTER_PLAN)
+    mission.gate.release(PLANNED)
 
 
 def test_a_browser_that_stops_reading_does_not_hold_the_run(mission):
@@ -254,8 +276,14 @@ def test_the_recording_holds_the_scan_and_the_run(recording, mission):
     assert len(pulls["entities"]) == len(bumps)
     states = by_topic(recording, "/joint_states")
     assert len(states) > 10 and len(states[0][1]["joints"]) == 14
-    sole = [tf for _, m in by_topic(recording, "/tf") for tf in m["transforms"] if tf["child_frame_id"] == "gripper"]
-    assert len({(round(t["translation"]["x"], 4), round(t["translation"]["y"], 4)) for t in sole}) > 5  # it moved
+    for light in ("/camera/light_1/detections", "/camera/light_2/detections"):
+        (_, ann), = by_topic(recording, light)
+        assert len(ann["points"]) == len(wrinkles) and len(ann["circles"]) == len(bumps)
+    frames = [tf for _, m in by_topic(recording, "/tf") for tf in m["transforms"]]
+    assert {tf["parent_frame_id"] for tf in frames} == {"table"}
+    assert {"iron_sole", "gripper", "camera"} <= {tf["child_frame_id"] for tf in frames}
+    gripper = [tf for tf in frames if tf["child_frame_id"] == "gripper"]
+    assert len({(round(t["translation"]["x"], 4), round(t["translation"]["y"], 4)) for t in gripper}) > 5  # it moved
     log = [d["message"] for _, d in by_topic(recording, "/log")]
     assert any("Mission/run/iteration/analyse: INVALID -> SUCCESS" in line for line in log)
     printed = [line for line in mission.console.stream.stream.getvalue().splitlines() if line]
