@@ -121,7 +121,10 @@ def test_the_page_follows_the_mission(mission, page):
              for n in ("Mission/run/iteration/scan/sweep", "Mission/run/iteration/analyse")}
     assert early == {"Mission/run/iteration/scan/sweep": "RUNNING", "Mission/run/iteration/analyse": "INVALID"}
     assert page.locator("#tree g.node.on-path").count() == 5  # Mission > run > iteration > scan > sweep
-    assert "frame" in page.inner_text("#feedback")
+    session = mission.view.source.session
+    sweep = "Mission/run/iteration/scan/sweep"
+    assert page.inner_text("#feedback") == "— " + session.ticker.message(session.built.by_path[sweep].outer)
+    assert page.inner_text("#clock") == f"{session.clock.now():.2f}"
 
     mission.gate.release(EARLY)
     mission.gate.reached(PLANNED)
