@@ -23,7 +23,7 @@ import numpy as np
 import py_trees
 import pytest
 
-from executive.live import LiveView
+from executive.live import LiveView, scene
 from executive.recording import McapRecorder
 from executive.runner import run_tree
 
@@ -67,6 +67,9 @@ class Gate:
         events = self.events.get(record.tick)
         if events is None and self.planned_at is None and _planned():
             self.planned_at = record.tick
+            storage = py_trees.blackboard.Blackboard.storage  # what the page shows now, for the replay's test
+            self.planned = {"analysis": scene.analysis_json(storage["/Mission/run/iteration/analysis"]),
+                            "pulls": scene.plan_json(storage[PULL_PLAN])}
             events = self.events.get(PLANNED)
         if events is not None:
             self.view.capture("running", force=True)  # a frame of exactly this tick
@@ -93,7 +96,7 @@ def mission(tmp_path_factory, browser):
 
     def run() -> None:
         done["result"] = run_tree(MISSION, fast=True, max_ticks=MAX_TICKS, out=console,
-                                  observers=[recorder, view, gate])
+                                  observers=[recorder, view, gate], log_path=out / "ticks.jsonl")
 
     thread = threading.Thread(target=run, daemon=True)
     thread.start()
@@ -177,6 +180,38 @@ def test_a_browser_that_stops_reading_does_not_hold_the_run(mission):
         assert mission.done["result"].outcome == "MAX_TICKS"
     finally:
         s.close()
+
+
+def test_a_replay_of_the_tick_log_shows_the_same_cloth(mission):
+    """`ironing replay LOG --serve`: the detections and the plan rebuilt from the logged JSON at the tick they were made."""
+    from executive.replay import Replay
+    from executive.ticklog import read_log
+
+    mission.finish()
+    view = LiveView("127.0.0.1:0", mode="replay")
+    try:
+        replay = Replay(read_log(mission.dir / "ticks.jsonl"), view.tee(io.StringIO()))
+        tick = mission.gate.planned_at
+        assert replay.run(view.commands(iter([f"tick {tick}", "quit"]), replay, replay.out, echo=False), echo=False) == 0
+        view.flush()
+        frame = json.loads(view.latest_frame())
+    finally:
+        view.close()
+    assert frame["tick"] == tick and frame["cloth"]["height_map"] is None  # a tick log holds no pictures
+    live, replayed = mission.gate.planned, frame["cloth"]
+    assert _rounded(replayed["analysis"]) == _rounded(live["analysis"]) and live["analysis"]["bumps"]
+    assert _rounded(replayed["pulls"]) == _rounded(live["pulls"]) and live["pulls"]["actions"]
+
+
+def _rounded(x):
+    """JSON with its floats to 6 digits (a tick log's numbers round-trip through JSON)."""
+    if isinstance(x, float):
+        return round(x, 6)
+    if isinstance(x, (list, tuple)):
+        return [_rounded(v) for v in x]
+    if isinstance(x, dict):
+        return {k: _rounded(v) for k, v in x.items()}
+    return x
 
 
 # ------------------------------------------------------------ the recording
