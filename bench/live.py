@@ -19,7 +19,8 @@ the simulated CAN nodes), of which ``feature_threads_ms`` are the view's
 (publisher and server) or the recorder's (writer), ``browsers_ms`` (the
 Chromium processes), and ``cpu_overhead_pct`` = (observer_ms +
 feature_threads_ms) / the baseline's tick_thread_ms: what the feature adds
-to the run's own CPU, which is what slows a run on a machine with a core to spare.
+to the run's own CPU, which is what slows a run on a machine with a core to spare;
+``within_target`` compares both with the target.
 Targets (issue 16): <= 5 % slower with the view and 3 clients, <= 10 % with the recording.
 Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients chromium|sse]``
 """
@@ -45,6 +46,7 @@ from executive.recording import McapRecorder  # noqa: E402
 from executive.runner import run_tree  # noqa: E402
 
 MISSION = ROOT / "trees" / "ironing.yaml"
+TARGETS = {"serve_3_clients": 5.0, "record": 10.0}  # % slower than the baseline at most (issue 16)
 CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
@@ -191,6 +193,7 @@ def main() -> None:
     args = parser.parse_args()
     configs = ("baseline", "serve_3_clients", "record")
     runs: dict[str, list[dict]] = {c: [] for c in configs}
+    load_at_start = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
         run_tree(MISSION, fast=True, max_ticks=75, out=io.StringIO())  # warm-up: imports, model, caches
@@ -202,7 +205,7 @@ def main() -> None:
                 "browsers_ms")} for c in configs}
     base = med["baseline"]
     report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat, "clients": args.clients,
-              "cores": os.cpu_count(), "load_average_at_end": round(os.getloadavg()[0], 2)}
+              "cores": os.cpu_count(), "load_average": [round(load_at_start, 2), round(os.getloadavg()[0], 2)]}
     for c in configs:
         m = med[c]
         entry = {"tick_rate_median": round(m["tick_rate"], 2),
@@ -214,11 +217,13 @@ def main() -> None:
             entry["slowdown_pct"] = round(100 * (1 - m["tick_rate"] / base["tick_rate"]), 2)
             entry["cpu_overhead_pct"] = round(100 * (m["observer_ms"] + m["feature_threads_ms"])
                                               / base["tick_thread_ms"], 2)
+            entry["target_pct"] = TARGETS[c]
+            entry["within_target"] = {"slowdown": entry["slowdown_pct"] <= TARGETS[c],
+                                      "cpu_overhead": entry["cpu_overhead_pct"] <= TARGETS[c]}
         for extra in ("frames_built", "frames_shown_by_each_page", "mcap_bytes", "mcap_messages"):
             if extra in runs[c][-1]:
                 entry[extra] = runs[c][-1][extra]
         report[c] = entry
-    report["targets"] = {"serve_3_clients_slowdown_pct": 5.0, "record_slowdown_pct": 10.0}
     print(json.dumps(report, indent=2))
 
 
