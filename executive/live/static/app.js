@@ -476,20 +476,25 @@ function updatePlan(c) {
 
 // ------------------------------------------------------------------ console
 // a frame brings the lines printed since the frame before it; after a missed frame the gap is fetched
-function takeConsole(c) {
+function takeConsole(c, stick) {
   state.consoleWanted = Math.max(state.consoleWanted, c.count);
   if (state.consoleBusy || c.from > state.consoleNext) {
     fetchConsole();
     return;
   }
   const fresh = c.lines.slice(state.consoleNext - c.from);
-  if (fresh.length) appendConsole(fresh.join("\n") + "\n");
+  if (fresh.length) appendConsole(fresh.join("\n") + "\n", stick);
   state.consoleNext = Math.max(state.consoleNext, c.from + c.lines.length);
 }
 
-function appendConsole(text) {
+function consoleAtBottom() {
   const pre = $("console");
-  const atBottom = pre.scrollTop + pre.clientHeight >= pre.scrollHeight - 4;
+  return pre.scrollTop + pre.clientHeight >= pre.scrollHeight - 4;
+}
+
+function appendConsole(text, stick) {
+  const pre = $("console");
+  const atBottom = stick === undefined ? consoleAtBottom() : stick;
   // one text node per batch (appending to one big text would lay it all out again); the last CONSOLE_NODES kept
   pre.appendChild(document.createTextNode(text));
   while (pre.childNodes.length > CONSOLE_NODES) pre.removeChild(pre.firstChild);
@@ -550,6 +555,8 @@ function wireControls() {
 
 // ------------------------------------------------------------------ the stream
 function onFrame(frame) {
+  // read the console's scroll position before this frame's writes: reading it after them forces a layout
+  const stick = consoleAtBottom();
   state.frame = frame;
   setData("tick", frame.tick);
   setData("seq", frame.seq);
@@ -559,7 +566,7 @@ function onFrame(frame) {
   updateTree(frame);
   updateBlackboard(frame);
   updateCloth(frame);
-  takeConsole(frame.console);
+  takeConsole(frame.console, stick);
 }
 
 function connect() {
