@@ -17,7 +17,7 @@ machine that figure is noise, so the CPU is accounted too, per tick:
 (every other thread of this process: the publisher, the server, the writer,
 the simulated CAN nodes), of which ``feature_threads_ms`` are the view's
 (publisher and server) or the recorder's (writer), ``browsers_ms`` (the
-Chromium processes), and ``cpu_overhead_pct`` = (observer_ms +
+Chromium processes; ``browser_ms_per_page_frame``: per frame and page), and ``cpu_overhead_pct`` = (observer_ms +
 feature_threads_ms) / the baseline's tick_thread_ms: what the feature adds
 to the run's own CPU, which is what slows a run on a machine with a core to spare;
 ``within_target`` compares both with the target.
@@ -176,6 +176,8 @@ def one_run(config: str, clients: str, workdir: Path) -> dict:
            "feature_threads_ms": (view or recorder).cpu_seconds * ms if (view or recorder) else 0.0}
     if view is not None:
         row["frames_built"] = view.frames_built
+        if isinstance(watchers, ChromiumClients):  # what one page's frame costs its browser (all its processes)
+            row["browser_ms_per_page_frame"] = 1000 * browsers / max(1, view.frames_built) / len(watchers.pages)
         if isinstance(watchers, ChromiumClients):
             row["frames_shown_by_each_page"] = watchers.frames_seen()
         view.close()
@@ -223,6 +225,9 @@ def main() -> None:
         for extra in ("frames_built", "frames_shown_by_each_page", "mcap_bytes", "mcap_messages"):
             if extra in runs[c][-1]:
                 entry[extra] = runs[c][-1][extra]
+        if "browser_ms_per_page_frame" in runs[c][0]:
+            entry["browser_ms_per_page_frame_median"] = round(statistics.median(
+                r["browser_ms_per_page_frame"] for r in runs[c]), 2)
         report[c] = entry
     print(json.dumps(report, indent=2))
 

@@ -495,8 +495,11 @@ function consoleAtBottom() {
 function appendConsole(text, stick) {
   const pre = $("console");
   const atBottom = stick === undefined ? consoleAtBottom() : stick;
-  // one text node per batch (appending to one big text would lay it all out again); the last CONSOLE_NODES kept
-  pre.appendChild(document.createTextNode(text));
+  // one block per batch: a new block is laid out alone, where text added to one block lays all its lines out
+  // again; the last CONSOLE_NODES kept
+  const block = document.createElement("div");
+  block.textContent = text;
+  pre.appendChild(block);
   while (pre.childNodes.length > CONSOLE_NODES) pre.removeChild(pre.firstChild);
   if (atBottom) pre.scrollTop = pre.scrollHeight;
 }
