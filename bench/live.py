@@ -22,7 +22,7 @@ feature_threads_ms) / the baseline's tick_thread_ms: what the feature adds
 to the run's own CPU, which is what slows a run on a machine with a core to spare;
 ``within_target`` compares both with the target.
 Targets (issue 16): <= 5 % slower with the view and 3 clients, <= 10 % with the recording.
-Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients chromium|sse]``
+Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients chromium|sse] [--max-rate FPS]``
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ from pathlib import Path
 from _project import ROOT  # noqa: E402  (first: bench/executive.py must not shadow the package)
 
 from executive.live import LiveView  # noqa: E402
+from executive.live.view import MAX_RATE  # noqa: E402
 from executive.recording import McapRecorder  # noqa: E402
 from executive.runner import run_tree  # noqa: E402
 
@@ -145,10 +146,10 @@ class ChromiumClients:
         self._pw.stop()
 
 
-def one_run(config: str, clients: str, workdir: Path) -> dict:
+def one_run(config: str, clients: str, workdir: Path, max_rate: float | None = None) -> dict:
     observers, view, watchers, recorder = [], None, None, None
     if config == "serve_3_clients":
-        view = LiveView("127.0.0.1:0")
+        view = LiveView("127.0.0.1:0") if max_rate is None else LiveView("127.0.0.1:0", max_rate=max_rate)
         observers.append(Timed(view))
         watchers = ChromiumClients(view.url, 3) if clients == "chromium" else SSEClients(view.server.port, 3)
         deadline = time.monotonic() + 30
@@ -192,6 +193,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--clients", choices=("chromium", "sse"), default="chromium")
+    parser.add_argument("--max-rate", type=float, default=None,
+                        help="the live view's frames per second at most (default: the view's own, 10)")
     args = parser.parse_args()
     configs = ("baseline", "serve_3_clients", "record")
     runs: dict[str, list[dict]] = {c: [] for c in configs}
@@ -201,12 +204,13 @@ def main() -> None:
         run_tree(MISSION, fast=True, max_ticks=75, out=io.StringIO())  # warm-up: imports, model, caches
         for _ in range(args.repeat):
             for c in configs:
-                runs[c].append(one_run(c, args.clients, workdir))
+                runs[c].append(one_run(c, args.clients, workdir, args.max_rate))
     med = {c: {k: statistics.median(r[k] for r in runs[c]) for k in
                ("tick_rate", "tick_thread_ms", "observer_ms", "feature_threads_ms", "other_threads_ms",
                 "browsers_ms")} for c in configs}
     base = med["baseline"]
     report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat, "clients": args.clients,
+              "max_rate": args.max_rate or MAX_RATE,
               "cores": os.cpu_count(), "load_average": [round(load_at_start, 2), round(os.getloadavg()[0], 2)]}
     for c in configs:
         m = med[c]
