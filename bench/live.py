@@ -17,11 +17,12 @@ machine that figure is noise, so the CPU is accounted too, per tick:
 (every other thread of this process: the publisher, the server, the writer,
 the simulated CAN nodes), of which ``feature_threads_ms`` are the view's
 (publisher and server) or the recorder's (writer), ``browsers_ms`` (the
-Chromium processes), and ``cpu_overhead_pct`` = (observer_ms +
+Chromium processes; ``browser_ms_per_page_frame``: per frame and page), and ``cpu_overhead_pct`` = (observer_ms +
 feature_threads_ms) / the baseline's tick_thread_ms: what the feature adds
-to the run's own CPU, which is what slows a run on a machine with a core to spare.
+to the run's own CPU, which is what slows a run on a machine with a core to spare;
+``within_target`` compares both with the target.
 Targets (issue 16): <= 5 % slower with the view and 3 clients, <= 10 % with the recording.
-Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients chromium|sse]``
+Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients chromium|sse] [--max-rate FPS]``
 """
 
 from __future__ import annotations
@@ -41,10 +42,12 @@ from pathlib import Path
 from _project import ROOT  # noqa: E402  (first: bench/executive.py must not shadow the package)
 
 from executive.live import LiveView  # noqa: E402
+from executive.live.view import MAX_RATE  # noqa: E402
 from executive.recording import McapRecorder  # noqa: E402
 from executive.runner import run_tree  # noqa: E402
 
 MISSION = ROOT / "trees" / "ironing.yaml"
+TARGETS = {"serve_3_clients": 5.0, "record": 10.0}  # % slower than the baseline at most (issue 16)
 CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
@@ -143,10 +146,10 @@ class ChromiumClients:
         self._pw.stop()
 
 
-def one_run(config: str, clients: str, workdir: Path) -> dict:
+def one_run(config: str, clients: str, workdir: Path, max_rate: float | None = None) -> dict:
     observers, view, watchers, recorder = [], None, None, None
     if config == "serve_3_clients":
-        view = LiveView("127.0.0.1:0")
+        view = LiveView("127.0.0.1:0") if max_rate is None else LiveView("127.0.0.1:0", max_rate=max_rate)
         observers.append(Timed(view))
         watchers = ChromiumClients(view.url, 3) if clients == "chromium" else SSEClients(view.server.port, 3)
         deadline = time.monotonic() + 30
@@ -174,6 +177,8 @@ def one_run(config: str, clients: str, workdir: Path) -> dict:
            "feature_threads_ms": (view or recorder).cpu_seconds * ms if (view or recorder) else 0.0}
     if view is not None:
         row["frames_built"] = view.frames_built
+        if isinstance(watchers, ChromiumClients):  # what one page's frame costs its browser (all its processes)
+            row["browser_ms_per_page_frame"] = 1000 * browsers / max(1, view.frames_built) / len(watchers.pages)
         if isinstance(watchers, ChromiumClients):
             row["frames_shown_by_each_page"] = watchers.frames_seen()
         view.close()
@@ -188,21 +193,25 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--clients", choices=("chromium", "sse"), default="chromium")
+    parser.add_argument("--max-rate", type=float, default=None,
+                        help="the live view's frames per second at most (default: the view's own, 10)")
     args = parser.parse_args()
     configs = ("baseline", "serve_3_clients", "record")
     runs: dict[str, list[dict]] = {c: [] for c in configs}
+    load_at_start = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
         run_tree(MISSION, fast=True, max_ticks=75, out=io.StringIO())  # warm-up: imports, model, caches
         for _ in range(args.repeat):
             for c in configs:
-                runs[c].append(one_run(c, args.clients, workdir))
+                runs[c].append(one_run(c, args.clients, workdir, args.max_rate))
     med = {c: {k: statistics.median(r[k] for r in runs[c]) for k in
                ("tick_rate", "tick_thread_ms", "observer_ms", "feature_threads_ms", "other_threads_ms",
                 "browsers_ms")} for c in configs}
     base = med["baseline"]
     report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat, "clients": args.clients,
-              "cores": os.cpu_count(), "load_average_at_end": round(os.getloadavg()[0], 2)}
+              "max_rate": args.max_rate or MAX_RATE,
+              "cores": os.cpu_count(), "load_average": [round(load_at_start, 2), round(os.getloadavg()[0], 2)]}
     for c in configs:
         m = med[c]
         entry = {"tick_rate_median": round(m["tick_rate"], 2),
@@ -214,11 +223,16 @@ def main() -> None:
             entry["slowdown_pct"] = round(100 * (1 - m["tick_rate"] / base["tick_rate"]), 2)
             entry["cpu_overhead_pct"] = round(100 * (m["observer_ms"] + m["feature_threads_ms"])
                                               / base["tick_thread_ms"], 2)
+            entry["target_pct"] = TARGETS[c]
+            entry["within_target"] = {"slowdown": entry["slowdown_pct"] <= TARGETS[c],
+                                      "cpu_overhead": entry["cpu_overhead_pct"] <= TARGETS[c]}
         for extra in ("frames_built", "frames_shown_by_each_page", "mcap_bytes", "mcap_messages"):
             if extra in runs[c][-1]:
                 entry[extra] = runs[c][-1][extra]
+        if "browser_ms_per_page_frame" in runs[c][0]:
+            entry["browser_ms_per_page_frame_median"] = round(statistics.median(
+                r["browser_ms_per_page_frame"] for r in runs[c]), 2)
         report[c] = entry
-    report["targets"] = {"serve_3_clients_slowdown_pct": 5.0, "record_slowdown_pct": 10.0}
     print(json.dumps(report, indent=2))
 
 
