@@ -28,7 +28,7 @@ from .classifier import PixelClassifier
 from .config import AnalysisConfig
 from .discontinuity import Discontinuity, cloth_mask, discontinuity_scan
 from .fusion import HeightMap, fuse_height_map
-from .outline import ClothOutline, cloth_outline
+from .outline import ClothOutline, cloth_beyond, cloth_outline
 from .scan import Scan
 from .segments import Segment, boundary_band, hough_segments, merge_collinear, near_boundary, sample_along, suppress
 from .thresholds import Thresholds
@@ -128,7 +128,7 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
     t0 = time.perf_counter()
     disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
     cloth = cloth_mask(disc, hm)
-    outline = cloth_outline(cloth, disc.valid, hm, scan.work_area)
+    outline = cloth_beyond(cloth_outline(cloth, disc.valid, hm, scan.work_area), scan.depth_frames, scan.work_area)
     t["discontinuity"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     S = clf.score_map(disc, mask=cloth, stride=cfg.stride) * cloth

@@ -14,6 +14,10 @@ cloth_mask`) into a :class:`ClothOutline`:
 5. each edge classed as *seen* (the cloth's own edge: bare table beyond it) or *clipped* (it runs along the
    work area's border, or beyond it lie cells no light image saw). ``clipped`` is true when any edge of 1 cm or more
    is clipped: part of the cloth was not seen, and that edge is not one a gripper can take.
+6. (:func:`cloth_beyond`) each clipped edge on the work area's border classed as *beyond* when the depth frames
+   show cloth just outside the border (a band 0.5 to 2.5 cm out, thicker than ``BEYOND_THICKNESS`` above the
+   table) or do not show that band at all: the cloth runs past the work area there, and what lies beyond was
+   neither analysed nor can be ironed. A cloth ending exactly at the border shows bare table beyond it.
 
 Cell centres are used as contour points, so a seen edge lies up to half a cell (0.75 mm) inside the true edge.
 """
@@ -26,10 +30,14 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from .fusion import HeightMap
+from .fusion import HeightMap, _rays
 
 TOLERANCE = 0.003  # m: Douglas-Peucker tolerance of the outline
 MIN_CLIPPED_EDGE = 0.01  # m: shorter clipped edges (a corner cut by the border) do not make the outline clipped
+BEYOND_BAND = (0.005, 0.025)  # m outside the work area's border: where cloth_beyond looks for cloth
+BEYOND_THICKNESS = 0.0004  # m: a mean height above the table over this is cloth (the sim's 1 mm cloth reads 0.8)
+BEYOND_BIN = 0.01  # m: stretch of the border over which depth readings are averaged
+BEYOND_MIN_READINGS = 20  # fewer readings in a bin: that stretch of the band was not seen
 
 
 @dataclass(frozen=True)
@@ -39,12 +47,22 @@ class ClothOutline:
     - ``polygon``: vertices (x, y) of a simple polygon, counter-clockwise; empty when no cloth was seen;
     - ``clipped_edges``: indices i of the edges polygon[i] -> polygon[i + 1] (cyclic) that are not the cloth's
       own edge but the border of the work area or of the area the camera saw;
-    - ``clipped``: true when part of the cloth was not seen (a clipped edge of at least 1 cm).
+    - ``clipped``: true when part of the cloth was not seen (a clipped edge of at least 1 cm);
+    - ``beyond_edges``: the clipped edges on the work area's border past which the cloth runs on (or the scan
+      did not look): cloth there was not scanned and cannot be reached (:func:`cloth_beyond`).
     """
 
     polygon: tuple
     clipped_edges: tuple = ()
     clipped: bool = False
+    beyond_edges: tuple = ()
+
+    @property
+    def beyond(self) -> bool:
+        """Whether the cloth runs past the work area along a border edge of at least 1 cm."""
+        n = len(self.polygon)
+        return any(math.dist(self.polygon[i], self.polygon[(i + 1) % n]) >= MIN_CLIPPED_EDGE
+                   for i in self.beyond_edges)
 
     @property
     def area(self) -> float:
@@ -65,15 +83,18 @@ class ClothOutline:
         return cv2.pointPolygonTest(c, (float(x), float(y)), False) >= 0
 
     def to_json(self) -> dict:
-        """``{"outline": [[x, y], ...], "clipped": bool, "clipped_edges": [i, ...]}`` (ironing-analysis/1)."""
+        """``{"outline": [[x, y], ...], "clipped": bool, "clipped_edges": [i, ...], "beyond_edges": [i, ...]}``
+        (ironing-analysis/1)."""
         return {"outline": [[round(float(x), 5), round(float(y), 5)] for x, y in self.polygon],
-                "clipped": bool(self.clipped), "clipped_edges": [int(i) for i in self.clipped_edges]}
+                "clipped": bool(self.clipped), "clipped_edges": [int(i) for i in self.clipped_edges],
+                "beyond_edges": [int(i) for i in self.beyond_edges]}
 
     @classmethod
     def from_json(cls, doc: dict) -> "ClothOutline":
-        """The outline of an analysis document's ``cloth`` object (``clipped_edges`` optional)."""
+        """The outline of an analysis document's ``cloth`` object (``clipped_edges``, ``beyond_edges`` optional)."""
         poly = tuple((float(p[0]), float(p[1])) for p in doc.get("outline", []))
-        return cls(poly, tuple(int(i) for i in doc.get("clipped_edges", ())), bool(doc.get("clipped", False)))
+        return cls(poly, tuple(int(i) for i in doc.get("clipped_edges", ())), bool(doc.get("clipped", False)),
+                   tuple(int(i) for i in doc.get("beyond_edges", ())))
 
 
 def _signed_area(p: np.ndarray) -> float:
@@ -189,3 +210,57 @@ def rasterize(polygon, origin: tuple, cell: float, shape: tuple) -> np.ndarray:
         p = (np.asarray(polygon, float) - np.asarray(origin, float)) / cell - 0.5
         cv2.fillPoly(out, [np.round(p * 16).astype(np.int32)], 1, cv2.LINE_8, shift=4)
     return out > 0
+
+
+def _border_profiles(depth_frames, work_area, step: int = 2) -> dict:
+    """Per side of the work area ("x0", "x1", "y0", "y1"): (sum of heights, count) of the depth readings in the
+    band ``BEYOND_BAND`` outside it, binned by ``BEYOND_BIN`` along the side (bin 0 at the side's low end)."""
+    (x0, y0), (x1, y1) = work_area
+    sides = {"x0": (0, x0, -1, 1, y0, y1), "x1": (0, x1, 1, 1, y0, y1),
+             "y0": (1, y0, -1, 0, x0, x1), "y1": (1, y1, 1, 0, x0, x1)}
+    nbins = {k: max(1, int(math.ceil((hi - lo) / BEYOND_BIN))) for k, (*_, lo, hi) in sides.items()}
+    prof = {k: (np.zeros(n), np.zeros(n)) for k, n in nbins.items()}
+    for f in depth_frames:
+        d = np.asarray(f.depth_m, np.float32)[::step, ::step]
+        K = np.asarray(f.K, float).copy()
+        K[:2] /= step
+        xn, yn = _rays(K, d.shape)
+        T = np.asarray(f.T_table_camera, float)
+        ok = d > 0
+        xyz = [(d * (T[a, 0] * xn + T[a, 1] * yn + T[a, 2]) + T[a, 3])[ok] for a in range(3)]
+        for k, (axis, border, sign, along, lo, hi) in sides.items():
+            out = sign * (xyz[axis] - border)
+            t = xyz[along]
+            sel = (out > BEYOND_BAND[0]) & (out < BEYOND_BAND[1]) & (t >= lo) & (t < hi) & (np.abs(xyz[2]) < 0.05)
+            b = np.minimum(((t[sel] - lo) / BEYOND_BIN).astype(int), len(prof[k][0]) - 1)
+            np.add.at(prof[k][0], b, xyz[2][sel])
+            np.add.at(prof[k][1], b, 1)
+    return prof
+
+
+def cloth_beyond(outline: ClothOutline, depth_frames, work_area) -> ClothOutline:
+    """``outline`` with ``beyond_edges``: its clipped edges on the work area's border where, in the band
+    ``BEYOND_BAND`` outside, the mean height of the depth readings is above ``BEYOND_THICKNESS`` (cloth) or
+    there are fewer than ``BEYOND_MIN_READINGS`` of them (not seen) over at least half the edge's bins."""
+    if len(outline.polygon) < 3 or not outline.clipped_edges:
+        return outline
+    (x0, y0), (x1, y1) = wa = work_area
+    prof = _border_profiles(depth_frames, work_area)
+    beyond = []
+    for i in outline.clipped_edges:
+        a = np.asarray(outline.polygon[i], float)
+        b = np.asarray(outline.polygon[(i + 1) % len(outline.polygon)], float)
+        if not _on_border(a, b, wa):
+            continue
+        side, along, lo = next((k, 1 - axis, (y0, x0)[axis]) for k, axis, v in
+                               (("x0", 0, x0), ("x1", 0, x1), ("y0", 1, y0), ("y1", 1, y1)) if a[axis] == v == b[axis])
+        s, n = prof[side]
+        k0, k1 = sorted(((a[along] - lo) / BEYOND_BIN, (b[along] - lo) / BEYOND_BIN))
+        bins = np.arange(max(0, int(k0)), min(len(n), int(math.ceil(k1))))
+        if not len(bins):
+            continue
+        unseen = n[bins] < BEYOND_MIN_READINGS
+        cloth = ~unseen & (s[bins] > BEYOND_THICKNESS * np.maximum(n[bins], 1))
+        if np.mean(unseen | cloth) >= 0.5:
+            beyond.append(int(i))
+    return ClothOutline(outline.polygon, outline.clipped_edges, outline.clipped, tuple(beyond))
