@@ -220,8 +220,10 @@ def _outline_from_json(cloth) -> ClothOutline | None:
     clipped = cloth.get("clipped", False)
     if not isinstance(clipped, bool):
         raise AnalysisError(f"cloth.clipped: expected true or false, got {clipped!r}")
-    edges = cloth.get("clipped_edges", [])
-    if not isinstance(edges, list) or not all(isinstance(i, int) and not isinstance(i, bool) and 0 <= i < len(points)
-                                              for i in edges):
-        raise AnalysisError(f"cloth.clipped_edges: expected edge indices below {len(points)}, got {edges!r}")
-    return ClothOutline(points, tuple(edges), clipped)
+    edges = {}
+    for key in ("clipped_edges", "beyond_edges"):
+        edges[key] = cloth.get(key, [])
+        if not isinstance(edges[key], list) or not all(isinstance(i, int) and not isinstance(i, bool)
+                                                       and 0 <= i < len(points) for i in edges[key]):
+            raise AnalysisError(f"cloth.{key}: expected edge indices below {len(points)}, got {edges[key]!r}")
+    return ClothOutline(points, tuple(edges["clipped_edges"]), clipped, tuple(edges["beyond_edges"]))
