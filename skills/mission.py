@@ -10,6 +10,7 @@ left was refused by the planners or the controller, each with its reason).
 
 from __future__ import annotations
 
+import math
 import re
 
 from py_trees.common import Status
@@ -54,6 +55,19 @@ def _deferred(targets: Targets, plan) -> list[Left]:
                  "pull_first") for k in targets.wrinkles_to_iron()] if plan is not None and plan.kind == "pull" else []
 
 
+def _unseen(targets: Targets) -> list[Left]:
+    """The cloth beyond the work area, when the analysis' outline says it runs past the border
+    (:func:`perception.outline.cloth_beyond`): what lies there was neither scanned nor can be reached, so the
+    cloth is never "clear" (issue 12, item 7)."""
+    cloth = targets.cloth
+    if cloth is None or not cloth.beyond:
+        return []
+    n = len(cloth.polygon)
+    length = sum(math.dist(cloth.polygon[i], cloth.polygon[(i + 1) % n]) for i in cloth.beyond_edges)
+    return [Left("cloth beyond the work area", f"the cloth runs past the work area's border along {length:.2f} m: "
+                 "what lies beyond was not scanned and cannot be reached", "work_area")]
+
+
 class EndIteration(Skill):
     """Record the iteration and decide whether the loop is finished. Always SUCCESS.
 
@@ -61,7 +75,8 @@ class EndIteration(Skill):
     something is left (every pull and ironing action was refused): another scan would see the same.
     ``outcome`` is ``"clear"`` or ``"left: N"``: N items still to pull or iron, each in the record's
     ``left`` with why and which check refused it (:class:`skills.planning.Left`). The thresholds are
-    the analysis' own (:mod:`perception.thresholds`), read from the typed analysis.
+    the analysis' own (:mod:`perception.thresholds`), read from the typed analysis. A cloth running past
+    the work area is never clear: the part beyond is left (check ``work_area``), seen or not.
     """
 
     PORTS = (
@@ -90,9 +105,10 @@ class EndIteration(Skill):
         iron_plan = plan.ironing if plan is not None and plan.kind == "iron" else None
         done = list(self.read("pulled") or []) + list(self.read("ironed") or [])
         skipped = list(self.read("pull_skipped") or []) + list(self.read("iron_skipped") or [])
-        clear = not to_pull and not to_iron
+        unseen = _unseen(targets)
+        clear = not to_pull and not to_iron and not unseen
         left = [] if clear else (list(plan.left) if plan is not None else []) + [
-            Left(_target_of(s["action"]), s["reason"], "motion") for s in skipped] + _deferred(targets, plan)
+            Left(_target_of(s["action"]), s["reason"], "motion") for s in skipped] + _deferred(targets, plan) + unseen
         rejected = [] if plan is None else [
             {"what": r.what, "reason": r.reason, "check": r.check}
             for p in (plan.pulls, plan.ironing) if p is not None for r in p.rejected]
@@ -114,7 +130,8 @@ class EndIteration(Skill):
         records = list(self.read("iterations") or []) + [record]
         finished = clear or (not done and bool(left))
         # acted on but not seen since: until the next scan, everything this analysis asked for may be left
-        outcome = "clear" if clear else f"left: {len(left) if finished else max(len(left), len(to_pull) + len(to_iron))}"
+        outcome = "clear" if clear else \
+            f"left: {len(left) if finished else max(len(left), len(to_pull) + len(to_iron) + len(unseen))}"
         self.write("records", records)
         self.write("details_out", list(self.read("details") or []) + [  # the plans behind the record, for figures
             {"iteration": record["iteration"], "analysis": analysis, "plan": plan,

@@ -2,6 +2,8 @@
 
 Issue 12 found exit 0 and "clear" with a wrinkle still on the cloth in both scenarios here. Each runs the
 mission (real perception, 4 depth frames per sweep, sim_direct) and is judged on the world's ground truth.
+A cloth running past the work area is told from one ending at its border by the depth readings just outside
+it (``perception.outline.cloth_beyond``); the part beyond is left, check ``work_area``.
 """
 
 from __future__ import annotations
@@ -9,10 +11,19 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-import pytest
+import numpy as np
 
+from drivers.mount_model import MountModel, sweep_path
+from drivers.rig import Rig
+from drivers.sim.cloth import Cloth
+from drivers.sim.render import DEFAULT_DEPTH_INTRINSICS
+from drivers.sim.scan import SceneRenderer
+from drivers.sim.scenario import load_scenario
 from executive.mission_report import ground_truth
 from executive.runner import run_tree
+from perception.fusion import HeightMap
+from perception.outline import cloth_beyond, cloth_outline
+from perception.scan import DepthView
 
 from .conftest import SWEEP, TREE
 
@@ -34,10 +45,26 @@ def test_a_wrinkle_5_mm_from_the_cloths_edge_is_ironed_or_left_never_clear():
     assert left == [] and result.exit_code == 0  # as perception stands: it is found and ironed
 
 
-@pytest.mark.xfail(strict=True, reason="needs the analysis to tell a cloth running beyond the work area from one "
-                   "ending at its border: cloth.clipped is true for every 60 x 50 cm scenario cloth too, so the "
-                   "mission cannot use it yet (docs/mission.md, 'Outcome')")
 def test_a_wrinkle_beyond_the_work_area_on_a_larger_cloth_is_left_never_clear():
     result, left = mission("wrinkle_beyond_the_work_area")
     assert left, "the scenario's wrinkle lies beyond the work area: the robot cannot iron it"
     assert result.blackboard.get("/outcome") != "clear" and result.exit_code == 1
+    last = result.blackboard.get("/iterations")[-1]["left"]
+    assert any(item["check"] == "work_area" and "beyond" in item["what"] for item in last), last
+
+
+def test_a_cloth_ending_at_the_work_areas_border_is_not_taken_for_one_running_beyond():
+    """The 60 x 50 cm cloth on the 60 x 50 cm work area: bare table just outside the border, so no edge is
+    "beyond" (the depth readings in the band outside read the table); the 80 x 60 cm cloth: every edge is."""
+    work_area = (Rig.work_area_min, Rig.work_area_max)
+    (x0, y0) = work_area[0]
+    hm = HeightMap(np.zeros((50, 60), np.float32), np.ones((50, 60), bool), (x0, y0), 0.01)
+    full = cloth_outline(np.ones((50, 60), bool), np.ones((50, 60), bool), hm, work_area)
+    assert full.clipped_edges == (0, 1, 2, 3)
+    for name, expect in (("wrinkle_by_the_edge", ()), ("wrinkle_beyond_the_work_area", (0, 1, 2, 3))):
+        sc = load_scenario(HERE / f"{name}.yaml")
+        renderer, mount, rng = SceneRenderer(Cloth.from_scenario(sc), sc), MountModel.from_params(sc.mount), \
+            np.random.default_rng(0)
+        frames = [DepthView(renderer.depth(T, DEFAULT_DEPTH_INTRINSICS, rng), DEFAULT_DEPTH_INTRINSICS.matrix(), T)
+                  for T in (mount.T_table_depth(pan, tilt) for pan, tilt in sweep_path(2, 0.10))]
+        assert cloth_beyond(full, frames, work_area).beyond_edges == expect, name

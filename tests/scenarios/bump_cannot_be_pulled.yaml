@@ -1,7 +1,8 @@
 # A cloth larger than the work area: none of its edges is seen, and a pull where it meets the work area's border
 # grasps no edge (the edge lies beyond), so its bump cannot be pulled. Everything else is still done (issue 11:
 # the mission stopped with every wrinkle on the cloth): the wrinkles clear of the bump's keep-out are ironed, and
-# the mission ends "left: 1" with the bump and why (check "tried").
+# the mission ends "left: 2": the bump and why (check "tried"), and the cloth beyond the work area, which was not
+# scanned (check "work_area", issue 12 item 7).
 format: ironing-scenario/1
 seed: 24
 cloth:
