@@ -270,7 +270,7 @@ class BaxterController:
         sole is already that high, the segment is a single sample. If the
         straight line is out of reach, a joint-space move of the iron arm to
         its home posture is returned instead if the sole never comes lower
-        than where it starts; otherwise Unreachable.
+        than where it starts and the arms keep their clearance; otherwise Unreachable.
         """
         m = self.motion
         q0 = self.as_q(q_current)
@@ -296,6 +296,9 @@ class BaxterController:
         if moved is None:
             return result
         traj = concatenate([self._time(moved)], self.joint_names, f"{label}: lift")
+        clash = self._clash(self.clearance, traj, f"{label}: lift (joint-space, to home)", "lift")
+        if clash is not None:  # the fallback keeps the arms apart like every other motion
+            return clash
         return Motion(label, (MotionSegment("lift", traj, True),))
 
     def move_to(self, q_goal, q_start, label: str = "move") -> JointTrajectory:
