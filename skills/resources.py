@@ -23,13 +23,17 @@ def analysis_dict(analysis) -> dict:
 
 
 def controller_of(drivers):
-    """The tree's :class:`skills.control.BaxterController`, built on first use."""
+    """The tree's :class:`skills.control.BaxterController`, built on first use, within the robot driver's
+    joint limits."""
     extra = drivers.extra if drivers is not None else {}
     controller = extra.get("controller")
     if controller is None:
         from .control import BaxterController
 
-        controller = BaxterController(rig_of(drivers))
+        robot = getattr(drivers, "robot", None)
+        # plan within the driver's joint limits (it refuses a trajectory outside them), the tighter of them and
+        # the model's
+        controller = BaxterController(rig_of(drivers), limits=robot.joint_limits() if robot is not None else None)
         controller.prepare()  # the one-off work (home posture, reach grids) at setup, not mid-mission
         extra["controller"] = controller
     return controller

@@ -4,14 +4,18 @@ and every stage that can run does."""
 from __future__ import annotations
 
 import io
+from dataclasses import replace
 
 import pytest
 
+from drivers.baxter.rosbridge import baxter_arm_limits
 from drivers.base import DriverSet, Lights, Robot
 from drivers.clock import SimClock
 from drivers.errors import DeviceFault, DeviceTimeout, ShutdownError
 from drivers.lifecycle import State
 from executive.runner import Session, run_tree
+from skills.control import BaxterController
+from skills.resources import controller_of
 
 TREE_TEXT = """format: ironing-tree/1
 main: main
@@ -125,3 +129,22 @@ def test_an_error_escaping_the_run_still_shuts_down_reports_and_writes_the_log(t
     assert "warning: shutdown: drivers/lights" in out.getvalue()
     summary = (tmp_path / "r" / "summary.json").read_text()
     assert '"outcome": "ERROR"' in summary and "MemoryError: out of memory" in summary
+
+
+class NarrowRobot:
+    """A robot driver whose left shoulder may turn only up to 0.5 rad (the URDF allows 1.70)."""
+
+    def joint_limits(self):
+        limits = baxter_arm_limits()
+        upper = limits.upper.copy()
+        upper[limits.names.index("left_s0")] = 0.5
+        return replace(limits, upper=upper)
+
+
+def test_the_controller_plans_within_the_robot_drivers_joint_limits(monkeypatch):
+    """Issue 12, item 8: the driver's limits never reached the controller, which planned in the URDF's alone."""
+    monkeypatch.setattr(BaxterController, "prepare", lambda self: None)  # its reach grids take 7 s, not wanted here
+    drivers = DriverSet(robot=NarrowRobot())
+    controller = controller_of(drivers)
+    i = controller.joint_names.index("left_s0")
+    assert controller.model.upper[i] == 0.5 and drivers.extra["controller"] is controller
