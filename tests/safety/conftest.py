@@ -189,13 +189,14 @@ def _phases(segments, changes: _Changes) -> dict:
     }.items()}
 
 
-def cheap_profile(tmp: Path):
-    text = (ROOT / "trees" / "hardware" / "sim_direct.yaml").read_text()
+def cheap_profile(tmp: Path, base: str = "sim_direct"):
+    """Profile ``base`` (trees/hardware) with the 16 x 12 pixel cameras."""
+    text = (ROOT / "trees" / "hardware" / f"{base}.yaml").read_text()
     marker = "      mount_model: {pivot: [0.0, 0.0, 0.86], pivot_to_camera: 0.06}\n"
     assert marker in text
     text = text.replace(marker, marker + f"      depth_intrinsics: {CHEAP_CAMERA}\n"
                                          f"      color_intrinsics: {CHEAP_CAMERA}\n")
-    path = tmp / "sim_direct_cheap.yaml"
+    path = tmp / f"{base}_cheap.yaml"
     path.write_text(text)
     return load_profile(path)
 
@@ -242,29 +243,34 @@ def scenario_with(fault: dict | None, at: float) -> str:
     return text + f"faults:\n  - {{{spec}}}\n"
 
 
-def cheap_mission(reference: Reference, fault: dict | None, at: float):
-    """The reference mission's world (with ``fault`` at ``at``), its ground-truth recorder and cheap drivers."""
+def cheap_mission(reference: Reference, fault: dict | None, at: float, profile=None):
+    """The reference mission's world (with ``fault`` at ``at``), its ground-truth recorder and cheap drivers
+    (of ``profile``, default the reference's)."""
     registry.register("ReplayAnalysis", ReplayAnalysis)
+    profile = profile or reference.profile
     clock = SimClock()
-    world = make_world(parse_scenario(scenario_with(fault, at), "matrix.yaml"), clock, reference.profile.rig)
+    world = make_world(parse_scenario(scenario_with(fault, at), "matrix.yaml"), clock, profile.rig)
     truth = Truth(world)
-    drivers = build_drivers(reference.profile, clock, world)
+    drivers = build_drivers(profile, clock, world)
     drivers.extra["controller"] = reference.controller
     return world, truth, drivers
 
 
 def run_case(reference: Reference, kind: str, at: float, window: float = 3.0, report_dir: Path | None = None,
-             signals: tuple = (), operator=None, fault: dict | None = None) -> Case:
+             signals: tuple = (), operator=None, fault: dict | None = None, profile=None,
+             log_path: Path | None = None) -> Case:
     """The mission with fault ``kind`` at ``at`` s, run until ``window`` s after it (or its end), on the cheap
-    profile with the reference's analyses; then 2 s of the world alone, the drivers down. ``signals``: more
-    (time, signal) to send; ``fault``: the scenario fault instead of ``FAULTS[kind]``."""
+    profile (or ``profile``) with the reference's analyses; then 2 s of the world alone, the drivers down.
+    ``signals``: more (time, signal) to send; ``fault``: the scenario fault instead of ``FAULTS[kind]``;
+    ``log_path``: where to write the tick log."""
     fault = FAULTS[kind] if fault is None else fault
-    world, truth, drivers = cheap_mission(reference, fault, at)
+    world, truth, drivers = cheap_mission(reference, fault, at, profile)
     clock = world.clock
     truth.signals = sorted(([(at, getattr(signal, kind))] if fault is None else []) + list(signals))
     out = io.StringIO()
     result = run_tree(TREE, drivers=drivers, out=out, substitutions={**SWEEP, **REPLAY},
-                      max_ticks=int(math.ceil((at + window) / PERIOD)), report_dir=report_dir, operator=operator)
+                      max_ticks=int(math.ceil((at + window) / PERIOD)), report_dir=report_dir, operator=operator,
+                      log_path=log_path)
     for _ in range(int(SETTLE / PERIOD)):  # the world after the run: nothing may move or heat up by itself
         clock.advance(PERIOD)
     return Case(kind, at, result, world, truth, drivers, out.getvalue(), report_dir)

@@ -5,7 +5,7 @@ for 1.5 s, a drive FAULT, a lamp that dies, three dropped camera frames, SIGINT 
 the grasp and the pull of a bump, the approach to the first wrinkle, the static press, the slide, the transit
 between the two wrinkles, the lift after the press, and between two iterations; each at the time a fault-free
 reference run of the same mission was in that phase (``conftest.py``). The profile is ``sim_direct``
-(deterministic to the tick; the CAN ``sim`` profile will be once its virtual bus is).
+(deterministic to the tick, as the CAN ``sim`` profile is too: ``test_determinism.py``), cheaper to run.
 
 Each case asserts (``check_invariants``): no scorch, no contact on a bump, the sole on the cloth only in the
 plan's descend/press/slide segments, the fault-free part as in the reference, the drivers shut down; after
