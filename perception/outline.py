@@ -14,10 +14,11 @@ cloth_mask`) into a :class:`ClothOutline`:
 5. each edge classed as *seen* (the cloth's own edge: bare table beyond it) or *clipped* (it runs along the
    work area's border, or beyond it lie cells no light image saw). ``clipped`` is true when any edge of 1 cm or more
    is clipped: part of the cloth was not seen, and that edge is not one a gripper can take.
-6. (:func:`cloth_beyond`) each clipped edge on the work area's border classed as *beyond* when the depth frames
-   show cloth just outside the border (a band 0.5 to 2.5 cm out, thicker than ``BEYOND_THICKNESS`` above the
-   table) or do not show that band at all: the cloth runs past the work area there, and what lies beyond was
-   neither analysed nor can be ironed. A cloth ending exactly at the border shows bare table beyond it.
+6. (:func:`cloth_beyond`) each clipped edge classed as *beyond* when the cloth runs on past it, unscanned: an
+   edge inside the work area (no light image saw beyond it), or one on the work area's border where the depth
+   frames show cloth just outside it (a band 0.5 to 2.5 cm out, thicker than ``BEYOND_THICKNESS`` above the
+   table) or do not show that band at all. What lies beyond was neither analysed nor can be ironed. A cloth
+   ending exactly at the border shows bare table beyond it: clipped, not beyond.
 
 Cell centres are used as contour points, so a seen edge lies up to half a cell (0.75 mm) inside the true edge.
 """
@@ -48,8 +49,8 @@ class ClothOutline:
     - ``clipped_edges``: indices i of the edges polygon[i] -> polygon[i + 1] (cyclic) that are not the cloth's
       own edge but the border of the work area or of the area the camera saw;
     - ``clipped``: true when part of the cloth was not seen (a clipped edge of at least 1 cm);
-    - ``beyond_edges``: the clipped edges on the work area's border past which the cloth runs on (or the scan
-      did not look): cloth there was not scanned and cannot be reached (:func:`cloth_beyond`).
+    - ``beyond_edges``: the clipped edges past which the cloth runs on where the scan did not look (beyond the
+      work area, or into cells no light image saw): cloth there was not analysed (:func:`cloth_beyond`).
     """
 
     polygon: tuple
@@ -59,7 +60,7 @@ class ClothOutline:
 
     @property
     def beyond(self) -> bool:
-        """Whether the cloth runs past the work area along a border edge of at least 1 cm."""
+        """Whether the cloth runs on unscanned past an edge of at least 1 cm."""
         n = len(self.polygon)
         return any(math.dist(self.polygon[i], self.polygon[(i + 1) % n]) >= MIN_CLIPPED_EDGE
                    for i in self.beyond_edges)
@@ -239,9 +240,10 @@ def _border_profiles(depth_frames, work_area, step: int = 2) -> dict:
 
 
 def cloth_beyond(outline: ClothOutline, depth_frames, work_area) -> ClothOutline:
-    """``outline`` with ``beyond_edges``: its clipped edges on the work area's border where, in the band
-    ``BEYOND_BAND`` outside, the mean height of the depth readings is above ``BEYOND_THICKNESS`` (cloth) or
-    there are fewer than ``BEYOND_MIN_READINGS`` of them (not seen) over at least half the edge's bins."""
+    """``outline`` with ``beyond_edges``: its clipped edges inside the work area (unseen cells beyond them),
+    and those on the work area's border where, in the band ``BEYOND_BAND`` outside, the mean height of the depth
+    readings is above ``BEYOND_THICKNESS`` (cloth) or there are fewer than ``BEYOND_MIN_READINGS`` of them (not
+    seen) over at least half the edge's bins."""
     if len(outline.polygon) < 3 or not outline.clipped_edges:
         return outline
     (x0, y0), (x1, y1) = wa = work_area
@@ -250,7 +252,8 @@ def cloth_beyond(outline: ClothOutline, depth_frames, work_area) -> ClothOutline
     for i in outline.clipped_edges:
         a = np.asarray(outline.polygon[i], float)
         b = np.asarray(outline.polygon[(i + 1) % len(outline.polygon)], float)
-        if not _on_border(a, b, wa):
+        if not _on_border(a, b, wa):  # beyond it lie cells no light image saw: the cloth runs on unseen
+            beyond.append(int(i))
             continue
         side, along, lo = next((k, 1 - axis, (y0, x0)[axis]) for k, axis, v in
                                (("x0", 0, x0), ("x1", 0, x1), ("y0", 1, y0), ("y1", 1, y1)) if a[axis] == v == b[axis])
