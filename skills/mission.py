@@ -56,16 +56,16 @@ def _deferred(targets: Targets, plan) -> list[Left]:
 
 
 def _unseen(targets: Targets) -> list[Left]:
-    """The cloth beyond the work area, when the analysis' outline says it runs past the border
-    (:func:`perception.outline.cloth_beyond`): what lies there was neither scanned nor can be reached, so the
-    cloth is never "clear" (issue 12, item 7)."""
+    """The cloth the scan did not see, when the analysis' outline says it runs on past the work area's border or
+    into cells no light image saw (:func:`perception.outline.cloth_beyond`): what lies there was not analysed,
+    so the cloth is never "clear" (issue 12, item 7)."""
     cloth = targets.cloth
     if cloth is None or not cloth.beyond:
         return []
     n = len(cloth.polygon)
     length = sum(math.dist(cloth.polygon[i], cloth.polygon[(i + 1) % n]) for i in cloth.beyond_edges)
-    return [Left("cloth beyond the work area", f"the cloth runs past the work area's border along {length:.2f} m: "
-                 "what lies beyond was not scanned and cannot be reached", "work_area")]
+    return [Left("cloth beyond the scan", f"the cloth runs on past the work area or the camera's view along "
+                 f"{length:.2f} m of its outline: what lies beyond was not scanned", "work_area")]
 
 
 class EndIteration(Skill):
@@ -76,7 +76,7 @@ class EndIteration(Skill):
     ``outcome`` is ``"clear"`` or ``"left: N"``: N items still to pull or iron, each in the record's
     ``left`` with why and which check refused it (:class:`skills.planning.Left`). The thresholds are
     the analysis' own (:mod:`perception.thresholds`), read from the typed analysis. A cloth running past
-    the work area is never clear: the part beyond is left (check ``work_area``), seen or not.
+    the work area or the camera's view is never clear: the part beyond is left (check ``work_area``).
     """
 
     PORTS = (

@@ -3,7 +3,8 @@
 Issue 12 found exit 0 and "clear" with a wrinkle still on the cloth in both scenarios here. Each runs the
 mission (real perception, 4 depth frames per sweep, sim_direct) and is judged on the world's ground truth.
 A cloth running past the work area is told from one ending at its border by the depth readings just outside
-it (``perception.outline.cloth_beyond``); the part beyond is left, check ``work_area``.
+it (``perception.outline.cloth_beyond``); the part beyond, or beyond the camera's view, is left (check
+``work_area``).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from drivers.sim.scenario import load_scenario
 from executive.mission_report import ground_truth
 from executive.runner import run_tree
 from perception.fusion import HeightMap
-from perception.outline import cloth_beyond, cloth_outline
+from perception.outline import ClothOutline, cloth_beyond, cloth_outline
 from perception.scan import DepthView
 
 from .conftest import SWEEP, TREE
@@ -55,7 +56,8 @@ def test_a_wrinkle_beyond_the_work_area_on_a_larger_cloth_is_left_never_clear():
 
 def test_a_cloth_ending_at_the_work_areas_border_is_not_taken_for_one_running_beyond():
     """The 60 x 50 cm cloth on the 60 x 50 cm work area: bare table just outside the border, so no edge is
-    "beyond" (the depth readings in the band outside read the table); the 80 x 60 cm cloth: every edge is."""
+    "beyond" (the depth readings in the band outside read the table); the 80 x 60 cm cloth: every edge is; an
+    edge inside the work area that the outline says is clipped (unseen cells beyond it) always is."""
     work_area = (Rig.work_area_min, Rig.work_area_max)
     (x0, y0) = work_area[0]
     hm = HeightMap(np.zeros((50, 60), np.float32), np.ones((50, 60), bool), (x0, y0), 0.01)
@@ -68,3 +70,6 @@ def test_a_cloth_ending_at_the_work_areas_border_is_not_taken_for_one_running_be
         frames = [DepthView(renderer.depth(T, DEFAULT_DEPTH_INTRINSICS, rng), DEFAULT_DEPTH_INTRINSICS.matrix(), T)
                   for T in (mount.T_table_depth(pan, tilt) for pan, tilt in sweep_path(2, 0.10))]
         assert cloth_beyond(full, frames, work_area).beyond_edges == expect, name
+    # a clipped edge inside the work area (the camera saw nothing beyond it): the cloth runs on unseen there
+    cut = ClothOutline(((-0.30, -0.25), (0.10, -0.25), (0.10, 0.25), (-0.30, 0.25)), (0, 1, 2, 3), True)
+    assert cloth_beyond(cut, frames, work_area).beyond_edges == (0, 1, 2, 3)
