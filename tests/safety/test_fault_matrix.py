@@ -12,7 +12,7 @@ plan's descend/press/slide segments, the fault-free part as in the reference, th
 an e-stop: seen within one tick, no arm, gripper, mount or lamp motion, the heater off; after any other
 fault: the iron off the cloth within 0.5 s; the outcome, exit code and cause (``expected_outcome``); the
 device named when the fault was seen (mid-scan, or by the guard with the iron down); the report written
-after a signal.
+after a signal (with its figures after a SIGTERM; the summary alone, the same data, after a SIGINT).
 """
 
 from __future__ import annotations
@@ -33,7 +33,8 @@ DEVICE_NAMED = {"mount_timeout": "mount", "drive_fault": "mount", "dead_lamp": "
 def test_fault_at_phase(reference, tmp_path, record_property, kind, phase):
     at = reference.phases[phase]
     signal = FAULTS[kind] is None
-    case = run_case(reference, kind, at, report_dir=tmp_path if signal else None)
+    # the whole report (figures, page) after a SIGTERM; after a SIGINT the summary, the same without figures
+    case = run_case(reference, kind, at, report_dir=tmp_path if kind == "SIGTERM" else None)
     measured = check_invariants(case, reference)
     record_property("outcome", {"at": at, "outcome": case.result.outcome, "exit": case.result.exit_code,
                                 **measured})  # for the table in the report (--junitxml)
@@ -42,5 +43,6 @@ def test_fault_at_phase(reference, tmp_path, record_property, kind, phase):
     if device is not None and (phase == "scan" or (phase in IRON_DOWN and kind != "dropped_frames")):
         assert any(device in e["error"] for e in case.result.errors), f"the {device} fault was not named"
     if signal:  # the report is written however the run was stopped
-        summary = json.loads((tmp_path / "summary.json").read_text())
+        summary = json.loads((tmp_path / "summary.json").read_text()) if kind == "SIGTERM" else case.result.summary
         assert summary["outcome"] == "INTERRUPTED" and summary["cause"]["kind"] == "signal"
+        assert "report_errors" not in summary, summary["report_errors"]
