@@ -23,9 +23,11 @@ _RESET = ("plan", "pull_plan", "iron_plan", "pulled", "pull_skipped", "ironed", 
 
 
 def _split_left(left: list[dict]) -> tuple[list[dict], list[dict]]:
-    """An iteration's ``left`` items (the planner's {what, why, check}) as (bumps, wrinkles)."""
-    bumps = [x for x in left if str(x.get("what", "")).startswith("bump")]
-    return bumps, [x for x in left if x not in bumps]
+    """An iteration's ``left`` items (the planner's {what, why, check}) as (bumps, wrinkles); other items
+    ("cloth beyond the scan") are in ``left`` only."""
+    def of(kind: str) -> list[dict]:
+        return [x for x in left if str(x.get("what", "")).startswith(kind)]
+    return of("bump"), of("wrinkle")
 
 
 class BeginIteration(Skill):
