@@ -12,6 +12,7 @@ import difflib
 import json
 import os
 import shlex
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, IO, Iterable, Iterator
@@ -221,8 +222,14 @@ def read_commands(stream: IO[str], interactive: bool, completer: Completer | Non
     is told), as in gdb and pdb; the end of input (Ctrl-D) ends the session.
     """
     if not interactive:
-        yield from stream
-        return
+        while True:
+            # what the last command printed is out before the next one is waited for (a pipe buffers
+            # stdout: a program feeding commands one by one would wait for an answer forever)
+            sys.stdout.flush()
+            line = stream.readline()
+            if not line:
+                return
+            yield line
     try:
         import readline
     except ImportError:  # pragma: no cover (no line editing on this platform)

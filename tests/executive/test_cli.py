@@ -193,6 +193,8 @@ def test_ctrl_c_at_the_debugger_prompt_halts_and_exits_130():
     proc = subprocess.Popen([sys.executable, "-m", "executive.cli", "debug", "trees/demo.yaml", "--fast"],
                             cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=env, preexec_fn=_interruptible)
+    deadline = threading.Timer(60, proc.kill)  # whatever goes wrong, the test ends
+    deadline.start()
     proc.stdin.write("step 2\ntree\n")
     proc.stdin.flush()
     for line in proc.stdout:  # `tree` has answered with its legend: the debugger goes back to its input
@@ -219,6 +221,7 @@ def test_ctrl_c_at_the_debugger_prompt_halts_and_exits_130():
     finally:
         stopped.set()
         presser.join()
+        deadline.cancel()
     assert proc.returncode == 130, f"{rest[-2000:]}\n{err}"
     assert "main/iteration/scan/home/slow_home: RUNNING -> INVALID (halted)" in rest
     assert "main: INTERRUPTED after 2 tick(s)" in rest and "Traceback" not in err
