@@ -26,7 +26,6 @@ a pipe (143 on SIGTERM).
 from __future__ import annotations
 
 import fnmatch
-import io
 import threading
 from dataclasses import dataclass, field
 from typing import Callable, IO, Iterable
@@ -37,8 +36,8 @@ from py_trees.common import Access, Status
 
 from . import conditions
 from .guard import reset_and_lift
-from .prompt import (LEGEND, PROMPT, CommandSet, Completer, absolute_key, blackboard_lines, command_lines, compact,
-                     split, tree_args, tree_lines)
+from .prompt import (LEGEND, PROMPT, CommandSet, Completer, Shell, absolute_key, blackboard_lines, command_lines,
+                     compact, split, tree_args, tree_lines)
 from .runner import EXIT_CODES, Session
 from .ticker import TickRecord
 from .views import View, backtrace, live_view, why
@@ -143,7 +142,7 @@ def _same(a, b) -> bool:
         return False
 
 
-class Debugger:
+class Debugger(Shell):
     """Drives a :class:`~executive.runner.Session` from commands (see the module doc)."""
 
     def __init__(self, session: Session, out: IO[str], max_ticks: int | None = None,
@@ -184,19 +183,6 @@ class Debugger:
     def request_pause(self) -> None:
         """Make a running ``continue``, ``finish`` or ``step N`` stop after the current tick (thread-safe)."""
         self._pause.set()
-
-    def command(self, line: str) -> str:
-        """Run one command; what it printed (the ticks' status lines go to the session's output)."""
-        out, self.out = self.out, io.StringIO()
-        try:
-            self.execute(line)
-            return self.out.getvalue()
-        finally:
-            self.out = out
-
-    def complete(self, line: str) -> list[str]:
-        """Completions of the last word of ``line``: commands, node paths, blackboard keys."""
-        return self.completer().candidates(line)
 
     def completer(self) -> Completer:
         return Completer(COMMANDS, lambda: [n.path for n in self.s.built.nodes],

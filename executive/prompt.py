@@ -82,6 +82,29 @@ class CommandSet:
                         "paths and keys; `help CMD` for one."]
 
 
+class Shell:
+    """What the debugger and the replay share as programs drive them (the live view, tests): ``command``
+    runs one line and returns what it printed, ``complete`` the completions of its last word. A shell has
+    ``out``, ``execute(line)`` and ``completer()``."""
+
+    out: IO[str]
+
+    def command(self, line: str) -> str:
+        """Run one command; what it printed (a session's tick status lines go to its own output)."""
+        import io
+
+        out, self.out = self.out, io.StringIO()
+        try:
+            self.execute(line)
+            return self.out.getvalue()
+        finally:
+            self.out = out
+
+    def complete(self, line: str) -> list[str]:
+        """Completions of the last word of ``line``: commands, node paths, blackboard keys."""
+        return self.completer().candidates(line)
+
+
 def split(line: str) -> list[str]:
     """The words of a command line (shell quoting); ValueError with the reason."""
     return shlex.split(line)

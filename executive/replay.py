@@ -12,15 +12,15 @@ from __future__ import annotations
 import difflib
 from typing import IO, Iterable
 
-from .prompt import (LEGEND, PROMPT, CommandSet, Completer, absolute_key, blackboard_lines, command_lines, compact,
-                     split, tree_args, tree_lines)
+from .prompt import (LEGEND, PROMPT, CommandSet, Completer, Shell, absolute_key, blackboard_lines, command_lines,
+                     compact, split, tree_args, tree_lines)
 from .ticklog import LogData, apply_write
 from .views import backtrace, logged_view, why
 
 COMMANDS = CommandSet()
 
 
-class Replay:
+class Replay(Shell):
     """Steps through a tick log's records; position -1 is before the first tick."""
 
     def __init__(self, log: LogData, out: IO[str]):
@@ -94,20 +94,6 @@ class Replay:
     def completer(self) -> Completer:
         return Completer(COMMANDS, lambda: [e["path"] for e in self.yaml] or list(self.info),
                          lambda: list(self.storage))
-
-    def complete(self, line: str) -> list[str]:
-        return self.completer().candidates(line)
-
-    def command(self, line: str) -> str:
-        """Run one command; what it printed (for a program driving the replay)."""
-        import io
-
-        out, self.out = self.out, io.StringIO()
-        try:
-            self.execute(line)
-            return self.out.getvalue()
-        finally:
-            self.out = out
 
     # ------------------------------------------------------------ commands
     def run(self, commands: Iterable[str], echo: bool = False, repeat: bool = False) -> int:
