@@ -45,6 +45,17 @@ TABLE_HALF = 2.0  # m: the table plane drawn around the cloth
 DEFAULT_DEPTH_INTRINSICS = Intrinsics(640, 480, 575.8, 575.8, 319.5, 239.5)
 DEFAULT_COLOR_INTRINSICS = Intrinsics(640, 480, 525.0, 525.0, 319.5, 239.5)
 
+_cast_threads = 0  # Open3D's ray-casting threads; 0: its own choice (every core)
+
+
+def set_cast_threads(n: int) -> None:
+    """Ray casting uses at most ``n`` threads from now on in this process (0: every core).
+
+    A process that shares the machine with others, such as one of a sweep's missions, sets its share.
+    """
+    global _cast_threads
+    _cast_threads = max(0, int(n))
+
 
 def kinect_sigma(z: np.ndarray, theta: np.ndarray | float = 0.0) -> np.ndarray:
     """Axial depth noise std (m) at depth ``z`` (m) and incidence angle ``theta`` (rad)."""
@@ -123,7 +134,7 @@ class ClothScene:
         extrinsic = np.linalg.inv(T_table_camera)
         rays = o3d.t.geometry.RaycastingScene.create_rays_pinhole(
             o3d.core.Tensor(pixel_centred(K)), o3d.core.Tensor(extrinsic), K.width, K.height)
-        hit = self.scene.cast_rays(rays)
+        hit = self.scene.cast_rays(rays, nthreads=_cast_threads)
         r = rays.numpy()
         t = hit["t_hit"].numpy()
         return {"t": t, "hit": np.isfinite(t), "normals": hit["primitive_normals"].numpy(), "dirs": r[..., 3:],
@@ -135,7 +146,7 @@ class ClothScene:
         start = points + np.float32(2e-4) * d / np.sqrt(np.einsum("ij,ij->i", d, d))[:, None]
         # unnormalised directions: t = 1 is the target for every ray, so one tfar serves all
         rays = np.concatenate([start, d], -1)
-        return self.scene.test_occlusions(o3d.core.Tensor(rays), tnear=0.0, tfar=0.999).numpy().astype(bool)
+        return self.scene.test_occlusions(o3d.core.Tensor(rays), tnear=0.0, tfar=0.999, nthreads=_cast_threads).numpy().astype(bool)
 
 
 _LEN_CACHE: dict = {}

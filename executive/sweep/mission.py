@@ -5,6 +5,11 @@ this module and with it what a mission imports (:func:`preload`): a fork costs m
 every mission starts from the same state, whatever worker runs it and whatever ran there before
 (so records do not depend on the backend or the number of jobs).
 
+Each mission computes on one thread (:func:`one_thread`): J jobs on J cores do not oversubscribe
+the machine (alone, a mission's BLAS, OpenCV and Open3D pools keep about 1.1 cores busy, and two
+such missions slowed each other down), and a mission's figures do not depend on how many cores its
+worker has.
+
 The run is ``ironing run TREE --scenario S --fast [--hardware P] [--report R]`` parsed by the
 ``ironing`` parser itself and handed to :func:`~executive.runner.run_tree` through ``ironing
 run``'s own option mapping; an error it raises becomes the exit code and message ``ironing`` would
@@ -49,9 +54,22 @@ def preload() -> None:
             pass
 
 
+def one_thread() -> None:
+    """This process's compute libraries use one thread each from now on."""
+    import cv2
+    from threadpoolctl import threadpool_limits
+
+    from drivers.sim.render import set_cast_threads
+
+    threadpool_limits(1)  # OpenBLAS (numpy's, scipy's, OpenCV's), OpenMP
+    cv2.setNumThreads(1)
+    set_cast_threads(1)  # Open3D's ray casting runs on TBB, which threadpoolctl does not reach
+
+
 def main(job: MissionJob, workdir: str, conn) -> None:
     """The mission process: run, send the record through ``conn`` (nothing if the process dies first)."""
     _die_with_parent()
+    one_thread()
     fd = os.open(os.path.join(workdir, OUTPUT), os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
     os.dup2(fd, 1)
     os.dup2(fd, 2)  # C libraries' messages too: nothing of a mission reaches the sweep's terminal
