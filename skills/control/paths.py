@@ -94,8 +94,12 @@ class PathSolver:
 
     def joint_approach(self, tool: Tool, q, target, speed, min_clear_z):
         """A straight joint-space move from ``q`` to the IK solution of ``target`` nearest ``q``, as pieces,
-        or None when the tool would come within ``TRANSIT_CLEARANCE`` of the cloth, start below ``target``,
-        or the move is short (a Cartesian line is then as fast and stays on the line).
+        or None when the tool would come within ``TRANSIT_CLEARANCE`` of the cloth or the move is short (a
+        Cartesian line is then as fast and stays on the line). A start below ``target`` is no reason for the
+        Cartesian route (a rise, then a line): every waypoint of the move is checked against the floor (and
+        the sole's footprint against the cloth) all the same, and the line was 3-5x slower where it was taken
+        (the bare hand from a pull's end up to the iron rest: 4.2 s against 1.7 s; from Baxter's ready
+        posture, 12 cm up, to the rest: 4.4 s against 1.3 s).
 
         Why: between actions the tool is ``lift_height`` above the cloth, where the path need not be
         straight; a straight line in joint space has no bends, so the time parameterisation can use
@@ -103,7 +107,7 @@ class PathSolver:
         and slows down at every bend (measured: 0.3-1.5 s less per transit).
         """
         current = self.model.pose(tool.frame, q)
-        if np.linalg.norm(target[:2, 3] - current[:2, 3]) < JOINT_TRANSIT_MIN or current[2, 3] < target[2, 3] - 1e-3:
+        if np.linalg.norm(target[:2, 3] - current[:2, 3]) < JOINT_TRANSIT_MIN:
             return None
         res = tool.ik.solve(target, q, max_iterations=80)
         if not res.reached:
