@@ -56,7 +56,7 @@ class PlannerConfig:
     reach_step: float = 0.05
     slide_overrun: float | None = None
     pull_overshoot: float = 1.25
-    pull_extra: float = 0.002
+    pull_extra: float = 0.005  # m beyond the excess at least: a scan underestimates a sharp bump's (docs/control.md)
     merge_lateral: float = 0.015
     merge_gap: float = 0.02
     merge_angle_deg: float = 15.0

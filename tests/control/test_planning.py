@@ -188,7 +188,7 @@ def test_pull_grasps_the_edge_across_the_long_axis_and_pulls_outward():
     assert a.direction == pytest.approx((0.0, 1.0))
     assert a.grasp == pytest.approx((0.1, 0.25 - CFG.grasp_inset))
     assert a.excess == pytest.approx(excess_length(0.015, 0.02))
-    assert a.distance == pytest.approx(a.excess + CFG.pull_extra)  # 4.8 mm excess: the 2 mm minimum wins
+    assert a.distance == pytest.approx(a.excess + CFG.pull_extra)  # 4.8 mm excess: the 5 mm minimum wins
     assert a.arm == RIG.pull_arm
     # Rotated 90 deg (long axis along y): pull along x towards +x (nearer edge).
     b2 = BumpTarget((0.2, 0.0), (0.05, 0.02), math.pi / 2, 0.015, 1e-4)
