@@ -13,7 +13,8 @@ acceleration limit (the classic phase-plane profile, with s piecewise
 linear in time between knots). Of each acceleration limit,
 ``TANGENTIAL_SHARE`` goes to the speed changes (q' sddot) and the rest to
 the path's bends (q'' sdot^2, capping the speed where the path bends in
-joint space). The sampled trajectory is then checked by finite
+joint space); a straight joint-space line (a transit) has none, and gets
+all of it. The sampled trajectory is then checked by finite
 differences; where a sample is over a limit the path is slowed down around
 it (``LOCAL_ATTEMPTS`` times), then as a whole, until it passes: limits hold
 on the samples the robot receives, not just on paper. Every segment starts
@@ -34,6 +35,7 @@ from scipy.interpolate import CubicSpline, PchipInterpolator
 
 LIMIT_MARGIN = 0.95  # use at most 95% of each limit, for the sampled check's rounding
 TANGENTIAL_SHARE = 0.8  # of each acceleration limit for q' sddot; the rest for the path's bends, q'' sdot^2
+STRAIGHT_BEND = 1e-9  # rad: waypoints whose second differences stay below this lie on a straight joint-space line
 LOCAL_ATTEMPTS = 4  # sampled-check failures fixed by slowing down near them before slowing the whole path
 
 
@@ -85,8 +87,10 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
     # Joint acceleration is q'' sdot^2 + q' sddot: half of each limit goes to each term. The first
     # caps sdot locally where the path bends in joint space (q'' ~ the waypoints' second difference),
     # so one sharp corner slows the path near it only; the second bounds sddot everywhere.
-    a_s = float(np.min(TANGENTIAL_SHARE * LIMIT_MARGIN * amax / steps.max(axis=0)))
-    if m > 2:
+    straight = m <= 2 or float(np.max(np.abs(np.diff(waypoints, 2, axis=0)))) <= STRAIGHT_BEND
+    share = 1.0 if straight else TANGENTIAL_SHARE  # a straight joint-space line has no bends to keep a share for
+    a_s = float(np.min(share * LIMIT_MARGIN * amax / steps.max(axis=0)))
+    if m > 2 and not straight:
         bend = np.maximum(np.abs(np.diff(waypoints, 2, axis=0)), 1e-12)  # (M-2, J) at inner knots
         knot_cap = np.sqrt(np.min((1.0 - TANGENTIAL_SHARE) * LIMIT_MARGIN * amax / bend, axis=1))
         knot_cap = np.concatenate([[np.inf], knot_cap, [np.inf]])

@@ -43,7 +43,7 @@ ordered: the smallest bump *on the cycle* is rejected.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -370,7 +370,7 @@ def _sequence(order, choices, rig, motions, start, *, iron_arm: bool):
             before = [away[1]] if away is not None and away[0] != a.arm else []
             state = before[0][1].final_positions if before else q
             plan = [RestAction("set_down", rig.iron.arm)] if a.arm == rig.iron.arm and not on_rest else []
-            steps, why = _motions(plan + [a, ParkAction(a.arm)], state, on_rest, motions)
+            steps, why = _quicker_pinch(plan, a, state, on_rest, motions)
             if why:
                 failures.append(f"{a.arm} arm towards ({a.direction[0]:+.2f}, {a.direction[1]:+.2f}): {why}")
                 continue
@@ -389,6 +389,24 @@ def _sequence(order, choices, rig, motions, start, *, iron_arm: bool):
             return None
         steps_done += steps
     return steps_done, rejected
+
+
+def _quicker_pinch(plan, a: PullAction, q, on_rest: bool, motions):
+    """``_motions`` of ``plan``, ``a`` and its arm's park, with the gripper at ``a.yaw`` or turned half round
+    (the parallel gripper pinches the cloth the same way at both), whichever is done sooner: the turn is the
+    wrist's, and the reach check takes the first yaw that works (seed 1: 192 deg of wrist turn between two
+    pulls, an approach of 2.2 s)."""
+    turned = replace(a, yaw=math.remainder(a.yaw + math.pi, 2 * math.pi))
+    best, first_why = None, ""
+    for option in (a, turned):
+        steps, why = _motions(plan + [option, ParkAction(a.arm)], q, on_rest, motions)
+        if why:
+            first_why = first_why or why
+            continue
+        # the park counts: it is the way back, and the one used before the other arm moves
+        if best is None or sum(m.duration for _, m in steps) < sum(m.duration for _, m in best):
+            best = steps
+    return (best, "") if best is not None else ([], first_why)
 
 
 def _motions(actions, q, on_rest: bool, motions):

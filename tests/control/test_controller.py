@@ -341,3 +341,29 @@ def test_a_slide_the_wrist_cannot_follow_is_run_the_other_way(ctrl):
     s_start, s_end = (T0[:2, 3] - c0) @ u, (T1[:2, 3] - c0) @ u
     assert s_start >= np.linalg.norm(c1 - c0) - 1e-3 and s_end <= 1e-3  # from the plan's far end, over it all
     assert math.cos(yaw_of(T0) - a.yaw) < -0.99  # with its V-point leading the other way
+
+
+def test_each_planned_pull_takes_the_quicker_of_the_two_pinches(ctrl):
+    """The parallel gripper pinches the same at yaw and yaw + 180 deg: the plan takes the one the wrist reaches
+    sooner from where the arm is (two bumps of ``ironing sim random 1``: the first yaw that the reach check
+    passed turned the wrist 192 deg between the pulls, a 2.2 s approach)."""
+    from dataclasses import replace
+
+    from skills.planning import BumpTarget, plan_pulls
+    from skills.planning.actions import ParkAction, PullAction
+
+    bumps = [BumpTarget((0.064, -0.086), (0.098, 0.060), -0.682, 0.0103, 1.8e-4),
+             BumpTarget((-0.157, 0.055), (0.047, 0.018), 1.445, 0.0210, 9.8e-5)]
+    cfg = PlannerConfig.for_rig(RIG, iron_arm_pulls=False)
+    plan = plan_pulls(bumps, {"min": [-0.30, -0.25], "max": [0.30, 0.25]}, cfg, RIG, reach=ctrl.reach, motions=ctrl)
+    assert len(plan.actions) == 2, plan.rejected
+    q = ctrl.home_configuration()
+    for a, m in plan.steps:
+        if isinstance(a, PullAction):
+            turned = replace(a, yaw=math.remainder(a.yaw + math.pi, 2 * math.pi))
+            other = ctrl.trajectory_for(turned, q)
+            if other.ok:
+                back = ctrl.trajectory_for(ParkAction(a.arm), other.final_positions)
+                mine = ctrl.trajectory_for(ParkAction(a.arm), m.final_positions)
+                assert m.duration + mine.duration <= other.duration + back.duration + 1e-9
+        q = m.final_positions
