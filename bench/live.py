@@ -4,9 +4,11 @@ In one process, ``--repeat`` rounds of three runs each, interleaved so that
 the machine's drift hits every configuration alike (after one warm-up run):
 
 - ``baseline``: ``run_tree(trees/ironing.yaml, fast=True)`` (the default scenario, the sim profile);
-- ``serve_3_clients``: the same with a :class:`executive.live.LiveView` and three
-  clients open on it all the time: three pages in Debian's headless Chromium
-  (``--clients chromium``, the default) or three bare event-stream readers (``--clients sse``);
+- ``serve_3_sse``: the same with a :class:`executive.live.LiveView` and three bare event-stream
+  readers open on it all the time (threads of this process reading every byte: the view's own
+  cost, as with browsers on other machines);
+- ``serve_3_chromium``: the same with three pages of Debian's headless Chromium on this machine
+  following it (their rendering competes with the run for the same cores);
 - ``record``: the same with an :class:`executive.recording.McapRecorder`.
 
 Per configuration (medians over the rounds): ``tick_rate`` = ticks / the tick
@@ -22,7 +24,8 @@ feature_threads_ms) / the baseline's tick_thread_ms: what the feature adds
 to the run's own CPU, which is what slows a run on a machine with a core to spare;
 ``within_target`` compares both with the target.
 Targets (issue 16): <= 5 % slower with the view and 3 clients, <= 10 % with the recording.
-Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients chromium|sse] [--max-rate FPS]``
+``--clients sse|chromium`` runs only that one of the two served configurations.
+Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients sse|chromium|both] [--max-rate FPS]``
 """
 
 from __future__ import annotations
@@ -47,7 +50,7 @@ from executive.recording import McapRecorder  # noqa: E402
 from executive.runner import run_tree  # noqa: E402
 
 MISSION = ROOT / "trees" / "ironing.yaml"
-TARGETS = {"serve_3_clients": 5.0, "record": 10.0}  # % slower than the baseline at most (issue 16)
+TARGETS = {"serve_3_sse": 5.0, "serve_3_chromium": 5.0, "record": 10.0}  # % slower than the baseline at most (issue 16)
 CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
@@ -146,12 +149,12 @@ class ChromiumClients:
         self._pw.stop()
 
 
-def one_run(config: str, clients: str, workdir: Path, max_rate: float | None = None) -> dict:
+def one_run(config: str, workdir: Path, max_rate: float | None = None) -> dict:
     observers, view, watchers, recorder = [], None, None, None
-    if config == "serve_3_clients":
+    if config.startswith("serve_3_"):
         view = LiveView("127.0.0.1:0") if max_rate is None else LiveView("127.0.0.1:0", max_rate=max_rate)
         observers.append(Timed(view))
-        watchers = ChromiumClients(view.url, 3) if clients == "chromium" else SSEClients(view.server.port, 3)
+        watchers = ChromiumClients(view.url, 3) if config == "serve_3_chromium" else SSEClients(view.server.port, 3)
         deadline = time.monotonic() + 30
         while view.server.clients < 3 and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -192,11 +195,13 @@ def one_run(config: str, clients: str, workdir: Path, max_rate: float | None = N
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--clients", choices=("chromium", "sse"), default="chromium")
+    parser.add_argument("--clients", choices=("sse", "chromium", "both"), default="both",
+                        help="which served configurations to run (default: both)")
     parser.add_argument("--max-rate", type=float, default=None,
                         help="the live view's frames per second at most (default: the view's own, 10)")
     args = parser.parse_args()
-    configs = ("baseline", "serve_3_clients", "record")
+    served = ("serve_3_sse", "serve_3_chromium") if args.clients == "both" else (f"serve_3_{args.clients}",)
+    configs = ("baseline", *served, "record")
     runs: dict[str, list[dict]] = {c: [] for c in configs}
     load_at_start = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
@@ -204,12 +209,12 @@ def main() -> None:
         run_tree(MISSION, fast=True, max_ticks=75, out=io.StringIO())  # warm-up: imports, model, caches
         for _ in range(args.repeat):
             for c in configs:
-                runs[c].append(one_run(c, args.clients, workdir, args.max_rate))
+                runs[c].append(one_run(c, workdir, args.max_rate))
     med = {c: {k: statistics.median(r[k] for r in runs[c]) for k in
                ("tick_rate", "tick_thread_ms", "observer_ms", "feature_threads_ms", "other_threads_ms",
                 "browsers_ms")} for c in configs}
     base = med["baseline"]
-    report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat, "clients": args.clients,
+    report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat,
               "max_rate": args.max_rate or MAX_RATE,
               "cores": os.cpu_count(), "load_average": [round(load_at_start, 2), round(os.getloadavg()[0], 2)]}
     for c in configs:
