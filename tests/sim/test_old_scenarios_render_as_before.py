@@ -25,6 +25,9 @@ ROOT = Path(__file__).resolve().parents[2]
 DEPTH_K = Intrinsics(320, 240, 287.9, 287.9, 159.5, 119.5)  # the Kinect-class cameras at half resolution
 COLOR_K = Intrinsics(320, 240, 262.5, 262.5, 159.5, 119.5)
 PINNED = Path(__file__).with_name("data") / "pinned_renders.json"
+# The lit images' last bits differ between machines (measured: 3.9e-6 of the default scene's sums on an
+# AVX-512 Xeon, where the commit that had passed CI failed a 1e-7 pin; 0 on the machine that pinned them). A change of a few pixels still shows: one pixel is 1e-5 to 6e-5 of the default scene's sums.
+RTOL = {"lights": 5e-5}
 LARGE = """\
 format: ironing-scenario/1
 seed: 21
@@ -71,7 +74,7 @@ def test_old_scenarios_render_as_before(name):
     for key, expected in pinned.items():
         got, expected = np.asarray(now[key], float), np.asarray(expected, float)
         # the sums to 1e-7 (a 0.1 mm change of one cell shows); the count of empty pixels to 2
-        assert np.allclose(got[..., :3], expected[..., :3], rtol=1e-7, atol=1e-9), (name, key)
+        assert np.allclose(got[..., :3], expected[..., :3], rtol=RTOL.get(key, 1e-7), atol=1e-9), (name, key)
         assert np.all(np.abs(got[..., 3] - expected[..., 3]) <= 2), (name, key)
 
 
