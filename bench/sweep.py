@@ -12,7 +12,10 @@ One run measures, on the same random seeds (``sim_direct``, ``--reports none``, 
 
 Elapsed is from the first submission to the last record, the backend's start included (the pool's
 workers and fork servers, Ray's workers); ``median_mission_s`` is the median of the records'
-``wall_time_s`` (a mission's own process). ``--rounds R`` repeats the three and quotes medians. The
+``wall_time_s`` (a mission's own process). ``busy_share`` = the missions' wall times summed / (jobs x
+elapsed): what is not busy is the backend's start and the sweep's tail (one worker idle while the
+last mission runs), which a sweep of a few missions pays in full and one of hundreds hardly at all.
+``--rounds R`` repeats the three and quotes medians. The
 machine is shared: ``load_average`` before and after each measurement says how loaded it was.
 Usage: ``.venv/bin/python bench/sweep.py [--missions N] [--seed S] [--rounds R]``
 """
@@ -56,18 +59,19 @@ def measure(seeds: list[int], out: Path, backend_of) -> dict:
     connect = time.monotonic() - start
     start = time.monotonic()
     outcome = run_sweep(missions, backend, out, {"tree": TREE}, Progress(len(missions), io.StringIO()))
-    figures = _figures(outcome.document, time.monotonic() - start, load)
+    figures = _figures(outcome.document, time.monotonic() - start, load, backend.slots)
     if isinstance(backend, RayBackend):
         figures["connect_s"] = round(connect, 2)
     return figures
 
 
-def _figures(document: dict, elapsed: float, load_before: list[float]) -> dict:
+def _figures(document: dict, elapsed: float, load_before: list[float], slots: int) -> dict:
     records = document["records"]
     walls = [r["wall_time_s"] for r in records if r["wall_time_s"] is not None]
     return {"missions": len(records), "passed": document["totals"]["passed"], "elapsed_s": round(elapsed, 2),
             "missions_per_minute": round(60.0 * len(records) / elapsed, 3),
             "median_mission_s": round(statistics.median(walls), 2) if walls else None,
+            "busy_share": round(sum(walls) / (slots * elapsed), 3),
             "load_average": {"before": load_before, "after": _load()}}
 
 
