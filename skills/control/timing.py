@@ -10,11 +10,13 @@ ds/dt is the largest that keeps every joint within its velocity limit (and
 the tool within a Cartesian speed cap, if given), and a forward/backward
 pass limits how fast ds/dt may change so that every joint stays within its
 acceleration limit (the classic phase-plane profile, with s piecewise
-linear in time between knots). Of each acceleration limit,
-``TANGENTIAL_SHARE`` goes to the speed changes (q' sddot) and the rest to
-the path's bends (q'' sdot^2, capping the speed where the path bends in
-joint space); a straight joint-space line (a transit) has none, and gets
-all of it. The sampled trajectory is then checked by finite
+linear in time between knots). Of each acceleration limit, the path's
+bends (q'' sdot^2) get what they need at the highest speed the path can
+reach and the speed changes (q' sddot) the rest, at least
+``TANGENTIAL_SHARE``: where the bends would need more, the speed is capped
+where the path bends in joint space. A straight joint-space line (a
+transit) needs nothing for its bends; a short Cartesian line that barely
+bends (a descent, a lift) a few per cent. The sampled trajectory is then checked by finite
 differences; where a sample is over a limit the path is slowed down around
 it (``LOCAL_ATTEMPTS`` times), then as a whole, until it passes: limits hold
 on the samples the robot receives, not just on paper. Every segment starts
@@ -84,23 +86,38 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
             spline = PchipInterpolator(knots, waypoints, axis=0)
     steps = np.maximum(np.abs(np.diff(waypoints, axis=0)), 1e-12)  # (M-1, J): |dq/ds| per interval
     seg_cap = np.min(LIMIT_MARGIN * vmax / steps, axis=1)  # ds/dt allowed by the joint velocities
-    # Joint acceleration is q'' sdot^2 + q' sddot: half of each limit goes to each term. The first
-    # caps sdot locally where the path bends in joint space (q'' ~ the waypoints' second difference),
-    # so one sharp corner slows the path near it only; the second bounds sddot everywhere.
-    straight = m <= 2 or float(np.max(np.abs(np.diff(waypoints, 2, axis=0)))) <= STRAIGHT_BEND
-    share = 1.0 if straight else TANGENTIAL_SHARE  # a straight joint-space line has no bends to keep a share for
-    a_s = float(np.min(share * LIMIT_MARGIN * amax / steps.max(axis=0)))
-    if m > 2 and not straight:
-        bend = np.maximum(np.abs(np.diff(waypoints, 2, axis=0)), 1e-12)  # (M-2, J) at inner knots
-        knot_cap = np.sqrt(np.min((1.0 - TANGENTIAL_SHARE) * LIMIT_MARGIN * amax / bend, axis=1))
-        knot_cap = np.concatenate([[np.inf], knot_cap, [np.inf]])
-        seg_cap = np.minimum(seg_cap, np.minimum(knot_cap[:-1], knot_cap[1:]))
+    dc = None
     if cart_lengths is not None:
         dc = np.diff(np.asarray(cart_lengths, float))
         if cart_speed:
             seg_cap = np.minimum(seg_cap, np.where(dc > 0, cart_speed / np.maximum(dc, 1e-12), np.inf))
-        if cart_accel and dc.max() > 0:
-            a_s = min(a_s, cart_accel / float(dc.max()))
+    # Joint acceleration is q'' sdot^2 + q' sddot. The first term is the path's bends in joint space
+    # (q'' ~ the waypoints' second difference); the second, the speed changes along it. The bends get
+    # what they need at the highest speed each interval can have (its cap, and no more than all of the
+    # acceleration limit from rest at the nearer end of the path gives), the larger |q''| of its two knots;
+    # the speed changes get the rest. When the bends would need more than 1 - TANGENTIAL_SHARE, they get
+    # that much and cap sdot locally where the path bends, so one sharp corner slows the path near it
+    # only. A straight joint-space line (a transit) needs nothing for its bends; a short Cartesian line
+    # that barely bends in joint space (a vertical descent or lift) a few per cent.
+    share = 1.0
+    if m > 2:
+        bend = np.abs(np.diff(waypoints, 2, axis=0))  # (M-2, J) at inner knots
+        if float(bend.max()) > STRAIGHT_BEND:
+            at_knot = np.vstack([np.zeros((1, bend.shape[1])), bend, np.zeros((1, bend.shape[1]))])
+            worst = np.maximum(at_knot[:-1], at_knot[1:])  # (M-1, J): the larger of each interval's two knots
+            a_full = float(np.min(LIMIT_MARGIN * amax / steps.max(axis=0)))  # sddot with all of every limit
+            # s from each interval to the nearer end of the path (at most half of it)
+            from_end = np.minimum(np.minimum(np.arange(1, m), np.arange(m - 1, 0, -1)), 0.5 * (m - 1))
+            fastest = np.minimum(seg_cap, np.sqrt(2.0 * a_full * from_end))
+            need = float(np.max(worst * fastest[:, None] ** 2 / (LIMIT_MARGIN * amax)))
+            share = max(TANGENTIAL_SHARE, 1.0 - need)
+            if need > 1.0 - TANGENTIAL_SHARE:
+                knot_cap = np.sqrt(np.min((1.0 - share) * LIMIT_MARGIN * amax / np.maximum(bend, 1e-12), axis=1))
+                knot_cap = np.concatenate([[np.inf], knot_cap, [np.inf]])
+                seg_cap = np.minimum(seg_cap, np.minimum(knot_cap[:-1], knot_cap[1:]))
+    a_s = float(np.min(share * LIMIT_MARGIN * amax / steps.max(axis=0)))
+    if dc is not None and cart_accel and dc.max() > 0:
+        a_s = min(a_s, cart_accel / float(dc.max()))
     seg_cap = seg_cap / slowdown
     a_s /= slowdown * slowdown
     for attempt in range(30):

@@ -47,3 +47,26 @@ def test_cartesian_speed_cap_sets_the_cruise_speed():
 def test_a_single_waypoint_is_a_single_sample():
     times, q, vel, _ = time_parameterize(np.ones((1, 7)), VMAX, AMAX, 100.0)
     assert times.tolist() == [0.0] and q.shape == (1, 7) and not vel.any()
+
+
+def test_a_path_that_barely_bends_gets_nearly_all_of_the_acceleration_limit():
+    # a 10 cm-like Cartesian line (a vertical descent) bends a little in joint space: its bends need a few per
+    # cent of the limit at its speed caps, so it is timed like the straight joint-space line of the same span
+    # (a fixed 20% kept for the bends made it 1/sqrt(0.8) = 12% slower)
+    n = 6
+    straight = np.zeros((n, 7))
+    straight[:, 0] = np.linspace(0.0, 0.1, n)
+    straight[:, 1] = np.linspace(0.0, -0.05, n)
+    bent = straight.copy()
+    bent[:, 2] = 0.0005 * np.sin(np.linspace(0.0, np.pi, n))
+    t_straight = time_parameterize(straight, VMAX, AMAX, 100.0)[0][-1]
+    times, q, _, _ = time_parameterize(bent, VMAX, AMAX, 100.0)
+    _check(times, q, bent)
+    assert times[-1] <= 1.05 * t_straight
+
+
+def test_a_sharp_bend_is_still_slowed_down_near_it():
+    corner = np.array([[0.0] * 7, [0.1] + [0.0] * 6, [0.1, 0.1] + [0.0] * 5])
+    corner = np.vstack([np.linspace(corner[0], corner[1], 6)[:-1], np.linspace(corner[1], corner[2], 6)])
+    times, q, _, _ = time_parameterize(corner, VMAX, AMAX, 100.0)
+    _check(times, q, corner)
