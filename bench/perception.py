@@ -117,7 +117,8 @@ def main(argv=None) -> int:
     result = {"command": " ".join(["python", "bench/perception.py"] + (sys.argv[1:] if argv is None else list(argv))),
               "load_average": {"start": [round(v, 2) for v in os.getloadavg()]},
               "config": {"stride": args.stride, "cell": cfg.cell, "voxel": cfg.voxel,
-                         "model": args.model or "shipped", "sift_source": clf.sift_source}}
+                         "model": args.model or "shipped", "sift_source": clf.sift_source,
+                         "use_height": clf.use_height}}
     timings, per_scene = [], {}
     for source in args.sources:
         out = {}

@@ -45,13 +45,16 @@ def main(argv=None) -> int:
     ap.add_argument("--components", type=int, default=300)
     ap.add_argument("--C", type=float, default=1.0)
     ap.add_argument("--sift-source", help="image the SIFT descriptor is taken from (default: the shipped choice)")
+    ap.add_argument("--use-height", action="store_true",
+                    help="the model also reads the fused surface's ridge features (perception.classifier.height_ridges)")
     args = ap.parse_args(argv)
     dirs = training_scenes(Path(args.data), args.mixed, args.per_class)
 
     def progress(p):
         print(f"[{p.index}/{p.total}] {p.scan.name}: {p.samples} samples, {p.positives} on wrinkles", file=sys.stderr)
 
-    model, summary = train_on_scans(dirs, [None] * len(dirs), sift_source=args.sift_source, progress=progress,
+    model, summary = train_on_scans(dirs, [None] * len(dirs), sift_source=args.sift_source,
+                                    use_height=args.use_height or None, progress=progress,
                                     C=args.C, n_components=args.components)
     model.save(args.out)
     print(json.dumps({**summary, "model": args.out}))

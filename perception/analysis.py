@@ -131,7 +131,7 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
     outline = cloth_beyond(cloth_outline(cloth, disc.valid, hm, scan.work_area), scan.depth_frames, scan.work_area)
     t["discontinuity"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    S = clf.score_map(disc, mask=cloth, stride=cfg.stride) * cloth
+    S = clf.score_map(disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
     t["classifier"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     wrinkles = wrinkles_from_scores(S, cloth, hm, cfg, bumps, disc, outline)

@@ -9,7 +9,10 @@ rectified table grid of :mod:`perception.discontinuity`:
   log-normalised image and of their log ratio, local contrast). SIFT alone normalises the contrast away;
   the scalars keep it, and the ratio's are blind to printed albedo. Measured on 20 + 20 + 10 scenes
   (simulator / alt_render / simulator striped): SIFT of the combined image 0.98 / 0.89 / 0.94 F1, of the
-  ratio 0.93 / 0.82 / 0.97, both 0.93 / 0.76 / 0.97: the combined image is shipped.
+  ratio 0.93 / 0.82 / 0.97, both 0.93 / 0.76 / 0.97: the combined image is shipped. A model may also read
+  ``N_HEIGHT`` features of the fused surface (``use_height``, :func:`height_ridges`: ridge strength of the
+  height at three scales, local relief), blind to albedo and to the lights; they come between the SIFT
+  descriptor and the shading scalars. Saved in the model file; off in models written before it.
 - the kernel: an RBF kernel approximated by a Nystroem map (``n_components`` landmarks) followed by a linear
   SVM, so a decision costs one small matrix product instead of a sum over thousands of support vectors.
 - the sigmoid: Platt's ``1 / (1 + exp(A f + B))`` fitted on held-out decision values, so ``S`` is a
@@ -38,8 +41,11 @@ import numpy as np
 from .discontinuity import Discontinuity
 from .dsift import DenseSift
 from .errors import ModelError
+from .fusion import HeightMap
 
 N_SHADING = 14
+HEIGHT_SCALES = (1.5, 2.5, 4.0)  # cells
+N_HEIGHT = len(HEIGHT_SCALES) + 1
 DEFAULT_MODEL = Path(__file__).with_name("models") / "wrinkle_svm.npz"
 FORMAT = "ironing-wrinkle-svm/1"
 
@@ -93,6 +99,26 @@ def candidate_strength(shading: np.ndarray) -> np.ndarray:
                       EDGE_WEIGHT * np.max(shading[list(CANDIDATE_EDGES)], axis=0))
 
 
+def height_ridges(hm: HeightMap) -> np.ndarray:
+    """(N_HEIGHT, H, W) features of the fused surface (mm), blind to albedo and to the lights' directions.
+
+    At each scale of :data:`HEIGHT_SCALES`, ``-sigma^2`` x the most negative eigenvalue of the height's
+    Hessian: positive along a ridge that stands up (a wrinkle), about 0 on flat cloth and on a printed
+    line; then the height above its 1.2 cm blur (local relief).
+    """
+    H = np.where(hm.valid, hm.height, 0).astype(np.float32) * 1000
+    maps = []
+    for sigma in HEIGHT_SCALES:
+        g = cv2.GaussianBlur(H, (0, 0), sigma)
+        lxx = cv2.Sobel(g, cv2.CV_32F, 2, 0, ksize=3)
+        lyy = cv2.Sobel(g, cv2.CV_32F, 0, 2, ksize=3)
+        lxy = cv2.Sobel(g, cv2.CV_32F, 1, 1, ksize=3)
+        rad = np.sqrt(0.25 * (lxx - lyy) ** 2 + lxy * lxy)
+        maps.append(-(sigma * sigma) * (0.5 * (lxx + lyy) - rad))
+    maps.append(H - cv2.GaussianBlur(H, (0, 0), 0.012 / hm.cell))
+    return np.stack(maps).astype(np.float32)
+
+
 @dataclass
 class FeatureMaps:
     """Dense per-cell maps the features are cut from; ``ridge`` is the candidate criterion."""
@@ -101,6 +127,7 @@ class FeatureMaps:
     shading: np.ndarray  # (N_SHADING, H, W) float32
     ridge: np.ndarray
     sift_ratio_image: np.ndarray | None = None  # uint8, log I'_1 - log I'_2 (albedo-free)
+    height: np.ndarray | None = None  # (N_HEIGHT, H, W) float32, :func:`height_ridges` (None without a height map)
     _dense: dict = field(default_factory=dict, repr=False)
 
     def dense_sift(self, source: str, size: float) -> DenseSift:
@@ -111,7 +138,8 @@ class FeatureMaps:
         return self._dense[key]
 
 
-def feature_maps(d: Discontinuity) -> FeatureMaps:
+def feature_maps(d: Discontinuity, hm: HeightMap | None = None) -> FeatureMaps:
+    """The maps of the light images (and, with ``hm``, of the fused surface: :func:`height_ridges`)."""
     L1, L2, LC = _log_images(d)
     LR = L1 - L2
     maps = []
@@ -124,7 +152,8 @@ def feature_maps(d: Discontinuity) -> FeatureMaps:
     shading = np.stack(maps).astype(np.float32)
     sift_image = np.clip(128 + 400 * LC, 0, 255).astype(np.uint8)
     sift_ratio = np.clip(128 + 200 * LR, 0, 255).astype(np.uint8)
-    return FeatureMaps(sift_image, shading, ridge.astype(np.float32), sift_ratio)
+    return FeatureMaps(sift_image, shading, ridge.astype(np.float32), sift_ratio,
+                       height_ridges(hm) if hm is not None else None)
 
 
 def sift_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: float, octave: int = 0) -> np.ndarray:
@@ -157,8 +186,10 @@ SIFT_SOURCES = ("combined", "ratio", "both")
 
 def features_at(fm: FeatureMaps, rows: np.ndarray, cols: np.ndarray, sift_size: float,
                 use_sift: bool = True, use_shading: bool = True, sift_octave: int = 0,
-                sift_source: str = "combined") -> np.ndarray:
-    """Feature rows at the cells: SIFT of ``sift_source`` ("combined", "ratio" or "both") + shading scalars."""
+                sift_source: str = "combined", use_height: bool = False) -> np.ndarray:
+    """Feature rows at the cells: SIFT of ``sift_source`` ("combined", "ratio" or "both"), the surface's
+    :func:`height_ridges` (``use_height``), then the shading scalars (last: the candidate criterion is
+    read back from them)."""
     parts = []
     for source in (("combined", "ratio") if sift_source == "both" else (sift_source,)) if use_sift else ():
         if sift_octave == 0:
@@ -166,9 +197,17 @@ def features_at(fm: FeatureMaps, rows: np.ndarray, cols: np.ndarray, sift_size: 
         else:  # a model read from a coarser octave: OpenCV's own descriptor
             img = fm.sift_image if source == "combined" else fm.sift_ratio_image
             parts.append(sift_at(img, rows, cols, sift_size, sift_octave))
+    if use_height:
+        parts.append(_need_height(fm)[:, rows, cols].T)
     if use_shading:
         parts.append(fm.shading[:, rows, cols].T)
     return np.concatenate(parts, axis=1).astype(np.float32)
+
+
+def _need_height(fm: FeatureMaps) -> np.ndarray:
+    if fm.height is None:
+        raise ValueError("the model reads the height map's features: feature_maps() needs the height map")
+    return fm.height
 
 
 @dataclass
@@ -191,6 +230,7 @@ class PixelClassifier:
     stride: int = 1
     sift_octave: int = 0
     sift_source: str = "combined"
+    use_height: bool = False
     info: dict = field(default_factory=dict)
 
     # -------------------------------------------------------------------------- inference
@@ -216,15 +256,19 @@ class PixelClassifier:
         return np.nonzero(c)
 
     def score_map(self, d: Discontinuity, mask: np.ndarray | None = None, stride: int | None = None,
-                  fm: FeatureMaps | None = None) -> np.ndarray:
-        """S for every cell (0 where not a candidate or outside ``mask``)."""
-        fm = fm or feature_maps(d)
+                  fm: FeatureMaps | None = None, hm: HeightMap | None = None) -> np.ndarray:
+        """S for every cell (0 where not a candidate or outside ``mask``); a model with ``use_height`` needs
+        ``hm`` (or ``fm`` made with it)."""
+        fm = fm or feature_maps(d, hm if self.use_height else None)
+        if self.use_height:
+            _need_height(fm)
         mask = d.valid if mask is None else (mask & d.valid)
         rows, cols = self.candidates(fm, mask, stride)
         S = np.zeros(d.valid.shape, np.float32)
         if len(rows):
             S[rows, cols] = self.probability(features_at(fm, rows, cols, self.sift_size, self.use_sift,
-                                                         self.use_shading, self.sift_octave, self.sift_source))
+                                                         self.use_shading, self.sift_octave, self.sift_source,
+                                                         self.use_height))
         s = self.stride if stride is None else stride
         if s > 1:
             S = cv2.dilate(S, np.ones((s, s), np.uint8)) * mask
@@ -243,7 +287,8 @@ class PixelClassifier:
                                                               self.candidate_threshold, self.sift_size,
                                                               float(self.use_sift), float(self.use_shading),
                                                               float(self.stride), float(self.sift_octave),
-                                                              float(SIFT_SOURCES.index(self.sift_source))]),
+                                                              float(SIFT_SOURCES.index(self.sift_source)),
+                                                              float(self.use_height)]),
                             info=np.array(json.dumps(jsonable_info(self.info))))
 
     @classmethod
@@ -259,7 +304,7 @@ class PixelClassifier:
                        float(sc[1]), float(sc[2]), float(sc[3]), float(sc[4]), float(sc[5]), bool(sc[6]),
                        bool(sc[7]), int(sc[8]), int(sc[9]) if len(sc) > 9 else 0,
                        SIFT_SOURCES[int(sc[10])] if len(sc) > 10 else "combined",
-                       {**_saved_info(z), "source": str(p)})
+                       bool(sc[11]) if len(sc) > 11 else False, {**_saved_info(z), "source": str(p)})
         except FileNotFoundError:
             raise ModelError(p, "classifier model file missing") from None
         except ModelError:
@@ -296,7 +341,7 @@ def fit_platt(f: np.ndarray, y: np.ndarray) -> tuple[float, float]:
 def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, sift_size: float = 12.0,
                      use_sift: bool = True, use_shading: bool = True, n_components: int = 300, C: float = 1.0,
                      stride: int = 1, seed: int = 0, sift_octave: int = 0,
-                     sift_source: str = "combined") -> PixelClassifier:
+                     sift_source: str = "combined", use_height: bool = False) -> PixelClassifier:
     """Fit scaler, Nystroem RBF map, linear SVM on 80% of (X, y) and Platt's sigmoid on the other 20%."""
     from sklearn.kernel_approximation import Nystroem
     from sklearn.svm import LinearSVC
@@ -317,7 +362,7 @@ def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, s
                             ny.components_.astype(np.float32), ny.normalization_.astype(np.float32), gamma,
                             svm.coef_[0].astype(np.float32), float(svm.intercept_[0]), -1.0, 0.0,
                             candidate_threshold, sift_size, use_sift, use_shading, stride, sift_octave,
-                            sift_source)
+                            sift_source, use_height)
     a, b = fit_platt(model.decision(X[va]), y[va])
     model.platt_a, model.platt_b = a, b
     return model

@@ -35,6 +35,7 @@ from .scan import Scan, load_scan
 SIFT_SIZE = 12.0
 SIFT_OCTAVE = 0
 DEFAULT_SIFT_SOURCE = "combined"
+DEFAULT_USE_HEIGHT = False
 
 
 @dataclass
@@ -76,13 +77,13 @@ def prepare(scan: Scan, cfg: AnalysisConfig | None = None):
     hm = fuse_height_map(scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
     disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
     cloth = cloth_mask(disc, hm)
-    return hm, disc, cloth, feature_maps(disc)
+    return hm, disc, cloth, feature_maps(disc, hm)
 
 
 def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, rng: np.random.Generator,
                       n_pos: int = 600, n_random: int = 600, n_hard: int = 900, exclusion: float = 0.006,
                       sift_size: float = SIFT_SIZE, sift_octave: int = SIFT_OCTAVE,
-                      sift_source: str = DEFAULT_SIFT_SOURCE) -> Samples:
+                      sift_source: str = DEFAULT_SIFT_SOURCE, use_height: bool = DEFAULT_USE_HEIGHT) -> Samples:
     valid = disc.valid & cloth
     pos = label_cells & valid
     k = int(round(2 * exclusion / hm.cell)) | 1
@@ -105,12 +106,13 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
     r, c = np.concatenate(rows), np.concatenate(cols)
     y = np.zeros(len(r), np.int32)
     y[:len(pr)] = 1
-    X = features_at(fm, r, c, sift_size, sift_octave=sift_octave, sift_source=sift_source)
+    X = features_at(fm, r, c, sift_size, sift_octave=sift_octave, sift_source=sift_source, use_height=use_height)
     return Samples(X, y, fm.ridge[pr, pc], r, c)
 
 
 def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: float = SIFT_SIZE,
-                       sift_octave: int = SIFT_OCTAVE, sift_source: str = DEFAULT_SIFT_SOURCE, **kw) -> PixelClassifier:
+                       sift_octave: int = SIFT_OCTAVE, sift_source: str = DEFAULT_SIFT_SOURCE,
+                       use_height: bool = DEFAULT_USE_HEIGHT, **kw) -> PixelClassifier:
     """Fit the classifier on pooled samples; the candidate threshold keeps ``recall`` of the positives."""
     X = np.concatenate([s.X for s in samples])
     y = np.concatenate([s.y for s in samples])
@@ -123,7 +125,7 @@ def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: 
     # the classifier only ever sees candidates: train it on candidates
     neg_keep = (y == 1) | (_ridge_of(X) >= thr)
     return train_classifier(X[neg_keep], y[neg_keep], thr, sift_size=sift_size, sift_octave=sift_octave,
-                            sift_source=sift_source, **kw)
+                            sift_source=sift_source, use_height=use_height, **kw)
 
 
 def _ridge_of(X: np.ndarray) -> np.ndarray:
@@ -171,8 +173,8 @@ class ScanProgress:
 
 
 def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 0,
-                   sift_source: str | None = None, progress: Callable[[ScanProgress], None] | None = None,
-                   **fit) -> tuple[PixelClassifier, dict]:
+                   sift_source: str | None = None, use_height: bool | None = None,
+                   progress: Callable[[ScanProgress], None] | None = None, **fit) -> tuple[PixelClassifier, dict]:
     """Train a classifier on labelled scans (``labels[i]`` for ``scans[i]``, see :func:`find_label_file`).
 
     Returns the model and a summary (scans, samples, positives, seconds per stage). Raises TrainingError,
@@ -180,6 +182,7 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
     """
     rng = np.random.default_rng(seed)
     src = sift_source or DEFAULT_SIFT_SOURCE
+    height = DEFAULT_USE_HEIGHT if use_height is None else use_height
     samples = []
     t0 = time.perf_counter()
     for i, (scan_dir, lab) in enumerate(zip(scans, labels)):
@@ -187,14 +190,16 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
         scan = load_scan(scan_dir)
         mask = load_label_png(find_label_file(lab, Path(scan_dir)), scan.image_shape)
         hm, disc, cloth, fm = prepare(scan)
-        s = samples_from_scan(scan, label_from_image(mask, hm, scan), hm, disc, cloth, fm, rng, sift_source=src)
+        s = samples_from_scan(scan, label_from_image(mask, hm, scan), hm, disc, cloth, fm, rng, sift_source=src,
+                              use_height=height)
         samples.append(s)
         if progress:
             progress(ScanProgress(i + 1, len(scans), Path(scan_dir), len(s.y), int(s.y.sum()),
                                   time.perf_counter() - t))
     t1 = time.perf_counter()
-    model = train_from_samples(samples, seed=seed, sift_source=src, **fit)
+    model = train_from_samples(samples, seed=seed, sift_source=src, use_height=height, **fit)
     return model, {"scans": len(scans), "samples": int(sum(len(s.y) for s in samples)),
                    "positives": int(sum(int(s.y.sum()) for s in samples)),
                    "candidate_threshold": model.candidate_threshold, "sift_source": src,
+                   "use_height": height,
                    "features_s": round(t1 - t0, 2), "fit_s": round(time.perf_counter() - t1, 2)}

@@ -55,3 +55,50 @@ def test_the_models_info_is_saved_as_json_and_kept_on_load(tmp_path):
     assert json.loads(str(np.load(path)["info"]))["labels"] == ["a", "b"]  # JSON, not a repr
     info = PixelClassifier.load(path).info
     assert info["scans"] == 4 and info["f1"] == 0.5 and info["source"] == str(path)
+
+
+def _ridge_map():
+    from perception.fusion import HeightMap
+
+    cell = 0.0015
+    X, Y = np.meshgrid((np.arange(200) + 0.5) * cell, (np.arange(160) + 0.5) * cell)
+    ridge = 0.0015 * np.exp(-0.5 * ((X - 0.15) / 0.002) ** 2)  # a 1.5 mm wrinkle along y at x = 15 cm
+    return HeightMap(ridge.astype(np.float32), np.ones(X.shape, bool), (0.0, 0.0), cell), X
+
+
+def test_height_ridges_stand_up_on_a_wrinkle_and_not_on_flat_cloth():
+    from perception.classifier import N_HEIGHT, height_ridges
+
+    hm, X = _ridge_map()
+    f = height_ridges(hm)
+    assert f.shape == (N_HEIGHT,) + hm.height.shape
+    on, off = f[:, 80, 100], f[:, 80, 40]  # the crest (x = 15 cm), flat cloth 9 cm away
+    assert np.all(on[:-1] > 0.2) and np.all(np.abs(off[:-1]) < 0.01)
+    assert on[-1] > 1.0 and abs(off[-1]) < 0.05  # relief (mm) above the 1.2 cm blur
+
+
+def test_a_height_model_round_trips_and_needs_the_height_map(tmp_path):
+    from perception.classifier import N_HEIGHT, N_SHADING, feature_maps
+    from perception.discontinuity import Discontinuity
+    from perception.fusion import HeightMap
+
+    m = PixelClassifier.load()
+    n_sift = m.mean.shape[0] - N_SHADING
+    rng = np.random.default_rng(2)
+    d = n_sift + N_HEIGHT + N_SHADING
+    m.mean, m.scale = np.zeros(d, np.float32), np.ones(d, np.float32)
+    m.landmarks = rng.standard_normal((m.landmarks.shape[0], d)).astype(np.float32)
+    m.use_height = True
+    m.save(tmp_path / "h.npz")
+    m2 = PixelClassifier.load(tmp_path / "h.npz")
+    assert m2.use_height and not PixelClassifier.load().use_height
+    hm, X = _ridge_map()
+    side = np.tanh((X - 0.15) / 0.002) * np.exp(-0.5 * ((X - 0.15) / 0.004) ** 2)  # one flank lit, one dark
+    n1 = (1 + 0.6 * side + 0.01 * rng.standard_normal(X.shape)).astype(np.float32)
+    n2 = (1 - 0.6 * side + 0.01 * rng.standard_normal(X.shape)).astype(np.float32)
+    disc = Discontinuity(n1, n2, np.sqrt(n1 * n1 + n2 * n2), np.ones(X.shape, bool))
+    assert feature_maps(disc).height is None
+    with pytest.raises(ValueError, match="height map"):
+        m2.score_map(disc)
+    S = m2.score_map(disc, hm=hm)
+    assert S.shape == hm.height.shape and np.all((S >= 0) & (S <= 1)) and (S > 0).sum() > 50
