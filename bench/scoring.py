@@ -10,6 +10,8 @@ With a 1.5 cm tolerance (curved wrinkles are polylines; reported wrinkles are st
   the true cloth's edge, ``fold_on_bump_above`` when it lies (>= 70%) on a fold riding on a bump;
 - ``wrinkle_f1`` from recall (found / true) and precision (true reports / reports), pooled over the scenes;
 - a true bump (>= 5 mm) is recalled when a reported centre lies within max(2.5 cm, its largest sigma);
+  ``bump_sigma_ratio``: the nearest such reported bump's first axis over the true bump's largest sigma
+  (a bump seen too wide holds wrinkles around it off the iron);
 - ``height_rms_mm``: fused height map against the true surface; ``outline_iou``: the reported cloth outline
   against the true cloth clipped to the work area.
 """
@@ -104,7 +106,14 @@ def score(analysis_json: dict, truth: dict) -> dict:
     false = [r for r, ok in zip(rep, true_rep) if not ok]
     tb = [b for b in truth["bumps"] if b["height"] >= 0.005]
     rb = analysis_json["bumps"]
+    ratios = []
+    for b in tb:
+        near = [r for r in rb if math.dist(b["center"], r["center"]) <= max(0.025, max(b["sigma"]))]
+        if near:
+            r = min(near, key=lambda r: math.dist(b["center"], r["center"]))
+            ratios.append(r["axes"][0] / max(b["sigma"]))
     return {"true": len(perm), "found": sum(c >= 0.7 for c in coverage), "reported": len(rep),
+            "bump_sigma_ratio": ratios,
             "reported_true": sum(true_rep),
             "false_length_m": sum(math.dist(*r) for r in false),
             "on_cloth_edge": sum(_frac_near(r, edge, EDGE_TOL) >= 0.7 for r in false),
@@ -156,6 +165,10 @@ def summarise(rows) -> dict:
         out["curved_wrinkles"] = len(cov)
         out["curved_coverage_median"] = round(statistics.median(cov), 3)
         out["curved_covered_90pct"] = round(float(np.mean(np.asarray(cov) >= 0.9)), 3)
+    ratios = [v for r in rows for v in r.get("bump_sigma_ratio", [])]
+    if ratios:
+        out["bump_sigma_ratio_median"] = round(statistics.median(ratios), 3)
+        out["bump_sigma_ratio_max"] = round(max(ratios), 3)
     if ious:
         out["outline_iou_median"] = round(statistics.median(ious), 4)
         out["outline_iou_min"] = round(min(ious), 4)

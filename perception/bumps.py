@@ -11,11 +11,13 @@ height within 2 scales (else it is the flank of a bigger bump or the saddle betw
 smooth: its peak on the coarse-scale map keeps at least ``min_smoothness`` (0.65) of its fine-scale peak. A
 Gaussian bump of sigma 1.5 cm keeps 0.78 at the default 8 mm scale; a wrinkle 1 cm wide keeps about 0.25,
 and a cluster of parallel wrinkles, which the coarse scale blurs into one hump, about 0.5. With
-- its *support*: the cells around the region above 10% of its peak (split between neighbouring regions by
-  nearest region),
+- its *support*: the cells around the region above 10% of its peak, both measured from the level of the
+  cloth around it (:func:`cloth_level`; 0 on the bare table), split between neighbouring regions by
+  nearest region,
 - ``center`` and the principal axes from a height-weighted PCA of the support (the bump read as a 2-D
   Gaussian density); ``axes`` are standard deviations,
-- ``volume`` = sum of heights over the support x cell area.
+- ``volume`` = sum of heights above that level over the support x cell area (``height`` stays the peak
+  above the table).
 Truncating a Gaussian at 10% of its peak keeps 90% of its volume and 74.4% of its variance along each axis;
 both are corrected for, so an exact Gaussian bump gets its own sigma and volume back (tested).
 
@@ -146,17 +148,18 @@ def find_bumps(hm: HeightMap, params: BumpParams | None = None) -> tuple[list[Bu
         peak = float(hl[region].max())
         if float(hs[region].max()) < p.min_smoothness * peak:
             continue  # sharp: wrinkles (or a cluster of them) that the coarse scale blurs into a hump
-        above = (hl >= SUPPORT_LEVEL * peak) & (owner == lab)
+        base = cloth_level(hl, region, hm.valid)
+        above = (hl - base >= SUPPORT_LEVEL * (peak - base)) & (owner == lab)
         nc, comps = cv2.connectedComponents(above.astype(np.uint8), connectivity=8)
         hit = np.bincount(comps[region], minlength=nc)
         hit[0] = 0
         support = comps == int(np.argmax(hit))
-        w = np.clip(h[support], 0, None)
+        w = np.clip(h[support] - base, 0, None)
         vol = float(w.sum() * area) / _VOLUME_KEPT
         if vol < p.min_volume or w.sum() <= 0:
             continue
         xs, ys = X[support].astype(np.float64), Y[support].astype(np.float64)
-        parts = split_hump(np.stack([xs, ys], 1), h[support], _VARIANCE_KEPT, p.min_height, p.min_split_sigma) \
+        parts = split_hump(np.stack([xs, ys], 1), h[support] - base, _VARIANCE_KEPT, p.min_height, p.min_split_sigma) \
             if p.split else None
         if parts:
             for c in parts:
@@ -173,6 +176,39 @@ def find_bumps(hm: HeightMap, params: BumpParams | None = None) -> tuple[list[Bu
         bumps.append(_bump_from_cov((mx, my), cov, float(h[support].max()), vol, support))
     bumps.sort(key=lambda b: -b.volume)
     return bumps, curv
+
+
+def cloth_level(height: np.ndarray, region: np.ndarray, valid: np.ndarray, inner: float = 2.0, outer: float = 3.0,
+                min_cloth: float = 0.0003) -> float:
+    """The height of the cloth the bump stands on (m).
+
+    The lower quartile, over a ring ``inner``..``outer`` times the region's own extent from its centre (the
+    region read as an ellipse of its second moments, so the ring follows an elongated bump), of the cells
+    standing above ``min_cloth`` (the bare table is not the cloth's level); 0 when less than half the ring
+    is cloth.
+    The lower quartile, not the median: the ring also holds wrinkles, above the cloth.
+
+    The support is cut at 10% of the peak *above this level*, and weighed by the height above it: cut at
+    10% of the peak above the table, a 8-10 mm bump on a 1 mm cloth took in the cloth around it, its wrinkles
+    included, and came out with 2-3 times its sigma (measured on the simulator's scenes of
+    ``bench/perception.py``), holding permanent wrinkles 5-8 cm away off the iron.
+    """
+    rs, cs = np.nonzero(region)
+    if len(rs) < 3:
+        return 0.0
+    m = np.array([rs.mean(), cs.mean()])
+    cov = np.cov(np.stack([rs, cs]).astype(np.float64)) + np.eye(2) * 0.25
+    # a uniform ellipse of semi-axis a has variance a^2 / 4 along it: the region's edge is at m = 2
+    pad = int(math.ceil(outer * 2 * math.sqrt(np.linalg.eigvalsh(cov).max()))) + 2
+    r0, r1 = max(0, rs.min() - pad), min(region.shape[0], rs.max() + pad + 1)
+    c0, c1 = max(0, cs.min() - pad), min(region.shape[1], cs.max() + pad + 1)
+    R, C = np.mgrid[r0:r1, c0:c1]
+    d = np.stack([R - m[0], C - m[1]], -1)
+    mahal = np.sqrt(np.einsum("...i,ij,...j->...", d, np.linalg.inv(cov), d)) / 2
+    ring = (mahal >= inner) & (mahal <= outer) & valid[r0:r1, c0:c1]
+    v = height[r0:r1, c0:c1][ring]
+    v = v[v > min_cloth]
+    return float(np.percentile(v, 25)) if len(v) >= max(10, 0.5 * ring.sum()) else 0.0
 
 
 def _bump_from_cov(center, cov, height, volume, region) -> Bump:

@@ -87,3 +87,17 @@ def test_overlapping_bumps_with_one_summit_are_split_into_two_components():
     X, Y = hm.cell_centers()
     hm.height += (0.004 * np.clip(1 - np.abs(X - 0.01) / 0.004, 0, None)).astype(np.float32) * (np.abs(Y) < 0.05)
     assert len(find_bumps(hm)[0]) == 1
+
+
+def test_a_low_bump_on_a_cloth_gets_its_own_sigma_not_the_cloth_around_it():
+    # an 8 mm bump on a 1 mm thick cloth (the table bare beyond it), a 3 mm wrinkle 7 cm away: cut at 10% of
+    # the peak above the table, the support took in the cloth and the wrinkle (sigma 2-3 times too big)
+    hm = _hm(((0.0, 0.0), (0.022, 0.016), 0.5, 0.008))
+    X, Y = np.meshgrid(ORIGIN[0] + (np.arange(400) + 0.5) * CELL, ORIGIN[1] + (np.arange(333) + 0.5) * CELL)
+    cloth = (np.abs(X) < 0.2) & (np.abs(Y) < 0.17)
+    wrinkle = 0.003 * np.exp(-0.5 * ((Y - 0.07) / 0.003) ** 2) * (np.abs(X) < 0.08)
+    hm = HeightMap((hm.height + 0.001 * cloth + wrinkle).astype(np.float32), hm.valid, ORIGIN, CELL)
+    bumps, _ = find_bumps(hm)
+    assert len(bumps) == 1
+    assert bumps[0].axes[0] == pytest.approx(0.022, rel=0.1)
+    assert bumps[0].axes[1] == pytest.approx(0.016, rel=0.1)
