@@ -110,13 +110,15 @@ def main(argv=None) -> int:
     ap.add_argument("--train-data", default="/tmp/ironing-train", help="training scenes of the literal pipeline")
     ap.add_argument("--stride", type=int, default=AnalysisConfig().stride)
     ap.add_argument("--model", default="", help="classifier model file (default: the shipped one)")
+    ap.add_argument("--min-standing", type=float, default=AnalysisConfig().min_standing,
+                    help="m; AnalysisConfig.min_standing (0: off)")
     args = ap.parse_args(argv)
     data = Path(args.data)
-    cfg = AnalysisConfig(stride=args.stride, model=args.model)
+    cfg = AnalysisConfig(stride=args.stride, model=args.model, min_standing=args.min_standing)
     clf = PixelClassifier.load(args.model or None)
     result = {"command": " ".join(["python", "bench/perception.py"] + (sys.argv[1:] if argv is None else list(argv))),
               "load_average": {"start": [round(v, 2) for v in os.getloadavg()]},
-              "config": {"stride": args.stride, "cell": cfg.cell, "voxel": cfg.voxel,
+              "config": {"stride": args.stride, "min_standing": cfg.min_standing, "cell": cfg.cell, "voxel": cfg.voxel,
                          "model": args.model or "shipped", "sift_source": clf.sift_source,
                          "use_height": clf.use_height}}
     timings, per_scene = [], {}

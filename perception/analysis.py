@@ -8,7 +8,7 @@
    (:mod:`perception.discontinuity`) and its outline in the table frame (:mod:`perception.outline`);
 4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
 5. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
-   merge, NMS, boundary exclusion (:mod:`perception.segments`); then R = mean S along each segment (each
+   merge, the cloth's edge and flat albedo dropped (``min_standing``), NMS (:mod:`perception.segments`); then R = mean S along each segment (each
    sample the best S within half ``band_close`` across it, so a segment along a fold's centre reads the
    scores of its edges), Q from the bump Gaussians (worst case over the segment's points by default, see
    :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
@@ -177,6 +177,10 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     (:func:`ridge_height` below ``min_ridge_height``: the edge is a step down to the table) is the edge's own
     shading or shadow. A wrinkle just inside the edge, along it or across it, is kept.
 
+    A segment away from every bump over a surface that does not stand ``min_standing`` above its sides
+    (:func:`ridge_height`, crest sought within ``CREST_REACH``) is albedo on flat cloth (a print, a plaid's
+    line): dropped before the suppression, so it cannot suppress a wrinkle beside it.
+
     With ``disc``, a segment that separates two sides of different shading *ratio* (:func:`shadow_step`)
     over a surface that does not stand up (:func:`ridge_height` below ``min_ridge_height``) is the edge of a
     cast shadow, not a wrinkle, and is dropped.
@@ -187,6 +191,11 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     def across_bump(a, b) -> bool:
         t = np.linspace(0, 1, 9)[:, None]
         p = a * (1 - t) + b * t
+        x, y = hm.to_xy(p[:, 0], p[:, 1])
+        return bool(bumps) and float(bump_q(bumps, x, y, cfg.bump_reach).min()) < 0.5
+
+    def near_a_bump(s) -> bool:
+        p = s.samples(2.0)
         x, y = hm.to_xy(p[:, 0], p[:, 1])
         return bool(bumps) and float(bump_q(bumps, x, y, cfg.bump_reach).min()) < 0.5
 
@@ -209,6 +218,9 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
         if log_ratio is not None and shadow_step(log_ratio, disc.valid, s, cell) > cfg.max_shadow_step \
                 and ridge_height(hm, s) < cfg.min_ridge_height:
             continue  # the edge of a cast shadow on flat cloth
+        if cfg.min_standing > 0 and not near_a_bump(s) \
+                and ridge_height(hm, s, halfwidth=max(1, int(round(CREST_REACH / cell)))) < cfg.min_standing:
+            continue  # albedo (a print, a plaid's line, a stripe) on flat cloth: nothing stands up
         s.score = float(np.mean(sample_along(S, s, band_halfwidth(cell, cfg.band_close))))
         out.append(s)
     # 1.8 cm: the two flanks of a wide fold can give parallel segments 1.2-1.6 cm apart (the alt renderer's
@@ -247,9 +259,15 @@ def shadow_step(log_ratio: np.ndarray, valid: np.ndarray, s: Segment, cell: floa
     return 0.0 if a is None or b is None else abs(a - b)
 
 
-def ridge_height(hm: HeightMap, s: Segment, near: float = 0.008, far: float = 0.016) -> float:
-    """How far the fused surface along the segment stands above both of its sides (m; noise about 0.05 mm)."""
-    along = float(np.median(sample_along(hm.height, s, 1)))
+CREST_REACH = 0.0045  # m: the crest of a wrinkle is sought this far either side of its segment
+
+
+def ridge_height(hm: HeightMap, s: Segment, near: float = 0.008, far: float = 0.016, halfwidth: int = 1) -> float:
+    """How far the fused surface along the segment stands above both of its sides (m; noise about 0.05 mm).
+
+    Along the segment each sample is the highest cell within ``halfwidth`` cells across it (a segment on a
+    wide fold's flank, or a few mm off a narrow crest, still reads the crest)."""
+    along = float(np.median(sample_along(hm.height, s, halfwidth)))
     a, b = _side_medians(hm.height, hm.valid, s, hm.cell, near, far)
     if a is None or b is None:
         return 0.0

@@ -39,6 +39,11 @@ class AnalysisConfig:
       ``log I'_1 - log I'_2`` is the edge of a cast shadow (0.5: one side 40% darker under one light only);
       see :func:`perception.analysis.shadow_step`, unless the fused surface along it stands
       ``min_ridge_height`` (m) above both sides: then it is a wrinkle casting its own shadow.
+    - ``min_standing`` (m): a segment away from every bump (Q above 0.5 all along it) over a surface that
+      does not stand this far above both of its sides (:func:`perception.analysis.ridge_height`, the crest
+      sought within 4.5 mm of the segment) is printed or woven albedo, not a wrinkle, and is dropped
+      before the suppression (so it cannot suppress the wrinkle beside it); 0 turns the test off. Segments
+      near a bump are kept for Q, which holds a fold riding on the bump off the iron.
     - ``q_mode``: "worst" (Q is the minimum over the segment's points: a segment touching a bump is
       suppressed) or "mean" (Q averaged over its points). Worst case is the default: ironing a bump makes new
       wrinkles, so one end on a bump is enough to hold off.
@@ -67,6 +72,7 @@ class AnalysisConfig:
     band_close: float = 0.012
     max_shadow_step: float = 0.5
     min_ridge_height: float = 0.0005
+    min_standing: float = 0.0003
     q_mode: str = "worst"
     bump_reach: float = 1.5
     stride: int = 2
@@ -89,6 +95,8 @@ class AnalysisConfig:
             out.append(("threshold", f"must be in [0, 1], got {self.threshold}"))
         if self.band_close < 0:
             out.append(("band_close", f"must not be negative, got {self.band_close}"))
+        if self.min_standing < 0:
+            out.append(("min_standing", f"must not be negative, got {self.min_standing}"))
         for k in ("pull_height", "bump_reach", "bump_scale", "bump_min_height", "min_wrinkle_length", "boundary_band"):
             if getattr(self, k) <= 0:
                 out.append((k, f"must be positive, got {getattr(self, k)}"))

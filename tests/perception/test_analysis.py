@@ -196,3 +196,30 @@ def test_analyze_many_scans_writes_one_analysis_each_and_goes_on_past_a_bad_one(
     assert f"[2/2] error: {bad}" in captured.err and "1 scan(s) failed" in captured.out
     assert main(["analyze", str(scan_master), str(bad)]) == 2  # several scans need --out DIR
     assert "--out DIR" in capsys.readouterr().err
+
+
+def test_a_printed_line_on_flat_cloth_is_not_a_wrinkle_and_a_low_wrinkle_is():
+    from perception.analysis import find_segments
+    from perception.bumps import Bump
+
+    cell = 0.0015
+    h, w = 200, 240
+    x, y = np.meshgrid((np.arange(w) + 0.5) * cell, (np.arange(h) + 0.5) * cell)
+    cloth = np.ones((h, w), bool)
+    line = (np.abs(y - 0.15) < 0.002) & (x > 0.05) & (x < 0.30)  # what the classifier scores on a print
+    S = np.where(line, 0.95, 0.0).astype(np.float32)
+    flat = np.full((h, w), 0.001)
+    # a 1 mm wrinkle whose crest lies 3 mm off the scored band (the score sits on its lit flank)
+    low = flat + 0.001 * np.exp(-0.5 * ((y - 0.153) / 0.0025) ** 2)
+
+    def found(height, bumps=()):
+        hm = HeightMap(height.astype(np.float32), np.ones((h, w), bool), (0.0, 0.0), cell)
+        return find_segments(S, cloth, hm, AnalysisConfig(), list(bumps))
+
+    assert found(flat) == []
+    assert len(found(low)) == 1
+    assert len(find_segments(S, cloth, HeightMap(flat.astype(np.float32), cloth, (0.0, 0.0), cell),
+                             AnalysisConfig(min_standing=0.0))) == 1  # the test off: reported
+    # near a bump the segment is kept, for Q to hold it off (a fold riding on the bump)
+    bump = Bump((0.18, 0.16), (0.03, 0.02), 0.0, 0.01, 1e-4)
+    assert len(found(flat, [bump])) == 1
