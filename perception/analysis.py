@@ -188,16 +188,13 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     cell = hm.cell
     log_ratio = disc.log_ratio if disc is not None else None
 
-    def across_bump(a, b) -> bool:
-        t = np.linspace(0, 1, 9)[:, None]
-        p = a * (1 - t) + b * t
+    def on_a_bump(p) -> bool:  # some of the (N, 2) cells p lie where a bump's Q is below one half
         x, y = hm.to_xy(p[:, 0], p[:, 1])
         return bool(bumps) and float(bump_q(bumps, x, y, cfg.bump_reach).min()) < 0.5
 
-    def near_a_bump(s) -> bool:
-        p = s.samples(2.0)
-        x, y = hm.to_xy(p[:, 0], p[:, 1])
-        return bool(bumps) and float(bump_q(bumps, x, y, cfg.bump_reach).min()) < 0.5
+    def across_bump(a, b) -> bool:
+        t = np.linspace(0, 1, 9)[:, None]
+        return on_a_bump(a * (1 - t) + b * t)
 
     mask = close_bands(S > cfg.wrinkle_pixel, cell, cfg.band_close)
     min_len = cfg.min_wrinkle_length / cell
@@ -218,7 +215,7 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
         if log_ratio is not None and shadow_step(log_ratio, disc.valid, s, cell) > cfg.max_shadow_step \
                 and ridge_height(hm, s) < cfg.min_ridge_height:
             continue  # the edge of a cast shadow on flat cloth
-        if cfg.min_standing > 0 and not near_a_bump(s) \
+        if cfg.min_standing > 0 and not on_a_bump(s.samples(2.0)) \
                 and ridge_height(hm, s, halfwidth=max(1, int(round(CREST_REACH / cell)))) < cfg.min_standing:
             continue  # albedo (a print, a plaid's line, a stripe) on flat cloth: nothing stands up
         s.score = float(np.mean(sample_along(S, s, band_halfwidth(cell, cfg.band_close))))
