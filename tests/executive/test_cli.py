@@ -193,7 +193,7 @@ def test_ctrl_c_at_the_debugger_prompt_halts_and_exits_130():
     proc = subprocess.Popen([sys.executable, "-m", "executive.cli", "debug", "trees/demo.yaml", "--fast"],
                             cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=env, preexec_fn=_interruptible)
-    deadline = threading.Timer(60, proc.kill)  # whatever goes wrong, the test ends
+    deadline = threading.Timer(180, proc.kill)  # whatever goes wrong, the test ends (imports included)
     deadline.start()
     proc.stdin.write("step 2\ntree\n")
     proc.stdin.flush()

@@ -173,10 +173,10 @@ def test_at_a_terminal_tab_completes_an_empty_line_repeats_ctrl_c_reprompts_and_
         os.chdir(ROOT)
         os.execve(sys.executable, [sys.executable, "-m", "executive.cli", "debug", "trees/demo.yaml", "--fast"], env)
 
-    def answer(keys: bytes) -> str:
+    def answer(keys: bytes, within: float = 60) -> str:
         if keys:
             os.write(fd, keys)
-        out, end = b"", time.monotonic() + 60
+        out, end = b"", time.monotonic() + within
         while time.monotonic() < end and not out.endswith(b"(ironing) "):
             if select.select([fd], [], [], 0.2)[0]:
                 try:
@@ -185,15 +185,40 @@ def test_at_a_terminal_tab_completes_an_empty_line_repeats_ctrl_c_reprompts_and_
                     break
         return out.decode(errors="replace")
 
+    def ended(within: float):
+        end = time.monotonic() + within
+        while time.monotonic() < end:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                return status
+            time.sleep(0.05)
+        return None
+
+    def interrupt_at_prompt() -> str:
+        # CPython's readline writes the prompt, then waits for a key in select(): a SIGINT in between is
+        # handled only at the next key (seen once, on a loaded machine); a user then presses Ctrl-C again
+        for _ in range(5):
+            out = answer(b"\x03", within=10)
+            if out:
+                return out
+        return ""
+
+    status = None
     try:
-        assert "Tab completes" in answer(b"")
+        # the first prompt comes after the imports, which took over a minute on a loaded 2-core machine
+        assert "Tab completes" in answer(b"", within=300)
         assert "finish \r\nnothing is running" in answer(b"fin\t\n")
         assert "after tick 1:" in answer(b"step\n")
         assert "after tick 2:" in answer(b"\n")  # the empty line repeated step
-        assert "^C (quit or Ctrl-D to end the session)" in answer(b"\x03")
+        assert "^C (quit or Ctrl-D to end the session)" in interrupt_at_prompt()
         assert "main/iteration/scan/home/slow_home [Wait] RUNNING" in answer(b"bt\n")
         os.write(fd, b"quit\n")
+        status = ended(60)
     finally:
-        _, status = os.waitpid(pid, 0)
+        if status is None:  # a failed step: the session still waits at its prompt, never for the test's end
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+        os.close(fd)
+    assert status is not None, "the session did not end within 60 s of quit"
     assert os.waitstatus_to_exitcode(status) == 1
     assert history.read_text().split() == ["finish", "step", "bt", "quit"]
