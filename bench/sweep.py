@@ -3,7 +3,8 @@
 One run measures, on the same random seeds (``sim_direct``, ``--reports none``, the mission tree):
 
 - ``processes_1`` and ``processes_2``: the local pool with 1 and 2 jobs;
-- ``ray_2``: Ray with 2 jobs on a head this script starts on 127.0.0.1 (2 CPUs, no dashboard);
+- ``ray_2``: Ray with 2 jobs on a head this script starts on 127.0.0.1 (2 CPUs, no dashboard, its
+  workers at niceness 0 like the pool's: Ray's default 15 would measure the machine's other load);
   joining it (``connect_s``: ray.init, the project's upload) is reported apart, as a cluster is
   joined once per sweep;
 - ``speedup_2_jobs`` = elapsed(1 job) / elapsed(2 jobs) (target >= 1.8 on 2 cores);
@@ -83,7 +84,7 @@ def main() -> None:
     args = parser.parse_args()
     seeds = list(range(args.seed, args.seed + args.missions))
     rounds: list[dict] = []
-    with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp, LocalHead(cpus=2) as head:
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp, LocalHead(cpus=2, worker_niceness=0) as head:
         os.environ.update(head.env)  # before ray is imported: it reads the loopback setting then
         for i in range(args.rounds):
             rounds.append({"processes_1": measure(seeds, Path(tmp) / f"p1-{i}", lambda: ProcessBackend(1)),

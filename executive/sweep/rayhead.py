@@ -3,7 +3,9 @@
 :class:`LocalHead` runs ``ray start --head --block`` in a session of its own, bound to 127.0.0.1
 (``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` keeps Ray from swapping the loopback address for the
 host's), small (2 CPUs, no dashboard, a 100 MB object store), with its own temporary directory and
-authentication token; :attr:`env` is the environment a driver needs to join it. Leaving the
+authentication token; :attr:`env` is the environment a driver needs to join it. ``worker_niceness``
+sets the niceness Ray gives its workers (``RAY_worker_niceness``; Ray's default is 15, which on a
+shared machine hands the workers' CPU to any other load). Leaving the
 ``with`` block stops the head (and, if it lingers, kills its process group).
 """
 
@@ -40,8 +42,9 @@ def loopback_env(directory: Path) -> dict:
 
 
 class LocalHead:
-    def __init__(self, cpus: int = 2):
+    def __init__(self, cpus: int = 2, worker_niceness: int | None = None):
         self.cpus = cpus
+        self.worker_niceness = worker_niceness
         self.dir = Path(tempfile.mkdtemp(prefix="ray-sweep-", dir="/tmp"))  # short: Ray's socket paths are limited
         self.env = loopback_env(self.dir)
         self.port = free_port()
@@ -51,12 +54,15 @@ class LocalHead:
     def __enter__(self) -> "LocalHead":
         ray = str(Path(sys.executable).with_name("ray"))
         log = (self.dir / "head.log").open("w")
+        env = dict(self.env)
+        if self.worker_niceness is not None:
+            env["RAY_worker_niceness"] = str(self.worker_niceness)
         self._process = subprocess.Popen(
             [ray, "start", "--head", "--block", "--node-ip-address=127.0.0.1", f"--port={self.port}",
              f"--num-cpus={self.cpus}", "--include-dashboard=false", "--disable-usage-stats",
              f"--temp-dir={self.dir}/ray", f"--dashboard-agent-listen-port={free_port()}",
              "--object-store-memory=100000000"],
-            env=self.env, start_new_session=True, stdout=log, stderr=subprocess.STDOUT)
+            env=env, start_new_session=True, stdout=log, stderr=subprocess.STDOUT)
         log.close()
         deadline = time.monotonic() + START_DEADLINE_S
         try:
