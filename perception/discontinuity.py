@@ -21,7 +21,7 @@ import numpy as np
 
 from .fusion import HeightMap
 
-MIN_REFERENCE = 0.03  # reference pixels darker than this fraction of the reference's 99th percentile are unusable
+MIN_REFERENCE = 0.03  # reference pixels darker than this fraction of the work area's brightness are unusable
 MIN_REFERENCE_ABS = 1e-4  # ... and never below this (a 16-bit count of about 6)
 
 
@@ -40,12 +40,15 @@ class Discontinuity:
         return np.log(np.maximum(self.norm1, 1e-3)) - np.log(np.maximum(self.norm2, 1e-3))
 
 
-def normalise(image: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def normalise(image: np.ndarray, reference: np.ndarray, brightness: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``image / reference`` and the mask of pixels with a usable reference.
 
-    "Usable" is relative to the reference's own brightness (a dim 16-bit exposure is still good data).
+    "Usable" is relative to ``brightness``, the reference's brightness where it matters (a dim 16-bit
+    exposure is still good data): :data:`MIN_REFERENCE` of it. By default the reference's 99th percentile.
     """
-    ok = reference > max(MIN_REFERENCE_ABS, MIN_REFERENCE * float(np.percentile(reference, 99)))
+    if brightness is None:
+        brightness = float(np.percentile(reference, 99))
+    ok = reference > max(MIN_REFERENCE_ABS, MIN_REFERENCE * brightness)
     out = np.where(ok, image / np.where(ok, reference, 1.0), 0.0).astype(np.float32)
     return out, ok
 
@@ -79,7 +82,11 @@ def discontinuity_scan(lights, hm: HeightMap, color_K: np.ndarray, T_table_color
     valid = maps[2].copy()
     norms = []
     for lv in lights:
-        n, ok = normalise(lv.image, lv.reference)
+        # the brightness over the work area, not over the whole image: a low lamp near the image's edge
+        # overexposes bare table outside the work area, and 3% of that blanked the far side of the cloth
+        # (a lamp 8 cm high, 63 cm from the centre: 16-bit counts of 200-340, a signal to noise of 60)
+        seen = rectify(lv.reference.astype(np.float32), maps)[maps[2]]
+        n, ok = normalise(lv.image, lv.reference, float(np.percentile(seen, 99)) if seen.size else None)
         norms.append(rectify(n, maps))
         valid &= rectify(ok.astype(np.uint8), maps, cv2.INTER_NEAREST) > 0
     n1, n2 = [np.where(valid, n, 0).astype(np.float32) for n in norms]

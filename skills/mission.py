@@ -68,8 +68,9 @@ def _unseen(targets: Targets) -> list[Left]:
         return []
     n = len(cloth.polygon)
     length = sum(math.dist(cloth.polygon[i], cloth.polygon[(i + 1) % n]) for i in cloth.beyond_edges)
-    return [Left("cloth beyond the scan", f"the cloth runs on past the work area or the camera's view along "
-                 f"{length:.2f} m of its outline: what lies beyond was not scanned", "work_area")]
+    return [Left("cloth beyond the scan", f"the cloth runs on past the work area, or where the camera did not "
+                 f"see it or the lamps did not light it, along {length:.2f} m of its outline: what lies beyond "
+                 "was not scanned", "work_area")]
 
 
 class EndIteration(Skill):
