@@ -153,13 +153,14 @@ def iron_state_lines(drivers) -> list[str]:
             "(`ironing run` on a terminal) or in `ironing debug` (docs/mission.md, \"After an e-stop\")"]
 
 
-def reset_and_lift(session: Any, out: IO[str], lift_height: float = 0.05) -> bool:
+def reset_and_lift(session: Any, out: IO[str], lift_height: float | None = None) -> bool:
     """The operator's step after an e-stop: reset the robot (once the e-stop is released), then lift the iron.
 
     Under a simulated clock the e-stop's release is the scenario's, so the
     reset waits for it (up to RELEASE_WAIT s of simulated time); on a wall
     clock a reset refused because the e-stop is still engaged is said and
-    nothing else happens. True when the iron ends off the cloth.
+    nothing else happens. True when the iron ends off the cloth. ``lift_height``: default
+    :data:`skills.planning.surface.LIFT_MAX`, as every halt's lift.
     """
     from skills.safety import lift_iron
 
@@ -188,7 +189,7 @@ def reset_and_lift(session: Any, out: IO[str], lift_height: float = 0.05) -> boo
     out.write(f"reset t={clock.now():.2f}: {robot.name} reset (the e-stop had been released)\n")
     if controller is None:
         return True
-    outcome = lift_iron(robot, controller, lift_height)
+    outcome = lift_iron(robot, controller) if lift_height is None else lift_iron(robot, controller, lift_height)
     if outcome.startswith("failed"):
         out.write(f"lift: {outcome}\n")
         return False

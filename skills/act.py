@@ -3,13 +3,16 @@
 ``PlanActions`` makes the iteration's plan with :func:`skills.planning.plan_iteration` -- the
 same function ``ironing plan`` calls -- every action with its motion. ``ExecutePull`` and
 ``ExecuteIron`` send those motions segment by segment (approach, descend, press or slide, lift
-...), polling them on later ticks; their feedback names the action and segment. A motion is
+...), polling them on later ticks; their feedback names the action and segment. An ironing action
+stops at the lift height, at press depth before and after its press or slide, and back up: the
+descent goes on into the cloth and the lift starts in it, without stopping at the surface. A motion is
 computed again only when the robot is not where the plan has it start (after a pause).
 
 While the iron moves, every tick compares the measured posture with the cloth's bound
 (:mod:`skills.control.contact`): outside a planned contact the sole's footprint must stay above
 it, or the behaviour fails and the iron is lifted (an unplanned contact is a planner failure,
-never ironing). ``contacts`` counts the planned contacts made.
+never ironing). ``contacts`` counts the planned contacts made (a run of consecutive contact
+segments -- descend, press or slide, lift -- is one).
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from .planning.actions import PullAction, RestAction
 from .planning.config import MAX_PRESS_TIME, press_protected
 from .ports import Port
 from .resources import controller_of, rig_of
+from .planning.surface import LIFT_MAX
 from .safety import lift_iron, robot_stopped
 
 START_TOLERANCE = 1e-3  # rad: a planned motion is sent as it is when the robot is this close to its start
@@ -230,8 +234,8 @@ class _ExecuteActions(Skill):
             self.robot.set_gripper(segment.arm or self.controller.pull_arm, segment.gripper == "closed")
             self.gripper_set(self._steps[self._index][0], segment)
         self.robot.execute(segment.trajectory)
-        if segment.contact:
-            self._contacts += 1
+        if segment.contact and not (self._segment > 0 and self._segments[self._segment - 1].contact):
+            self._contacts += 1  # consecutive contact segments (descend, press or slide, lift) are one contact
         self.segment_started(segment)
         self.feedback_message = f"{self._steps[self._index][0].label}: {segment.label}"
         return Status.RUNNING
@@ -315,8 +319,9 @@ class ExecutePull(_ExecuteActions):
 class ExecuteIron(_ExecuteActions):
     """Iron each planned action (approach, descend, press or slide, lift), watching the contact and the dwell.
 
-    The dwell watchdog: while the sole is on the cloth (in a contact segment, or less than
-    ``ON_CLOTH`` above it on its way down to or up from one), the time it stays within ``dwell_radius`` of one spot is measured on the
+    The dwell watchdog: while the sole is on the cloth (in a press or slide, or less than
+    ``ON_CLOTH`` above it on its way down into or up out of one), the time it stays within
+    ``dwell_radius`` of one spot is measured on the
     executive's clock; when it reaches ``dwell_limit`` less ``lift_margin`` (the time a lift takes
     to clear the cloth) the iron is lifted and the behaviour fails, so the rest never exceeds
     ``dwell_limit``.
@@ -333,7 +338,7 @@ class ExecuteIron(_ExecuteActions):
         Port("dwell_limit", "param", float, 6.0, "longest rest of the hot iron on one spot, s"),
         Port("dwell_radius", "param", float, 0.01, "m: moving less than this is resting"),
         Port("lift_margin", "param", float, 1.0, "s kept for the lift within the dwell limit"),
-        Port("lift_height", "param", float, 0.05, "lift on halt or failure, m"),
+        Port("lift_height", "param", float, LIFT_MAX, "lift on halt or failure, m"),
         Port("plan", "in", object, doc="an IroningPlan"),
     ) + _RESULT_PORTS
 

@@ -16,6 +16,7 @@ from py_trees.common import Status
 from drivers.base import TrajectoryState
 
 from .base import Skill
+from .planning.surface import LIFT_MAX
 from .ports import Port
 from .resources import controller_of
 
@@ -36,7 +37,7 @@ def robot_stopped(robot) -> bool:
         return False
 
 
-def lift_iron(robot, controller, lift_height: float = 0.05) -> str:
+def lift_iron(robot, controller, lift_height: float = LIFT_MAX) -> str:
     """Cancel the current motion and raise the iron straight up to ``lift_height`` above the cloth.
 
     Returns ``"clear"`` (already high enough), ``"lifting"`` (a lift was sent),
@@ -80,7 +81,7 @@ class LiftIron(Skill):
     - FAILURE if the lift cannot be sent or does not finish (e-stop, lost link, no IK).
     """
 
-    PORTS = (Port("lift_height", "param", float, 0.05, "height above the cloth, m"),)
+    PORTS = (Port("lift_height", "param", float, LIFT_MAX, "height above the cloth, m"),)
 
     def setup(self, **kwargs):
         super().setup(**kwargs)
@@ -125,7 +126,7 @@ class SafeStop(Skill):
     """
 
     PORTS = (
-        Port("lift_height", "param", float, 0.05, "height above the cloth, m"),
+        Port("lift_height", "param", float, LIFT_MAX, "height above the cloth, m"),
         Port("timeout", "param", float, 5.0, "seconds the lift may take"),
     )
 

@@ -4,17 +4,21 @@ An iron action becomes (:func:`skills.control.motion_plan.iron_plan`; all
 Cartesian straight lines of the soleplate, solved by PlaCo IK every
 ``path_step`` and timed within the joint limits):
 
-1. ``approach``: from where the iron is to ``lift_height`` above the action's
-   start, yaw already on the wrinkle axis: a straight joint-space move to the
+1. ``approach``: from where the iron is to the lift height above the action's
+   start (:meth:`skills.planning.surface.ClothSurface.lift_over`: 3 cm over flat
+   cloth, up to 5 cm over a bump), yaw already on the wrinkle axis: a straight joint-space move to the
    IK solution nearest the current posture when the transit is longer than
    ``JOINT_TRANSIT_MIN`` and the tool stays ``TRANSIT_CLEARANCE`` above the
    cloth (and clear of the other arm), else a Cartesian line (rising first if
    it is lower); see :meth:`PathSolver.joint_approach` for why;
-2. ``descend``: down ``lift_height`` to the cloth surface;
-3. ``press`` (static) or ``slide``: press to ``press_depth`` at
-   ``press_speed``, hold ``press_time`` / slide to the end at the action's
-   speed, rise back to the surface -- the only segment in contact;
-4. ``lift``: up ``lift_height``. The next action's approach is the transit.
+2. ``descend``: straight down onto the cloth and on into it to ``press_depth``,
+   slowing to ``press_speed`` where the sole meets the cloth (no stop at the surface);
+3. ``press`` (static) or ``slide``: hold ``press_time`` / slide to the end at
+   the action's speed, at press depth;
+4. ``lift``: out of the cloth at ``press_speed`` and on up to the lift height
+   over the end. Descend, press or slide and lift are one contact (each a
+   contact segment; the iron rests at press depth between them). The next
+   action's approach is the transit.
 
 A pull action moves a gripper (pointing down,
 :func:`~skills.control.motion_plan.pull_plan`): approach, descend to
@@ -47,7 +51,7 @@ import numpy as np
 from drivers.base import JointLimits, JointState, JointTrajectory
 from drivers.rig import Rig
 from skills.planning.actions import IronAction, ParkAction, PullAction, RestAction
-from skills.planning.surface import ClothSurface
+from skills.planning.surface import LIFT_MAX, ClothSurface
 
 from .baxter_model import JOINT_NAMES, SOLE_FRAME, BaxterModel, gripper_frame
 from .bounds import outside_work_area, unsafe
@@ -265,7 +269,7 @@ class BaxterController:
         """Get the iron off the cloth from wherever it is (for halts, faults and cancelled presses).
 
         One segment, ``lift``: the sole rises straight up, keeping its
-        orientation, to ``height`` (default ``lift_height``) above the cloth
+        orientation, to ``height`` (default ``LIFT_MAX``, the highest lift) above the cloth
         surface; ``contact`` is True because it starts on the cloth. If the
         sole is already that high, the segment is a single sample. If the
         straight line is out of reach, a joint-space move of the iron arm to
@@ -274,7 +278,7 @@ class BaxterController:
         """
         m = self.motion
         q0 = self.as_q(q_current)
-        target_z = m.surface_z + (m.lift_height if height is None else height)
+        target_z = m.surface_z + (LIFT_MAX if height is None else height)
         current = self.model.pose(SOLE_FRAME, q0)
         label = "lift off"
         if current[2, 3] >= target_z - 1e-4:
@@ -338,7 +342,15 @@ class BaxterController:
 
     def _iron_motion(self, a: IronAction, q0: np.ndarray, surface: ClothSurface | None = None) -> MotionResult:
         surface = surface if surface is not None else ClothSurface(surface_z=self.motion.surface_z)
-        return self._with_branches(iron_plan(a, self.iron_tool, self.motion), q0, self.clearance, surface)
+        c = self.sole_clearance
+        lifts = (surface.lift_over(a.start, c.radius, c.margin), surface.lift_over(a.end, c.radius, c.margin))
+        first = self._with_branches(iron_plan(a, self.iron_tool, self.motion, lifts), q0, self.clearance, surface)
+        if first.ok or lifts == (LIFT_MAX, LIFT_MAX):
+            return first
+        # the lift clears the cloth over the ends; a route that passes nearer a bump may need more: the highest
+        high = self._with_branches(iron_plan(a, self.iron_tool, self.motion, (LIFT_MAX, LIFT_MAX)), q0,
+                                   self.clearance, surface)
+        return high if high.ok else first
 
     def _with_branches(self, plan: ActionPlan, q0, clearance, surface) -> MotionResult:
         """Run ``plan`` continuing from ``q0``; if it fails, again through each other IK branch of the
@@ -419,6 +431,11 @@ class BaxterController:
                 if solved is None:
                     solved = self.paths.approach(tool, q, piece.target, piece.speed, where, seg.label, min_clear_z,
                                                  approach_goal)
+                    raised = self.paths.raised_approach(tool, q, piece.target, piece.speed, min_clear_z) \
+                        if allow_joint and approach_goal is None else None
+                    if raised is not None and (isinstance(solved, Unreachable) or
+                                               self._seconds(raised) < self._seconds(solved)):
+                        solved, joint_route = raised, True  # a failed check rebuilds it without
             elif isinstance(piece, ArmTransit):
                 goal = q.copy()
                 sl = self.model.arm_slice(piece.arm)
@@ -444,6 +461,10 @@ class BaxterController:
                 parts.append(timed)
                 q = timed[1][-1]
         return concatenate(parts, self.joint_names, where), worst, joint_route
+
+    def _seconds(self, pieces) -> float:
+        """How long solved pieces take once timed."""
+        return float(sum(self._time(p)[0][-1] for p in pieces))
 
     def _time(self, piece) -> tuple[np.ndarray, np.ndarray]:
         """(times, positions) of a solved piece, within the joint limits and its Cartesian speed cap."""

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skills.planning.actions import IronAction, PullAction, RestAction
+from skills.planning.surface import LIFT_HEIGHT, LIFT_MAX
 
 from .ik import FrameIK
 from .poses import gripper_down_pose, sole_pose
@@ -30,10 +31,13 @@ class MotionConfig:
     """Heights, speeds and waits of the motions (metres, seconds).
 
     ``surface_z`` is the cloth surface in the table frame (a flat cloth lies
-    at 0). Cartesian speeds are caps; the joint limits may make a motion slower.
+    at 0). Cartesian speeds are caps; the joint limits may make a motion slower. How high the iron lifts
+    between actions is not one of them: :data:`skills.planning.surface.LIFT_HEIGHT` (more over a bump,
+    :meth:`~skills.planning.surface.ClothSurface.lift_over`), read by the planners too; a pull's gripper
+    lifts :data:`~skills.planning.surface.LIFT_MAX` above its grasp height (its fingers are not checked
+    against the cloth's bound).
     """
 
-    lift_height: float = 0.05
     surface_z: float = 0.0
     transit_speed: float = 0.40
     vertical_speed: float = 0.15
@@ -68,10 +72,18 @@ class Hold:
 
 @dataclass(frozen=True)
 class Line:
-    """Straight Cartesian lines of the tool through ``corners`` (4x4 poses), at most ``speed`` m/s."""
+    """Straight Cartesian lines of the tool through ``corners`` (4x4 poses), at most ``speed`` m/s: one
+    speed for all, or one per line (``len(corners) - 1``). The tool stops at the ends only: through an
+    inner corner it goes on at the lower of its two lines' speeds (keep such corners collinear, e.g. a
+    descent that slows to the press speed where it meets the cloth)."""
 
     corners: tuple[np.ndarray, ...]
-    speed: float
+    speed: float | tuple[float, ...]
+
+    def __post_init__(self):
+        if not isinstance(self.speed, (int, float)) and len(self.speed) != len(self.corners) - 1:
+            raise ValueError(f"a line through {len(self.corners)} corners takes one speed or "
+                             f"{len(self.corners) - 1}, not {len(self.speed)}")
 
 
 @dataclass(frozen=True)
@@ -108,11 +120,13 @@ SOLE_CHECKS = ("clear", "flat", "contact", "free")
 
 @dataclass(frozen=True)
 class SegmentPlan:
-    """One tick-visible segment: its pieces in order; ``contact`` when the iron is meant to be on the cloth
-    for all of it; ``gripper`` ("open" / "closed") is set before it runs. ``sole`` says what the iron may do
-    meanwhile (:mod:`skills.control.contact`): "clear" -- its whole footprint keeps the margin above the
-    cloth; "flat" -- it goes straight down to (or up from) a planned contact, flat; "contact" -- on the
-    cloth as planned; "free" -- the arm does not carry the iron."""
+    """One tick-visible segment: its pieces in order; ``contact`` when the iron is meant to touch the cloth
+    in it (all of it, or from where it comes down onto the cloth, or until it leaves it); ``gripper``
+    ("open" / "closed") is set before it runs. ``sole`` says what the iron may do meanwhile
+    (:mod:`skills.control.contact`): "clear" -- its whole footprint keeps the margin above the cloth;
+    "flat" -- it goes straight down to (and into) a planned contact or up from it, flat; "contact" -- on the
+    cloth as planned; "free" -- the arm does not carry the iron. A contact segment's sole is "contact" or
+    "flat"; consecutive contact segments are one contact."""
 
     label: str
     pieces: tuple[Piece, ...]
@@ -123,8 +137,11 @@ class SegmentPlan:
     def __post_init__(self):
         if self.sole not in SOLE_CHECKS:
             raise ValueError(f"segment {self.label}: sole is one of {SOLE_CHECKS}, not {self.sole!r}")
-        if self.contact != (self.sole == "contact"):
-            raise ValueError(f"segment {self.label}: a contact segment is exactly one whose sole is 'contact'")
+        if self.sole == "contact" and not self.contact:
+            raise ValueError(f"segment {self.label}: a segment whose sole is 'contact' is a contact segment")
+        if self.contact and self.sole not in ("contact", "flat"):
+            raise ValueError(f"segment {self.label}: a contact segment's sole is 'contact' or 'flat', "
+                             f"not {self.sole!r}")
 
 
 @dataclass(frozen=True)
@@ -140,26 +157,33 @@ class ActionPlan:
     floor_z: float
 
 
-def iron_plan(a: IronAction, tool: Tool, m: MotionConfig) -> ActionPlan:
-    """approach, descend, press (hold ``press_time`` at depth) or slide, lift."""
-    zs, zl, zp = m.surface_z, m.surface_z + m.lift_height, m.surface_z - a.press_depth
+def iron_plan(a: IronAction, tool: Tool, m: MotionConfig,
+              lifts: tuple[float, float] = (LIFT_HEIGHT, LIFT_HEIGHT)) -> ActionPlan:
+    """approach, descend (onto the cloth and into it to press depth), press (hold ``press_time`` at depth)
+    or slide (at depth), lift (out of the cloth and up); ``lifts``: how high above the surface (m) the sole
+    is over the start and over the end (``ClothSurface.lift_over``)."""
+    zs, zp = m.surface_z, m.surface_z - a.press_depth
     (x0, y0), (x1, y1) = a.start, a.end
-    above, touch, pressed = sole_pose(x0, y0, zl, a.yaw), sole_pose(x0, y0, zs, a.yaw), sole_pose(x0, y0, zp, a.yaw)
+    above, touch = sole_pose(x0, y0, zs + lifts[0], a.yaw), sole_pose(x0, y0, zs, a.yaw)
+    pressed = sole_pose(x0, y0, zp, a.yaw)
     end_pressed, end_touch, end_above = (sole_pose(x1, y1, zp, a.yaw), sole_pose(x1, y1, zs, a.yaw),
-                                         sole_pose(x1, y1, zl, a.yaw))
+                                         sole_pose(x1, y1, zs + lifts[1], a.yaw))
+    # down and up without stopping at the cloth's surface: the descent slows to the press speed where the
+    # sole meets the cloth and presses in; the lift presses out at the press speed and goes on up (the
+    # stops there cost 0.2-0.4 s an action, docs/control.md); the sole is at rest at press depth between
     if a.kind == "static":
-        contact = SegmentPlan("press", (Line((touch, pressed), m.press_speed), Hold(a.press_time),
-                                        Line((pressed, touch), m.press_speed)), contact=True, sole="contact")
-        last = touch
+        contact = SegmentPlan("press", (Hold(a.press_time),), contact=True, sole="contact")
+        bottom = pressed
     else:
-        contact = SegmentPlan("slide", (Line((touch, pressed), m.press_speed), Line((pressed, end_pressed), a.speed),
-                                        Line((end_pressed, end_touch), m.press_speed)), contact=True, sole="contact")
-        last = end_touch
+        contact = SegmentPlan("slide", (Line((pressed, end_pressed), a.speed),), contact=True, sole="contact")
+        bottom = end_pressed
     segments = (
         SegmentPlan("approach", (Approach(above, m.transit_speed),)),
-        SegmentPlan("descend", (Line((above, touch), m.vertical_speed),), sole="flat"),
+        SegmentPlan("descend", (Line((above, touch, pressed), (m.vertical_speed, m.press_speed)),), contact=True,
+                    sole="flat"),
         contact,
-        SegmentPlan("lift", (Line((last, end_above), m.vertical_speed),), sole="flat"),
+        SegmentPlan("lift", (Line((bottom, end_touch, end_above), (m.press_speed, m.vertical_speed)),),
+                    contact=True, sole="flat"),
     )
     return ActionPlan(a.label, tool, segments, above, zs)
 
@@ -170,7 +194,7 @@ def pull_plan(a: PullAction, tool: Tool, m: MotionConfig, iron_arm: str) -> Acti
     home before the other arm moves). Pulled by ``iron_arm``, its iron is on the rest ("free"); else the iron
     stays still in the other hand ("clear")."""
     sole = "free" if a.arm == iron_arm else "clear"
-    zg, zl = m.surface_z + m.grasp_height, m.surface_z + m.grasp_height + m.lift_height
+    zg, zl = m.surface_z + m.grasp_height, m.surface_z + m.grasp_height + LIFT_MAX
     (gx, gy), (ex, ey) = a.grasp, a.end
     above, grasp = gripper_down_pose(gx, gy, zl, a.yaw), gripper_down_pose(gx, gy, zg, a.yaw)
     pulled, pulled_above = gripper_down_pose(ex, ey, zg, a.yaw), gripper_down_pose(ex, ey, zl, a.yaw)

@@ -18,8 +18,9 @@ class MotionSegment:
     approach / descend / release or grasp / lift / retreat (the iron rest),
     park.
     ``contact`` is True when the iron touches the cloth during this segment
-    (exactly the press / slide segments: they start and end at the cloth
-    surface). ``gripper`` is the state the gripper of ``arm`` (the arm that
+    (the descend, press / slide and lift segments of an ironing action: the
+    descent comes down onto the cloth and presses in, the lift presses out and
+    rises; consecutive contact segments are one contact). ``gripper`` is the state the gripper of ``arm`` (the arm that
     moves) must be put in before the segment runs ("open" / "closed"), None
     to leave it. ``start`` is the segment's start time within the whole motion.
     """
@@ -57,8 +58,16 @@ class Motion:
 
     @property
     def contact_intervals(self) -> list[tuple[float, float]]:
-        """(start, end) times within the motion during which the iron touches the cloth."""
-        return [(s.start, s.end) for s in self.segments if s.contact]
+        """(start, end) times within the motion of its contacts: each run of consecutive contact segments."""
+        out: list[tuple[float, float]] = []
+        for k, s in enumerate(self.segments):
+            if not s.contact:
+                continue
+            if k > 0 and self.segments[k - 1].contact:
+                out[-1] = (out[-1][0], s.end)
+            else:
+                out.append((s.start, s.end))
+        return out
 
     @property
     def final_positions(self) -> np.ndarray:

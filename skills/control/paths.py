@@ -23,6 +23,8 @@ JOINT_PATH_STEP = 0.02  # rad between the waypoints of a joint-space transit
 TRANSIT_CLEARANCE = 0.02  # m: a joint-space transit keeps the tool this far above the cloth
 JOINT_TRANSIT_MIN = 0.03  # m: approaches longer than this in xy go straight in joint space
 SAFE_HEIGHT = 0.15  # m above the cloth: where joint-space transits go when lower ones would dip
+# m: a joint-space approach that would dip below the floor is tried again this much higher (up, across, down)
+APPROACH_RAISES = (0.03, 0.06)
 
 
 class PathSolver:
@@ -40,10 +42,23 @@ class PathSolver:
 
     def cartesian(self, tool: Tool, corners, q, speed, where, name, min_clear_z):
         """Straight lines through ``corners`` from ``q``: [piece] or Unreachable (also when a corner-to-corner
-        line would pass below ``min_clear_z``)."""
+        line would pass below ``min_clear_z``). ``speed``: one cap, or one per line (the piece's cap is then
+        one per waypoint interval)."""
         poses = [corners[0]]
-        for a, b in zip(corners[:-1], corners[1:]):
-            poses += line_path(a, b, step=self.motion.path_step, angle_step=self.motion.angle_step)[1:]
+        per_line = None if np.isscalar(speed) else []
+        step = self.motion.path_step
+        if per_line is not None:  # waypoints evenly spaced along all the lines: the joint spline through them
+            # then keeps the tool's speed per unit of path parameter, so each line's cap holds up to its corners
+            # (2 cm above 1 cm spacing put 0.065 m/s where the press speed is 0.05)
+            step = min([step] + [float(np.linalg.norm(b[:3, 3] - a[:3, 3])) for a, b in zip(corners[:-1], corners[1:])
+                                 if np.linalg.norm(b[:3, 3] - a[:3, 3]) > 1e-6])
+        for k, (a, b) in enumerate(zip(corners[:-1], corners[1:])):
+            leg = line_path(a, b, step=step, angle_step=self.motion.angle_step)[1:]
+            poses += leg
+            if per_line is not None:
+                per_line += [float(speed[k])] * len(leg)
+        if per_line is not None:
+            speed = np.array(per_line)
         if min_clear_z is not None:
             low = min(p[2, 3] for p in poses[1:])
             if low < min_clear_z - 1e-6:
@@ -101,7 +116,7 @@ class PathSolver:
         (the bare hand from a pull's end up to the iron rest: 4.2 s against 1.7 s; from Baxter's ready
         posture, 12 cm up, to the rest: 4.4 s against 1.3 s).
 
-        Why: between actions the tool is ``lift_height`` above the cloth, where the path need not be
+        Why: between actions the tool is lifted above the cloth (3-5 cm), where the path need not be
         straight; a straight line in joint space has no bends, so the time parameterisation can use
         the joints' full acceleration, where a Cartesian line with a yaw turn bends in joint space
         and slows down at every bend (measured: 0.3-1.5 s less per transit).
@@ -114,6 +129,38 @@ class PathSolver:
             return None
         moved = self.joint_move(tool, q, res.q, speed, self._floor(min_clear_z))
         return None if moved is None else [moved]
+
+    def raised_approach(self, tool: Tool, q, target, speed, min_clear_z):
+        """Straight up by ``h`` (from the higher of the tool and ``target``), a straight joint-space move to
+        ``target`` raised as much, straight down to ``target``: pieces for the first ``h`` of
+        ``APPROACH_RAISES`` whose move keeps the floor (and the footprint's test), or None.
+
+        Why: between two postures at lift height the straight joint-space line often bows below the floor
+        (two presses at yaws 1.3 rad apart, 3 cm up); the Cartesian line taken instead turns the yaw along a
+        path that bends in joint space and took 3.5 s where this takes ~2 s. The controller takes whichever
+        of the two is quicker."""
+        current = self.model.pose(tool.frame, q)
+        if np.linalg.norm(target[:2, 3] - current[:2, 3]) < JOINT_TRANSIT_MIN:
+            return None
+        floor = self._floor(min_clear_z)
+        for h in APPROACH_RAISES:
+            z = max(current[2, 3], target[2, 3]) + h
+            up, high = current.copy(), target.copy()
+            up[2, 3] = high[2, 3] = z
+            rise = self.cartesian(tool, [current, up], q, speed, "approach", "approach", min_clear_z)
+            if isinstance(rise, Unreachable):
+                continue
+            top = rise[0][0][-1]
+            res = tool.ik.solve(high, top, max_iterations=80)
+            if not res.reached:
+                continue
+            moved = self.joint_move(tool, top, res.q, speed, floor)
+            if moved is None:
+                continue
+            down = self.cartesian(tool, [high, target], res.q, speed, "approach", "approach", min_clear_z)
+            if not isinstance(down, Unreachable):
+                return rise + [moved] + down
+        return None
 
     def transit_to(self, tool: Tool, q, q_goal, speed, where, name, min_clear_z):
         """A joint-space transit from ``q`` to ``q_goal`` that keeps the tool ``TRANSIT_CLEARANCE`` above the

@@ -65,7 +65,8 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
         vmax, amax: (J,) velocity and acceleration limits.
         rate: sampling rate in Hz.
         cart_lengths: (M,) cumulative Cartesian path length at each waypoint (metres); with
-            ``cart_speed`` / ``cart_accel`` it caps the tool's speed and acceleration.
+            ``cart_speed`` (one cap, or one per waypoint interval, (M-1,)) / ``cart_accel`` it caps the
+            tool's speed and acceleration.
         slowdown: start with the speed divided by this factor (>= 1).
 
     Returns:
@@ -89,8 +90,9 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
     dc = None
     if cart_lengths is not None:
         dc = np.diff(np.asarray(cart_lengths, float))
-        if cart_speed:
-            seg_cap = np.minimum(seg_cap, np.where(dc > 0, cart_speed / np.maximum(dc, 1e-12), np.inf))
+        if cart_speed is not None and np.all(np.asarray(cart_speed) > 0):
+            seg_cap = np.minimum(seg_cap, np.where(dc > 0, np.asarray(cart_speed, float) / np.maximum(dc, 1e-12),
+                                                   np.inf))
     # Joint acceleration is q'' sdot^2 + q' sddot. The first term is the path's bends in joint space
     # (q'' ~ the waypoints' second difference); the second, the speed changes along it. The bends get
     # what they need at the highest speed each interval can have (its cap, and no more than all of the

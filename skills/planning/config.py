@@ -10,8 +10,9 @@ from perception.thresholds import Thresholds
 MAX_PRESS_DEPTH = 0.015  # m into the foam: deeper is refused (the foam is ~6 cm, paper)
 MAX_PRESS_TIME = 10.0  # s: a hot iron never rests longer on one spot
 MAX_SLIDE_SPEED = 0.30  # m/s
-# s a static press rests beyond its press_time: pressing in and out (10 mm at 0.05 m/s each way, with the
-# speed ramps: 0.55 s measured on the default rig, 1 s kept) -- what a dwell watchdog must also allow for
+# s a static press rests beyond its press_time: the sole within 5 mm of the cloth on its way down, in, out and
+# up (10 mm in and out at 0.05 m/s, the descent not stopping at the surface: 0.65 s measured on the default
+# rig, 0.85 s when it stopped there; 1 s kept) -- what a dwell watchdog must also allow for
 PRESS_REST_EXTRA = 1.0
 
 
@@ -47,7 +48,6 @@ class PlannerConfig:
     press_depth: float = 0.010
     press_time: float = 1.0
     slide_speed: float = 0.10
-    lift_height: float = 0.05
     static_fraction: float = 0.7
     split_factor: float = 2.0
     thresholds: Thresholds = Thresholds()
@@ -73,7 +73,7 @@ class PlannerConfig:
             problems.append(f"press_time {self.press_time} s is outside [0, {MAX_PRESS_TIME}]")
         if not 0.0 < self.slide_speed <= MAX_SLIDE_SPEED:
             problems.append(f"slide_speed {self.slide_speed} m/s is outside (0, {MAX_SLIDE_SPEED}]")
-        for name in ("iron_length", "iron_width", "lift_height", "split_factor", "max_pull", "reach_step"):
+        for name in ("iron_length", "iron_width", "split_factor", "max_pull", "reach_step"):
             if not getattr(self, name) > 0:
                 problems.append(f"{name} must be positive, got {getattr(self, name)}")
         if not isinstance(self.thresholds, Thresholds):

@@ -61,6 +61,7 @@ from .checks import Reach, Rect, sample_segment
 from .config import PlannerConfig
 from .footprint import first_intrusion, inside_polygon, placed, swept_sole
 from .merge import merge_wrinkles
+from .surface import LIFT_HEIGHT
 from .targets import WrinkleTarget
 
 COVER_MARGIN = 0.01  # m: a shifted press keeps the whole piece this far inside the sole's outline
@@ -183,7 +184,7 @@ def _run_out(p, d, yaw: float, limit: float, config: PlannerConfig, reach: Reach
             continue
         if not reach.check_iron(q, yaw, -config.press_depth).ok:
             break
-        if reach.check_iron(q, yaw, config.lift_height).ok:
+        if reach.check_iron(q, yaw, LIFT_HEIGHT).ok:
             best = t
     return best
 
@@ -287,7 +288,7 @@ def _place(a: IronAction, config: PlannerConfig, area: Rect, reach: Reach | None
 def _reach_failure(a: IronAction, config: PlannerConfig, reach: Reach) -> str | None:
     """Why ``a`` cannot be done as it stands, or None."""
     checks = [(p, -config.press_depth) for p in sample_segment(a.start, a.end, config.reach_step)]
-    checks += [(a.start, config.lift_height), (a.end, config.lift_height)]
+    checks += [(a.start, LIFT_HEIGHT), (a.end, LIFT_HEIGHT)]  # the least lift: more over a bump (the motion's check)
     for p, z in checks:
         r = reach.check_iron(p, a.yaw, z)
         if not r.ok:

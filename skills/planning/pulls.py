@@ -52,6 +52,7 @@ from drivers.rig import Rig
 from .actions import ParkAction, PullAction, Rejected, RestAction
 from .checks import Reach, Rect
 from .config import PlannerConfig
+from .surface import LIFT_MAX
 from .targets import BumpTarget, ClothOutline, outline_exit, rectangle_outline
 
 GRASP_YAWS_DEG = (0, 90, 180, -90, 45, -45, 135, -135)  # relative to the pull direction
@@ -240,7 +241,7 @@ def _reachable_yaw(arm: str, grasp, end, u, config: PlannerConfig, reach: Reach 
     first = None
     for off in GRASP_YAWS_DEG:
         yaw = math.remainder(base + math.radians(off), 2 * math.pi)
-        for p, z in ((grasp, config.lift_height), (grasp, 0.0), (end, 0.0)):
+        for p, z in ((grasp, LIFT_MAX), (grasp, 0.0), (end, 0.0)):
             r = reach.check_grasp(p, yaw, z, arm=arm)
             if not r.ok:
                 first = first or (f"cannot reach ({p[0]:.3f}, {p[1]:.3f}) at z {z:+.3f} with the gripper down at "

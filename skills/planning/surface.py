@@ -13,6 +13,14 @@ import math
 from dataclasses import dataclass
 
 ALLOWANCE = 0.008  # m above the bump model the cloth may stand (wrinkles, folds, thickness)
+# How high the iron's sole goes between actions -- the one definition, read by the planners' reach checks and
+# the controller's motions (docs/control.md, "Lift height"). Over flat cloth LIFT_HEIGHT; where the cloth's
+# bound under the footprint stands higher (a bump, up to 30 mm in the simulator's envelope, with a fold on it),
+# that bound plus the clearance margin plus LIFT_SPARE, at most LIFT_MAX: a bound that LIFT_MAX does not clear
+# by the margin refuses the action, as the constant 5 cm lift did. A halt lifts the iron to LIFT_MAX.
+LIFT_HEIGHT = 0.03  # m above the cloth surface
+LIFT_MAX = 0.05  # m
+LIFT_SPARE = 0.005  # m beyond the clearance margin: what a joint-space transit between two lifted poses may bow down
 
 
 @dataclass(frozen=True)
@@ -36,6 +44,13 @@ class ClothSurface:
         """An upper bound of how fast :meth:`height_near` changes per metre of ``xy`` (the steepest flank of
         each bump's Gaussian, h / sigma e^-1/2, summed)."""
         return sum(height / max(axes) * math.exp(-0.5) for _, axes, _, height in self.bumps)
+
+    def lift_over(self, xy, radius: float, margin: float) -> float:
+        """How high above ``surface_z`` (m) the sole's centre goes over ``xy`` between actions, flat: the
+        highest the cloth stands within ``radius`` (the sole's circumscribed radius) plus ``margin`` (the
+        clearance the footprint keeps) and ``LIFT_SPARE``, at least ``LIFT_HEIGHT`` and at most ``LIFT_MAX``."""
+        need = self.height_near(xy, radius) - self.surface_z + margin + LIFT_SPARE
+        return float(min(LIFT_MAX, max(LIFT_HEIGHT, need)))
 
     def height_near(self, xy, radius: float) -> float:
         """The highest the cloth may stand within ``radius`` of ``xy``: each bump's Gaussian taken at its long

@@ -12,6 +12,7 @@ from skills.control import BaxterController
 from skills.control.baxter_model import SOLE_FRAME
 from skills.control.poses import sole_pose
 from skills.planning import BumpTarget, ClothSurface, IronAction, PlannerConfig, WrinkleTarget, plan_ironing
+from skills.planning.surface import LIFT_HEIGHT, LIFT_MAX, LIFT_SPARE
 
 RIG = Rig()
 
@@ -80,7 +81,8 @@ def test_a_planned_sequence_keeps_the_whole_sole_above_the_cloth_outside_contact
             elif s.sole == "flat":
                 tilts = [ctrl.sole_clearance.gap(p, surface)[2] for p in s.trajectory.positions[::3]]
                 assert max(tilts) < 2.0
-        assert [s.contact for s in m.segments] == [s.sole == "contact" for s in m.segments]
+        assert all(s.contact == (s.sole in ("contact", "flat")) for s in m.segments), \
+            [(s.label, s.sole) for s in m.segments]
         q = m.final_positions
 
 
@@ -92,3 +94,24 @@ def test_a_transit_into_a_tall_bump_is_refused_not_sent(ctrl):
     m = ctrl.trajectory_for(a, ctrl.home_configuration(), surface=tower)
     assert not m.ok and "footprint would come within" in m.reason and m.segment in ("approach", "lift")
     assert ctrl.trajectory_for(a, ctrl.home_configuration()).ok  # over a flat cloth it is fine
+
+
+def test_the_lift_is_the_least_that_clears_the_cloth_under_the_sole(ctrl):
+    # over flat cloth the least lift; beside a 30 mm bump the bound under the footprint plus the margin and the
+    # spare, and the motion goes that high (not the 5 cm of old everywhere); over a tower no more than LIFT_MAX
+    r, margin = ctrl.sole_clearance.radius, ctrl.sole_clearance.margin
+    assert ClothSurface().lift_over((0.0, 0.1), r, margin) == LIFT_HEIGHT  # 8 mm allowance + 10 mm < 3 cm
+    surface = ClothSurface.of([BumpTarget((0.0, -0.06), (0.03, 0.03), 0.0, 0.03, 2e-4)])
+    beside = (0.0, 0.10)
+    lift = surface.lift_over(beside, r, margin)
+    assert LIFT_HEIGHT < lift < LIFT_MAX
+    assert lift == pytest.approx(surface.height_near(beside, r) + margin + LIFT_SPARE)
+    a = IronAction("static", beside, beside, math.pi / 2, 0.01, 1.0, 0.1)
+    m = ctrl.trajectory_for(a, ctrl.home_configuration(), surface=surface)
+    assert m.ok, m
+    approach = m.segment("approach").trajectory
+    assert ctrl.soleplate_pose(approach.positions[-1])[2, 3] == pytest.approx(lift, abs=1e-3)
+    assert _exact_gaps(ctrl, approach.positions, surface).min() >= margin - 1e-9
+    assert ctrl.soleplate_pose(m.final_positions)[2, 3] == pytest.approx(lift, abs=1e-3)
+    tower = ClothSurface.of([BumpTarget(beside, (0.03, 0.03), 0.0, 0.045, 2e-4)])
+    assert tower.lift_over(beside, r, margin) == LIFT_MAX

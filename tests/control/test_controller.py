@@ -11,8 +11,10 @@ import pytest
 from drivers.rig import Rig
 from drivers.robot_model import baxter_urdf_path, package_root
 from skills.control import JOINT_NAMES, BaxterController, Motion, Unreachable
+from skills.control.paths import TRANSIT_CLEARANCE
 from skills.control.poses import pose_error, tilt_deg, yaw_of
 from skills.planning import IronAction, PlannerConfig, PullAction, WrinkleTarget, plan_ironing
+from skills.planning.surface import LIFT_HEIGHT, LIFT_MAX, ClothSurface
 
 RIG = Rig()
 
@@ -95,15 +97,26 @@ def test_slide_motion_segments_limits_and_contact(ctrl):
     m = ctrl.trajectory_for(a, ctrl.home_configuration())
     assert isinstance(m, Motion), m
     assert [s.label for s in m.segments] == ["approach", "descend", "slide", "lift"]
-    assert [s.contact for s in m.segments] == [False, False, True, False]
+    assert [s.contact for s in m.segments] == [False, True, True, True]  # down into the cloth, slide, out and up
     for s in m.segments:
         _check_limits(ctrl, s.trajectory)
     for prev, nxt in zip(m.segments, m.segments[1:]):  # continuous, at rest between segments
         np.testing.assert_allclose(prev.trajectory.positions[-1], nxt.trajectory.positions[0], atol=1e-12)
         assert nxt.start == pytest.approx(prev.end)
-    (t0, t1), = m.contact_intervals
+    (t0, t1), = m.contact_intervals  # one contact
     slide = m.segment("slide")
-    assert (t0, t1) == pytest.approx((slide.start, slide.end))
+    assert (t0, t1) == pytest.approx((m.segment("descend").start, m.segment("lift").end))
+    # the descent does not stop where it meets the cloth: it slows to the press speed there and goes on to
+    # press depth; the lift likewise leaves the cloth moving; both stop only at their ends
+    for label in ("descend", "lift"):
+        z = np.array([ctrl.soleplate_pose(q)[2, 3] for q in m.segment(label).trajectory.positions])
+        assert min(z[0], z[-1]) == pytest.approx(-a.press_depth, abs=1e-4)
+        assert max(z[0], z[-1]) == pytest.approx(LIFT_HEIGHT, abs=1e-4)
+        speed = np.abs(np.diff(z)) * ctrl.rate  # between successive samples
+        crossing = np.flatnonzero((z[:-1] > 0.0) != (z[1:] > 0.0))
+        assert len(crossing) == 1 and speed[crossing[0]] >= 0.02, (label, speed[crossing])  # moving through it
+        inside = (z[:-1] <= 0.0) & (z[1:] <= 0.0)
+        assert speed[inside].max() <= 1.05 * ctrl.motion.press_speed, (label, speed[inside].max())
     # along the slide the sole stays flat, on the wrinkle axis, on the line, at or above press depth
     for q in slide.trajectory.positions[::10]:
         T = ctrl.soleplate_pose(q)
@@ -113,7 +126,7 @@ def test_slide_motion_segments_limits_and_contact(ctrl):
     end = ctrl.soleplate_pose(m.final_positions)
     assert pose_error(end, np.array([[math.cos(a.yaw), -math.sin(a.yaw), 0, 0.1],
                                      [math.sin(a.yaw), math.cos(a.yaw), 0, 0.05],
-                                     [0, 0, 1, 0.05], [0, 0, 0, 1]]))[0] < 0.002
+                                     [0, 0, 1, LIFT_HEIGHT], [0, 0, 0, 1]]))[0] < 0.002  # flat cloth: the least lift
     joined = m.joined()
     assert joined.duration == pytest.approx(m.duration)
     _check_limits(ctrl, joined)
@@ -127,7 +140,11 @@ def test_static_press_holds_at_depth_for_the_press_time(ctrl):
     z = np.array([ctrl.soleplate_pose(q)[2, 3] for q in press.trajectory.positions])
     at_depth = np.abs(z + 0.008) < 1e-4
     assert at_depth.sum() / 100.0 >= 1.5 - 1e-9
-    assert z.min() > -0.008 - 0.002 and abs(z[0]) < 1e-3 and abs(z[-1]) < 1e-3
+    assert z.min() > -0.008 - 0.002 and at_depth.all()  # pressed in by the descent, pressed out by the lift
+    down, up = (np.array([ctrl.soleplate_pose(q)[2, 3] for q in m.segment(k).trajectory.positions[[0, -1]]])
+                for k in ("descend", "lift"))
+    assert down == pytest.approx([LIFT_HEIGHT, -0.008], abs=1e-4)
+    assert up == pytest.approx([-0.008, LIFT_HEIGHT], abs=1e-4)
 
 
 def test_pull_motion_uses_the_free_arm_and_leaves_the_iron_still(ctrl):
@@ -247,7 +264,7 @@ def test_lift_off_from_the_middle_of_a_press(ctrl):
     assert up.ok and [s.label for s in up.segments] == ["lift"] and up.segments[0].contact
     _check_limits(ctrl, up.segments[0].trajectory)
     T0, T1 = ctrl.soleplate_pose(q_mid), ctrl.soleplate_pose(up.final_positions)
-    assert T1[2, 3] == pytest.approx(ctrl.motion.lift_height, abs=1e-3)
+    assert T1[2, 3] == pytest.approx(LIFT_MAX, abs=1e-3)  # a halt lifts the iron to the highest lift
     assert np.linalg.norm(T1[:2, 3] - T0[:2, 3]) < 0.002  # straight up, not dragged across the cloth
     z = [ctrl.soleplate_pose(q)[2, 3] for q in up.segments[0].trajectory.positions]
     assert np.all(np.diff(z) > -1e-4)
@@ -311,12 +328,18 @@ def test_robot_time_of_the_six_wrinkle_layout_is_within_six_seconds_a_wrinkle(ct
     assert total / len(ws) <= 6.0, total
 
 
-def test_a_slide_whose_overrun_cannot_be_done_is_done_with_a_shorter_one(ctrl):
-    w = WrinkleTarget((-0.147, -0.193), (0.204, -0.25), 0.9)  # along the near edge: the start's overrun fails
+def test_a_slide_whose_overrun_cannot_be_done_is_done_with_a_shorter_one(ctrl, monkeypatch):
+    w = WrinkleTarget((-0.147, -0.193), (0.204, -0.25), 0.9)  # along the near edge
     a = plan_ironing([w], PlannerConfig.for_rig(RIG), RIG, reach=ctrl.reach).actions[0]
     assert a.kind == "slide" and a.length > a.target_length + 0.05
     q0 = ctrl.home_configuration()
-    assert not ctrl._iron_motion(a, q0).ok  # as planned: refused on the way down
+    # its start's overrun was refused on the way down at the 5 cm lift; at 3 cm it is done as planned, so the
+    # refusal is made here: the slide as planned, and only it, cannot be done
+    planned = ctrl._iron_motion
+    monkeypatch.setattr(ctrl, "_iron_motion", lambda b, q, surface=None: (
+        Unreachable("refused as planned (test)", segment="descend") if (b.start, b.end) == (a.start, a.end)
+        else planned(b, q, surface)))
+    assert not ctrl._iron_motion(a, q0).ok
     m = ctrl.trajectory_for(a, q0)
     assert m.ok and "overrun shortened" in m.note
     slide = m.segment("slide").trajectory.positions
@@ -367,3 +390,24 @@ def test_each_planned_pull_takes_the_quicker_of_the_two_pinches(ctrl):
                 mine = ctrl.trajectory_for(ParkAction(a.arm), m.final_positions)
                 assert m.duration + mine.duration <= other.duration + back.duration + 1e-9
         q = m.final_positions
+
+
+def test_an_approach_that_would_dip_goes_up_across_and_down_in_joint_space(ctrl):
+    # two presses 1.3 rad apart in yaw, at lift height: the straight joint-space line between them bows below
+    # the floor, so the approach was a Cartesian line turning the yaw (3.5 s); up 3 cm, a straight joint-space
+    # move and down again is quicker, and keeps the floor and the cloth's clearance all along
+    first = ctrl.trajectory_for(IronAction("static", (0.05, -0.1), (0.05, -0.1), math.pi / 2, 0.01, 2.0, 0.1),
+                                ctrl.home_configuration())
+    q = first.final_positions
+    b = IronAction("static", (-0.1, 0.0), (-0.1, 0.0), 0.3, 0.01, 2.0, 0.1)
+    target = ctrl.soleplate_pose(ctrl.trajectory_for(b, q).segment("descend").trajectory.positions[0])
+    assert ctrl.paths.joint_approach(ctrl.iron_tool, q, target, 0.4, 0.0) is None  # the straight line dips
+    line = ctrl.paths.approach(ctrl.iron_tool, q, target, 0.4, "test", "approach", 0.0)
+    m = ctrl.trajectory_for(b, q)
+    approach = m.segment("approach")
+    assert approach.duration < ctrl._seconds(line) - 0.5, (approach.duration, ctrl._seconds(line))
+    z = np.array([ctrl.soleplate_pose(p)[2, 3] for p in approach.trajectory.positions])
+    assert z.max() == pytest.approx(LIFT_HEIGHT + 0.03, abs=2e-3)  # up 3 cm: the joint-space move bows down
+    assert z.min() >= TRANSIT_CLEARANCE - 1e-6  # as every joint-space transit, no lower than the floor
+    assert ctrl.sole_clearance.first_violation(approach.trajectory.positions, ClothSurface()) is None
+    _check_limits(ctrl, approach.trajectory)

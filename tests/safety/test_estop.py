@@ -85,7 +85,7 @@ def test_ironing_run_on_a_terminal_offers_the_reset_at_an_estop_prompt(tmp_path)
     """The real command line, on a pseudo-terminal: short_wrinkle with an e-stop mid-press (sim_direct)."""
     scenario = tmp_path / "estop.yaml"
     scenario.write_text((ROOT / "tests" / "scenarios" / "short_wrinkle.yaml").read_text() +
-                        "faults:\n  - {device: robot, kind: estop, at_s: 6.55, for_s: 1.0}\n")
+                        "faults:\n  - {device: robot, kind: estop, at_s: 5.75, for_s: 1.0}\n")  # mid-press (5.2-6.3 s)
     subs = tmp_path / "subs.yaml"
     subs.write_text("format: ironing-substitutions/1\nsubstitute:\n"
                     "  Mission/run/iteration/scan/sweep: {type: MountSweep, ports: {frames: 4}}\n")
