@@ -5,10 +5,12 @@ from __future__ import annotations
 import math
 
 import py_trees
+import pytest
 from py_trees.common import Status
 
 from skills.act import ExecuteIron
 from skills.planning import IronAction, IroningPlan
+from skills.planning.surface import LIFT_HEIGHT
 from skills.resources import controller_of
 from skills.safety import SafeStop, sole_height
 from skills.scan import CaptureLights
@@ -34,7 +36,7 @@ def test_static_press_irons_the_wrinkle_under_the_sole_and_lifts(rig):
     wrinkle = rig.world.truth()["wrinkles"][0]
     assert wrinkle["max_height"] < 0.0015  # the middle, under the sole, is flattened
     assert rig.world.truth()["scorch_marks"] == []
-    assert sole_height(controller_of(rig.drivers), rig.drivers.robot) > 0.04
+    assert sole_height(controller_of(rig.drivers), rig.drivers.robot) == pytest.approx(LIFT_HEIGHT, abs=1e-3)
 
 
 def test_halting_mid_press_lifts_the_iron_within_half_a_second(rig):
