@@ -56,6 +56,11 @@ def main(argv=None) -> int:
     model, summary = train_on_scans(dirs, [None] * len(dirs), sift_source=args.sift_source,
                                     use_height=args.use_height or None, progress=progress,
                                     C=args.C, n_components=args.components)
+    # the model file says how it was made (PixelClassifier.info, JSON in the file)
+    model.info = {"trained_by": " ".join(["python", "bench/train_classifier.py"]
+                                         + (sys.argv[1:] if argv is None else list(argv))),
+                  "scenes": [d.name for d in dirs],
+                  **{k: v for k, v in summary.items() if not k.endswith("_s")}}
     model.save(args.out)
     print(json.dumps({**summary, "model": args.out}))
     return 0
