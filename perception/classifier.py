@@ -235,11 +235,26 @@ class PixelClassifier:
 
     # -------------------------------------------------------------------------- inference
     def decision(self, X: np.ndarray) -> np.ndarray:
-        """The SVM decision value of feature rows X (N, F)."""
+        """The SVM decision value of feature rows X (N, F).
+
+        ``(K @ normalization.T) @ coef`` is ``K @ (normalization.T @ coef)``: the Nystroem map and the linear
+        SVM fold into one weight per landmark, computed once (in float64), which saves an (N, m) x (m, m)
+        product per call (the decision was 0.59 of the classifier's 1.0 s on a loaded core). S differs from
+        the unfolded product by float32 rounding only (below 4e-5; the same segments on the scenes measured,
+        docs/perception.md).
+        """
         Z = (X - self.mean) / self.scale
         d2 = (Z * Z).sum(1)[:, None] - 2 * Z @ self.landmarks.T + (self.landmarks ** 2).sum(1)[None, :]
         K = np.exp(-self.gamma * np.maximum(d2, 0))
-        return (K @ self.normalization.T) @ self.coef + self.intercept
+        return K @ self._landmark_weights() + self.intercept
+
+    def _landmark_weights(self) -> np.ndarray:
+        """``normalization.T @ coef`` (m,), float32, cached with the very arrays it was computed from."""
+        cached = getattr(self, "_folded", None)
+        if cached is None or cached[0] is not self.normalization or cached[1] is not self.coef:
+            w = self.normalization.T.astype(np.float64) @ self.coef.astype(np.float64)
+            cached = self._folded = (self.normalization, self.coef, w.astype(np.float32))
+        return cached[2]
 
     def probability(self, X: np.ndarray) -> np.ndarray:
         """S = Platt sigmoid of the decision value, in (0, 1)."""
