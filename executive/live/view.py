@@ -50,12 +50,15 @@ class Console:
             self.lines.extend(done)
             self.count += len(done)
 
-    def since(self, n: int) -> dict:
+    def since(self, n: int, upto: int | None = None) -> dict:
+        """Lines ``n`` onwards (at most :data:`CONSOLE_BATCH`), up to line ``upto`` (default: all printed);
+        ``count`` is ``upto``."""
         with self._lock:
+            count = self.count if upto is None else min(upto, self.count)
             first = self.count - len(self.lines)
             start = max(n, first)
-            lines = list(self.lines)[start - first: start - first + CONSOLE_BATCH]
-            return {"from": start, "next": start + len(lines), "count": self.count, "lines": lines}
+            lines = list(self.lines)[start - first: max(start, min(count, start + CONSOLE_BATCH)) - first]
+            return {"from": start, "next": start + len(lines), "count": count, "lines": lines}
 
 
 class Tee:
@@ -103,7 +106,7 @@ class LiveView:
         self._tree = json.dumps({"format": FORMAT, "mode": mode, "tree": None, "nodes": []})
         self._latest: str | None = None
         self._storage: dict = {}  # the blackboard of the latest frame, for /value
-        self._mailbox: Snapshot | None = None
+        self._mailbox: tuple[Snapshot, int] | None = None  # and the console's line count when it was taken
         self._cond = threading.Condition()
         self._due = True
         self._stopping = False
@@ -188,7 +191,7 @@ class LiveView:
             return
         snap = self.source.capture(state, end)
         with self._cond:
-            self._mailbox = snap  # replaces one not yet published
+            self._mailbox = snap, self.console.count  # replaces one not yet published
             self._due = False
             self._seq += 1
             self._cond.notify()
@@ -200,11 +203,11 @@ class LiveView:
                     self._cond.wait()
                 if self._mailbox is None:
                     return
-                snap, seq = self._mailbox, self._seq
+                (snap, lines), seq = self._mailbox, self._seq
                 self._mailbox = None
             started = time.perf_counter()
             try:
-                self._publish(snap, seq)
+                self._publish(snap, seq, lines)
             except Exception as e:  # a frame that cannot be built must not end the view
                 sys.stderr.write(f"warning: live view: frame {seq} not built: {type(e).__name__}: {e}\n")
             self._publisher_cpu = time.thread_time()
@@ -218,10 +221,12 @@ class LiveView:
                     self._cond.wait_for(lambda: self._stopping, timeout=pause)
             self._due = True
 
-    def _publish(self, snap: Snapshot, seq: int) -> None:
+    def _publish(self, snap: Snapshot, seq: int, lines: int) -> None:
         frame = self.builder.build(snap, seq)
-        # the lines printed since the last frame ride along; a browser that missed a frame asks /console
-        batch = self.console.since(self._console_sent)
+        # the lines printed since the last frame, up to the snapshot (``lines``: what was printed when it was
+        # taken, so a frame's lines go with its tree whenever it is published), ride along; a browser that
+        # missed a frame asks /console
+        batch = self.console.since(self._console_sent, lines)
         self._console_sent = batch["next"]
         frame["console"] = {"from": batch["from"], "count": batch["count"], "lines": batch["lines"]}
         text = _dumps(frame)

@@ -157,6 +157,23 @@ def test_only_the_page_itself_sends_commands():
         server.close()
 
 
+def test_a_frame_carries_the_console_lines_printed_up_to_its_snapshot_however_late_it_is_published():
+    """A snapshot taken before a line is printed but published after it (a busy publisher) leaves that line to
+    the next frame: the run's closing summary, printed between the last tick and the end, rides in the end frame
+    (a clean-clone run once had it in the last running frame and none in the end frame)."""
+    from executive.live.view import Console
+
+    console = Console()
+    console.write("tick 1\ntick 2\n")
+    taken = console.count  # the running snapshot is taken here
+    console.write("main: SUCCESS after 2 tick(s)\n")
+    running = console.since(0, taken)
+    assert running == {"from": 0, "next": 2, "count": 2, "lines": ["tick 1", "tick 2"]}
+    end = console.since(running["next"], console.count)
+    assert end["lines"] == ["main: SUCCESS after 2 tick(s)"] and end["count"] == 3
+    assert console.since(0)["lines"][-1].startswith("main: SUCCESS")  # /console: everything printed
+
+
 def test_a_run_view_takes_no_commands_and_ends_with_the_run():
     view = LiveView("127.0.0.1:0")
     try:
