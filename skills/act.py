@@ -29,8 +29,8 @@ from .planning.iteration import pulls_tried
 from .planning.actions import PullAction, RestAction
 from .planning.config import MAX_PRESS_TIME, press_protected
 from .ports import Port
-from .resources import controller_of, rig_of
 from .planning.surface import LIFT_MAX
+from .resources import controller_of, rig_of
 from .safety import lift_iron, robot_stopped
 
 START_TOLERANCE = 1e-3  # rad: a planned motion is sent as it is when the robot is this close to its start
@@ -209,6 +209,8 @@ class _ExecuteActions(Skill):
 
     def _next(self) -> Status:
         """Start the next segment, or the next action's first one; SUCCESS after the last."""
+        from .control.motions import starts_contact  # here, not at the top: the control package loads PlaCo
+
         self._segment += 1
         while self._segment >= len(self._segments):
             if self._segments:
@@ -234,8 +236,8 @@ class _ExecuteActions(Skill):
             self.robot.set_gripper(segment.arm or self.controller.pull_arm, segment.gripper == "closed")
             self.gripper_set(self._steps[self._index][0], segment)
         self.robot.execute(segment.trajectory)
-        if segment.contact and not (self._segment > 0 and self._segments[self._segment - 1].contact):
-            self._contacts += 1  # consecutive contact segments (descend, press or slide, lift) are one contact
+        if starts_contact(self._segments, self._segment):
+            self._contacts += 1
         self.segment_started(segment)
         self.feedback_message = f"{self._steps[self._index][0].label}: {segment.label}"
         return Status.RUNNING

@@ -9,6 +9,12 @@ import numpy as np
 from drivers.base import JointTrajectory
 
 
+
+def starts_contact(segments, k: int) -> bool:
+    """Whether segment ``k`` of ``segments`` begins a contact: a contact segment after one that is not
+    (consecutive contact segments -- descend, press or slide, lift -- are one contact)."""
+    return bool(segments[k].contact) and not (k > 0 and segments[k - 1].contact)
+
 @dataclass(frozen=True)
 class MotionSegment:
     """One tick-visible step of an action.
@@ -61,12 +67,10 @@ class Motion:
         """(start, end) times within the motion of its contacts: each run of consecutive contact segments."""
         out: list[tuple[float, float]] = []
         for k, s in enumerate(self.segments):
-            if not s.contact:
-                continue
-            if k > 0 and self.segments[k - 1].contact:
-                out[-1] = (out[-1][0], s.end)
-            else:
+            if starts_contact(self.segments, k):
                 out.append((s.start, s.end))
+            elif s.contact:
+                out[-1] = (out[-1][0], s.end)
         return out
 
     @property
