@@ -15,6 +15,8 @@ the machine's drift hits every configuration alike (after one warm-up run):
   a user's browser costs);
 - ``record``: the same with an :class:`executive.recording.McapRecorder`.
 
+The browsers are started and opened on the page before the run, and the run starts once they have
+settled (``browsers_startup_cpu_s``: what their start-up took, not counted in the run).
 Per configuration (medians over the rounds): ``tick_rate`` = ticks / the tick
 loop's wall time, and its ``slowdown_pct`` against the baseline's; on a loaded
 machine that figure is noise, so the CPU is accounted too, per tick:
@@ -210,8 +212,31 @@ class BareChromium:
             shutil.rmtree(d, ignore_errors=True)
 
 
+SETTLED_CORES = 0.05  # the browsers are started up when they use less than this share of a core ...
+SETTLE_WINDOW = 1.0  # ... over this many seconds
+SETTLE_LIMIT = 60.0  # s waited at most
+
+
+def settle() -> tuple[float, float]:
+    """Wait until the browsers have started up (their processes together below :data:`SETTLED_CORES` of a core
+    over :data:`SETTLE_WINDOW`, at most :data:`SETTLE_LIMIT` s); (their CPU seconds, wall seconds) waited.
+
+    A headless Chromium takes about 4 s of CPU to start and 4 s more to open the page (measured on this
+    machine): a browser a user opens once, not a cost of each tick. Counted in the run, it was most of
+    ``browsers_ms`` at any frame rate."""
+    start, t0 = descendants_cpu()[0], time.monotonic()
+    before, t = start, t0
+    while t - t0 < SETTLE_LIMIT:
+        time.sleep(SETTLE_WINDOW)
+        now, t1 = descendants_cpu()[0], time.monotonic()
+        if now - before < SETTLED_CORES * (t1 - t):
+            return now - start, t1 - t0
+        before, t = now, t1
+    return before - start, t - t0
+
+
 def one_run(config: str, workdir: Path, max_rate: float | None = None) -> dict:
-    observers, view, watchers, recorder = [], None, None, None
+    observers, view, watchers, recorder, startup = [], None, None, None, None
     if config.startswith("serve_3_"):
         view = LiveView("127.0.0.1:0") if max_rate is None else LiveView("127.0.0.1:0", max_rate=max_rate)
         observers.append(Timed(view))
@@ -220,6 +245,7 @@ def one_run(config: str, workdir: Path, max_rate: float | None = None) -> dict:
         deadline = time.monotonic() + 30
         while view.server.clients < 3 and time.monotonic() < deadline:
             time.sleep(0.05)
+        startup = settle() if isinstance(watchers, (ChromiumClients, BareChromium)) else None
     elif config == "record":
         recorder = McapRecorder(workdir / "run.mcap")
         observers.append(Timed(recorder))
@@ -243,6 +269,8 @@ def one_run(config: str, workdir: Path, max_rate: float | None = None) -> dict:
            "feature_threads_ms": (view or recorder).cpu_seconds * ms if (view or recorder) else 0.0}
     if view is not None:
         row["frames_built"] = view.frames_built
+        if startup is not None:
+            row["browsers_startup_cpu_s"], row["browsers_startup_wall_s"] = startup
         if isinstance(watchers, (ChromiumClients, BareChromium)):  # one page's frame to its browser (all processes)
             row["browser_ms_per_page_frame"] = 1000 * browsers / max(1, view.frames_built) / len(watchers.pages)
         if isinstance(watchers, ChromiumClients):
@@ -300,6 +328,9 @@ def main() -> None:
         for extra in ("frames_built", "frames_shown_by_each_page", "mcap_bytes", "mcap_messages"):
             if extra in runs[c][-1]:
                 entry[extra] = runs[c][-1][extra]
+        for extra in ("browsers_startup_cpu_s", "browsers_startup_wall_s"):
+            if extra in runs[c][0]:
+                entry[extra + "_median"] = round(statistics.median(r[extra] for r in runs[c]), 2)
         if "browser_ms_per_page_frame" in runs[c][0]:
             entry["browser_ms_per_page_frame_median"] = round(statistics.median(
                 r["browser_ms_per_page_frame"] for r in runs[c]), 2)

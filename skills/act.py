@@ -25,7 +25,7 @@ from drivers.errors import DeviceFault
 
 from .base import SetupError, Skill
 from .planning import PlannerConfig, Targets, plan_iteration
-from .planning.iteration import pulls_tried
+from .planning.iteration import ironings_tried, pulls_tried
 from .planning.actions import PullAction, RestAction
 from .planning.config import MAX_PRESS_TIME, press_protected
 from .ports import Port
@@ -46,6 +46,8 @@ PLANNER_PORTS = (
     Port("max_pull", "param", float, 0.08, "longest pull, m"),
     Port("iron_arm_pulls", "param", bool, True, "the iron arm may set the iron on its rest and pull"),
     Port("park", "param", bool, True, "end the ironing with the iron back at its park"),
+    Port("iron_tries", "param", int, 2,
+         "a wrinkle still seen where this many earlier iterations ironed it is left (check tried)"),
 )
 
 
@@ -60,7 +62,7 @@ def planner_settings(params: dict, rig, thresholds=None, **overrides) -> tuple[P
     config = PlannerConfig.for_rig(rig, press_depth=float(p["press_depth"]), press_time=float(p["press_time"]),
                                    slide_speed=float(p["slide_speed"]), max_pull=float(p["max_pull"]),
                                    slide_overrun=None if p["slide_overrun"] < 0 else float(p["slide_overrun"]),
-                                   iron_arm_pulls=bool(p["iron_arm_pulls"]), **extra)
+                                   iron_arm_pulls=bool(p["iron_arm_pulls"]), iron_tries=p["iron_tries"], **extra)
     if p["order"] not in ("optimal", "greedy"):
         raise ValueError(f"order must be 'optimal' or 'greedy', not {p['order']!r}")
     return config, {"order": p["order"], "park": bool(p["park"])}
@@ -84,7 +86,8 @@ class PlanActions(Skill):
 
     PORTS = PLANNER_PORTS + (
         Port("analysis", "in", object, doc="the analysis"),
-        Port("history", "in", list, [], "the earlier iterations' details (a pull that left its bump is not redone)"),
+        Port("history", "in", list, [], "the earlier iterations' details (a pull that left its bump is not "
+             "redone; a wrinkle ironed iron_tries times and still there is left)"),
         Port("plan", "out", object, doc="the iteration's plan"),
         Port("pull_plan", "out", object, doc="the pulls, when the iteration pulls"),
         Port("iron_plan", "out", object, doc="the ironing, when the iteration irons"),
@@ -121,7 +124,7 @@ class PlanActions(Skill):
         start = self.controller.as_q(self.require("robot").joint_state())
         plan = plan_iteration(targets, config, self.rig, order=self._options["order"], reach=self.controller.reach,
                               motions=self.controller, start=start, park=self._options["park"],
-                              tried=pulls_tried(self.read("history")))
+                              tried=pulls_tried(self.read("history")), ironed=ironings_tried(self.read("history")))
         self.write("plan", plan)
         self.write("pull_plan", plan.pulls if plan.kind == "pull" else None)
         self.write("iron_plan", plan.ironing if plan.kind == "iron" else None)

@@ -140,7 +140,7 @@ class EndIteration(Skill):
             f"left: {len(left) if finished else max(len(left), len(to_pull) + len(to_iron) + len(unseen))}"
         self.write("records", records)
         self.write("details_out", list(self.read("details") or []) + [  # the plans behind the record, for figures
-            {"iteration": record["iteration"], "analysis": analysis, "plan": plan,
+            {"iteration": record["iteration"], "analysis": analysis, "plan": plan, "done": done,
              "pull_plan": plan.pulls if plan is not None else None,
              "iron_plan": plan.ironing if plan is not None and plan.kind != "pull" else None}])
         self.write("finished", finished)

@@ -114,7 +114,7 @@ def plan_document(analysis: dict, rig, *, params: dict | None = None, controller
         "config": {**config.thresholds.to_json(), "order": options["order"], "press_depth": config.press_depth,
                    "press_time": config.press_time, "slide_speed": config.slide_speed,
                    "slide_overrun": config.overrun, "max_pull": config.max_pull,
-                   "iron_arm_pulls": config.iron_arm_pulls, "park": options["park"]},
+                   "iron_arm_pulls": config.iron_arm_pulls, "iron_tries": config.iron_tries, "park": options["park"]},
         "iteration": plan.as_dict(),
         "pulls": pulls.as_dict() if pulls is not None else None,
         "ironing": iron.as_dict() if iron is not None else None,

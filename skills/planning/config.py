@@ -40,7 +40,8 @@ class PlannerConfig:
     the sole never comes within that many of a bump's sigmas (each grown by the
     margin) of its centre (ironing a bump creases it). ``pull_cone_deg``: pull
     directions tried on each side of a bump's short axis; ``iron_arm_pulls``: the
-    iron arm may set the iron on the rig's rest and pull.
+    iron arm may set the iron on the rig's rest and pull. ``iron_tries``: a wrinkle still seen
+    where it was ironed in that many earlier iterations is left (check ``tried``), not ironed again.
     """
 
     iron_length: float = 0.24
@@ -64,6 +65,7 @@ class PlannerConfig:
     keep_out_margin: float = 0.01
     pull_cone_deg: tuple[float, ...] = (20.0, 40.0)
     iron_arm_pulls: bool = True
+    iron_tries: int = 2
 
     def __post_init__(self):
         problems = []
@@ -95,6 +97,8 @@ class PlannerConfig:
                 and 0.0 <= self.merge_angle_deg <= 45.0):
             problems.append(f"merge_lateral {self.merge_lateral} m / merge_gap {self.merge_gap} m / merge_angle_deg "
                             f"{self.merge_angle_deg} are outside [0, 0.05] / [0, 0.1] / [0, 45]")
+        if isinstance(self.iron_tries, bool) or not isinstance(self.iron_tries, int) or not 1 <= self.iron_tries <= 10:
+            problems.append(f"iron_tries {self.iron_tries!r} must be a whole number in [1, 10]")
         if problems:
             raise ValueError("planner config: " + "; ".join(problems))
 

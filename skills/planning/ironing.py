@@ -39,6 +39,11 @@ Choices where the paper leaves one (each measured or argued in docs/control.md):
   the piece plus at lift height over both ends. A piece that fails is
   dropped into ``plan.rejected`` with the reason; it is never moved or clipped.
 - Wrinkles below the ironing threshold are listed in ``rejected`` too.
+- A wrinkle still seen where ``iron_tries`` (2) earlier iterations ironed it (``ironed``: each of its
+  ends and its midpoint within ``IRONED_TOLERANCE`` of a piece that many of them ironed) is rejected (check
+  ``tried``): a true wrinkle keeps under a tenth of its height after one press or slide, so what
+  two passes left standing is a print, a seam or a fold the iron cannot flatten, and a third pass
+  would cost the same for nothing.
 - Detections of one wrinkle (collinear, overlapping or nearly touching) are
   ironed as one target (:mod:`.merge`): the action names the most probable
   one in ``wrinkle`` and the others in ``also`` (a group that is rejected
@@ -60,7 +65,7 @@ from .actions import IronAction, Rejected
 from .checks import Reach, Rect, sample_segment
 from .config import PlannerConfig
 from .footprint import first_intrusion, inside_polygon, placed, swept_sole
-from .merge import merge_wrinkles
+from .merge import merge_wrinkles, point_segment_distance
 from .surface import LIFT_HEIGHT
 from .targets import WrinkleTarget
 
@@ -297,9 +302,22 @@ def _reach_failure(a: IronAction, config: PlannerConfig, reach: Reach) -> str | 
     return None
 
 
+IRONED_TOLERANCE = 0.02  # m: a detection this near a piece ironed before is of the same place (merge_gap)
+
+
+def times_ironed(w: WrinkleTarget, ironed) -> int:
+    """How often the earlier iterations ``ironed`` (each a tuple of (p0, p1) pieces) ironed where the wrinkle
+    ``w`` lies: the fewest iterations with a piece within :data:`IRONED_TOLERANCE` of one of its ends or its
+    midpoint (a detection shifted along the line since is still on it). An end of a wrinkle that was not
+    detected then (and so not ironed) is on none of them."""
+    mid = (0.5 * (w.p0[0] + w.p1[0]), 0.5 * (w.p0[1] + w.p1[1]))
+    return min(sum(any(point_segment_distance(p, a, b) <= IRONED_TOLERANCE for a, b in pieces) for pieces in ironed)
+               for p in (w.p0, mid, w.p1))
+
+
 def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = None, rig: Rig | None = None, *,
                  order: str = "optimal", reach: Reach | None = None, work_area=None,
-                 start=None, avoid=None) -> IroningPlan:
+                 start=None, avoid=None, ironed=()) -> IroningPlan:
     """Plan the ironing of ``wrinkles`` (table frame).
 
     Args:
@@ -313,6 +331,8 @@ def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = N
         start: the iron's xy before the first action, counted in the travel if given.
         avoid: bumps (``BumpTarget`` s, any height) whose keep-out the sole never enters (a piece is
             shifted under the sole to clear one, else rejected); None: no such check.
+        ironed: per earlier iteration, the pieces of wrinkle it ironed ((p0, p1) each;
+            :func:`skills.planning.iteration.ironings_tried`).
 
     Returns:
         An :class:`IroningPlan`. Raises ValueError for an unknown ``order``.
@@ -344,6 +364,14 @@ def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = N
     groups.sort(key=lambda g: g[1][0])
     for w, idx in groups:
         wi, others = idx[0], tuple(sorted(idx[1:]))
+        passes = times_ironed(w, ironed)
+        if passes >= config.iron_tries:
+            rejected.append(Rejected(f"wrinkle {wi}", f"still seen (P {w.probability:.2f}) where {passes} earlier "
+                                     "iterations ironed it: ironing does not remove it (a print, a seam, or a fold "
+                                     "the iron cannot flatten)", check="tried"))
+            rejected += [Rejected(f"wrinkle {k}", f"the same wrinkle as wrinkle {wi} (merged detections)",
+                                  check="merged") for k in others]
+            continue
         planned_before = len(accepted)
         reasons = []
         pieces = split_wrinkle(w, config.split_factor * config.iron_length)

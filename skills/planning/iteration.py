@@ -11,8 +11,8 @@ and ``ironing plan`` both call it, so they plan the same:
    everything possible".
 3. What this plan does not act on is ``left``, each item with why and which check refused it:
    bumps that cannot be pulled, wrinkles that cannot be ironed (out of reach, in a keep-out,
-   outside the work area, refused by the controller). Wrinkles below the threshold and duplicate
-   detections of one wrinkle are not left.
+   outside the work area, refused by the controller, still seen where ``iron_tries`` earlier iterations
+   ironed it). Wrinkles below the threshold and duplicate detections of one wrinkle are not left.
 
 With ``motions`` (the controller) every action gets its motion here, in order, from the start
 posture: what the plan says is what the robot will do (``IroningPlan.motions``,
@@ -78,7 +78,7 @@ def _left(rejected) -> list[Left]:
 
 def plan_iteration(targets: Targets, config: PlannerConfig, rig: Rig, *, order: str = "optimal",
                    reach: Reach | None = None, motions=None, start=None, park: bool = True,
-                   tried=()) -> IterationPlan:
+                   tried=(), ironed=()) -> IterationPlan:
     """The plan of one iteration (see the module doc).
 
     Args:
@@ -89,6 +89,7 @@ def plan_iteration(targets: Targets, config: PlannerConfig, rig: Rig, *, order: 
         start: the 14 joint positions the robot is at (with ``motions``).
         park: end the ironing with the iron back at its park.
         tried: (bump as it was, pull done) of the earlier iterations (:func:`pulls_tried`).
+        ironed: the pieces of wrinkle each earlier iteration ironed (:func:`ironings_tried`).
     """
     surface = ClothSurface.of(targets.bumps)
     if motions is not None:
@@ -110,7 +111,7 @@ def plan_iteration(targets: Targets, config: PlannerConfig, rig: Rig, *, order: 
     if motions is not None:
         iron_xy = tuple(float(v) for v in motions.soleplate_pose(start)[:2, 3])
     ironing = plan_ironing(wrinkles, config, rig, order=order, reach=reach, start=iron_xy,
-                           avoid=list(targets.bumps))
+                           avoid=list(targets.bumps), ironed=ironed)
     if motions is not None:
         ironing = _ironing_motions(ironing, _WithSurface(motions, surface), start, rig, park)
     ironing = replace(ironing, surface=surface)
@@ -128,6 +129,23 @@ def pulls_tried(history) -> list[tuple]:
             continue
         bumps = Targets.of(analysis).bumps
         out += [(bumps[a.bump], a) for a in plan.actions if a.bump < len(bumps)]
+    return out
+
+
+def ironings_tried(history) -> list[tuple]:
+    """Per earlier iteration that ironed, the pieces of wrinkle its actions ironed (``IronAction.target``
+    of each action done), from their details (``{"iron_plan", "done"}`` mappings, as ``EndIteration`` keeps
+    them; without ``done``, every action planned)."""
+    out = []
+    for detail in history or ():
+        plan = detail.get("iron_plan")
+        if plan is None:
+            continue
+        done = detail.get("done")
+        labels = None if done is None else {d.get("action") for d in done}
+        pieces = tuple(a.target for a in plan.actions if labels is None or a.label in labels)
+        if pieces:
+            out.append(pieces)
     return out
 
 

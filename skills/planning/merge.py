@@ -34,7 +34,8 @@ def _axis(w: WrinkleTarget):
     return (dx / n, dy / n) if n > 1e-12 else None
 
 
-def _point_segment(p, a, b) -> float:
+def point_segment_distance(p, a, b) -> float:
+    """Distance from point p to the segment a-b."""
     dx, dy = b[0] - a[0], b[1] - a[1]
     n2 = dx * dx + dy * dy
     t = 0.0 if n2 <= 1e-18 else max(0.0, min(1.0, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / n2))
@@ -50,8 +51,8 @@ def _segments_distance(a: WrinkleTarget, b: WrinkleTarget) -> float:
     d3, d4 = cross(b.p0, b.p1, a.p0), cross(b.p0, b.p1, a.p1)
     if d1 * d2 < 0 and d3 * d4 < 0:
         return 0.0
-    return min(_point_segment(a.p0, b.p0, b.p1), _point_segment(a.p1, b.p0, b.p1),
-               _point_segment(b.p0, a.p0, a.p1), _point_segment(b.p1, a.p0, a.p1))
+    return min(point_segment_distance(a.p0, b.p0, b.p1), point_segment_distance(a.p1, b.p0, b.p1),
+               point_segment_distance(b.p0, a.p0, a.p1), point_segment_distance(b.p1, a.p0, a.p1))
 
 
 def same_wrinkle(a: WrinkleTarget, b: WrinkleTarget, config: PlannerConfig) -> bool:
@@ -125,7 +126,7 @@ def merge_wrinkles(wrinkles: list[WrinkleTarget], config: PlannerConfig) -> list
         t0, t1 = min(ts), max(ts)
         merged = WrinkleTarget((base[0] + t0 * u[0], base[1] + t0 * u[1]), (base[0] + t1 * u[0], base[1] + t1 * u[1]),
                                max(wrinkles[k].probability for k in members))
-        if max(_point_segment(p, merged.p0, merged.p1) for p in pts) > COVER_FRACTION * config.iron_width:
+        if max(point_segment_distance(p, merged.p0, merged.p1) for p in pts) > COVER_FRACTION * config.iron_width:
             out += [(wrinkles[k], [k]) for k in members]  # too far apart across the sole to iron as one
             continue
         out.append((merged, members))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from drivers.rig import Rig
 from skills.planning import (AnalysisError, BumpTarget, PlannerConfig, ReachCheck, WrinkleTarget, excess_length,
                              plan_ironing, plan_pulls, split_wrinkle)
 from skills.planning import ordering
+from skills.planning.iteration import ironings_tried
 
 RIG = Rig()
 CFG = PlannerConfig.for_rig(RIG)
@@ -532,3 +534,30 @@ def test_the_free_arm_pulls_first_and_the_iron_arm_s_pulls_come_together():
              BumpTarget((0.18, -0.15), (0.04, 0.02), 0.0, 0.012, 3e-5)]          # iron arm, smallest
     plan = plan_pulls(bumps, None, CFG, RIG, reach=NearReach())
     assert [(a.bump, a.arm) for a in plan.actions] == [(1, RIG.pull_arm), (0, RIG.iron.arm), (2, RIG.iron.arm)]
+
+
+def test_a_wrinkle_still_seen_where_it_was_ironed_twice_is_left():
+    w = WrinkleTarget((0.00, 0.00), (0.20, 0.02), 0.8)
+    once = plan_ironing([w], CFG, RIG)
+    pieces = tuple(a.target for a in once.actions)
+    assert ironings_tried([{"iron_plan": once, "done": [{"action": a.label} for a in once.actions]}]) == [pieces]
+    # what was planned but not done was not ironed; without a record of what was done, the plan counts
+    assert ironings_tried([{"iron_plan": once, "done": []}, {"iron_plan": None}]) == []
+    assert ironings_tried([{"iron_plan": once}]) == [pieces]
+    # seen again 1 cm off the line and a little shorter: after one pass it is ironed again, after two it is left
+    again = WrinkleTarget((0.01, 0.01), (0.19, 0.03), 0.6)
+    assert plan_ironing([again], CFG, RIG, ironed=[pieces]).actions
+    twice = plan_ironing([again], CFG, RIG, ironed=[pieces, pieces])
+    assert not twice.actions and [(r.what, r.check) for r in twice.rejected] == [("wrinkle 0", "tried")]
+    assert "2 earlier iterations ironed it" in twice.rejected[0].reason
+    # a user can allow more passes
+    assert plan_ironing([again], replace(CFG, iron_tries=3), RIG, ironed=[pieces, pieces]).actions
+    # the wrinkle's end that was not detected then (beyond the ironed piece) is ironed, however often the rest was
+    end = WrinkleTarget((0.20, 0.02), (0.32, 0.03), 0.7)
+    assert plan_ironing([end], CFG, RIG, ironed=[pieces, pieces]).actions
+    with pytest.raises(ValueError, match="iron_tries"):
+        replace(CFG, iron_tries=0)
+    # a detection shifted along the line between passes is still where both were ironed
+    second = plan_ironing([WrinkleTarget((0.04, 0.004), (0.24, 0.024), 0.8)], CFG, RIG)
+    shifted = WrinkleTarget((0.05, 0.005), (0.19, 0.019), 0.6)
+    assert not plan_ironing([shifted], CFG, RIG, ironed=[pieces, tuple(a.target for a in second.actions)]).actions
