@@ -289,7 +289,7 @@ def main() -> None:
     parser.add_argument("--clients", default="sse,chromium",
                         help="the served configurations, comma-separated: sse, chromium, bare (default: sse,chromium)")
     parser.add_argument("--max-rate", type=float, default=None,
-                        help="the live view's frames per second at most (default: the view's own, 10)")
+                        help="the live view's frames a second in all, shared by its browsers (default: the view's own, 10)")
     args = parser.parse_args()
     kinds = ["sse", "chromium"] if args.clients == "both" else [c for c in args.clients.split(",") if c]
     if not kinds or set(kinds) - {"sse", "chromium", "bare"}:

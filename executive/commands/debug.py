@@ -13,7 +13,7 @@ def debug(args: argparse.Namespace) -> int:
         return _debug(args, None, sys.stdout)
     from ..live import LiveView
 
-    view = LiveView(args.serve, mode="debug")
+    view = LiveView(args.serve, mode="debug", max_rate=args.serve_rate)
     view.announce()
     try:
         return _debug(args, view, view.tee(sys.stdout))

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from ..prompt import read_commands
+from .run import add_serve_rate
 
 
 def replay(args: argparse.Namespace) -> int:
@@ -20,7 +21,7 @@ def replay(args: argparse.Namespace) -> int:
                          "cannot draw its tree")
     from ..live import LiveView
 
-    view = LiveView(args.serve, mode="replay")
+    view = LiveView(args.serve, mode="replay", max_rate=args.serve_rate)
     try:
         return _replay(args, log, view, view.tee(sys.stdout))
     finally:
@@ -67,4 +68,5 @@ def register(subparsers) -> None:
     parser.add_argument("--serve", metavar="[HOST:]PORT", default=None,
                         help="serve the replay on a web page there, with a timeline slider (host 127.0.0.1 "
                              "unless given); see docs/live.md")
+    add_serve_rate(parser)
     parser.set_defaults(func=replay)

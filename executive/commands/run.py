@@ -1,4 +1,4 @@
-"""ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE] [--quiet] [--serve [HOST:]PORT] [--record FILE.mcap]: run a tree to its end.
+"""ironing run TREE.yaml [--scenario FILE] [--hardware PROFILE] [--max-ticks N] [--rate HZ | --fast] [--report DIR] [--log FILE] [--quiet] [--serve [HOST:]PORT [--serve-rate FPS]] [--record FILE.mcap]: run a tree to its end.
 
 Exit codes: 0 the tree succeeded, 1 it failed, 2 invalid input, 3 an e-stop stopped the mission, 130 Ctrl-C,
 143 SIGTERM. After an e-stop that left the iron on the cloth, a run on a terminal offers the operator's step
@@ -50,6 +50,26 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--serve", metavar="[HOST:]PORT", default=None,
                         help="serve a live view of the session on a web page there (host 127.0.0.1 unless given; "
                              "port 0 picks a free one); see docs/live.md")
+    add_serve_rate(parser)
+
+
+def add_serve_rate(parser: argparse.ArgumentParser) -> None:
+    """``--serve-rate FPS``: the live view's frames a second in all, shared by the browsers open."""
+    from ..live.view import MAX_RATE, MIN_RATE
+
+    def fps(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not MIN_RATE <= value <= 60.0:
+            raise argparse.ArgumentTypeError(f"{text!r}: frames a second from {MIN_RATE:g} to 60")
+        return value
+
+    parser.add_argument("--serve-rate", metavar="FPS", type=fps, default=MAX_RATE,
+                        help=f"with --serve: frames a second the view sends in all, shared by the browsers open, "
+                             f"each at least {MIN_RATE:g} (default {MAX_RATE:g}; a browser on this machine costs "
+                             "the run CPU for every frame it draws)")
 
 
 def substitutions_of(args: argparse.Namespace):
@@ -96,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
     if args.serve is not None:
         from ..live import LiveView
 
-        view = LiveView(args.serve, mode="run")
+        view = LiveView(args.serve, mode="run", max_rate=args.serve_rate)
         view.announce()
         observers.append(view)
         out = view.tee(out)

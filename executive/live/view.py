@@ -6,7 +6,8 @@ publisher has asked for one, takes a :class:`~.frames.Snapshot` (copies of
 references) and hands it over in a one-slot mailbox: a newer snapshot
 replaces one not yet published, so intermediate frames are dropped and the
 tick thread never waits. The publisher thread builds the frame's JSON at
-most ``max_rate`` times a second (2 a second with no browser open) and
+most ``max_rate`` times a second shared by the browsers open
+(:meth:`LiveView.frame_rate`; 2 a second with none) and
 queues it for every browser (:mod:`.server`: bounded queues that drop their
 oldest frame). A debug session or replay also takes a snapshot after every
 command (:mod:`.commands`).
@@ -27,7 +28,8 @@ from .images import colorbar_png
 from .server import LiveServer, parse_address
 from ..jsondata import jsonable
 
-MAX_RATE = 10.0  # frames per second with a browser open
+MAX_RATE = 10.0  # frames per second in all, shared by the browsers open (one browser: 10 a second)
+MIN_RATE = 2.0  # frames per second each browser gets at least, however many are open
 IDLE_RATE = 2.0  # frames per second with none (the latest frame is ready for the next one that opens)
 IMAGES_KEPT = 12
 CONSOLE_KEPT = 5000  # console lines kept for browsers that open late
@@ -119,6 +121,16 @@ class LiveView:
         self.server.start()
         self._publisher = threading.Thread(target=self._publish_loop, name="live-view-publisher", daemon=True)
         self._publisher.start()
+
+    def frame_rate(self, browsers: int) -> float:
+        """Frames a second with ``browsers`` open: ``max_rate`` shared among them, at least :data:`MIN_RATE`.
+
+        A browser costs its machine CPU for every frame it draws (headless Chromium rendering in software,
+        ``bench/live_page.py``: about 30 ms a frame, 0.3 of a core at 10 a second), and a browser on the
+        run's own machine takes it from the run: three at 10 frames a second slowed the default mission
+        by 11-15 % on two cores (``bench/live.py``). Shared, the frames the view sends, and what drawing
+        them costs, stay the same however many browsers follow."""
+        return IDLE_RATE if browsers <= 0 else max(MIN_RATE, self.max_rate / browsers)
 
     @property
     def url(self) -> str:
@@ -214,7 +226,7 @@ class LiveView:
             with self._cond:
                 self._published = seq
                 self._cond.notify_all()
-            rate = self.max_rate if self.server.clients else IDLE_RATE
+            rate = self.frame_rate(self.server.clients)
             pause = 1.0 / rate - (time.perf_counter() - started)
             if pause > 0 and not self._stopping:
                 with self._cond:

@@ -20,7 +20,8 @@ from executive.live import LiveView, parse_address
 from executive.live import scene
 from executive.live.server import LiveServer
 from executive.live.values import preview
-from executive.live.view import _dumps
+from executive.cli import main
+from executive.live.view import IDLE_RATE, MIN_RATE, _dumps
 from executive.recording import McapRecorder
 from executive.runner import Session, run_tree
 from skills.planning.actions import IronAction, PullAction, Rejected
@@ -278,3 +279,19 @@ def test_the_recorder_works_without_robot_or_world(tmp_path):
     assert counts["/tree"] == result.ticks and counts["/log"] > result.ticks
     assert "/tf" not in counts and "/joint_states" not in counts
     assert result.status is Status.SUCCESS
+
+
+def test_the_browsers_share_the_frame_rate():
+    view = LiveView("127.0.0.1:0", max_rate=12.0)
+    try:
+        assert [view.frame_rate(n) for n in (0, 1, 2, 3, 10)] == [IDLE_RATE, 12.0, 6.0, 4.0, MIN_RATE]
+    finally:
+        view.close()
+
+
+@pytest.mark.parametrize("rate", ["1", "61", "fast", "nan"])
+def test_a_frame_rate_out_of_bounds_is_refused(rate, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["run", "trees/ironing.yaml", "--serve", "0", "--serve-rate", rate])
+    assert stop.value.code == 2
+    assert "--serve-rate" in capsys.readouterr().err
