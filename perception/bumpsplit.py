@@ -30,15 +30,49 @@ class Component:
     members: np.ndarray  # bool over the support's points: this component explains them best
 
 
+def _inverse_and_det(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverses and determinants of 2x2 covariances (..., 2, 2), in closed form."""
+    a, b, c, d = cov[..., 0, 0], cov[..., 0, 1], cov[..., 1, 0], cov[..., 1, 1]
+    det = a * d - b * c
+    inv = np.stack([np.stack([d, -b], -1), np.stack([-c, a], -1)], -2) / det[..., None, None]
+    return inv, det
+
+
+def _mahalanobis2(P: np.ndarray, mu: np.ndarray, inv: np.ndarray) -> np.ndarray:
+    """m^2 of points P (n, 2) from each of k Gaussians (mu (k, 2), inverse covariances (k, 2, 2)): (n, k)."""
+    dx = P[:, None, 0] - mu[None, :, 0]
+    dy = P[:, None, 1] - mu[None, :, 1]
+    return inv[:, 0, 0] * dx * dx + (inv[:, 0, 1] + inv[:, 1, 0]) * dx * dy + inv[:, 1, 1] * dy * dy
+
+
 def _gauss(P: np.ndarray, mu: np.ndarray, cov: np.ndarray) -> np.ndarray:
-    """exp(-m^2/2) at points P (n, 2)."""
-    d = P - mu
-    inv = np.linalg.inv(cov)
-    return np.exp(-0.5 * np.einsum("ni,ij,nj->n", d, inv, d))
+    """exp(-m^2/2) at points P (n, 2) of one Gaussian (mu (2,), cov (2, 2))."""
+    inv, _ = _inverse_and_det(cov)
+    return np.exp(-0.5 * _mahalanobis2(P, mu[None], inv[None])[:, 0])
+
+
+def _moments(P: np.ndarray, rw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Weighted means (k, 2), covariances (k, 2, 2) and total weights (k,) of P under weights rw (n, k)."""
+    nj = rw.sum(0) + 1e-12
+    mu = (rw.T @ P) / nj[:, None]
+    dx = P[:, None, 0] - mu[None, :, 0]
+    dy = P[:, None, 1] - mu[None, :, 1]
+    sxx, sxy, syy = ((rw * dx * dx).sum(0), (rw * dx * dy).sum(0), (rw * dy * dy).sum(0))
+    cov = np.stack([np.stack([sxx, sxy], -1), np.stack([sxy, syy], -1)], -2) / nj[:, None, None] + 1e-8 * np.eye(2)
+    return mu, cov, nj
+
+
+EM_TOLERANCE = 1e-9  # m: EM stops once no mean moves more than this in an iteration (a nanometre: converged)
 
 
 def _weighted_em(P: np.ndarray, w: np.ndarray, k: int, iters: int = 40) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Means (k, 2), covariances (k, 2, 2), weights (k,) of a k-Gaussian mixture fitted to points P weighted w."""
+    """Means (k, 2), covariances (k, 2, 2), weights (k,) of a k-Gaussian mixture fitted to points P weighted w.
+
+    One component is the weighted mean and covariance (EM's fixed point, reached in its first iteration);
+    more run at most ``iters`` iterations, fewer once converged (:data:`EM_TOLERANCE`)."""
+    if k == 1:
+        mu, cov, _ = _moments(P, w[:, None])
+        return mu, cov, np.ones(1)
     # deterministic k-means++-like start: the highest point, then the heaviest far ones
     idx = [int(np.argmax(w))]
     for _ in range(1, k):
@@ -49,15 +83,14 @@ def _weighted_em(P: np.ndarray, w: np.ndarray, k: int, iters: int = 40) -> tuple
     cov = np.repeat((spread / k)[None], k, axis=0)
     pi = np.full(k, 1.0 / k)
     for _ in range(iters):
-        dens = np.stack([pi[j] * _gauss(P, mu[j], cov[j]) / np.sqrt(np.linalg.det(cov[j])) for j in range(k)], 1)
+        inv, det = _inverse_and_det(cov)
+        dens = pi / np.sqrt(det) * np.exp(-0.5 * _mahalanobis2(P, mu, inv))
         r = dens / np.maximum(dens.sum(1, keepdims=True), 1e-300)
-        rw = r * w[:, None]
-        nj = rw.sum(0) + 1e-12
+        before = mu
+        mu, cov, nj = _moments(P, r * w[:, None])
         pi = nj / nj.sum()
-        mu = (rw.T @ P) / nj[:, None]
-        for j in range(k):
-            d = P - mu[j]
-            cov[j] = (rw[:, j, None, None] * d[:, :, None] * d[:, None, :]).sum(0) / nj[j] + 1e-8 * np.eye(2)
+        if np.abs(mu - before).max() < EM_TOLERANCE:
+            break
     return mu, cov, pi
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from perception.bumps import BumpParams, bump_q, find_bumps
+from perception.bumpsplit import _weighted_em
 from perception.fusion import HeightMap
 
 CELL = 0.0015
@@ -101,3 +102,34 @@ def test_a_low_bump_on_a_cloth_gets_its_own_sigma_not_the_cloth_around_it():
     assert len(bumps) == 1
     assert bumps[0].axes[0] == pytest.approx(0.022, rel=0.1)
     assert bumps[0].axes[1] == pytest.approx(0.016, rel=0.1)
+
+
+def _em_reference(P, w, k, iters=40):
+    """EM of a weighted 2-D Gaussian mixture written out plainly (scipy's densities), for the fast one's check."""
+    from scipy.stats import multivariate_normal
+
+    idx = [int(np.argmax(w))]
+    for _ in range(1, k):
+        idx.append(int(np.argmax(w * np.min([((P - P[i]) ** 2).sum(1) for i in idx], axis=0))))
+    mu, pi = P[idx].copy(), np.full(k, 1.0 / k)
+    cov = np.repeat((np.cov(P.T, aweights=w) / k + 1e-8 * np.eye(2))[None], k, axis=0)
+    for _ in range(iters):
+        dens = np.stack([pi[j] * multivariate_normal(mu[j], cov[j]).pdf(P) for j in range(k)], 1)
+        rw = dens / dens.sum(1, keepdims=True) * w[:, None]
+        nj = rw.sum(0)
+        pi, mu = nj / nj.sum(), (rw.T @ P) / nj[:, None]
+        cov = np.stack([(rw[:, j, None, None] * np.einsum("ni,nj->nij", P - mu[j], P - mu[j])).sum(0) / nj[j]
+                        + 1e-8 * np.eye(2) for j in range(k)])
+    return mu, cov, pi
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_the_weighted_em_reaches_the_plain_one(k):
+    rng = np.random.default_rng(5)
+    P = np.concatenate([rng.normal(c, s, (300, 2)) for c, s in (((0.0, 0.0), 0.02), ((0.06, 0.01), 0.015),
+                                                                  ((0.02, 0.07), 0.01))])
+    w = rng.uniform(0.2, 1.0, len(P))
+    mu, cov, pi = _weighted_em(P, w, k)
+    ref = _em_reference(P, w, k)
+    for got, want in zip((mu, cov, pi), ref):
+        assert np.allclose(got, want, rtol=1e-4, atol=1e-8)
