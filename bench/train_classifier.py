@@ -25,14 +25,30 @@ from _project import ROOT, sibling as _sibling  # noqa: E402  (first: the packag
 from perception.training import train_on_scans  # noqa: E402
 
 
-def training_scenes(data: Path, mixed: int, per_class: int) -> list[Path]:
-    """The training scan directories (rendered on first use)."""
+def parse_more(specs: list[str]) -> dict[tuple[str, str], int]:
+    """``SOURCE/CLASS=N`` (``sim/striped=3``): N more training scenes of that class from that renderer."""
     sc = _sibling("scenes")
+    out: dict[tuple[str, str], int] = {}
+    for spec in specs:
+        key, sep, n = spec.partition("=")
+        source, _, name = key.partition("/")
+        if not sep or source not in sc.SOURCES or name not in ("mixed",) + sc.CLASSES or not n.isdigit():
+            raise SystemExit(f"--more {spec!r}: expected SOURCE/CLASS=N, SOURCE one of {sc.SOURCES}, "
+                             f"CLASS mixed or one of {sc.CLASSES}")
+        out[(source, name)] = out.get((source, name), 0) + int(n)
+    return out
+
+
+def training_scenes(data: Path, mixed: int, per_class: int, more: dict | None = None) -> list[Path]:
+    """The training scan directories (rendered on first use): ``mixed`` and ``per_class`` scenes per renderer,
+    plus ``more[(source, class)]`` scenes of the classes named there (the next training seeds)."""
+    sc = _sibling("scenes")
+    more = more or {}
     dirs = []
     for source in sc.SOURCES:
-        dirs += sc.train_scenes(data, source, "mixed", mixed)
+        dirs += sc.train_scenes(data, source, "mixed", mixed + more.get((source, "mixed"), 0))
         for name in sc.CLASSES:
-            dirs += sc.train_scenes(data, source, name, per_class)
+            dirs += sc.train_scenes(data, source, name, per_class + more.get((source, name), 0))
     return dirs
 
 
@@ -40,6 +56,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mixed", type=int, default=16, help="scenes of the whole envelope, per renderer")
     ap.add_argument("--per-class", type=int, default=3, help="scenes of each condition class, per renderer")
+    ap.add_argument("--more", nargs="*", default=[], metavar="SOURCE/CLASS=N",
+                    help="N more scenes of one class from one renderer (sim/striped=3), repeatable")
     ap.add_argument("--data", default="/tmp/ironing-train", help="where rendered scenes are cached")
     ap.add_argument("--out", default=str(ROOT / "perception/models/wrinkle_svm.npz"))
     ap.add_argument("--components", type=int, default=300)
@@ -48,7 +66,7 @@ def main(argv=None) -> int:
     ap.add_argument("--use-height", action="store_true",
                     help="the model also reads the fused surface's ridge features (perception.classifier.height_ridges)")
     args = ap.parse_args(argv)
-    dirs = training_scenes(Path(args.data), args.mixed, args.per_class)
+    dirs = training_scenes(Path(args.data), args.mixed, args.per_class, parse_more(args.more))
 
     def progress(p):
         print(f"[{p.index}/{p.total}] {p.scan.name}: {p.samples} samples, {p.positives} on wrinkles", file=sys.stderr)

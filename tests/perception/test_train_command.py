@@ -56,3 +56,29 @@ def test_out_is_required(capsys):
     with pytest.raises(SystemExit):
         main(["train-classifier", "--scans", "x"])
     assert "--out" in capsys.readouterr().err
+
+
+def test_training_scene_list_with_more(monkeypatch):
+    """bench/train_classifier.py --more SOURCE/CLASS=N adds the next N training seeds of that class only."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("_project", Path(__file__).resolve().parents[2] / "bench/_project.py")
+    project = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(project)  # puts the project root first on sys.path, as the bench scripts do
+    monkeypatch.setitem(sys.modules, "_project", project)  # what the bench scripts import first
+    tc, sc = project.sibling("train_classifier"), project.sibling("scenes")
+    asked = []
+    monkeypatch.setattr(sc, "train_scenes", lambda data, source, name, n: asked.append((source, name, n)) or [
+        Path(f"{source}_{name}_{i}") for i in range(n)])
+    more = tc.parse_more(["sim/striped=3", "alt/plaid=1", "sim/striped=1"])
+    assert more == {("sim", "striped"): 4, ("alt", "plaid"): 1}
+    dirs = tc.training_scenes(Path("/nonexistent"), 2, 1, more)
+    counts = {(s, n): k for s, n, k in asked}
+    assert counts[("sim", "striped")] == 5 and counts[("alt", "plaid")] == 2 and counts[("sim", "mixed")] == 2
+    assert counts[("alt", "striped")] == 1 and counts[("sim", "plaid")] == 1
+    assert len(dirs) == sum(counts.values()) == 2 * (2 + 8) + 4 + 1
+    for bad in (["sim/stripes=2"], ["real/dark=1"], ["sim/dark"], ["sim/dark=x"]):
+        with pytest.raises(SystemExit):
+            tc.parse_more(bad)
