@@ -2,15 +2,19 @@
 
 The training is the user's: every scene is a scan directory with its ``label.png`` (``ironing sim render``
 writes it for the simulator, ``bench/alt_render.py`` for the independent renderer), and the model is fitted
-by :func:`perception.training.train_on_scans`, the function behind ``ironing train-classifier``. The same
-model comes out of::
+by :func:`perception.training.train_on_scans`, the function behind ``ironing train-classifier``. The shipped
+model was made by this command (its ``info["trained_by"]``; run again on the same machine, it gave the same
+arrays bit for bit)::
 
-    ironing train-classifier --scans /tmp/ironing-train/* --out perception/models/wrinkle_svm.npz
+    python bench/train_classifier.py --mixed 4 --per-class 2 --sift-source both
+        --more sim/striped=3 sim/askew=3 sim/subtle=3 --data /tmp/perc13-train    (one line)
 
 Scenes (``bench/scenes.py``, training seeds only): ``--mixed`` scenes of the whole envelope and
-``--per-class`` scenes of every condition class, from each renderer.
+``--per-class`` scenes of every condition class, from each renderer, and ``--more SOURCE/CLASS=N`` more
+scenes of the classes named (the next training seeds).
 
-    python bench/train_classifier.py [--mixed 16] [--per-class 3] [--out perception/models/wrinkle_svm.npz]
+    python bench/train_classifier.py [--mixed 16] [--per-class 3] [--more SOURCE/CLASS=N ...]
+                                     [--out perception/models/wrinkle_svm.npz]
 """
 
 from __future__ import annotations
