@@ -50,13 +50,19 @@ class DenseSift:
         half = int(math.floor(self.cell))
         t = np.arange(-half, half + 1, dtype=np.float32)
         tri = np.maximum(0.0, 1.0 - np.abs(t) / self.cell).astype(np.float32)
-        maps = np.zeros((N_BINS,) + tuple(s + 2 * self.pad for s in L.shape), np.float32)
+        # each pixel's magnitude split between its two nearest orientation bins, written straight into the
+        # zero-padded maps (one scatter per bin side instead of a masked copy and a padded copy per bin)
+        H, W = L.shape
+        maps = np.zeros((N_BINS, H + 2 * self.pad, W + 2 * self.pad), np.float32)
+        inner = maps[:, self.pad:self.pad + H, self.pad:self.pad + W]
+        ii, jj = np.indices((H, W), sparse=True)
+        inner[o0, ii, jj] = mag * (1 - frac)
+        inner[(o0 + 1) % N_BINS, ii, jj] = mag * frac
+        pooled = np.empty_like(maps)
         for o in range(N_BINS):
-            m = np.where(o0 == o, mag * (1 - frac), 0) + np.where((o0 + 1) % N_BINS == o, mag * frac, 0)
-            m = cv2.copyMakeBorder(m.astype(np.float32), self.pad, self.pad, self.pad, self.pad,
-                                   cv2.BORDER_CONSTANT, value=0)
-            maps[o] = cv2.sepFilter2D(m, cv2.CV_32F, tri, tri, borderType=cv2.BORDER_CONSTANT)
-        self.maps = maps
+            cv2.sepFilter2D(maps[o], cv2.CV_32F, tri, tri, dst=pooled[o], borderType=cv2.BORDER_CONSTANT)
+        # (row, column, orientation): a descriptor cell's 8 bins are one contiguous read
+        self.maps = np.ascontiguousarray(pooled.transpose(1, 2, 0))
         centers = (np.arange(N_CELLS) - (N_CELLS - 1) / 2.0)  # -1.5 .. 1.5 cells
         self.offsets = np.round(centers * self.cell).astype(int)
         self.weights = np.exp(-(centers[:, None] ** 2 + centers[None, :] ** 2) / (2 * (N_CELLS / 2) ** 2))
@@ -68,7 +74,7 @@ class DenseSift:
         out = np.empty((len(r), N_CELLS, N_CELLS, N_BINS), np.float32)
         for i, di in enumerate(self.offsets):
             for j, dj in enumerate(self.offsets):
-                out[:, i, j, :] = self.maps[:, r + di, c + dj].T * self.weights[i, j]
+                out[:, i, j, :] = self.maps[r + di, c + dj] * self.weights[i, j]
         d = out.reshape(len(r), -1)
         d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
         np.minimum(d, 0.2, out=d)
