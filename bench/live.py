@@ -1,7 +1,8 @@
 """What the live view and the recorder cost a run: the default mission's tick rate with and without them; prints JSON.
 
-In one process, ``--repeat`` rounds of three runs each, interleaved so that
-the machine's drift hits every configuration alike (after one warm-up run):
+In one process, ``--repeat`` rounds (after one warm-up run); in each round every configuration runs right
+after a baseline run of its own, and its slowdown is taken against that one (paired: the machine's speed
+drifts over minutes, and a round's later runs were slower whatever they ran):
 
 - ``baseline``: ``run_tree(trees/ironing.yaml, fast=True)`` (the default scenario, the sim profile);
 - ``serve_3_sse``: the same with a :class:`executive.live.LiveView` and three bare event-stream
@@ -18,7 +19,8 @@ the machine's drift hits every configuration alike (after one warm-up run):
 The browsers are started and opened on the page before the run, and the run starts once they have
 settled (``browsers_startup_cpu_s``: what their start-up took, not counted in the run).
 Per configuration (medians over the rounds): ``tick_rate`` = ticks / the tick
-loop's wall time, and its ``slowdown_pct`` against the baseline's; on a loaded
+loop's wall time, and its ``slowdown_pct``: the median over the rounds of its slowdown against the
+baseline run just before it (``slowdown_pct_runs``); on a loaded
 machine that figure is noise, so the CPU is accounted too, per tick:
 ``tick_thread_ms`` (the thread that ticks, observers included),
 ``observer_ms`` (what the observers' calls took in it), ``other_threads_ms``
@@ -301,9 +303,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
         run_tree(MISSION, fast=True, max_ticks=75, out=io.StringIO())  # warm-up: imports, model, caches
+        pairs: dict[str, list[float]] = {c: [] for c in configs[1:]}  # per config: its rate / its baseline's
         for _ in range(args.repeat):
-            for c in configs:
+            for c in configs[1:]:
+                base_run = one_run("baseline", workdir)
+                runs["baseline"].append(base_run)
                 runs[c].append(one_run(c, workdir, args.max_rate))
+                pairs[c].append(runs[c][-1]["tick_rate"] / base_run["tick_rate"])
     med = {c: {k: statistics.median(r[k] for r in runs[c]) for k in
                ("tick_rate", "tick_thread_ms", "observer_ms", "feature_threads_ms", "other_threads_ms",
                 "browsers_ms", "driver_ms")} for c in configs}
@@ -319,7 +325,8 @@ def main() -> None:
                                                               "other_threads_ms", "browsers_ms", "driver_ms")},
                  "ticks": runs[c][0]["ticks"], "outcomes": sorted({r["outcome"] for r in runs[c]})}
         if c != "baseline":
-            entry["slowdown_pct"] = round(100 * (1 - m["tick_rate"] / base["tick_rate"]), 2)
+            entry["slowdown_pct"] = round(100 * (1 - statistics.median(pairs[c])), 2)
+            entry["slowdown_pct_runs"] = [round(100 * (1 - r), 2) for r in pairs[c]]
             entry["cpu_overhead_pct"] = round(100 * (m["observer_ms"] + m["feature_threads_ms"])
                                               / base["tick_thread_ms"], 2)
             entry["target_pct"] = TARGETS[c]
