@@ -10,7 +10,9 @@ ds/dt is the largest that keeps every joint within its velocity limit (and
 the tool within a Cartesian speed cap, if given), and a forward/backward
 pass limits how fast ds/dt may change so that every joint stays within its
 acceleration limit (the classic phase-plane profile, with s piecewise
-linear in time between knots). Of each acceleration limit, the path's
+linear in time between knots; the bound on how fast ds/dt changes is set per waypoint interval, by
+that interval's largest |dq/ds| and its neighbours', not by the path's largest). Of each acceleration limit,
+the path's
 bends (q'' sdot^2) get what they need at the highest speed the path can
 reach and the speed changes (q' sddot) the rest, at least
 ``TANGENTIAL_SHARE``: where the bends would need more, the speed is capped
@@ -27,7 +29,10 @@ presses): "clamped" spline ends (dq/ds = 0 at both ends) put large q'' where
 the motion starts, which the profile does not see, and every short segment
 then failed the sampled check and was slowed down as a whole; not-a-knot
 ends and a tangential share of 0.8 took the layout from 44.2 s to 36.7 s
-(0.5: 40.1 s, 0.9: 40.4 s: too little left for the bends).
+(0.5: 40.1 s, 0.9: 40.4 s: too little left for the bends). The path parameter's acceleration bounded per
+interval instead of by the path's steepest interval (where the joints move most per waypoint): 5 iron
+actions from home (two presses 1.3 rad apart in yaw, slides, raised and joint-space approaches) 21.30 ->
+20.95 s, the same CPU time; the sampled check still holds every limit.
 """
 
 from __future__ import annotations
@@ -41,17 +46,18 @@ STRAIGHT_BEND = 1e-9  # rad: waypoints whose second differences stay below this 
 LOCAL_ATTEMPTS = 4  # sampled-check failures fixed by slowing down near them before slowing the whole path
 
 
-def _speed_profile(caps: np.ndarray, accel: float, ds: float) -> np.ndarray:
-    """Largest ds/dt at each grid point (``ds`` apart): below ``caps``, rest at both ends, |d(sdot^2)/ds| <= 2 accel."""
-    # In w = v^2 both passes are w[i] = min(cap[i], w[i -/+ 1] + c): running minima of cap[j] + c |i - j|.
+def _speed_profile(caps: np.ndarray, accel, ds: float) -> np.ndarray:
+    """Largest ds/dt at each grid point (``ds`` apart): below ``caps``, rest at both ends, |d(sdot^2)/ds| <= 2 accel
+    (one value, or one per grid interval)."""
+    # In w = v^2 both passes are w[i] = min(cap[i], w[i -/+ 1] + c[i - 1 / i]) with c = 2 accel ds per interval:
+    # running minima of cap[j] + (C[i] - C[j]), C the cumulative sum of c.
     w = np.asarray(caps, float) ** 2
     w[0] = w[-1] = 0.0
-    c = 2.0 * accel * ds
-    i = np.arange(len(w))
-    w = np.minimum(w, c * i + np.minimum.accumulate(w - c * i))  # forward: accelerate no faster than allowed
-    r = i[::-1]
-    w = np.minimum(w, (c * r + np.minimum.accumulate((w - c * r)[::-1])[::-1]))  # backward: able to stop
-    return np.sqrt(w)
+    c = np.broadcast_to(2.0 * np.asarray(accel, float) * ds, (len(w) - 1,))
+    C = np.concatenate([[0.0], np.cumsum(c)])
+    w = np.minimum(w, C + np.minimum.accumulate(w - C))  # forward: accelerate no faster than allowed
+    w = np.minimum(w, np.minimum.accumulate((w + C)[::-1])[::-1] - C)  # backward: able to stop
+    return np.sqrt(np.maximum(w, 0.0))
 
 
 def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray, rate: float, *,
@@ -117,14 +123,22 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
                 knot_cap = np.sqrt(np.min((1.0 - share) * LIMIT_MARGIN * amax / np.maximum(bend, 1e-12), axis=1))
                 knot_cap = np.concatenate([[np.inf], knot_cap, [np.inf]])
                 seg_cap = np.minimum(seg_cap, np.minimum(knot_cap[:-1], knot_cap[1:]))
-    a_s = float(np.min(share * LIMIT_MARGIN * amax / steps.max(axis=0)))
+    # sddot allowed along the path: by the largest |dq/ds| of the interpolant at each profile grid point and its
+    # neighbours, not by the path's steepest waypoint interval (which slowed a whole path down to its pace)
+    sub = 16  # profile grid points per waypoint interval
+    grid = np.linspace(0.0, float(m - 1), sub * (m - 1) + 1)
+
+    def grid_accel(interp) -> np.ndarray:
+        slope = np.abs(interp(grid, 1))  # (G, J): |dq/ds| at the grid points
+        cell = np.maximum(np.maximum(slope[:-1], slope[1:]), np.repeat(steps, sub, axis=0))
+        return np.min(share * LIMIT_MARGIN * amax / np.maximum(cell, 1e-12), axis=1)
+
+    a_s = grid_accel(spline)
     if dc is not None and cart_accel and dc.max() > 0:
-        a_s = min(a_s, cart_accel / float(dc.max()))
+        a_s = np.minimum(a_s, np.repeat(np.where(dc > 0, cart_accel / np.maximum(dc, 1e-12), np.inf), sub))
     seg_cap = seg_cap / slowdown
     a_s /= slowdown * slowdown
     for attempt in range(30):
-        sub = 16  # profile grid points per waypoint interval
-        grid = np.linspace(0.0, float(m - 1), sub * (m - 1) + 1)
         cell_cap = np.repeat(seg_cap, sub)  # cap of each grid interval
         grid_cap = np.minimum(np.concatenate([[cell_cap[0]], cell_cap]), np.concatenate([cell_cap, [cell_cap[-1]]]))
         v = _speed_profile(grid_cap, a_s, 1.0 / sub)
@@ -150,6 +164,7 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
             # cubic never leaves its waypoints' range
             spline = PchipInterpolator(knots, waypoints, axis=0)
             q = spline(s)
+            a_s = np.minimum(a_s, grid_accel(spline))
         vel = np.gradient(q, times, axis=0)
         vel[0] = vel[-1] = 0.0
         step_vel = np.diff(q, axis=0) / dt  # what a driver checking successive samples sees
@@ -172,6 +187,7 @@ def time_parameterize(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
                     for off in (-1, 0, 1):
                         np.maximum.at(need, np.clip(cell + off, 0, m - 2), f)
             seg_cap = seg_cap / need
+            a_s = a_s / np.repeat(need, sub) ** 2  # and the ramps into and out of them
             if attempt == LOCAL_ATTEMPTS - 1:
                 a_s /= 1.1  # the violations may be in the speed-up / slow-down ramps: lower those too
             continue

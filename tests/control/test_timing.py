@@ -70,3 +70,15 @@ def test_a_sharp_bend_is_still_slowed_down_near_it():
     corner = np.vstack([np.linspace(corner[0], corner[1], 6)[:-1], np.linspace(corner[1], corner[2], 6)])
     times, q, _, _ = time_parameterize(corner, VMAX, AMAX, 100.0)
     _check(times, q, corner)
+
+
+
+def test_the_speed_changes_are_bounded_along_the_path_not_by_its_steepest_interval():
+    # one straight joint-space line, its first half in 40 waypoint intervals and its second in 4: bounding
+    # the path parameter's acceleration by the steepest interval everywhere crawled along the first half
+    # (4.83 s against 1.30 s for the same line in one interval); bounded where it applies, 3.13 s
+    w = np.concatenate([np.linspace(0.0, 0.4, 41), np.linspace(0.4, 0.8, 5)[1:]])[:, None] * np.ones((1, 7))
+    times, q, _, _ = time_parameterize(w, VMAX, AMAX, 100.0)
+    _check(times, q, w)
+    t_line = time_parameterize(np.array([[0.0] * 7, [0.8] * 7]), VMAX, AMAX, 100.0)[0][-1]
+    assert times[-1] <= 2.6 * t_line, (times[-1], t_line)
