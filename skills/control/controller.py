@@ -65,6 +65,9 @@ from .parks import nominal_posture, solve_home
 from .paths import PathSolver
 from .timing import concatenate, time_parameterize
 
+# m: an iron action whose approach cannot be one straight joint-space line is planned again with its descent
+# starting this much higher (at most LIFT_MAX), and the quicker of the two kept (see _iron_motion)
+HIGHER_DESCENTS = (0.015,)
 OVERRUN_RETRIES = (0.5, 0.0)  # fractions of a slide's overrun tried when the planned one cannot be done
 FLAT_TILT_DEG = 2.0  # the sole's tilt allowed on its way down to (and up from) a planned contact
 
@@ -81,6 +84,17 @@ def _with_overrun(a: IronAction, fraction: float) -> IronAction | None:
             np.hypot(end[0] - a.end[0], end[1] - a.end[1]) < 1e-6:
         return None
     return replace(a, start=start, end=end)
+
+
+def _straight_in_joint_space(positions: np.ndarray, tol: float = 1e-6) -> bool:
+    """Whether the samples all lie on the joint-space line from the first to the last."""
+    d = positions[-1] - positions[0]
+    n = float(np.linalg.norm(d))
+    if n < tol:
+        return bool(np.max(np.abs(positions - positions[0])) < tol)
+    rel = positions - positions[0]
+    off = rel - np.outer(rel @ (d / n), d / n)
+    return bool(np.max(np.abs(off)) < tol)
 
 
 class BaxterController:
@@ -345,12 +359,35 @@ class BaxterController:
         c = self.sole_clearance
         lifts = (surface.lift_over(a.start, c.radius, c.margin), surface.lift_over(a.end, c.radius, c.margin))
         first = self._with_branches(iron_plan(a, self.iron_tool, self.motion, lifts), q0, self.clearance, surface)
-        if first.ok or lifts == (LIFT_MAX, LIFT_MAX):
+        if first.ok:
+            return self._quicker_from_higher(a, q0, surface, lifts, first)
+        if lifts == (LIFT_MAX, LIFT_MAX):
             return first
         # the lift clears the cloth over the ends; a route that passes nearer a bump may need more: the highest
         high = self._with_branches(iron_plan(a, self.iron_tool, self.motion, (LIFT_MAX, LIFT_MAX)), q0,
                                    self.clearance, surface)
         return high if high.ok else first
+
+    def _quicker_from_higher(self, a: IronAction, q0, surface, lifts, motion: Motion) -> Motion:
+        """``motion``, or the same action with its descent starting ``HIGHER_DESCENTS`` higher when that takes
+        less robot time. Only where the approach is not one straight joint-space line: a straight line between
+        two postures 3 cm up often bows below the 2 cm floor (or tilts a corner of the sole into the cloth's
+        margin), and the raised approach then goes up, across and down, stopping twice; to a pose 1.5 cm
+        higher the straight line often keeps the floor, and the longer descent costs less than the stops
+        (measured: a slide's approach and descent 2.79 -> 2.04 s; from a pose 3 cm higher it never paid off).
+        The descent is the same vertical line, only longer: flat, checked like every other."""
+        if _straight_in_joint_space(motion.segment("approach").trajectory.positions):
+            return motion
+        best = motion
+        for dh in HIGHER_DESCENTS:
+            h = min(lifts[0] + dh, LIFT_MAX)
+            if h <= lifts[0] + 1e-9:
+                continue
+            other = self._with_branches(iron_plan(a, self.iron_tool, self.motion, (h, lifts[1])), q0,
+                                        self.clearance, surface)
+            if other.ok and other.duration < best.duration - 1e-9:
+                best = other
+        return best
 
     def _with_branches(self, plan: ActionPlan, q0, clearance, surface) -> MotionResult:
         """Run ``plan`` continuing from ``q0``; if it fails, again through each other IK branch of the
