@@ -66,8 +66,11 @@ from .paths import PathSolver
 from .timing import concatenate, time_parameterize
 
 # m: an iron action whose approach cannot be one straight joint-space line is planned again with its descent
-# starting this much higher (at most LIFT_MAX), and the quicker of the two kept (see _iron_motion)
-HIGHER_DESCENTS = (0.015,)
+# starting each of these higher (at most LIFT_MAX), and the quickest kept (see _quicker_from_higher). 1 and 2 cm:
+# 9 iron actions in a chain from home 40.81 -> 38.79 s (1.5 cm alone: 41.55 s, the posture it left made the
+# next action slower; 1.5 and 3 cm the same), ironing sweep --seeds 200,202: 30.61 / 22.47 s with 1.5 cm,
+# 30.44 / 22.38 s with 1 and 2 cm
+HIGHER_DESCENTS = (0.01, 0.02)
 OVERRUN_RETRIES = (0.5, 0.0)  # fractions of a slide's overrun tried when the planned one cannot be done
 FLAT_TILT_DEG = 2.0  # the sole's tilt allowed on its way down to (and up from) a planned contact
 
@@ -372,9 +375,10 @@ class BaxterController:
         """``motion``, or the same action with its descent starting ``HIGHER_DESCENTS`` higher when that takes
         less robot time. Only where the approach is not one straight joint-space line: a straight line between
         two postures 3 cm up often bows below the 2 cm floor (or tilts a corner of the sole into the cloth's
-        margin), and the raised approach then goes up, across and down, stopping twice; to a pose 1.5 cm
+        margin), and the raised approach then goes up, across and down, stopping twice; to a pose 1-2 cm
         higher the straight line often keeps the floor, and the longer descent costs less than the stops
-        (measured: a slide's approach and descent 2.79 -> 2.04 s; from a pose 3 cm higher it never paid off).
+        (measured: a slide's approach and descent 2.79 -> 2.04 s from 1.5 cm higher; from 3 cm higher it
+        never paid off).
         The descent is the same vertical line, only longer: flat, checked like every other."""
         if _straight_in_joint_space(motion.segment("approach").trajectory.positions):
             return motion

@@ -443,18 +443,24 @@ def test_an_arched_approach_is_one_curve_over_the_floor_without_a_stop(ctrl):
     assert len(ctrl.paths.raised_approach(ctrl.iron_tool, q, target, 0.4, 0.0)) == 3
 
 
-def test_a_descent_from_higher_when_the_straight_approach_dips_and_that_is_quicker(ctrl):
-    # after a press at (0.15, -0.15), yaw 0: the straight joint-space line to 3 cm over a slide at (-0.15, -0.1),
+def test_a_descent_from_higher_when_the_straight_approach_dips_and_that_is_quicker(ctrl, monkeypatch):
+    # after two presses, a slide and a press at (0.15, -0.15), yaw 0: the straight joint-space line to 3 cm over a slide at (-0.15, -0.1),
     # yaw 90 deg, tilts a corner of the sole into the cloth's margin, and the raised approach stops twice; to
-    # 1.5 cm higher the straight line keeps clear, and with the longer descent the action is quicker
+    # 1-2 cm higher the straight line keeps clear, and with the longer descent the action is quicker
     from skills.control.controller import HIGHER_DESCENTS, _straight_in_joint_space
     from skills.control.motion_plan import iron_plan
 
+    import skills.control.controller as controller
+
     surface = ClothSurface()
     q = ctrl.home_configuration()
-    for a in (IronAction("slide", (0.0, 0.1), (0.2, 0.05), math.atan2(-0.05, 0.2), 0.01, 1.2, 0.2),
+    monkeypatch.setattr(controller, "HIGHER_DESCENTS", ())  # the posture reached without them
+    for a in (IronAction("static", (0.05, -0.1), (0.05, -0.1), math.pi / 2, 0.01, 1.2, 0.2),
+              IronAction("static", (-0.1, 0.0), (-0.1, 0.0), 0.3, 0.01, 1.2, 0.2),
+              IronAction("slide", (0.0, 0.1), (0.2, 0.05), math.atan2(-0.05, 0.2), 0.01, 1.2, 0.2),
               IronAction("static", (0.15, -0.15), (0.15, -0.15), 0.0, 0.01, 1.2, 0.2)):
         q = ctrl.trajectory_for(a, q, surface=surface).final_positions
+    monkeypatch.undo()
     b = IronAction("slide", (-0.15, -0.1), (-0.15, 0.15), math.pi / 2, 0.01, 1.2, 0.2)
     standard = ctrl._with_branches(iron_plan(b, ctrl.iron_tool, ctrl.motion, (LIFT_HEIGHT, LIFT_HEIGHT)), q,
                                    ctrl.clearance, surface)
@@ -464,7 +470,7 @@ def test_a_descent_from_higher_when_the_straight_approach_dips_and_that_is_quick
     approach, descend = m.segment("approach").trajectory, m.segment("descend").trajectory
     assert _straight_in_joint_space(approach.positions)
     top = ctrl.soleplate_pose(descend.positions[0])[2, 3]
-    assert abs(top - (LIFT_HEIGHT + HIGHER_DESCENTS[0])) < 2e-3
+    assert min(abs(top - (LIFT_HEIGHT + dh)) for dh in HIGHER_DESCENTS) < 2e-3
     assert ctrl.sole_clearance.first_violation(approach.positions, surface) is None
     assert max(tilt_deg(ctrl.soleplate_pose(p)) for p in descend.positions) <= 2.0
     _check_limits(ctrl, descend)
