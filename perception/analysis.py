@@ -299,12 +299,13 @@ def ridge_height(hm: HeightMap, s: Segment, near: float = 0.008, far: float = 0.
     """How far the fused surface along the segment stands above both of its sides (m; noise about 0.05 mm).
 
     Along the segment each sample is the highest cell within ``halfwidth`` cells across it (a segment on a
-    wide fold's flank, or a few mm off a narrow crest, still reads the crest)."""
+    wide fold's flank, or a few mm off a narrow crest, still reads the crest). A side off the map (a wrinkle
+    within ``far`` of the work area's border) is not read: the crest stands above the side that is seen
+    (measured as 0 before, a 3 mm wrinkle 5 mm inside the border was dropped as flat albedo: tests/safety,
+    wrinkle_by_the_edge); 0 when neither is."""
     along = float(np.median(sample_along(hm.height, s, halfwidth)))
-    a, b = _side_medians(hm.height, hm.valid, s, hm.cell, near, far)
-    if a is None or b is None:
-        return 0.0
-    return along - max(a, b)
+    sides = [v for v in _side_medians(hm.height, hm.valid, s, hm.cell, near, far) if v is not None]
+    return along - max(sides) if sides else 0.0
 
 
 def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: HeightMap,
