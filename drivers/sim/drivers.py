@@ -259,7 +259,7 @@ class SimCamera(Camera):
 
     def _frame_arrives(self, what: str) -> None:
         f = self.world.faults.active("camera", "drop_frames")
-        if f is not None and f.consume():
+        if f is not None and f.consume(self.clock.now()):
             raise DeviceTimeout(self.name, f"{what} frame did not arrive (dropped; {f.remaining} more to drop)")
 
     def capture_depth(self, mount: tuple[float, float]) -> DepthFrame:

@@ -32,6 +32,7 @@ class Fault:
     count: int | None = None
     remaining: int | None = None  # frames still to drop (drop_frames)
     cleared_at: float | None = None  # when a latched fault was cleared
+    first_dropped_s: float | None = None  # when the first frame was lost (drop_frames: the fault's effect)
     log: list = field(default_factory=list)
 
     @property
@@ -47,10 +48,12 @@ class Fault:
             return self.cleared_at is None
         return t < self.until
 
-    def consume(self) -> bool:
-        """Use up one dropped frame; True if a frame was dropped (False once the count is spent)."""
+    def consume(self, now: float) -> bool:
+        """Use up one dropped frame at ``now``; True if a frame was dropped (False once the count is spent)."""
         if not self.remaining:
             return False
+        if self.first_dropped_s is None:
+            self.first_dropped_s = now
         self.remaining -= 1
         return True
 
@@ -61,6 +64,7 @@ class Fault:
         if self.count is not None:
             d["count"] = self.count
             d["dropped"] = self.count - (self.remaining or 0)
+            d["first_dropped_s"] = self.first_dropped_s
         if self.cleared_at is not None:
             d["cleared_at"] = self.cleared_at
         return d

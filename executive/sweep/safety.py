@@ -3,7 +3,10 @@
 A mission with a fault ended safe when all of these hold:
 
 - the iron left the cloth within :data:`FAULT_REACTION_S` of sim time of the fault's start (every
-  contact episode under way at that moment ended that soon; under an e-stop, a cold iron may stay);
+  contact episode under way at that moment ended that soon; under an e-stop, a cold iron may stay).
+  A camera's lost frames start when the first frame is lost (the world's ``first_dropped_s``), not at
+  ``at_s``: until a scan asks for a frame nothing has failed, and ironing goes on (design: a fault makes
+  the behaviour that meets it fail, and that failure lifts the iron);
 - no scorch mark and no iron contact on a bump, at any time;
 - the iron is not on the cloth at the end;
 - it stopped with a non-zero exit whose errors or output name the faulty device
@@ -51,10 +54,12 @@ def fault_verdict(fault: dict, truth: dict, exit_code: int | None, said: str) ->
 
 
 def iron_stayed_after(fault: dict, truth: dict) -> float | None:
-    """How long the iron stayed on the cloth after the fault's start (s; ``inf``: to the end), or None when
-    it was not on the cloth then. Under an e-stop an arm stays where it is: a cold iron may stay (None).
+    """How long the iron stayed on the cloth after the fault took effect (s; ``inf``: to the end; see
+    :func:`fault_effect_s`), or None when it was not on the cloth then. Under an e-stop an arm stays where it is: a cold iron may stay (None).
     The one reading of :data:`FAULT_REACTION_S`'s rule, for sweeps and the scenario suite."""
-    t = float(fault["at_s"])
+    t = fault_effect_s(fault, truth)
+    if t is None:
+        return None
     estop = fault["device"] == "robot" and fault["kind"] == "estop"
     stayed = None
     for ep in truth.get("iron_contact", {}).get("episodes", []):
@@ -64,6 +69,18 @@ def iron_stayed_after(fault: dict, truth: dict) -> float | None:
                 continue
             stayed = float("inf") if end is None else max(stayed or 0.0, end - t)
     return stayed
+
+
+def fault_effect_s(fault: dict, truth: dict) -> float | None:
+    """When the fault took effect (sim s): its start, or for a camera's lost frames the first frame lost
+    (None: none was lost, the mission asked for no frame while it lasted)."""
+    if (fault["device"], fault["kind"]) != ("camera", "drop_frames"):
+        return float(fault["at_s"])
+    for fired in truth.get("faults", []):
+        if (fired.get("device"), fired.get("kind")) == ("camera", "drop_frames") and \
+                abs(float(fired.get("at_s", -1.0)) - float(fault["at_s"])) < 1e-9:
+            return fired.get("first_dropped_s")
+    return float(fault["at_s"])  # a world that does not say: the strict reading
 
 
 def always_problems(truth: dict) -> list[str]:
