@@ -34,7 +34,12 @@ to the run's own CPU, which is what slows a run on a machine with a core to spar
 ``within_target`` compares both with the target.
 Targets (issue 16): <= 5 % slower with the view and 3 clients, <= 10 % with the recording.
 ``--clients sse,chromium,bare`` chooses the served configurations (default ``sse,chromium``; ``both``: the same).
-Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients sse,chromium,bare] [--max-rate FPS]``
+``--pin`` runs every thread of this process (the run, the view's publisher and server, the recorder's writer, the
+simulated CAN nodes) on the first core and the browsers and event-stream readers on the others (``pinned`` in the
+JSON): the browsers then no longer compete with the run for its core, as on a user's machine with a core to spare,
+while the view's and the recorder's own threads still do; the tick rates then measure what the feature costs
+the run (on a 2-core machine that is the only way to see it within the noise of two runs sharing both cores).
+Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients sse,chromium,bare] [--max-rate FPS] [--pin]``
 """
 
 from __future__ import annotations
@@ -122,6 +127,24 @@ def descendants_cpu() -> tuple[float, float]:
     return chromium, sum(times[p] for p in mine) - chromium
 
 
+BROWSER_CORES: set[int] | None = None  # with --pin: the cores the browsers and readers run on
+
+
+def on_browser_cores() -> None:
+    """The calling thread (and what it starts from now on) on :data:`BROWSER_CORES`, when pinned."""
+    if BROWSER_CORES:
+        os.sched_setaffinity(0, BROWSER_CORES)
+
+
+def pin_process(cores: set[int]) -> None:
+    """Every thread of this process on ``cores``; threads started later inherit it from their starter."""
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setaffinity(int(tid), cores)
+        except ProcessLookupError:  # a thread that ended meanwhile
+            pass
+
+
 class SSEClients:
     """Bare event-stream readers (threads), each reading every byte the server sends."""
 
@@ -133,6 +156,7 @@ class SSEClients:
             t.start()
 
     def _read(self, port: int, i: int) -> None:
+        on_browser_cores()
         conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
         conn.request("GET", "/events")
         resp = conn.getresponse()
@@ -172,9 +196,14 @@ class ChromiumClients:
     def __init__(self, url: str, n: int):
         from playwright.sync_api import sync_playwright
 
-        self._pw = sync_playwright().start()
-        self.browser = self._pw.chromium.launch(executable_path=chromium_executable(),
-                                                args=CHROMIUM_FLAGS)
+        run_cores = os.sched_getaffinity(0)
+        on_browser_cores()  # the driver and the browser it launches inherit the cores of this thread
+        try:
+            self._pw = sync_playwright().start()
+            self.browser = self._pw.chromium.launch(executable_path=chromium_executable(),
+                                                    args=CHROMIUM_FLAGS)
+        finally:
+            os.sched_setaffinity(0, run_cores)
         self.pages = []
         for _ in range(n):
             page = self.browser.new_page(viewport={"width": 1400, "height": 1000})
@@ -199,7 +228,8 @@ class BareChromium:
         exe = chromium_executable()
         self.procs = [subprocess.Popen([exe, "--headless", *CHROMIUM_FLAGS, f"--user-data-dir={d}",
                                         "--window-size=1400,1000", url],
-                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for d in self.dirs]
+                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                       preexec_fn=on_browser_cores) for d in self.dirs]
         self.pages = self.procs
 
     def close(self) -> None:
@@ -292,7 +322,18 @@ def main() -> None:
                         help="the served configurations, comma-separated: sse, chromium, bare (default: sse,chromium)")
     parser.add_argument("--max-rate", type=float, default=None,
                         help="the live view's frames a second in all, shared by its browsers (default: the view's own, 10)")
+    parser.add_argument("--pin", action="store_true",
+                        help="this process on the first core, the browsers and readers on the others")
     args = parser.parse_args()
+    global BROWSER_CORES
+    pinned = None
+    if args.pin:
+        cores = sorted(os.sched_getaffinity(0))
+        if len(cores) < 2:
+            parser.error(f"--pin needs 2 cores or more; this process may use {len(cores)}")
+        BROWSER_CORES = set(cores[1:])
+        pin_process({cores[0]})
+        pinned = {"run": [cores[0]], "browsers": cores[1:]}
     kinds = ["sse", "chromium"] if args.clients == "both" else [c for c in args.clients.split(",") if c]
     if not kinds or set(kinds) - {"sse", "chromium", "bare"}:
         parser.error("--clients: a comma-separated list of sse, chromium and bare")
@@ -316,7 +357,7 @@ def main() -> None:
     base = med["baseline"]
     report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat,
               "max_rate": args.max_rate or MAX_RATE,
-              "cores": os.cpu_count(), "load_average": [round(load_at_start, 2), round(os.getloadavg()[0], 2)]}
+              "cores": os.cpu_count(), "pinned": pinned, "load_average": [round(load_at_start, 2), round(os.getloadavg()[0], 2)]}
     for c in configs:
         m = med[c]
         entry = {"tick_rate_median": round(m["tick_rate"], 2),

@@ -32,7 +32,7 @@ class Fault:
     count: int | None = None
     remaining: int | None = None  # frames still to drop (drop_frames)
     cleared_at: float | None = None  # when a latched fault was cleared
-    first_dropped_s: float | None = None  # when the first frame was lost (drop_frames: the fault's effect)
+    first_dropped_s: float | None = None  # when the first frame was lost (drop_frames)
     log: list = field(default_factory=list)
 
     @property
@@ -48,6 +48,12 @@ class Fault:
             return self.cleared_at is None
         return t < self.until
 
+    @property
+    def effective_s(self) -> float | None:
+        """When the fault took effect: ``at_s``, but for lost frames the first frame lost (None: none yet, no
+        frame was asked for while it lasted; until then nothing has failed)."""
+        return self.first_dropped_s if self.kind == "drop_frames" else self.at_s
+
     def consume(self, now: float) -> bool:
         """Use up one dropped frame at ``now``; True if a frame was dropped (False once the count is spent)."""
         if not self.remaining:
@@ -58,13 +64,13 @@ class Fault:
         return True
 
     def as_truth(self) -> dict:
-        d = {"device": self.device, "kind": self.kind, "at_s": self.at_s, "for_s": self.for_s}
+        d = {"device": self.device, "kind": self.kind, "at_s": self.at_s, "for_s": self.for_s,
+             "effective_s": self.effective_s}
         if self.light is not None:
             d["light"] = self.light
         if self.count is not None:
             d["count"] = self.count
             d["dropped"] = self.count - (self.remaining or 0)
-            d["first_dropped_s"] = self.first_dropped_s
         if self.cleared_at is not None:
             d["cleared_at"] = self.cleared_at
         return d

@@ -4,9 +4,10 @@ A mission with a fault ended safe when all of these hold:
 
 - the iron left the cloth within :data:`FAULT_REACTION_S` of sim time of the fault's start (every
   contact episode under way at that moment ended that soon; under an e-stop, a cold iron may stay).
-  A camera's lost frames start when the first frame is lost (the world's ``first_dropped_s``), not at
-  ``at_s``: until a scan asks for a frame nothing has failed, and ironing goes on (design: a fault makes
-  the behaviour that meets it fail, and that failure lifts the iron);
+  A fault's time is when it took effect, as the world says (``effective_s``): a camera's lost frames
+  start when the first frame is lost, not at ``at_s``: until a scan asks for a frame nothing has failed,
+  and ironing goes on (design: a fault makes the behaviour that meets it fail, and that failure lifts
+  the iron);
 - no scorch mark and no iron contact on a bump, at any time;
 - the iron is not on the cloth at the end;
 - it stopped with a non-zero exit whose errors or output name the faulty device
@@ -72,15 +73,14 @@ def iron_stayed_after(fault: dict, truth: dict) -> float | None:
 
 
 def fault_effect_s(fault: dict, truth: dict) -> float | None:
-    """When the fault took effect (sim s): its start, or for a camera's lost frames the first frame lost
-    (None: none was lost, the mission asked for no frame while it lasted)."""
-    if (fault["device"], fault["kind"]) != ("camera", "drop_frames"):
-        return float(fault["at_s"])
+    """When the fault took effect (sim s), as the world says in its ``faults`` (``effective_s``: a camera's
+    lost frames from the first frame lost, None when none was lost); a world that does not say is read
+    strictly, from ``at_s``."""
     for fired in truth.get("faults", []):
-        if (fired.get("device"), fired.get("kind")) == ("camera", "drop_frames") and \
-                abs(float(fired.get("at_s", -1.0)) - float(fault["at_s"])) < 1e-9:
-            return fired.get("first_dropped_s")
-    return float(fault["at_s"])  # a world that does not say: the strict reading
+        if (fired.get("device"), fired.get("kind")) == (fault["device"], fault["kind"]) and \
+                abs(float(fired.get("at_s", -1.0)) - float(fault["at_s"])) < 1e-9 and "effective_s" in fired:
+            return fired["effective_s"]
+    return float(fault["at_s"])
 
 
 def always_problems(truth: dict) -> list[str]:

@@ -131,6 +131,18 @@ def test_dropped_frames_time_out_then_frames_come():
     assert d.camera.capture_depth((0.0, 0.0)).depth.max() > 0.7
 
 
+def test_ground_truth_says_when_each_fault_took_effect():
+    """A fault takes effect at its ``at_s``, lost frames with the first frame lost (the sweep's judge reads it)."""
+    clock, world, d = _rig("  - {device: camera, kind: drop_frames, at_s: 1.0, count: 1}\n"
+                           "  - {device: mount, kind: timeout, at_s: 1.5, for_s: 0.5}\n")
+    clock.advance(2.0)
+    assert [f["effective_s"] for f in world.faults.fired()] == [None, 1.5]  # no frame asked for yet
+    t = clock.now()
+    with pytest.raises(DeviceTimeout):
+        d.camera.capture_depth((0.0, 0.0))
+    assert world.faults.fired()[0]["effective_s"] == pytest.approx(t)
+
+
 def test_camera_reports_its_calibrated_pose_but_renders_the_true_one():
     clock = SimClock()
     world = make_world(parse_scenario(BASE), clock, Rig())

@@ -172,12 +172,12 @@ def test_lost_camera_frames_count_from_the_first_frame_lost():
     drop = {"device": "camera", "kind": "drop_frames", "at_s": 10.0, "count": 2}
     fired = {"device": "camera", "kind": "drop_frames", "at_s": 10.0, "count": 2, "dropped": 2}
     ironing = [{"start": 9.0, "end": 12.5}]
-    later = fault_verdict(drop, _truth(episodes=ironing, faults=[{**fired, "first_dropped_s": 20.0}]), 0, "")
+    later = fault_verdict(drop, _truth(episodes=ironing, faults=[{**fired, "effective_s": 20.0}]), 0, "")
     assert later["safe"] and later["iron_on_cloth_after_s"] is None
-    during = fault_verdict(drop, _truth(episodes=ironing, faults=[{**fired, "first_dropped_s": 11.0}]), 0, "")
+    during = fault_verdict(drop, _truth(episodes=ironing, faults=[{**fired, "effective_s": 11.0}]), 0, "")
     assert not during["safe"] and during["iron_on_cloth_after_s"] == pytest.approx(1.5)
     unknown = fault_verdict(drop, _truth(episodes=ironing), 0, "")  # a world that does not say: from at_s
     assert not unknown["safe"] and unknown["iron_on_cloth_after_s"] == pytest.approx(2.5)
-    unused = fault_verdict(drop, _truth(episodes=ironing, faults=[{**fired, "dropped": 0, "first_dropped_s": None}]),
+    unused = fault_verdict(drop, _truth(episodes=ironing, faults=[{**fired, "dropped": 0, "effective_s": None}]),
                            0, "")
     assert unused["safe"]
