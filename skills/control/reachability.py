@@ -22,6 +22,12 @@ from .poses import gripper_down_pose, sole_pose
 
 _YAWS = np.linspace(-math.pi, math.pi, 8, endpoint=False)
 
+# Seed grids built in this process, by everything a grid is a function of (the rig, the tool, its IK's posture
+# and the grid): a solve is a function of its target, seed and these alone (FrameIK.solve sets the whole state
+# from the seed), so a second mission in the same process (a sweep's worker, a test session, a notebook)
+# reuses the grid instead of its 3 x ~1.7 s of IK. The arrays are read-only: a caller cannot change them.
+_GRIDS: dict[tuple, dict] = {}
+
 
 class BaxterReach:
     """Implements the planners' ``Reach`` protocol on a :class:`BaxterController`."""
@@ -86,8 +92,16 @@ class BaxterReach:
         ik = tool.ik
         home = self.c.home_configuration()
         xs, ys = self._grid()
-        frame_pose = sole_pose if tool.kind == "iron" else gripper_down_pose
         z = self.c.motion.surface_z + (0.0 if tool.kind == "iron" else self.c.motion.grasp_height)
+        key = (repr(self.c.rig), tool.kind, tool.arm, ik.frame, ik.nominal.tobytes(), ik.posture_weight,
+               home.tobytes(), xs.tobytes(), ys.tobytes(), z)
+        if key not in _GRIDS:
+            _GRIDS[key] = self._solve_grid(ik, tool.kind, home, xs, ys, z)
+        self._seeds[(tool.kind, tool.arm)] = _GRIDS[key]
+
+    def _solve_grid(self, ik, kind: str, home: np.ndarray, xs: np.ndarray, ys: np.ndarray, z: float) -> dict:
+        """The seed grid by flood fill: {(i, j, yaw index): q}, read-only arrays."""
+        frame_pose = sole_pose if kind == "iron" else gripper_down_pose
         home_xy = self.c.model.pose(ik.frame, home)[:2, 3]
         home_yaw = float(np.arctan2(self.c.model.pose(ik.frame, home)[1, 0], self.c.model.pose(ik.frame, home)[0, 0]))
         # yaws outward from the home yaw, so that each yaw can be seeded by its solved neighbour yaw
@@ -102,18 +116,19 @@ class BaxterReach:
                 near = [seeds[(n, k)] for n in ((i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1)) if (n, k) in seeds]
                 for kk, dk in (((k - 1) % n_yaw, 1), ((k + 1) % n_yaw, -1)):
                     if ((i, j), kk) in seeds:
-                        near += self._w2_turned(tool, seeds[((i, j), kk)], dk * 2 * math.pi / n_yaw)
+                        near += self._w2_turned(ik.arm, seeds[((i, j), kk)], dk * 2 * math.pi / n_yaw)
                 for seed in (near[:4] or [home]):
                     res = ik.solve(frame_pose(xs[i], ys[j], z, yaw), seed, max_iterations=60)
                     if res.reached:
                         seeds[((i, j), k)] = res.q
                         break
-        # re-key by cell for lookup
-        self._seeds[(tool.kind, tool.arm)] = {(c[0], c[1], k): q for (c, k), q in seeds.items()}
+        for q in seeds.values():
+            q.setflags(write=False)
+        return {(c[0], c[1], k): q for (c, k), q in seeds.items()}  # re-keyed by cell for lookup
 
-    def _w2_turned(self, tool, q, dyaw) -> list[np.ndarray]:
-        """``q`` with the arm's w2 turned by -dyaw and +dyaw (whichever stay within the limits)."""
-        k = self.c.model.arm_slice(tool.arm).start + 6
+    def _w2_turned(self, arm: str, q, dyaw) -> list[np.ndarray]:
+        """``q`` with ``arm``'s w2 turned by -dyaw and +dyaw (whichever stay within the limits)."""
+        k = self.c.model.arm_slice(arm).start + 6
         out = []
         for sign in (-1.0, 1.0):
             q2 = q.copy()
@@ -128,7 +143,7 @@ class BaxterReach:
         for dk in (2, -2, 4):
             kk_yaw = yaw + dk * (2 * math.pi / len(_YAWS))
             for q in self.nearest_seeds(tool, xy, kk_yaw)[:1]:
-                out += self._w2_turned(tool, q, dk * (2 * math.pi / len(_YAWS)))
+                out += self._w2_turned(tool.arm, q, dk * (2 * math.pi / len(_YAWS)))
         return out
 
     def nearest_seeds(self, tool, xy, yaw) -> list[np.ndarray]:

@@ -71,8 +71,9 @@ def test_an_action_outside_the_work_area_is_refused_before_any_ik(ctrl):
 
 
 def test_an_unreachable_action_is_refused_with_the_residual():
-    # a work area far larger than the arm's reach, so that the IK is what refuses
-    ctrl = BaxterController(Rig(work_area_min=(-2.0, -2.0), work_area_max=(2.0, 2.0)))
+    # a work area stretched beyond the arm's reach, so that the IK is what refuses (only as far as the
+    # action: the reach's seed grid covers the whole area, 1849 cells a yaw for 4 x 4 m took 75 s)
+    ctrl = BaxterController(Rig(work_area_min=(-0.3, -0.3), work_area_max=(1.5, 0.7)))
     result = ctrl.trajectory_for(_slide((1.2, 0.6), (1.4, 0.6)), ctrl.home_configuration())
     assert isinstance(result, Unreachable) and not result.ok
     assert result.residual > 0.002 and "unreachable" in result.reason
@@ -474,3 +475,18 @@ def test_a_descent_from_higher_when_the_straight_approach_dips_and_that_is_quick
     assert ctrl.sole_clearance.first_violation(approach.positions, surface) is None
     assert max(tilt_deg(ctrl.soleplate_pose(p)) for p in descend.positions) <= 2.0
     _check_limits(ctrl, descend)
+
+
+def test_the_reach_seed_grid_is_built_once_a_process_for_the_same_rig_and_tool():
+    """A second controller of the same rig reuses the first one's seed grid (read-only: no caller can change
+    it); another rig gets its own."""
+    first, second = BaxterController(RIG), BaxterController(RIG)
+    iron = first.tool("iron")
+    a = first.reach.nearest_seeds(iron, (0.1, 0.0), 0.0)
+    b = second.reach.nearest_seeds(second.tool("iron"), (0.1, 0.0), 0.0)
+    assert a and all(x is y for x, y in zip(a, b))
+    with pytest.raises(ValueError):
+        a[0][0] = 0.0
+    moved = BaxterController(Rig(work_area_min=(-0.3, -0.3), work_area_max=(0.3, 0.2)))
+    c = moved.reach.nearest_seeds(moved.tool("iron"), (0.1, 0.0), 0.0)
+    assert c and not any(x is y for x, y in zip(a, c))

@@ -162,11 +162,11 @@ def ray_head():
 
 
 def test_the_same_seeds_give_the_same_records_locally_and_on_ray(tmp_path, ray_head):
-    seeds = ",".join(map(str, QUICK_SEEDS))
+    seeds = ",".join(map(str, QUICK_SEEDS[:2]))  # one mission a CPU: each backend runs two at once
     out = tmp_path / "out"
     args = [TREE, "--seeds", seeds, "--hardware", "sim_direct", "--reports", "none", "--out", str(out)]
     code, local = sweep(*args, "--jobs", "2")
-    assert local["run"]["backend"] == "processes" and local["totals"]["missions"] == 4
+    assert local["run"]["backend"] == "processes" and local["totals"]["missions"] == 2
     ray = subprocess.run([PYTHON, "-m", "executive.cli", "sweep", *args, "--ray", ray_head.address], cwd=ROOT,
                          env=ray_head.env,
                          capture_output=True, text=True, timeout=1200)
