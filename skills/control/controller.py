@@ -89,17 +89,6 @@ def _with_overrun(a: IronAction, fraction: float) -> IronAction | None:
     return replace(a, start=start, end=end)
 
 
-def _straight_in_joint_space(positions: np.ndarray, tol: float = 1e-6) -> bool:
-    """Whether the samples all lie on the joint-space line from the first to the last."""
-    d = positions[-1] - positions[0]
-    n = float(np.linalg.norm(d))
-    if n < tol:
-        return bool(np.max(np.abs(positions - positions[0])) < tol)
-    rel = positions - positions[0]
-    off = rel - np.outer(rel @ (d / n), d / n)
-    return bool(np.max(np.abs(off)) < tol)
-
-
 class BaxterController:
     """Turns :class:`IronAction` / :class:`PullAction` into :class:`Motion` s for Baxter.
 
@@ -233,11 +222,13 @@ class BaxterController:
 
     # ---------------------------------------------------------------- motions
     def trajectory_for(self, action, q_start, *, iron_on_rest: bool | None = None,
-                       surface: ClothSurface | None = None) -> MotionResult:
+                       surface: ClothSurface | None = None, lift_extra: float = 0.0) -> MotionResult:
         """The motion of one planned action (iron, pull, rest or park) from joint state ``q_start``, or why it
         cannot be done. ``iron_on_rest``: where the iron is when the action starts (default: now,
         :attr:`iron_on_rest`). ``surface``: how high the cloth stands (default: flat, with the allowance of
-        :mod:`skills.control.contact`); outside planned contact the sole's footprint keeps above it."""
+        :mod:`skills.control.contact`); outside planned contact the sole's footprint keeps above it.
+        ``lift_extra``: an iron action's lift ends this much higher (m, at most ``LIFT_MAX`` above the cloth),
+        for the next action's approach (the planner's look-ahead, :mod:`skills.planning.iteration`)."""
         self.home_configuration()
         surface = surface if surface is not None else ClothSurface(surface_z=self.motion.surface_z)
         q0 = self.as_q(q_start)
@@ -279,7 +270,9 @@ class BaxterController:
             bad = unsafe(action) or outside_work_area(self.rig, action)
             if bad:
                 return Unreachable(f"{action.label}: {bad}", segment="check")
-            return self._iron_with_fallbacks(action, q0, surface)
+            if not 0.0 <= lift_extra <= LIFT_MAX:
+                raise ValueError(f"lift_extra must be in [0, {LIFT_MAX}] m, not {lift_extra}")
+            return self._iron_with_fallbacks(action, q0, surface, lift_extra)
         raise TypeError(f"trajectory_for takes an iron, pull, rest or park action, not {type(action).__name__}")
 
     def lift_off(self, q_current, height: float | None = None) -> MotionResult:
@@ -335,7 +328,8 @@ class BaxterController:
                                                self.rate, lower=self.model.lower, upper=self.model.upper)
         return JointTrajectory(self.joint_names, times, pos, vel, label)
 
-    def _iron_with_fallbacks(self, a: IronAction, q0: np.ndarray, surface: ClothSurface) -> MotionResult:
+    def _iron_with_fallbacks(self, a: IronAction, q0: np.ndarray, surface: ClothSurface,
+                             lift_extra: float = 0.0) -> MotionResult:
         """The motion of ``a``; for a slide that cannot be done as planned, in turn: the overrun past
         its wrinkle (``a.covers``) halved, then none; then the same slide run the other way (V-point
         leading the other way), with the same overruns. The wrinkle itself is never shortened, and
@@ -343,7 +337,7 @@ class BaxterController:
         cm apart, so the path between them can still fail -- measured on 217 random single slides
         from home (bench-like sweep, seed 5): 7 failed as planned (at the near corners, or where the
         wrist would have to change IK branch mid-slide), 2 after these fallbacks."""
-        first = self._iron_motion(a, q0, surface)
+        first = self._iron_motion(a, q0, surface, lift_extra)
         if first.ok or a.kind != "slide":
             return first
         for variant, how in ((a, ""), (a.reversed(), "run the other way, ")):
@@ -351,16 +345,18 @@ class BaxterController:
                 shorter = _with_overrun(variant, fraction)
                 if shorter is None:
                     continue
-                retry = self._iron_motion(shorter, q0, surface)
+                retry = self._iron_motion(shorter, q0, surface, lift_extra)
                 if retry.ok:
                     overrun = "" if fraction == 1.0 else f"overrun shortened to {100 * fraction:.0f}%, "
                     return replace(retry, note=f"{how}{overrun}as planned it failed: {first.reason}")
         return first
 
-    def _iron_motion(self, a: IronAction, q0: np.ndarray, surface: ClothSurface | None = None) -> MotionResult:
+    def _iron_motion(self, a: IronAction, q0: np.ndarray, surface: ClothSurface | None = None,
+                     lift_extra: float = 0.0) -> MotionResult:
         surface = surface if surface is not None else ClothSurface(surface_z=self.motion.surface_z)
         c = self.sole_clearance
-        lifts = (surface.lift_over(a.start, c.radius, c.margin), surface.lift_over(a.end, c.radius, c.margin))
+        end_lift = surface.lift_over(a.end, c.radius, c.margin)
+        lifts = (surface.lift_over(a.start, c.radius, c.margin), max(end_lift, min(end_lift + lift_extra, LIFT_MAX)))
         first = self._with_branches(iron_plan(a, self.iron_tool, self.motion, lifts), q0, self.clearance, surface)
         if first.ok:
             return self._quicker_from_higher(a, q0, surface, lifts, first)
@@ -380,7 +376,7 @@ class BaxterController:
         (measured: a slide's approach and descent 2.79 -> 2.04 s from 1.5 cm higher; from 3 cm higher it
         never paid off).
         The descent is the same vertical line, only longer: flat, checked like every other."""
-        if _straight_in_joint_space(motion.segment("approach").trajectory.positions):
+        if motion.segment("approach").straight_in_joint_space():
             return motion
         best = motion
         for dh in HIGHER_DESCENTS:

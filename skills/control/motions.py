@@ -47,6 +47,18 @@ class MotionSegment:
     def end(self) -> float:
         return self.start + self.duration
 
+    def straight_in_joint_space(self, tol: float = 1e-6) -> bool:
+        """Whether every sample lies on the joint-space line from the first to the last (a straight
+        joint-space transit, the quickest route between two postures)."""
+        positions = self.trajectory.positions
+        d = positions[-1] - positions[0]
+        n = float(np.linalg.norm(d))
+        if n < tol:
+            return bool(np.max(np.abs(positions - positions[0])) < tol)
+        rel = positions - positions[0]
+        off = rel - np.outer(rel @ (d / n), d / n)
+        return bool(np.max(np.abs(off)) < tol)
+
 
 @dataclass(frozen=True)
 class Motion:

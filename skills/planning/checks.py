@@ -40,9 +40,10 @@ class Reach(Protocol):
 class Motions(Protocol):
     """What the planners ask of a controller to give each action its motion (``BaxterController`` is one)."""
 
-    def trajectory_for(self, action, q_start, *, iron_on_rest: bool = False, surface=None):
+    def trajectory_for(self, action, q_start, *, iron_on_rest: bool = False, surface=None, lift_extra: float = 0.0):
         """The motion of ``action`` from joint positions ``q_start``: an object with ``ok`` (and then
-        ``duration``, ``final_positions``) or ``reason``."""
+        ``duration``, ``final_positions``) or ``reason``. ``lift_extra``: an iron action's lift ends this
+        much higher."""
 
     def home_configuration(self):
         """The joint positions of both arms at their parks."""

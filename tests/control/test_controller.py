@@ -336,9 +336,9 @@ def test_a_slide_whose_overrun_cannot_be_done_is_done_with_a_shorter_one(ctrl, m
     # its start's overrun was refused on the way down at the 5 cm lift; at 3 cm it is done as planned, so the
     # refusal is made here: the slide as planned, and only it, cannot be done
     planned = ctrl._iron_motion
-    monkeypatch.setattr(ctrl, "_iron_motion", lambda b, q, surface=None: (
+    monkeypatch.setattr(ctrl, "_iron_motion", lambda b, q, surface=None, lift_extra=0.0: (
         Unreachable("refused as planned (test)", segment="descend") if (b.start, b.end) == (a.start, a.end)
-        else planned(b, q, surface)))
+        else planned(b, q, surface, lift_extra)))
     assert not ctrl._iron_motion(a, q0).ok
     m = ctrl.trajectory_for(a, q0)
     assert m.ok and "overrun shortened" in m.note
@@ -447,7 +447,7 @@ def test_a_descent_from_higher_when_the_straight_approach_dips_and_that_is_quick
     # after two presses, a slide and a press at (0.15, -0.15), yaw 0: the straight joint-space line to 3 cm over a slide at (-0.15, -0.1),
     # yaw 90 deg, tilts a corner of the sole into the cloth's margin, and the raised approach stops twice; to
     # 1-2 cm higher the straight line keeps clear, and with the longer descent the action is quicker
-    from skills.control.controller import HIGHER_DESCENTS, _straight_in_joint_space
+    from skills.control.controller import HIGHER_DESCENTS
     from skills.control.motion_plan import iron_plan
 
     import skills.control.controller as controller
@@ -464,13 +464,46 @@ def test_a_descent_from_higher_when_the_straight_approach_dips_and_that_is_quick
     b = IronAction("slide", (-0.15, -0.1), (-0.15, 0.15), math.pi / 2, 0.01, 1.2, 0.2)
     standard = ctrl._with_branches(iron_plan(b, ctrl.iron_tool, ctrl.motion, (LIFT_HEIGHT, LIFT_HEIGHT)), q,
                                    ctrl.clearance, surface)
-    assert standard.ok and not _straight_in_joint_space(standard.segment("approach").trajectory.positions)
+    assert standard.ok and not standard.segment("approach").straight_in_joint_space()
     m = ctrl.trajectory_for(b, q, surface=surface)
     assert m.ok and m.duration < standard.duration - 0.2, (m.duration, standard.duration)
     approach, descend = m.segment("approach").trajectory, m.segment("descend").trajectory
-    assert _straight_in_joint_space(approach.positions)
+    assert m.segment("approach").straight_in_joint_space()
     top = ctrl.soleplate_pose(descend.positions[0])[2, 3]
     assert min(abs(top - (LIFT_HEIGHT + dh)) for dh in HIGHER_DESCENTS) < 2e-3
     assert ctrl.sole_clearance.first_violation(approach.positions, surface) is None
     assert max(tilt_deg(ctrl.soleplate_pose(p)) for p in descend.positions) <= 2.0
     _check_limits(ctrl, descend)
+
+
+def test_a_lift_raised_for_the_next_approach_when_that_is_quicker(ctrl, monkeypatch):
+    # two presses (layout of the look-ahead's measurement): from the first one's 3 cm lift the straight
+    # joint-space line to the second dips, and its route over the floor stops on the way; from a lift 1-2 cm
+    # higher the line keeps clear, and the pair is quicker. The chain stays consistent and checked.
+    import skills.planning.iteration as iteration
+    from skills.planning.ironing import IroningPlan
+
+    a = IronAction("static", (0.006, 0.162), (0.006, 0.162), -2.236, 0.01, 1.2, 0.2, wrinkle=0)
+    b = IronAction("static", (0.224, -0.068), (0.224, -0.068), -0.482, 0.01, 1.2, 0.2, wrinkle=1)
+    surface = ClothSurface()
+
+    def steps():
+        plan = iteration._ironing_motions(IroningPlan((a, b)), iteration._WithSurface(ctrl, surface),
+                                          ctrl.home_configuration(), RIG, False)
+        return [m for _, m in plan.steps]
+
+    with monkeypatch.context() as m:
+        m.setattr(iteration, "LOOKAHEAD_LIFTS", ())
+        plain = steps()
+    ahead = steps()
+    assert len(plain) == len(ahead) == 2
+    assert not plain[1].segment("approach").straight_in_joint_space()
+    assert ahead[1].segment("approach").straight_in_joint_space()
+    assert sum(s.duration for s in ahead) < sum(s.duration for s in plain) - 0.2
+    top = ctrl.soleplate_pose(ahead[0].final_positions)[2, 3]
+    assert LIFT_HEIGHT + 5e-3 < top <= LIFT_MAX + 1e-6
+    assert np.allclose(ahead[1].segments[0].trajectory.positions[0], ahead[0].final_positions)
+    lift = ahead[0].segment("lift").trajectory
+    assert max(tilt_deg(ctrl.soleplate_pose(p)) for p in lift.positions) <= 2.0
+    assert ctrl.sole_clearance.first_violation(ahead[1].segment("approach").trajectory.positions, surface) is None
+    _check_limits(ctrl, lift)

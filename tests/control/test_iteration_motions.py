@@ -13,11 +13,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pytest
 
 from drivers.rig import Rig
 from skills.planning import PlannerConfig
 from skills.planning.actions import IronAction, ParkAction
-from skills.planning.iteration import plan_iteration
+from skills.planning.iteration import LOOKAHEAD_LIFTS, plan_iteration
 from skills.planning.targets import Targets, WrinkleTarget
 
 HOME = np.zeros(14)
@@ -34,11 +35,12 @@ class _Motion:
 class _Controller:
     """Presses end away from home (q[0] = 1); ``from_home_only`` presses start only at home; ``bad_yaw``
     presses at that yaw are refused from anywhere; ``refuse`` refuses every press; a press at ``slow_yaw``
-    takes 2 s longer."""
+    takes 2 s longer; ``from_high_only`` presses start only at home or where a press lifted higher ended
+    (``lift_extra``: q[1] says how much, and it takes as much longer)."""
 
-    def __init__(self, from_home_only=(), bad_yaw=None, refuse=False, slow_yaw=None):
+    def __init__(self, from_home_only=(), bad_yaw=None, refuse=False, slow_yaw=None, from_high_only=()):
         self.from_home_only, self.bad_yaw, self.refuse = set(from_home_only), bad_yaw, refuse
-        self.slow_yaw = slow_yaw
+        self.slow_yaw, self.from_high_only = slow_yaw, set(from_high_only)
 
     def home_configuration(self):
         return HOME.copy()
@@ -52,13 +54,15 @@ class _Controller:
         if isinstance(action, ParkAction):
             return _Motion(True, HOME.copy())
         end = HOME.copy()
-        end[0] = 1.0
+        end[0], end[1] = 1.0, kw.get("lift_extra", 0.0)
         if self.refuse or (self.bad_yaw is not None and abs(action.yaw - self.bad_yaw) < 1e-6):
             return _Motion(False, q, f"{action.label}: approach: unreachable")
         if action.wrinkle in self.from_home_only and np.any(q != HOME):
             return _Motion(False, q, f"{action.label}: approach: pose unreachable from here")
+        if action.wrinkle in self.from_high_only and np.any(q != HOME) and q[1] <= 0.0:
+            return _Motion(False, q, f"{action.label}: approach: dips below the floor from here")
         slow = self.slow_yaw is not None and abs(action.yaw - self.slow_yaw) < 1e-6
-        return _Motion(True, end, duration=6.0 if slow else 4.0)
+        return _Motion(True, end, duration=(6.0 if slow else 4.0) + end[1])
 
 
 def _plan(controller, wrinkles):
@@ -75,6 +79,15 @@ def test_an_action_refused_from_the_last_posture_is_done_from_the_park():
     plan = _plan(_Controller(from_home_only={1}), [_press(-0.1, 0.0), _press(0.1, 0.0, 0.8)])
     steps = [type(a).__name__ + (f" {a.wrinkle}" if isinstance(a, IronAction) else "") for a, _ in plan.ironing.steps]
     assert steps == ["IronAction 0", "ParkAction", "IronAction 1", "ParkAction"]
+    assert plan.left == ()
+
+
+def test_an_action_refused_from_the_last_posture_is_done_after_a_higher_lift_rather_than_a_park():
+    plan = _plan(_Controller(from_high_only={1}), [_press(-0.1, 0.0), _press(0.1, 0.0, 0.8)])
+    steps = [type(a).__name__ + (f" {a.wrinkle}" if isinstance(a, IronAction) else "") for a, _ in plan.ironing.steps]
+    assert steps == ["IronAction 0", "IronAction 1", "ParkAction"]
+    first = plan.ironing.steps[0][1]
+    assert first.final_positions[1] == pytest.approx(LOOKAHEAD_LIFTS[0])  # the first lift that lets it start
     assert plan.left == ()
 
 
