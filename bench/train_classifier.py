@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
 from pathlib import Path
 
@@ -56,12 +57,73 @@ def training_scenes(data: Path, mixed: int, per_class: int, more: dict | None = 
     return dirs
 
 
+RESIDUAL_SEED = 1700  # training seeds of the residual scenes (bench/scenes.py: training seeds are >= 1000)
+# what the iron leaves of a wrinkle, as a fraction of its height: one slide pass multiplies it by 0.08, a
+# 0.6-1.2 s press by 0.37-0.14 (drivers/sim/scenario.py, slide_pass_factor, press_tau_s 0.6 s)
+RESIDUAL_FRACTION = (0.04, 0.15)
+
+
+def residual_scene(data: Path, seed: int) -> Path:
+    """A simulator scene of the whole envelope (``random_scenario(seed)``) in which each wrinkle, with
+    probability 1/2 (at least one), is what the iron left of it: its height times a fraction drawn from
+    :data:`RESIDUAL_FRACTION` (``sim_residual_SEED`` under ``data``, rendered on first use). The renderer's
+    label marks only what still stands 0.5 mm; the rest is the scene's negatives (:func:`negatives_of`)."""
+    import dataclasses
+
+    import numpy as np
+    import yaml
+
+    from drivers.sim.generator import random_scenario
+    from drivers.sim.scan import render_scan
+
+    sc = _sibling("scenes")
+    out = data / f"sim_residual_{seed}"
+    stamp = {"source": "sim", "seed": seed, "keywords": {"residual_fraction": list(RESIDUAL_FRACTION)},
+             "renderer": sc._fingerprint("sim")}
+    f = out / "render.json"
+    if f.is_file() and (out / "label.png").is_file() and json.loads(f.read_text()) == stamp:
+        return out
+    if out.exists():
+        shutil.rmtree(out)
+    scenario = random_scenario(seed)
+    rng = np.random.default_rng([seed, 17])
+    n = len(scenario.wrinkles)
+    left = rng.random(n) < 0.5
+    if n and not left.any():
+        left[rng.integers(n)] = True
+    wrinkles = tuple(dataclasses.replace(w, height=w.height * float(rng.uniform(*RESIDUAL_FRACTION))) if lft else w
+                     for w, lft in zip(scenario.wrinkles, left))
+    scenario = dataclasses.replace(scenario, wrinkles=wrinkles)
+    render_scan(scenario, out)
+    (out / "scenario.yaml").write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))
+    f.write_text(json.dumps(stamp))
+    return out
+
+
+def negatives_of(scene: Path) -> list:
+    """The table-frame segments ((x0, y0), (x1, y1), halfwidth) of the scene's wrinkles that stand below the
+    label's limit (``bench/scoring.py`` MIN_HEIGHT, 0.5 mm) and ride on no bump: known not to be wrinkles.
+    Half-width as the label's, max(2 mm, width / 3)."""
+    truth = json.loads((scene / "truth.json").read_text())
+    limit = _sibling("scoring").MIN_HEIGHT
+    out = []
+    for w in truth.get("wrinkles", []):
+        if w.get("on_bump") or w.get("max_height", w.get("height", 1.0)) >= limit:
+            continue
+        line = w.get("polyline") or [w["p0"], w["p1"]]
+        hw = max(0.002, w.get("width", 0.0) / 3)
+        out += [(tuple(a), tuple(b), hw) for a, b in zip(line[:-1], line[1:])]
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mixed", type=int, default=16, help="scenes of the whole envelope, per renderer")
     ap.add_argument("--per-class", type=int, default=3, help="scenes of each condition class, per renderer")
     ap.add_argument("--more", nargs="*", default=[], metavar="SOURCE/CLASS=N",
                     help="N more scenes of one class from one renderer (sim/striped=3), repeatable")
+    ap.add_argument("--residual", type=int, default=0,
+                    help="simulator scenes in which some wrinkles are what the iron left of them (negatives)")
     ap.add_argument("--data", default="/tmp/ironing-train", help="where rendered scenes are cached")
     ap.add_argument("--out", default=str(ROOT / "perception/models/wrinkle_svm.npz"))
     ap.add_argument("--components", type=int, default=300)
@@ -71,12 +133,15 @@ def main(argv=None) -> int:
                     help="the model also reads the fused surface's ridge features (perception.classifier.height_ridges)")
     args = ap.parse_args(argv)
     dirs = training_scenes(Path(args.data), args.mixed, args.per_class, parse_more(args.more))
+    dirs += [residual_scene(Path(args.data), RESIDUAL_SEED + i) for i in range(args.residual)]  # last: the
+    # samples of the scenes before them are drawn as without them
 
     def progress(p):
         print(f"[{p.index}/{p.total}] {p.scan.name}: {p.samples} samples, {p.positives} on wrinkles", file=sys.stderr)
 
     model, summary = train_on_scans(dirs, [None] * len(dirs), sift_source=args.sift_source,
                                     use_height=args.use_height or None, progress=progress,
+                                    negatives=[negatives_of(d) for d in dirs],
                                     C=args.C, n_components=args.components)
     # the model file says how it was made (PixelClassifier.info, JSON in the file)
     model.info = {"trained_by": " ".join(["python", "bench/train_classifier.py"]

@@ -9,7 +9,11 @@ negative):
 - positives: labelled cells on the cloth (at most ``n_pos``);
 - negatives: ``n_random`` cells scattered over the valid area plus ``n_hard`` cells drawn in proportion to
   their ridge strength (stripe edges, print, the cloth's boundary: what a wrinkle is confused with), both
-  at least ``exclusion`` metres away from any labelled cell (the rim of a wrinkle is neither).
+  at least ``exclusion`` metres away from any labelled cell (the rim of a wrinkle is neither);
+- with ``negatives`` for a scan (table-frame polylines of what is known not to be a wrinkle: what the iron
+  left of one, a ridge lower than the label's 0.5 mm), up to ``n_negative`` cells along them as well. A
+  ridge of 0.1-0.4 mm shades faintly, a contrast SIFT normalises away, and scattered draws land on it a
+  few times a scan at most.
 """
 
 from __future__ import annotations
@@ -57,17 +61,20 @@ def label_from_image(mask: np.ndarray, hm: HeightMap, scan: Scan) -> np.ndarray:
 
 
 def label_from_segments(segments, hm: HeightMap, halfwidth: float = 0.002) -> np.ndarray:
-    """Cells within ``halfwidth`` of any segment ((x0, y0), (x1, y1)) in the table frame (ends trimmed 3%)."""
+    """Cells within ``halfwidth`` of any segment ((x0, y0), (x1, y1)) in the table frame (ends trimmed 3%).
+    A segment may carry its own half-width as a third item."""
     X, Y = hm.cell_centers()
     out = np.zeros(hm.shape, bool)
-    for (x0, y0), (x1, y1) in segments:
+    for seg in segments:
+        (x0, y0), (x1, y1) = seg[0], seg[1]
+        hw = seg[2] if len(seg) > 2 else halfwidth
         ax, ay = x1 - x0, y1 - y0
         L2 = ax * ax + ay * ay
         if L2 <= 0:
             continue
         t = ((X - x0) * ax + (Y - y0) * ay) / L2
         d = np.abs((X - x0) * ay - (Y - y0) * ax) / np.sqrt(L2)
-        out |= (t > 0.03) & (t < 0.97) & (d <= halfwidth)
+        out |= (t > 0.03) & (t < 0.97) & (d <= hw)
     return out
 
 
@@ -83,7 +90,8 @@ def prepare(scan: Scan, cfg: AnalysisConfig | None = None):
 def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, rng: np.random.Generator,
                       n_pos: int = 600, n_random: int = 600, n_hard: int = 900, exclusion: float = 0.006,
                       sift_size: float = SIFT_SIZE, sift_octave: int = SIFT_OCTAVE,
-                      sift_source: str = DEFAULT_SIFT_SOURCE, use_height: bool = DEFAULT_USE_HEIGHT) -> Samples:
+                      sift_source: str = DEFAULT_SIFT_SOURCE, use_height: bool = DEFAULT_USE_HEIGHT,
+                      negative_cells: np.ndarray | None = None, n_negative: int = 300) -> Samples:
     valid = disc.valid & cloth
     pos = label_cells & valid
     k = int(round(2 * exclusion / hm.cell)) | 1
@@ -103,6 +111,12 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
         i = rng.choice(len(nr), min(n_hard, len(nr)), replace=False, p=w / w.sum())
         rows.append(nr[i])
         cols.append(nc[i])
+    if negative_cells is not None:  # drawn last: the draws above are those of a scan without them
+        xr, xc = np.nonzero(negative_cells & negpool)
+        if len(xr):
+            i = rng.choice(len(xr), min(n_negative, len(xr)), replace=False)
+            rows.append(xr[i])
+            cols.append(xc[i])
     r, c = np.concatenate(rows), np.concatenate(cols)
     y = np.zeros(len(r), np.int32)
     y[:len(pr)] = 1
@@ -174,8 +188,12 @@ class ScanProgress:
 
 def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 0,
                    sift_source: str | None = None, use_height: bool | None = None,
-                   progress: Callable[[ScanProgress], None] | None = None, **fit) -> tuple[PixelClassifier, dict]:
+                   progress: Callable[[ScanProgress], None] | None = None,
+                   negatives: list | None = None, **fit) -> tuple[PixelClassifier, dict]:
     """Train a classifier on labelled scans (``labels[i]`` for ``scans[i]``, see :func:`find_label_file`).
+
+    ``negatives[i]`` (optional, None or a list of ``((x0, y0), (x1, y1), halfwidth)`` table-frame segments)
+    marks cells of scan ``i`` known not to be wrinkles (see the module doc); they are sampled as negatives.
 
     Returns the model and a summary (scans, samples, positives, seconds per stage). Raises TrainingError,
     ScanError or ModelError naming the file at fault.
@@ -190,8 +208,9 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
         scan = load_scan(scan_dir)
         mask = load_label_png(find_label_file(lab, Path(scan_dir)), scan.image_shape)
         hm, disc, cloth, fm = prepare(scan)
+        neg = negatives[i] if negatives is not None else None
         s = samples_from_scan(scan, label_from_image(mask, hm, scan), hm, disc, cloth, fm, rng, sift_source=src,
-                              use_height=height)
+                              use_height=height, negative_cells=label_from_segments(neg, hm) if neg else None)
         samples.append(s)
         if progress:
             progress(ScanProgress(i + 1, len(scans), Path(scan_dir), len(s.y), int(s.y.sum()),
@@ -199,6 +218,7 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
     t1 = time.perf_counter()
     model = train_from_samples(samples, seed=seed, sift_source=src, use_height=height, **fit)
     return model, {"scans": len(scans), "samples": int(sum(len(s.y) for s in samples)),
+                   "scans_with_negatives": sum(1 for n in (negatives or []) if n),
                    "positives": int(sum(int(s.y.sum()) for s in samples)),
                    "candidate_threshold": model.candidate_threshold, "sift_source": src,
                    "use_height": height,
