@@ -3,17 +3,22 @@
 The training is the user's: every scene is a scan directory with its ``label.png`` (``ironing sim render``
 writes it for the simulator, ``bench/alt_render.py`` for the independent renderer), and the model is fitted
 by :func:`perception.training.train_on_scans`, the function behind ``ironing train-classifier``. The shipped
-model was made by this command (its ``info["trained_by"]``; run again on the same machine, it gave the same
-arrays bit for bit)::
+model (SIFT of the combined image) predates the recording of its training. The two candidates of SIFT of
+both images measured in docs/perception.md were made by (each file's ``info["trained_by"]``)::
 
     python bench/train_classifier.py --mixed 4 --per-class 2 --sift-source both
-        --more sim/striped=3 sim/askew=3 sim/subtle=3 --data /tmp/perc13-train    (one line)
+        --more sim/striped=3 sim/askew=3 sim/subtle=3 --data DIR                  (49 scenes; one line)
+    python bench/train_classifier.py --mixed 4 --per-class 2 --sift-source both
+        --more sim/striped=3 sim/askew=3 sim/subtle=3 --residual 8 --data DIR     (57 scenes; one line)
 
 Scenes (``bench/scenes.py``, training seeds only): ``--mixed`` scenes of the whole envelope and
-``--per-class`` scenes of every condition class, from each renderer, and ``--more SOURCE/CLASS=N`` more
-scenes of the classes named (the next training seeds).
+``--per-class`` scenes of every condition class, from each renderer, ``--more SOURCE/CLASS=N`` more
+scenes of the classes named (the next training seeds), and ``--residual N`` simulator scenes in which some
+wrinkles are what the iron left of them (:func:`residual_scene`; after every ironing the mission scans such
+a cloth). In every scene, the wrinkles standing below the label's 0.5 mm are given to the training as known
+negatives (:func:`negatives_of`).
 
-    python bench/train_classifier.py [--mixed 16] [--per-class 3] [--more SOURCE/CLASS=N ...]
+    python bench/train_classifier.py [--mixed 16] [--per-class 3] [--more SOURCE/CLASS=N ...] [--residual N]
                                      [--out perception/models/wrinkle_svm.npz]
 """
 
@@ -124,6 +129,8 @@ def main(argv=None) -> int:
                     help="N more scenes of one class from one renderer (sim/striped=3), repeatable")
     ap.add_argument("--residual", type=int, default=0,
                     help="simulator scenes in which some wrinkles are what the iron left of them (negatives)")
+    ap.add_argument("--no-negatives", action="store_true",
+                    help="do not sample the scenes' wrinkles below 0.5 mm as known negatives (drawn as any cell)")
     ap.add_argument("--data", default="/tmp/ironing-train", help="where rendered scenes are cached")
     ap.add_argument("--out", default=str(ROOT / "perception/models/wrinkle_svm.npz"))
     ap.add_argument("--components", type=int, default=300)
@@ -141,7 +148,7 @@ def main(argv=None) -> int:
 
     model, summary = train_on_scans(dirs, [None] * len(dirs), sift_source=args.sift_source,
                                     use_height=args.use_height or None, progress=progress,
-                                    negatives=[negatives_of(d) for d in dirs],
+                                    negatives=None if args.no_negatives else [negatives_of(d) for d in dirs],
                                     C=args.C, n_components=args.components)
     # the model file says how it was made (PixelClassifier.info, JSON in the file)
     model.info = {"trained_by": " ".join(["python", "bench/train_classifier.py"]
