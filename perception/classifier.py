@@ -8,8 +8,12 @@ rectified table grid of :mod:`perception.discontinuity`:
   plus ``N_SHADING`` scalar shading features (ridge strength at three scales and gradient of each
   log-normalised image and of their log ratio, local contrast). SIFT alone normalises the contrast away;
   the scalars keep it, and the ratio's are blind to printed albedo. Measured on 20 + 20 + 10 scenes
-  (simulator / alt_render / simulator striped): SIFT of the combined image 0.98 / 0.89 / 0.94 F1, of the
-  ratio 0.93 / 0.82 / 0.97, both 0.93 / 0.76 / 0.97: the combined image is shipped. A model may also read
+  (simulator / alt_render / simulator striped), on a first, smaller training set: SIFT of the combined
+  image 0.98 / 0.89 / 0.94 F1, of the ratio 0.93 / 0.82 / 0.97, both 0.93 / 0.76 / 0.97. Trained on the
+  widened conditions (49 scenes of both renderers), SIFT of both gains most where the combined image's
+  descriptor sees stripes and checks instead of the wrinkles (alt_render subtle 0.58 -> 0.83, askew 0.75 ->
+  1.00), and the mission clears 20 of 20 random layouts against 17: the shipped model reads both
+  (docs/perception.md, "Training the classifier"). A model may also read
   ``N_HEIGHT`` features of the fused surface (``use_height``, :func:`height_ridges`: ridge strength of the
   height at three scales, local relief), blind to albedo and to the lights; they come between the SIFT
   descriptor and the shading scalars. Saved in the model file; off in models written before it.

@@ -38,7 +38,8 @@ from .scan import Scan, load_scan
 # octave 1, against 0.96 here, with the simulator's F1 unchanged).
 SIFT_SIZE = 12.0
 SIFT_OCTAVE = 0
-DEFAULT_SIFT_SOURCE = "combined"
+# SIFT of the combined image and of the albedo-free log ratio: the shipped model's choice (docs/perception.md)
+DEFAULT_SIFT_SOURCE = "both"
 DEFAULT_USE_HEIGHT = False
 
 
