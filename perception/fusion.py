@@ -1,25 +1,37 @@
-"""Depth fusion: every depth frame into one TSDF (Open3D tensor ``VoxelBlockGrid``), read back as a height map.
+"""Depth fusion: every depth frame into one TSDF, read back as a height map.
 
-The legacy ``ScalableTSDFVolume`` stays empty in Open3D 0.20, hence the tensor grid. The height map is read
-straight from the voxels: the table frame is the grid's world frame, so each vertical column of voxels is a
-ray from above and its topmost zero crossing is the surface (exact, and faster than ``ray_cast`` from a
-far virtual camera, which spends its time on the range map). Column heights are resampled bilinearly
-to the height-map cells. Cells no ray hit (no frame saw them, or too few frames agreed)
-are marked invalid; :func:`fill_invalid` gives the later stages a hole-free copy.
+The TSDF is the one of Open3D's tensor ``VoxelBlockGrid`` (``compute_unique_block_coordinates`` +
+``integrate``, block resolution 8, as this module used until it was reproduced here), computed with numpy
+in float32 in the same operations and order, so every voxel gets the same value bit for bit
+(``tests/perception/test_speed_equivalence.py`` compares the two):
+
+- each frame touches the blocks of 8^3 voxels that four points of every 8th pixel's ray fall in, from
+  ``trunc`` before its depth reading to ``trunc`` behind (Open3D reads every 4th pixel of the half-size
+  image passed to it);
+- every voxel of a touched block projects to its pixel (truncated to integers); with a depth reading there,
+  in front of it or at most ``trunc`` behind, the voxel's TSDF becomes the running mean of
+  ``min(d - z, trunc) / trunc`` and its weight counts the frames.
+
+Only the blocks over the voxel columns the height map is read from are integrated (Open3D integrated every
+touched block, most of them never read). The height map is read straight from the voxels: the table frame
+is the grid's world frame, so each vertical column of voxels is a ray from above and its topmost zero
+crossing is the surface. Column heights are resampled bilinearly to the height-map cells. Cells no ray hit
+(no frame saw them, or too few frames agreed) are marked invalid; :func:`fill_invalid` gives the later
+stages a hole-free copy.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-import math
-
-import numpy as np
-import open3d as o3d
 import cv2
+import numpy as np
 
 from .errors import ScanError
 
+BLOCK = 8  # voxels along a block's edge (Open3D's block_resolution)
+TOUCH_STRIDE = 8  # pixels between the rays whose blocks a frame touches (4 on the half-size image)
 
 
 @dataclass
@@ -59,47 +71,67 @@ def grid_shape(work_area, cell: float) -> tuple[int, int]:
 
 def fuse_height_map(depth_frames, work_area, cell: float = 0.0015, voxel: float = 0.003,
                     trunc_voxels: float = 4.0, margin: float = 0.03) -> HeightMap:
-    """Integrate ``depth_frames`` (list of :class:`perception.scan.DepthView`) and ray cast a height map.
+    """Integrate ``depth_frames`` (list of :class:`perception.scan.DepthView`) and read back a height map.
 
     Depth readings whose table point falls outside the work area (plus ``margin``) or below the table by more
     than 5 cm are dropped before integration (they only cost blocks). Raises ScanError when no reading of
     any frame falls on the work area.
     """
     (x0, y0), (x1, y1) = work_area
-    # the block budget covers the work area a few blocks deep: allocating far more costs real time
-    block = 8 * voxel
-    nblocks = int(math.ceil((x1 - x0 + 2 * margin) / block + 1) * math.ceil((y1 - y0 + 2 * margin) / block + 1) * 8)
-    vbg = o3d.t.geometry.VoxelBlockGrid(attr_names=("tsdf", "weight"), attr_dtypes=(o3d.core.float32, o3d.core.float32),
-                                        attr_channels=((1,), (1,)), voxel_size=voxel, block_resolution=8,
-                                        block_count=max(nblocks, 1000))
-    used = 0
+    # the voxel columns the cells are resampled from (bilinear: the two about each cell centre, one more
+    # either side for safety), in whole blocks
+    need = [(int(math.floor((a + cell / 2) / voxel)) - 1, int(math.floor((b - cell / 2) / voxel)) + 2)
+            for a, b in ((x0, x1), (y0, y1))]
+    (bx0, bx1), (by0, by1) = [(lo // BLOCK, hi // BLOCK) for lo, hi in need]
+    frames, touched_lo = [], None
     for f in depth_frames:
         d = _clip_to_area(f, work_area, margin)
         if not np.any(d > 0):
             continue
-        used += 1
-        depth = o3d.t.geometry.Image(o3d.core.Tensor(np.ascontiguousarray(d)))
-        K = o3d.core.Tensor(np.asarray(f.K, np.float64))
-        extr = o3d.core.Tensor(np.linalg.inv(f.T_table_camera))
+        K = np.asarray(f.K, np.float64)
+        extr = np.linalg.inv(f.T_table_camera)
         dmax = float(d.max()) + 0.1
-        # blocks are 8 voxels wide: every other pixel finds the same ones, at a quarter of the cost
-        half = o3d.t.geometry.Image(o3d.core.Tensor(np.ascontiguousarray(d[::2, ::2])))
-        Kh = np.asarray(f.K, np.float64) * np.array([[0.5], [0.5], [1.0]])
-        blocks = vbg.compute_unique_block_coordinates(half, o3d.core.Tensor(Kh), extr, 1.0, dmax, trunc_voxels)
-        vbg.integrate(blocks, depth, K, extr, 1.0, dmax, trunc_voxels)
-    if used == 0:
+        blocks = _touched_blocks(d, K, extr, voxel, trunc_voxels, dmax)
+        if len(blocks):
+            touched_lo = blocks.min(axis=0) if touched_lo is None else np.minimum(touched_lo, blocks.min(axis=0))
+            blocks = blocks[(blocks[:, 0] >= bx0) & (blocks[:, 0] <= bx1) & (blocks[:, 1] >= by0) & (blocks[:, 1] <= by1)]
+        frames.append((d, K, extr, dmax, blocks))
+    if not frames:
         raise ScanError(getattr(depth_frames[0], "source", "<memory>"),
                         "no depth reading falls on the work area (wrong pose or all holes)")
-    weight_threshold = float(min(3, max(1, used // 3)))
-    zgrid, zvalid, gx0, gy0 = _surface_from_columns(vbg, voxel, weight_threshold)
+    weight_threshold = float(min(3, max(1, len(frames) // 3)))
+    zs = [b[:, 2] for *_, b in frames if len(b)]
     rows, cols = grid_shape(work_area, cell)
+    if not zs:  # no reading on the columns the map reads
+        return HeightMap(np.zeros((rows, cols), np.float32), np.zeros((rows, cols), bool), (x0, y0), cell)
+    bz0, bz1 = int(min(z.min() for z in zs)), int(max(z.max() for z in zs))
+    org = np.array([bx0, by0, bz0])
+    shape = (bz1 - bz0 + 1, by1 - by0 + 1, bx1 - bx0 + 1)  # blocks (z, y, x)
+    tsdf = np.zeros(tuple(n * BLOCK for n in shape), np.float32)  # voxels (z, y, x)
+    weight = np.zeros_like(tsdf)
+    for d, K, extr, dmax, blocks in frames:
+        touched = np.zeros(shape, bool)
+        kb = blocks - org
+        touched[kb[:, 2], kb[:, 1], kb[:, 0]] = True
+        _integrate(tsdf, weight, touched, org, d, K, extr, voxel, trunc_voxels)
+    zgrid, zvalid = _surface(tsdf, weight, weight_threshold, bz0 * BLOCK, voxel)
+    # the resampling coordinates are relative to the first voxel column of every block the frames touched
+    # (as when all were integrated), the columns not integrated are empty
+    lo = np.asarray(touched_lo[:2], np.int64) * BLOCK
+    gx0, gy0 = lo[0] * voxel, lo[1] * voxel
+    src_z = np.zeros((max(1, (by1 + 1) * BLOCK - lo[1]), max(1, (bx1 + 1) * BLOCK - lo[0])), np.float32)
+    src_v = np.zeros(src_z.shape, bool)
+    oy, ox = by0 * BLOCK - lo[1], bx0 * BLOCK - lo[0]
+    sy, sx = max(0, -oy), max(0, -ox)
+    src_z[oy + sy:oy + zgrid.shape[0], ox + sx:ox + zgrid.shape[1]] = zgrid[sy:, sx:]
+    src_v[oy + sy:oy + zgrid.shape[0], ox + sx:ox + zgrid.shape[1]] = zvalid[sy:, sx:]
     hm_x = x0 + (np.arange(cols, dtype=np.float32) + 0.5) * cell
     hm_y = y0 + (np.arange(rows, dtype=np.float32) + 0.5) * cell
     mx, my = [a.astype(np.float32) for a in np.meshgrid((hm_x - gx0) / voxel, (hm_y - gy0) / voxel)]
     # resample the voxel-column surface to the cells; a cell is valid when all four voxel columns are
-    height = cv2.remap(np.where(zvalid, zgrid, 0).astype(np.float32), mx, my, cv2.INTER_LINEAR,
+    height = cv2.remap(np.where(src_v, src_z, 0).astype(np.float32), mx, my, cv2.INTER_LINEAR,
                        borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-    support = cv2.remap(zvalid.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+    support = cv2.remap(src_v.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                         borderValue=0)
     valid = support > 0.999
     hm = HeightMap(np.where(valid, height, 0).astype(np.float32), valid, (x0, y0), cell)
@@ -107,35 +139,147 @@ def fuse_height_map(depth_frames, work_area, cell: float = 0.0015, voxel: float 
     return hm
 
 
-def _surface_from_columns(vbg, voxel: float, weight_threshold: float):
-    """The TSDF's zero crossing in every vertical voxel column: (z grid, valid, x of column 0, y of row 0).
+_F32 = np.float32
+
+
+def _touched_blocks(d: np.ndarray, K: np.ndarray, extr: np.ndarray, voxel: float, trunc_voxels: float,
+                    dmax: float) -> np.ndarray:
+    """The blocks (N, 3) (x, y, z block indices) the frame's depth readings touch, each as often as a point does.
+
+    As Open3D's ``DepthTouch`` given the half-size image (intrinsics halved) and its stride of 4: every 4th
+    pixel of that image is a ray through the camera centre, unprojected at unit depth, and the blocks of four
+    points evenly spaced from ``d - trunc`` to ``d + trunc`` along it are touched. float32 throughout.
+    """
+    half_shape = ((d.shape[0] + 1) // 2, (d.shape[1] + 1) // 2)
+    step = TOUCH_STRIDE // 2
+    rs, cs = half_shape[0] // step, half_shape[1] // step
+    dd = d[::2, ::2][:rs * step:step, :cs * step:step]
+    vs = _F32(voxel)
+    trunc = vs * _F32(trunc_voxels)
+    bsize = vs * _F32(BLOCK)
+    dm = _F32(dmax)
+    ok = (dd > 0) & (dd < dm)
+    v, u = np.nonzero(ok)
+    dd = dd[ok]
+    Kh = np.asarray(K, np.float64) * np.array([[0.5], [0.5], [1.0]])
+    fx, fy, cx, cy = _F32(Kh[0, 0]), _F32(Kh[1, 1]), _F32(Kh[0, 2]), _F32(Kh[1, 2])
+    R, t = extr[:3, :3], extr[:3, 3]
+    pose = np.eye(4)
+    pose[:3, :3] = R.T
+    pose[:3, 3] = -(R.T @ t)
+    P = pose.astype(_F32)
+    xc = (u.astype(_F32) * _F32(step) - cx) * _F32(1.0) / fx
+    yc = (v.astype(_F32) * _F32(step) - cy) * _F32(1.0) / fy
+    o = P[:3, 3]
+    ray = [((xc * P[a, 0] + yc * P[a, 1]) + P[a, 2]) + P[a, 3] - o[a] for a in range(3)]
+    t_min = np.maximum(dd - trunc, _F32(0))
+    t_step = (np.minimum(dd + trunc, dm) - t_min) / _F32(3)
+    tt = t_min
+    out = []
+    for _ in range(4):
+        out.append(np.stack([np.floor((o[a] + tt * ray[a]) / bsize) for a in range(3)], 1))
+        tt = tt + t_step
+    return np.concatenate(out).astype(np.int64)
+
+
+CHUNK_ROWS = 2  # block rows integrated at once: a few hundred kB of temporaries, which stay in the cache
+
+
+def _integrate(tsdf, weight, touched, org, d, K, extr, voxel: float, trunc_voxels: float) -> None:
+    """One frame into the voxel grids ``tsdf`` and ``weight`` ((z, y, x), from block ``org``), in place, over the
+    ``touched`` blocks ((z, y, x) bool), as Open3D's ``integrate`` (float32, its operations in its order).
+
+    Open3D's test of the reading against ``depth_max`` is left out: the fusion passes the frame's largest
+    reading plus 10 cm, which no reading exceeds."""
+    h, w = d.shape
+    flat = d.ravel()
+    vs = _F32(voxel)
+    trunc = vs * _F32(trunc_voxels)
+    E = extr.astype(_F32)
+    fx, fy, cx, cy = _F32(K[0, 0]), _F32(K[1, 1]), _F32(K[0, 2]), _F32(K[1, 2])
+    # voxel coordinates in metres, as float(index) * voxel, and their products with the pose's columns
+    nz, ny, nx = tsdf.shape
+    x = (np.arange(nx) + org[0] * BLOCK).astype(_F32) * vs
+    y = (np.arange(ny) + org[1] * BLOCK).astype(_F32) * vs
+    z = (np.arange(nz) + org[2] * BLOCK).astype(_F32) * vs
+    ex, ey, ez = [[(c * E[a, i]) for a in range(3)] for i, c in enumerate((x, y, z))]
+    rows = touched.any(axis=2)
+    for bz, r0 in zip(*np.nonzero(np.logical_or.reduceat(rows, np.arange(0, rows.shape[1], CHUNK_ROWS), axis=1))):
+        r0 *= CHUNK_ROWS
+        r1 = min(r0 + CHUNK_ROWS, rows.shape[1])
+        cols = np.flatnonzero(touched[bz, r0:r1].any(axis=0))
+        c0, c1 = cols[0], cols[-1] + 1
+        zs, ys, xs = (slice(bz * BLOCK, (bz + 1) * BLOCK), slice(r0 * BLOCK, r1 * BLOCK),
+                      slice(c0 * BLOCK, c1 * BLOCK))
+
+        def cam(a):  # camera coordinate a of every voxel: ((x e0 + y e1) + z e2) + e3
+            c = (ex[a][xs][None, :] + ey[a][ys][:, None])[None] + ez[a][zs][:, None, None]
+            c += E[a, 3]
+            return c
+
+        zc = cam(2)
+        inv = np.divide(_F32(1.0), zc)
+        u = cam(0)
+        u *= fx
+        u *= inv
+        u += cx
+        v = cam(1)
+        v *= fy
+        v *= inv
+        v += cy
+        ok = v >= 0
+        ok &= u >= 0
+        ok &= v <= _F32(h - 1)
+        ok &= u <= _F32(w - 1)
+        ok &= zc > 0
+        block = touched[bz, r0:r1, c0:c1]
+        if not block.all():
+            ok &= np.repeat(np.repeat(block, BLOCK, 0), BLOCK, 1)[None]
+        # the pixel the voxel reads, truncated; a voxel off the image reads a pixel that is ignored
+        with np.errstate(invalid="ignore"):
+            pix = v.astype(np.int32)
+            pix *= w
+            pix += u.astype(np.int32)
+        sdf = flat.take(pix, mode="clip")
+        ok &= sdf > 0
+        sdf -= zc
+        ok &= sdf >= -trunc
+        np.minimum(sdf, trunc, out=sdf)
+        sdf /= trunc
+        tv, wv = tsdf[zs, ys, xs], weight[zs, ys, xs]
+        new = wv * tv
+        new += sdf
+        new *= np.divide(_F32(1.0), wv + _F32(1))
+        # tsdf = new where ok, bit for bit (a select on the float32 bit patterns: np.copyto(where=) is slower)
+        keep = ok.astype(np.int32)
+        keep -= 1  # 0 where updated, all ones where not
+        tb = tv.view(np.int32)
+        tb &= keep
+        np.invert(keep, out=keep)
+        keep &= new.view(np.int32)
+        tb |= keep
+        wv += ok
+
+
+def _surface(tsdf: np.ndarray, weight: np.ndarray, weight_threshold: float, z0: int, voxel: float):
+    """The TSDF's zero crossing in every vertical voxel column of the (z, y, x) grids: (z grid (m), valid).
 
     The table frame is the grid's world frame, so a vertical column of voxels is a ray from above; the
     surface is the topmost change from negative (behind the surface) to positive (in front), linearly
-    interpolated, where both voxels were observed by at least ``weight_threshold`` frames.
+    interpolated, where both voxels were observed by at least ``weight_threshold`` frames. ``z0`` is the
+    voxel index of the grid's first layer.
     """
-    coords, flat = vbg.voxel_coordinates_and_flattened_indices()
-    xyz = coords.numpy()
-    flat = flat.numpy()
-    tsdf = vbg.attribute("tsdf").reshape((-1,)).numpy()[flat]
-    weight = vbg.attribute("weight").reshape((-1,)).numpy()[flat]
-    ijk = np.round(xyz / voxel).astype(np.int64)
-    lo = ijk.min(axis=0)
-    ijk -= lo
-    n = ijk.max(axis=0) + 1
-    T = np.full((n[1], n[0], n[2]), np.nan, np.float32)  # (y, x, z)
-    ok = weight >= weight_threshold
-    T[ijk[ok, 1], ijk[ok, 0], ijk[ok, 2]] = tsdf[ok]
-    below, above = T[:, :, :-1], T[:, :, 1:]
+    T = np.where(weight >= weight_threshold, tsdf, np.nan)
+    below, above = T[:-1], T[1:]
     cross = (below < 0) & (above >= 0)
-    has = cross.any(axis=2)
-    nz = cross.shape[2]
-    k = nz - 1 - np.argmax(cross[:, :, ::-1], axis=2)  # topmost crossing
-    tb = np.take_along_axis(below, k[..., None], 2)[..., 0]
-    ta = np.take_along_axis(above, k[..., None], 2)[..., 0]
+    has = cross.any(axis=0)
+    nz = cross.shape[0]
+    k = nz - 1 - np.argmax(cross[::-1], axis=0)  # topmost crossing
+    tb = np.take_along_axis(below, k[None], 0)[0]
+    ta = np.take_along_axis(above, k[None], 0)[0]
     frac = np.where(has, tb / np.where(has, tb - ta, 1), 0)
-    z = (lo[2] + k + frac) * voxel
-    return z.astype(np.float32), has, lo[0] * voxel, lo[1] * voxel
+    z = (np.int64(z0) + k + frac) * voxel
+    return z.astype(np.float32), has
 
 
 _RAYS: dict = {}
