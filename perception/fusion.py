@@ -23,6 +23,8 @@ stages a hole-free copy.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import cv2
@@ -32,6 +34,7 @@ from .errors import ScanError
 
 BLOCK = 8  # voxels along a block's edge (Open3D's block_resolution)
 TOUCH_STRIDE = 8  # pixels between the rays whose blocks a frame touches (4 on the half-size image)
+THREADS = min(2, os.cpu_count() or 1)  # threads preparing the frames, then integrating them, each into its own rows of voxels
 
 
 @dataclass
@@ -83,19 +86,37 @@ def fuse_height_map(depth_frames, work_area, cell: float = 0.0015, voxel: float 
     need = [(int(math.floor((a + cell / 2) / voxel)) - 1, int(math.floor((b - cell / 2) / voxel)) + 2)
             for a, b in ((x0, x1), (y0, y1))]
     (bx0, bx1), (by0, by1) = [(lo // BLOCK, hi // BLOCK) for lo, hi in need]
-    frames, touched_lo = [], None
-    for f in depth_frames:
+
+    def prepare(f):  # the frame's clipped depth, camera, pose (table to camera) and touched blocks
         d = _clip_to_area(f, work_area, margin)
         if not np.any(d > 0):
-            continue
+            return None
         K = np.asarray(f.K, np.float64)
         extr = np.linalg.inv(f.T_table_camera)
-        dmax = float(d.max()) + 0.1
-        blocks = _touched_blocks(d, K, extr, voxel, trunc_voxels, dmax)
+        return d, K, extr, _touched_blocks(d, K, extr, voxel, trunc_voxels, float(d.max()) + 0.1)
+
+    # frames are prepared, and then integrated, by THREADS threads (numpy releases the GIL in its loops)
+    pool = ThreadPoolExecutor(THREADS) if THREADS > 1 else None
+    try:
+        return _fuse(list(pool.map(prepare, depth_frames)) if pool else [prepare(f) for f in depth_frames],
+                     depth_frames, work_area, cell, voxel, trunc_voxels, (bx0, bx1, by0, by1), pool)
+    finally:
+        if pool:
+            pool.shutdown()
+
+
+def _fuse(prepared, depth_frames, work_area, cell, voxel, trunc_voxels, need, pool) -> HeightMap:
+    (x0, y0), (x1, y1) = work_area
+    bx0, bx1, by0, by1 = need
+    frames, touched_lo = [], None
+    for p in prepared:
+        if p is None:
+            continue
+        d, K, extr, blocks = p
         if len(blocks):
             touched_lo = blocks.min(axis=0) if touched_lo is None else np.minimum(touched_lo, blocks.min(axis=0))
             blocks = blocks[(blocks[:, 0] >= bx0) & (blocks[:, 0] <= bx1) & (blocks[:, 1] >= by0) & (blocks[:, 1] <= by1)]
-        frames.append((d, K, extr, dmax, blocks))
+        frames.append((d, K, extr, blocks))
     if not frames:
         raise ScanError(getattr(depth_frames[0], "source", "<memory>"),
                         "no depth reading falls on the work area (wrong pose or all holes)")
@@ -109,11 +130,24 @@ def fuse_height_map(depth_frames, work_area, cell: float = 0.0015, voxel: float 
     shape = (bz1 - bz0 + 1, by1 - by0 + 1, bx1 - bx0 + 1)  # blocks (z, y, x)
     tsdf = np.zeros(tuple(n * BLOCK for n in shape), np.float32)  # voxels (z, y, x)
     weight = np.zeros_like(tsdf)
-    for d, K, extr, dmax, blocks in frames:
-        touched = np.zeros(shape, bool)
+    touched = []
+    for *_, blocks in frames:
+        t = np.zeros(shape, bool)
         kb = blocks - org
-        touched[kb[:, 2], kb[:, 1], kb[:, 0]] = True
-        _integrate(tsdf, weight, touched, org, d, K, extr, voxel, trunc_voxels)
+        t[kb[:, 2], kb[:, 1], kb[:, 0]] = True
+        touched.append(t)
+
+    def into_rows(r0, r1):  # every frame in turn into the block rows r0..r1 (voxels of other rows untouched)
+        for (d, K, extr, *_), t in zip(frames, touched):
+            _integrate(tsdf[:, r0 * BLOCK:r1 * BLOCK], weight[:, r0 * BLOCK:r1 * BLOCK], t[:, r0:r1],
+                       org + np.array([0, r0, 0]), d, K, extr, voxel, trunc_voxels)
+
+    # the rows are split between the threads: each voxel is one thread's
+    cuts = np.linspace(0, shape[1], THREADS + 1).round().astype(int)
+    if pool is not None and shape[1] >= 2 * THREADS:
+        list(pool.map(lambda r: into_rows(*r), zip(cuts[:-1], cuts[1:])))
+    else:
+        into_rows(0, shape[1])
     zgrid, zvalid = _surface(tsdf, weight, weight_threshold, bz0 * BLOCK, voxel)
     # the resampling coordinates are relative to the first voxel column of every block the frames touched
     # (as when all were integrated), the columns not integrated are empty
