@@ -95,7 +95,9 @@ def test_the_height_map_is_the_one_of_every_touched_block_read_voxel_by_voxel(ma
     assert np.array_equal(ref.height, new.height)
 
 
-def test_a_work_area_off_centre_and_a_frame_half_holes_give_the_same_map_too(master_scan):
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_work_area_off_centre_and_a_frame_half_holes_give_the_same_map_too(master_scan, threads, monkeypatch):
+    monkeypatch.setattr(fusion, "THREADS", threads)
     (x0, y0), (x1, y1) = master_scan.work_area
     area = ((x0 + 0.07, y0 + 0.03), (x1 - 0.11, y1 - 0.02))
     frames = list(master_scan.depth_frames)
