@@ -159,16 +159,23 @@ def _fuse(prepared, depth_frames, work_area, cell, voxel, trunc_voxels, need, po
     sy, sx = max(0, -oy), max(0, -ox)
     src_z[oy + sy:oy + zgrid.shape[0], ox + sx:ox + zgrid.shape[1]] = zgrid[sy:, sx:]
     src_v[oy + sy:oy + zgrid.shape[0], ox + sx:ox + zgrid.shape[1]] = zvalid[sy:, sx:]
+    return columns_to_height_map(src_z, src_v, (gx0, gy0), voxel, (x0, y0), (rows, cols), cell)
+
+
+def columns_to_height_map(z: np.ndarray, valid: np.ndarray, origin, voxel: float, map_origin, shape,
+                          cell: float) -> HeightMap:
+    """The voxel columns' surface (``z``, ``valid``; column (0, 0) at ``origin``) resampled to the height
+    map's cells (bilinear); a cell is valid when all four voxel columns around it are, the rest filled."""
+    (gx0, gy0), (x0, y0), (rows, cols) = origin, map_origin, shape
     hm_x = x0 + (np.arange(cols, dtype=np.float32) + 0.5) * cell
     hm_y = y0 + (np.arange(rows, dtype=np.float32) + 0.5) * cell
     mx, my = [a.astype(np.float32) for a in np.meshgrid((hm_x - gx0) / voxel, (hm_y - gy0) / voxel)]
-    # resample the voxel-column surface to the cells; a cell is valid when all four voxel columns are
-    height = cv2.remap(np.where(src_v, src_z, 0).astype(np.float32), mx, my, cv2.INTER_LINEAR,
+    height = cv2.remap(np.where(valid, z, 0).astype(np.float32), mx, my, cv2.INTER_LINEAR,
                        borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-    support = cv2.remap(src_v.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+    support = cv2.remap(valid.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                         borderValue=0)
-    valid = support > 0.999
-    hm = HeightMap(np.where(valid, height, 0).astype(np.float32), valid, (x0, y0), cell)
+    inside = support > 0.999
+    hm = HeightMap(np.where(inside, height, 0).astype(np.float32), inside, (x0, y0), cell)
     hm.height = fill_invalid(hm.height, hm.valid)
     return hm
 

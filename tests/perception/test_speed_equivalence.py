@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 import open3d as o3d
 import pytest
 
 from perception import fusion
-from perception.fusion import HeightMap, fill_invalid, fuse_height_map, grid_shape
+from perception.fusion import columns_to_height_map, fuse_height_map, grid_shape
 from perception.scan import load_scan
 
 
@@ -67,18 +66,8 @@ def reference_fuse(depth_frames, work_area, cell=0.0015, voxel=0.004, trunc_voxe
         vbg.integrate(blocks, depth, K, extr, 1.0, dmax, trunc_voxels)
     weight_threshold = float(min(3, max(1, used // 3)))
     zgrid, zvalid, gx0, gy0 = _reference_surface(vbg, voxel, weight_threshold)
-    rows, cols = grid_shape(work_area, cell)
-    hm_x = x0 + (np.arange(cols, dtype=np.float32) + 0.5) * cell
-    hm_y = y0 + (np.arange(rows, dtype=np.float32) + 0.5) * cell
-    mx, my = [a.astype(np.float32) for a in np.meshgrid((hm_x - gx0) / voxel, (hm_y - gy0) / voxel)]
-    height = cv2.remap(np.where(zvalid, zgrid, 0).astype(np.float32), mx, my, cv2.INTER_LINEAR,
-                       borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-    support = cv2.remap(zvalid.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                        borderValue=0)
-    valid = support > 0.999
-    hm = HeightMap(np.where(valid, height, 0).astype(np.float32), valid, (x0, y0), cell)
-    hm.height = fill_invalid(hm.height, hm.valid)
-    return hm
+    # the resampling to cells is the same step in both (what is compared is the TSDF's surface)
+    return columns_to_height_map(zgrid, zvalid, (gx0, gy0), voxel, (x0, y0), grid_shape(work_area, cell), cell)
 
 
 @pytest.fixture(scope="module")
