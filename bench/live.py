@@ -44,7 +44,10 @@ simulated CAN nodes) on the first core and the browsers and event-stream readers
 JSON): the browsers then no longer compete with the run for its core, as on a user's machine with a core to spare,
 while the view's and the recorder's own threads still do; the tick rates then measure what the feature costs
 the run (on a 2-core machine that is the only way to see it within the noise of two runs sharing both cores).
-Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients sse,chromium,bare] [--max-rate FPS] [--pin]``
+``--realtime`` paces every run in real time at the tree's rate, as on a rig (the default mission then takes
+about a minute a run): a feature slows such a run only where a tick overruns 1/rate, which ``late_ticks_runs``
+and ``behind_s_runs`` count (from the run's summary), and the tick rate stays the tree's otherwise.
+Usage: ``.venv/bin/python bench/live.py [--repeat N] [--clients sse,chromium,bare] [--max-rate FPS] [--pin] [--realtime]``
 """
 
 from __future__ import annotations
@@ -305,7 +308,7 @@ def settle() -> tuple[float, float]:
     return before - start, t - t0
 
 
-def one_run(config: str, workdir: Path, max_rate: float | None = None) -> dict:
+def one_run(config: str, workdir: Path, max_rate: float | None = None, fast: bool = True) -> dict:
     observers, view, watchers, recorder, startup = [], None, None, None, None
     if config.startswith("serve_3_"):
         view = LiveView("127.0.0.1:0") if max_rate is None else LiveView("127.0.0.1:0", max_rate=max_rate)
@@ -327,7 +330,7 @@ def one_run(config: str, workdir: Path, max_rate: float | None = None) -> dict:
     out = TimedStream(out)
     counters0 = thread_counters()
     (browsers0, driver0), process0, thread0 = descendants_cpu(), time.process_time(), time.thread_time()
-    result = run_tree(MISSION, fast=True, max_ticks=20000, out=out, observers=observers)
+    result = run_tree(MISSION, fast=fast, max_ticks=20000, out=out, observers=observers)
     if view is not None:
         view.flush()
     thread = time.thread_time() - thread0
@@ -343,7 +346,8 @@ def one_run(config: str, workdir: Path, max_rate: float | None = None) -> dict:
            "tee_ms": out.seconds * ms, "tick_thread_sys_ms": counters["sys"] * ms,
            "tick_thread_switches": counters["switches"] / result.ticks,
            "tick_thread_preempted": counters["preempted"] / result.ticks,
-           "tick_thread_faults": counters["faults"] / result.ticks}
+           "tick_thread_faults": counters["faults"] / result.ticks,
+           "late_ticks": result.summary.get("late_ticks", 0), "behind_s": result.summary.get("behind_s", 0.0)}
     if view is not None:
         row["frames_built"] = view.frames_built
         if startup is not None:
@@ -367,6 +371,8 @@ def main() -> None:
                         help="the served configurations, comma-separated: sse, chromium, bare (default: sse,chromium)")
     parser.add_argument("--max-rate", type=float, default=None,
                         help="the live view's frames a second in all, shared by its browsers (default: the view's own, 10)")
+    parser.add_argument("--realtime", action="store_true",
+                        help="every run paced in real time at the tree's rate (as on a rig), not on the fast clock")
     parser.add_argument("--pin", action="store_true",
                         help="this process on the first core, the browsers and readers on the others")
     args = parser.parse_args()
@@ -385,6 +391,7 @@ def main() -> None:
     served = tuple(f"serve_3_{c}" for c in kinds)
     configs = ("baseline", *served, "record")
     runs: dict[str, list[dict]] = {c: [] for c in configs}
+    fast = not args.realtime
     load_at_start = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
@@ -393,11 +400,11 @@ def main() -> None:
         for round_ in range(args.repeat):
             for c in configs[1:]:
                 if round_ % 2 == 0:  # odd rounds: the configuration first, then its baseline (ABBA)
-                    base_run = one_run("baseline", workdir)
-                    run = one_run(c, workdir, args.max_rate)
+                    base_run = one_run("baseline", workdir, fast=fast)
+                    run = one_run(c, workdir, args.max_rate, fast)
                 else:
-                    run = one_run(c, workdir, args.max_rate)
-                    base_run = one_run("baseline", workdir)
+                    run = one_run(c, workdir, args.max_rate, fast)
+                    base_run = one_run("baseline", workdir, fast=fast)
                 runs["baseline"].append(base_run)
                 runs[c].append(run)
                 pairs[c].append(run["tick_rate"] / base_run["tick_rate"])
@@ -405,7 +412,7 @@ def main() -> None:
                ("tick_rate", "tick_thread_ms", "observer_ms", "feature_threads_ms", "other_threads_ms",
                 "browsers_ms", "driver_ms", *THREAD_ACCOUNTS)} for c in configs}
     base = med["baseline"]
-    report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat,
+    report = {"mission": str(MISSION.relative_to(ROOT)), "repeat": args.repeat, "clock": "fast" if fast else "real time",
               "max_rate": args.max_rate or MAX_RATE,
               "cores": os.cpu_count(), "pinned": pinned, "load_average": [round(load_at_start, 2), round(os.getloadavg()[0], 2)]}
     for c in configs:
@@ -415,7 +422,9 @@ def main() -> None:
                  "ms_per_tick": {k: round(m[k], 3) for k in ("tick_thread_ms", "observer_ms", "feature_threads_ms",
                                                               "other_threads_ms", "browsers_ms", "driver_ms")},
                  "tick_thread": {k: round(m[k], 3) for k in THREAD_ACCOUNTS},
-                 "ticks": runs[c][0]["ticks"], "outcomes": sorted({r["outcome"] for r in runs[c]})}
+                 "ticks": runs[c][0]["ticks"], "outcomes": sorted({r["outcome"] for r in runs[c]}),
+                 "late_ticks_runs": [r["late_ticks"] for r in runs[c]],
+                 "behind_s_runs": [r["behind_s"] for r in runs[c]]}
         if c != "baseline":
             entry["slowdown_pct"] = round(100 * (1 - statistics.median(pairs[c])), 2)
             entry["slowdown_pct_runs"] = [round(100 * (1 - r), 2) for r in pairs[c]]

@@ -231,9 +231,9 @@ class Session:
         self.drivers.bring_up()
         self.guard = SafetyGuard(self.drivers, self.clock)
         for skill in self.built.skills():
-            skill.drivers, skill.clock = self.drivers, self.clock
+            skill.drivers, skill.clock, skill.realtime = self.drivers, self.clock, not self.fast
         try:
-            py_trees.trees.setup(self.built.root, drivers=self.drivers, clock=self.clock)
+            py_trees.trees.setup(self.built.root, drivers=self.drivers, clock=self.clock, realtime=not self.fast)
         except Exception as e:  # a skill that cannot work with these drivers: a user error
             path = node_of_exception(self.built, e)
             raise UsageError(f"{path}: setup failed: {type(e).__name__}: {e}") from None
@@ -576,6 +576,7 @@ class Session:
             result.summary["cause"] = result.cause
         if self.reporter.behind > 0:
             result.summary["behind_s"] = round(self.reporter.behind, 3)
+            result.summary["late_ticks"] = self.reporter.late_ticks
         if getattr(self, "operator", None):
             result.summary["operator"] = self.operator
         if self.signals is not None and self.signals.ignored:

@@ -23,6 +23,7 @@ from py_trees.common import Status
 from drivers.base import TrajectoryState
 from drivers.errors import DeviceFault
 
+from .background import Background
 from .base import SetupError, Skill
 from .planning import PlannerConfig, Targets, plan_iteration
 from .planning.iteration import ironings_tried, pulls_tried
@@ -74,8 +75,10 @@ class PlanActions(Skill):
     See :mod:`skills.planning.iteration`: bumps above the pulling threshold are pulled first (the
     other arm parked clear, or the iron set on its rest and its arm pulling); when none can be, the
     wrinkles outside the keep-out of the bumps still standing are ironed. Every action gets its
-    motion now, from where the robot is.
+    motion now, from where the robot is (seconds of computing: in one tick on the fast clock, on a
+    thread of its own in a real-time run, :mod:`skills.background`; the robot stands still meanwhile).
 
+    - RUNNING while the planning runs (real time only; the feedback says for how long);
     - SUCCESS with ``plan`` (a :class:`skills.planning.IterationPlan`), ``pull_plan`` (its
       :class:`~skills.planning.PullPlan` when the iteration pulls, else None) and ``iron_plan``
       (its :class:`~skills.planning.IroningPlan` when it irons, else None);
@@ -98,6 +101,7 @@ class PlanActions(Skill):
         from drivers.rig import Rig
 
         self._config, self._options = planner_settings(self._params, Rig())  # bounds checked at build time
+        self._planning = Background(self, "planning")
 
     @classmethod
     def tree_problems(cls, node, others) -> list[tuple[str, str]]:
@@ -119,12 +123,23 @@ class PlanActions(Skill):
         self._config, self._options = planner_settings(self._params, self.rig)
 
     def update(self) -> Status:
-        targets = Targets.of(self.read("analysis"))
-        config, _ = planner_settings(self._params, self.rig, targets.thresholds)
-        start = self.controller.as_q(self.require("robot").joint_state())
-        plan = plan_iteration(targets, config, self.rig, order=self._options["order"], reach=self.controller.reach,
-                              motions=self.controller, start=start, park=self._options["park"],
-                              tried=pulls_tried(self.read("history")), ironed=ironings_tried(self.read("history")))
+        if self._planning.idle:
+            targets = Targets.of(self.read("analysis"))
+            config, _ = planner_settings(self._params, self.rig, targets.thresholds)
+            start = self.controller.as_q(self.require("robot").joint_state())
+            tried, ironed = pulls_tried(self.read("history")), ironings_tried(self.read("history"))
+            controller, rig, options = self.controller, self.rig, self._options
+
+            def plan():
+                with controller.lock:
+                    return plan_iteration(targets, config, rig, order=options["order"], reach=controller.reach,
+                                          motions=controller, start=start, park=options["park"], tried=tried,
+                                          ironed=ironed)
+            self._planning.start(plan)
+        if self._planning.running:
+            self.feedback_message = f"planning ({self._planning.elapsed:.1f} s)"
+            return Status.RUNNING
+        plan = self._planning.take()
         self.write("plan", plan)
         self.write("pull_plan", plan.pulls if plan.kind == "pull" else None)
         self.write("iron_plan", plan.ironing if plan.kind == "iron" else None)
@@ -133,6 +148,9 @@ class PlanActions(Skill):
         self.feedback_message = (f"{plan.kind}: {counts['pull']} pulls, {counts['iron']} ironing actions, "
                                  f"{len(plan.left)} left")
         return Status.SUCCESS
+
+    def terminate(self, new_status: Status) -> None:
+        self._planning.abandon()  # halted mid-planning: its plan is not wanted
 
 
 def _time_by_kind(segments) -> dict[str, float]:

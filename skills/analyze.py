@@ -10,6 +10,7 @@ from perception import analyze
 from perception.config import AnalysisConfig
 from perception.scan import DepthView, LightView, Scan
 
+from .background import Background
 from .base import Skill
 from .ports import Port
 
@@ -35,9 +36,12 @@ def scan_from_frames(depth_frames, light_images, references, work_area) -> Scan:
 class AnalyzeSurface(Skill):
     """Analyse the captured scan (bumps, wrinkles, P = Q * R) and put the result on the blackboard.
 
-    Runs the whole perception pipeline in one tick (about a second of wall
-    time; no simulated time passes).
+    The whole perception pipeline (about a second of wall time) runs in one
+    tick on the fast clock (no simulated time passes); in a real-time run on
+    a thread of its own (:mod:`skills.background`), so the executive keeps
+    ticking (and the safety guard watching) meanwhile.
 
+    - RUNNING while the analysis runs (real time only; the feedback says for how long);
     - SUCCESS with ``analysis`` (a :class:`perception.analysis.Analysis`),
       ``clear``, and the counts of bumps to pull and wrinkles to iron;
     - FAILURE if the scan cannot be analysed (the reason is the feedback message).
@@ -64,10 +68,20 @@ class AnalyzeSurface(Skill):
         self._work_area = (tuple(rig.work_area_min), tuple(rig.work_area_max)) if rig else \
             ((-0.3, -0.25), (0.3, 0.25))
 
+    def __init__(self, name: str, **values):
+        super().__init__(name, **values)
+        self._analysis = Background(self, "analysis")
+
     def update(self) -> Status:
-        scan = scan_from_frames(self.read("depth_frames"), self.read("light_images"), self.read("references"),
-                                self._work_area)
-        result = analyze(scan, self._config)
+        if self._analysis.idle:
+            scan = scan_from_frames(self.read("depth_frames"), self.read("light_images"), self.read("references"),
+                                    self._work_area)
+            config = self._config
+            self._analysis.start(lambda: analyze(scan, config))
+        if self._analysis.running:
+            self.feedback_message = f"analysing the scan ({self._analysis.elapsed:.1f} s)"
+            return Status.RUNNING
+        result = self._analysis.take()
         pulls, irons = len(result.bumps_to_pull()), len(result.wrinkles_to_iron())
         self.write("analysis", result)
         self.write("clear", bool(result.clear))
@@ -76,6 +90,9 @@ class AnalyzeSurface(Skill):
         self.feedback_message = (f"{len(result.bumps)} bumps ({pulls} to pull), {len(result.wrinkles)} wrinkles "
                                  f"({irons} to iron) in {result.timings.get('total', 0):.2f} s")
         return Status.SUCCESS
+
+    def terminate(self, new_status: Status) -> None:
+        self._analysis.abandon()  # halted mid-analysis: its result is not wanted
 
 
 class IsClear(Skill):

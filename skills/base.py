@@ -35,8 +35,10 @@ What the base class does for every skill:
   none), ``self.write(port, value)`` sets an output. Reads and writes go
   through a py_trees blackboard client named after the node's path, so the
   blackboard activity stream shows who did what.
-- ``setup(**kwargs)`` keeps ``drivers`` (a :class:`drivers.base.DriverSet`)
-  and ``clock`` (the executive's clock); unknown keywords are ignored.
+- ``setup(**kwargs)`` keeps ``drivers`` (a :class:`drivers.base.DriverSet`),
+  ``clock`` (the executive's clock) and ``realtime`` (True when the run is
+  paced in real time: work longer than a tick then goes off the ticking
+  thread, :mod:`skills.background`); unknown keywords are ignored.
 - An exception raised by ``initialise`` or ``update`` (a ``DeviceTimeout``,
   a ``PortError``, a bug) makes the skill FAILURE with the error as its
   feedback message, and is recorded with the node's path for the tick log;
@@ -75,6 +77,7 @@ class Skill(py_trees.behaviour.Behaviour):
         self.path: str = name  # the node's unique path; the tree builder sets it
         self.drivers: Any = None
         self.clock: Any = None
+        self.realtime = False  # the run keeps real time: long work goes off the ticking thread (skills.background)
         self.errors: list | None = None  # where errors are recorded; the tree builder shares one list
         ports = {p.name: p for p in self.PORTS}
         unknown = sorted(set(values) - set(ports))
@@ -161,8 +164,9 @@ class Skill(py_trees.behaviour.Behaviour):
 
     # ------------------------------------------------------------ drivers
     def setup(self, **kwargs: Any) -> None:
-        """Keep ``drivers`` and ``clock`` from the executive; subclasses call ``super().setup(**kwargs)`` first."""
+        """Keep ``drivers``, ``clock`` and ``realtime`` from the executive; subclasses call ``super().setup(**kwargs)`` first."""
         self.drivers = kwargs.get("drivers", self.drivers)
+        self.realtime = bool(kwargs.get("realtime", self.realtime))
         clock = kwargs.get("clock") or getattr(self.drivers, "clock", None)
         if clock is not None:
             self.clock = clock

@@ -59,10 +59,11 @@ def lift_iron(robot, controller, lift_height: float = LIFT_MAX) -> str:
     if stopped:
         return "failed: " + "; ".join(problems + [ESTOP_HOLD])
     try:
-        q = controller.as_q(robot.joint_state())
-        if float(controller.soleplate_pose(q)[2, 3]) - controller.motion.surface_z >= lift_height - 1e-3:
-            return "clear"
-        motion = controller.lift_off(q, lift_height)
+        with controller.lock:  # a planning job still running (abandoned: skills.background) ends first
+            q = controller.as_q(robot.joint_state())
+            if float(controller.soleplate_pose(q)[2, 3]) - controller.motion.surface_z >= lift_height - 1e-3:
+                return "clear"
+            motion = controller.lift_off(q, lift_height)
         if not motion.ok:
             problems.append(motion.reason)
             return "failed: " + "; ".join(problems)

@@ -44,6 +44,7 @@ returned. The concerns live in their own modules: safe bounds
 
 from __future__ import annotations
 
+import threading
 from dataclasses import replace
 
 import numpy as np
@@ -128,6 +129,9 @@ class BaxterController:
         self.paths = PathSolver(self.model, self.motion, self._solve_anywhere)
         self.sole_clearance = SoleClearance(self.model, self.rig.iron.footprint(), self.iron_arm)
         self.iron_on_rest = False  # where the iron is now (the executing behaviour keeps it): on the rest, or held
+        # held by whoever uses the model from another thread than the tick's (a planning job, skills.background)
+        # and by the safety lift, so that the lift never reads the model's state mid-plan
+        self.lock = threading.RLock()
         self._home: np.ndarray | None = None
         self._reach = None
         self._clearances: dict[bool, object] = {}
