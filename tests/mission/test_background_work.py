@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import pytest
 from py_trees.common import Status
 
-from executive.runner import Session
+from executive.runner import Session, run_tree
 from skills.background import Background
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
@@ -109,3 +109,20 @@ def test_a_real_time_mission_keeps_ticking_while_it_analyses_and_plans_and_plans
         assert ticks[-1][2] == Status.SUCCESS and ticks[-1][0] > ticks[0][0], ticks  # done in a later tick
     analysed = [s[3].rsplit(" in ", 1)[0] for s in (fast_seen[0], [s for s in real_seen if s[1] == "analyse"][-1])]
     assert analysed[0] == analysed[1], analysed  # the same bumps and wrinkles (the seconds it took aside)
+
+
+def test_an_estop_during_a_real_time_analysis_is_seen_at_the_next_tick(tmp_path):
+    """The guard is asked while the analysis runs on its thread: the e-stop ends the run within a tick of it,
+    the analysis is halted (its result dropped) and nothing moves."""
+    profile = small_camera_profile(tmp_path, camera=QUARTER_CAMERA)
+    scenario = tmp_path / "estop.yaml"
+    scenario.write_text((Path(TREE).parent / "scenarios" / "default.yaml").read_text() +
+                        "\nfaults:\n  - {device: robot, kind: estop, at_s: 6.75, for_s: 1.0}\n")  # analysis from 6.6 s
+    out = io.StringIO()
+    result = run_tree(TREE, hardware=profile, scenario=scenario, fast=False, out=out)
+    text = out.getvalue()
+    assert result.outcome == "ESTOP" and result.exit_code == 3, text[-2000:]
+    assert "iteration/analyse: INVALID -> RUNNING: analysing the scan" in text
+    assert "iteration/analyse: RUNNING -> INVALID (halted)" in text, text[-2000:]
+    assert 6.75 <= result.cause["time"] <= 6.75 + 0.1 + 1e-9, result.cause  # within one tick of 0.1 s
+    assert "act/plan" not in text and result.world.robot_stopped and not result.world.iron_contact().touching
