@@ -27,7 +27,7 @@ from .base import SetupError, Skill
 from .planning import PlannerConfig, Targets, plan_iteration
 from .planning.iteration import ironings_tried, pulls_tried
 from .planning.actions import PullAction, RestAction
-from .planning.config import MAX_PRESS_TIME, press_protected
+from .planning.config import MAX_PASSES, MAX_PRESS_TIME, press_protected
 from .ports import Port
 from .planning.surface import LIFT_MAX
 from .resources import controller_of, rig_of
@@ -48,6 +48,8 @@ PLANNER_PORTS = (
     Port("park", "param", bool, True, "end the ironing with the iron back at its park"),
     Port("iron_tries", "param", int, 2,
          "a wrinkle still seen where this many earlier iterations ironed it is left (check tried)"),
+    Port("repass_height", "param", float, 0.0,
+         "m: a wrinkle standing this high in the fused height map is ironed with two passes; 0 = one pass"),
 )
 
 
@@ -62,7 +64,8 @@ def planner_settings(params: dict, rig, thresholds=None, **overrides) -> tuple[P
     config = PlannerConfig.for_rig(rig, press_depth=float(p["press_depth"]), press_time=float(p["press_time"]),
                                    slide_speed=float(p["slide_speed"]), max_pull=float(p["max_pull"]),
                                    slide_overrun=None if p["slide_overrun"] < 0 else float(p["slide_overrun"]),
-                                   iron_arm_pulls=bool(p["iron_arm_pulls"]), iron_tries=p["iron_tries"], **extra)
+                                   iron_arm_pulls=bool(p["iron_arm_pulls"]), iron_tries=p["iron_tries"],
+                                   repass_height=float(p["repass_height"]), **extra)
     if p["order"] not in ("optimal", "greedy"):
         raise ValueError(f"order must be 'optimal' or 'greedy', not {p['order']!r}")
     return config, {"order": p["order"], "park": bool(p["park"])}
@@ -106,8 +109,11 @@ class PlanActions(Skill):
         out = []
         for other in others:
             if isinstance(other, ExecuteIron) and not other._dwell_problem():
-                why = press_protected(node.param("press_time"), other.param("dwell_limit"),
+                passes = MAX_PASSES if node.param("repass_height") > 0 else 1
+                why = press_protected(passes * node.param("press_time"), other.param("dwell_limit"),
                                       other.param("lift_margin"))
+                if why and passes > 1:
+                    why = f"{why} ({passes} passes of {node.param('press_time'):g} s: repass_height)"
                 if why:
                     out.append(("press_time", f"{why} ({other.path})"))
         return out

@@ -28,8 +28,12 @@ trees:
           # press took 0.5 s more. A slide at 0.2 m/s covers each point 1.2 s, as long as a press (the iron's
           # 24 cm at 0.2 m/s; the simulator's slide takes the same 92% off a point at any speed, one pass),
           # running a quarter of the iron (6 cm) past each end (its ends 0.9 s)
+          # repass_height: a wrinkle standing 1.6 mm or more in the fused height map (perception's standing
+          # height, which reads a narrow wrinkle at a third to a half of its height) is pressed twice as long or
+          # slid there and back in one contact: one pass of such a wrinkle left what the next scan saw (seeds 200,
+          # 1001: a whole iteration each), one of a lower one did not (docs/control.md)
           ports: {order: optimal, press_depth: 0.010, press_time: 1.2, slide_speed: 0.2, slide_overrun: 0.06,
-                  history: "{history}"}
+                  repass_height: 0.0016, history: "{history}"}
         - type: sequence
           name: pull
           memory: true

@@ -8,7 +8,7 @@ import numpy as np
 
 from drivers.rig import Rig
 from skills.planning.actions import IronAction
-from skills.planning.config import MAX_PRESS_DEPTH, MAX_PRESS_TIME, MAX_SLIDE_SPEED
+from skills.planning.config import MAX_PASSES, MAX_PRESS_DEPTH, MAX_PRESS_TIME, MAX_SLIDE_SPEED
 
 
 def unsafe(a: IronAction) -> str:
@@ -20,8 +20,11 @@ def unsafe(a: IronAction) -> str:
         return f"unknown kind {a.kind!r}"
     if not 0.0 < a.press_depth <= MAX_PRESS_DEPTH:
         return f"press depth {1000 * a.press_depth:.1f} mm is outside (0, {1000 * MAX_PRESS_DEPTH:.0f}] mm"
-    if not 0.0 <= a.press_time <= MAX_PRESS_TIME:
-        return f"press time {a.press_time:.1f} s is outside [0, {MAX_PRESS_TIME:.0f}] s"
+    if isinstance(a.passes, bool) or not isinstance(a.passes, int) or not 1 <= a.passes <= MAX_PASSES:
+        return f"passes {a.passes!r} is not a whole number in [1, {MAX_PASSES}]"
+    if not 0.0 <= a.dwell <= MAX_PRESS_TIME:
+        return (f"press time {a.dwell:.1f} s" + (f" ({a.passes} passes of {a.press_time:.1f} s)" if a.passes > 1 else "")
+                + f" is outside [0, {MAX_PRESS_TIME:.0f}] s")
     if a.kind == "slide" and not 0.0 < a.speed <= MAX_SLIDE_SPEED:
         return f"slide speed {a.speed:.3f} m/s is outside (0, {MAX_SLIDE_SPEED}] m/s"
     return ""

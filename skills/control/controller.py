@@ -355,7 +355,7 @@ class BaxterController:
                      lift_extra: float = 0.0) -> MotionResult:
         surface = surface if surface is not None else ClothSurface(surface_z=self.motion.surface_z)
         c = self.sole_clearance
-        end_lift = surface.lift_over(a.end, c.radius, c.margin)
+        end_lift = surface.lift_over(a.exit, c.radius, c.margin)
         lifts = (surface.lift_over(a.start, c.radius, c.margin), max(end_lift, min(end_lift + lift_extra, LIFT_MAX)))
         first = self._with_branches(iron_plan(a, self.iron_tool, self.motion, lifts), q0, self.clearance, surface)
         if first.ok:

@@ -162,24 +162,28 @@ class ActionPlan:
 
 def iron_plan(a: IronAction, tool: Tool, m: MotionConfig,
               lifts: tuple[float, float] = (LIFT_HEIGHT, LIFT_HEIGHT)) -> ActionPlan:
-    """approach, descend (onto the cloth and into it to press depth), press (hold ``press_time`` at depth)
-    or slide (at depth), lift (out of the cloth and up); ``lifts``: how high above the surface (m) the sole
-    is over the start and over the end (``ClothSurface.lift_over``)."""
+    """approach, descend (onto the cloth and into it to press depth), press (hold ``a.dwell`` at depth)
+    or slide (at depth, ``a.passes`` times along the piece), lift (out of the cloth and up at ``a.exit``);
+    ``lifts``: how high above the surface (m) the sole is over the start and over the exit
+    (``ClothSurface.lift_over``)."""
     zs, zp = m.surface_z, m.surface_z - a.press_depth
-    (x0, y0), (x1, y1) = a.start, a.end
+    (x0, y0), (x1, y1), (xe, ye) = a.start, a.end, a.exit
     above, touch = sole_pose(x0, y0, zs + lifts[0], a.yaw), sole_pose(x0, y0, zs, a.yaw)
     pressed = sole_pose(x0, y0, zp, a.yaw)
-    end_pressed, end_touch, end_above = (sole_pose(x1, y1, zp, a.yaw), sole_pose(x1, y1, zs, a.yaw),
-                                         sole_pose(x1, y1, zs + lifts[1], a.yaw))
+    end_pressed = sole_pose(x1, y1, zp, a.yaw)
+    exit_pressed, end_touch, end_above = (sole_pose(xe, ye, zp, a.yaw), sole_pose(xe, ye, zs, a.yaw),
+                                          sole_pose(xe, ye, zs + lifts[1], a.yaw))
     # down and up without stopping at the cloth's surface: the descent slows to the press speed where the
     # sole meets the cloth and presses in; the lift presses out at the press speed and goes on up (the
     # stops there cost 0.2-0.4 s an action, docs/control.md); the sole is at rest at press depth between
+    # (``a.passes``: a press holds every pass at once; a slide goes there and back, stopping at the far end)
     if a.kind == "static":
-        contact = SegmentPlan("press", (Hold(a.press_time),), contact=True, sole="contact")
-        bottom = pressed
+        contact = SegmentPlan("press", (Hold(a.dwell),), contact=True, sole="contact")
     else:
-        contact = SegmentPlan("slide", (Line((pressed, end_pressed), a.speed),), contact=True, sole="contact")
-        bottom = end_pressed
+        ends = [pressed, end_pressed] * a.passes + [pressed]
+        contact = SegmentPlan("slide", tuple(Line((ends[k], ends[k + 1]), a.speed) for k in range(a.passes)),
+                              contact=True, sole="contact")
+    bottom = exit_pressed
     segments = (
         SegmentPlan("approach", (Approach(above, m.transit_speed),)),
         SegmentPlan("descend", (Line((above, touch, pressed), (m.vertical_speed, m.press_speed)),), contact=True,

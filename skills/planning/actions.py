@@ -34,6 +34,12 @@ class IronAction:
     midpoint. None means the contact path itself. ``also`` lists the other
     input wrinkles this action irons (detections of the same wrinkle merged
     into ``wrinkle``, see :mod:`skills.planning.merge`).
+
+    ``passes``: how often the iron goes over the piece in this one contact (1 or 2; the planner's rule,
+    :meth:`skills.planning.PlannerConfig.passes_for`): a press holds ``passes x press_time``; a slide of two
+    passes runs to ``end`` and back to ``start`` at press depth, lifting where it began (:attr:`exit`).
+    ``height``: the wrinkle's standing height measured in the scan's fused height map (m; None: not measured),
+    which decided ``passes``.
     """
 
     kind: str  # "static" | "slide"
@@ -48,6 +54,18 @@ class IronAction:
     probability: float = 1.0
     covers: tuple[tuple[float, float], tuple[float, float]] | None = None
     also: tuple[int, ...] = ()
+    passes: int = 1
+    height: float | None = None
+
+    @property
+    def exit(self) -> tuple[float, float]:
+        """Where the sole centre leaves the cloth: ``end``, or ``start`` for a slide of two passes (there and back)."""
+        return self.start if self.kind == "slide" and self.passes % 2 == 0 else self.end
+
+    @property
+    def dwell(self) -> float:
+        """How long a static press holds at depth (s): ``passes x press_time``."""
+        return self.passes * self.press_time
 
     @property
     def length(self) -> float:
@@ -78,7 +96,8 @@ class IronAction:
         yaw = float(np.arctan2(np.sin(self.yaw + np.pi), np.cos(self.yaw + np.pi)))
         covers = None if self.covers is None else (self.covers[1], self.covers[0])
         return IronAction(self.kind, self.end, self.start, yaw, self.press_depth, self.press_time,
-                          self.speed, self.wrinkle, self.piece, self.probability, covers, self.also)
+                          self.speed, self.wrinkle, self.piece, self.probability, covers, self.also, self.passes,
+                          self.height)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ MAX_SLIDE_SPEED = 0.30  # m/s
 # up (10 mm in and out at 0.05 m/s, the descent not stopping at the surface: 0.65 s measured on the default
 # rig, 0.85 s when it stopped there; 1 s kept) -- what a dwell watchdog must also allow for
 PRESS_REST_EXTRA = 1.0
+MAX_PASSES = 2  # passes of one action over its piece (PlannerConfig.passes_for)
 
 
 def press_protected(press_time: float, dwell_limit: float, lift_margin: float) -> str:
@@ -42,6 +43,10 @@ class PlannerConfig:
     directions tried on each side of a bump's short axis; ``iron_arm_pulls``: the
     iron arm may set the iron on the rig's rest and pull. ``iron_tries``: a wrinkle still seen
     where it was ironed in that many earlier iterations is left (check ``tried``), not ironed again.
+    ``repass_height``: a wrinkle whose standing height in the scan's fused height map (``WrinkleTarget.height``,
+    measured by perception's own rule) is at least this (m) is ironed with two passes in one contact (a press
+    held twice as long, a slide there and back): what one pass leaves of a tall wrinkle is seen by the next
+    scan and costs a whole iteration (docs/control.md); 0 turns it off.
     """
 
     iron_length: float = 0.24
@@ -66,6 +71,7 @@ class PlannerConfig:
     pull_cone_deg: tuple[float, ...] = (20.0, 40.0)
     iron_arm_pulls: bool = True
     iron_tries: int = 2
+    repass_height: float = 0.0
 
     def __post_init__(self):
         problems = []
@@ -99,6 +105,11 @@ class PlannerConfig:
                             f"{self.merge_angle_deg} are outside [0, 0.05] / [0, 0.1] / [0, 45]")
         if isinstance(self.iron_tries, bool) or not isinstance(self.iron_tries, int) or not 1 <= self.iron_tries <= 10:
             problems.append(f"iron_tries {self.iron_tries!r} must be a whole number in [1, 10]")
+        if not 0.0 <= self.repass_height <= 0.02:
+            problems.append(f"repass_height {self.repass_height} m is outside [0, 0.02]")
+        elif self.repass_height > 0 and self.press_time * MAX_PASSES > MAX_PRESS_TIME:
+            problems.append(f"press_time {self.press_time} s: {MAX_PASSES} passes hold {MAX_PASSES * self.press_time:g} s, "
+                            f"beyond {MAX_PRESS_TIME:g} s (repass_height {self.repass_height} m)")
         if problems:
             raise ValueError("planner config: " + "; ".join(problems))
 
@@ -106,6 +117,18 @@ class PlannerConfig:
     def overrun(self) -> float:
         """How far a slide runs past each end of its wrinkle (m): ``slide_overrun`` or half the iron."""
         return 0.5 * self.iron_length if self.slide_overrun is None else float(self.slide_overrun)
+
+    def passes_for(self, height: float | None) -> int:
+        """How many passes an action makes over a wrinkle of measured standing ``height`` (m; None: not
+        measured, one pass): two at or above ``repass_height`` (when set), else one."""
+        if self.repass_height > 0 and height is not None and height >= self.repass_height:
+            return MAX_PASSES
+        return 1
+
+    @property
+    def longest_press(self) -> float:
+        """The longest a static press of this config holds at depth (s): every pass of it."""
+        return self.press_time * (MAX_PASSES if self.repass_height > 0 else 1)
 
     def pull_distance(self, excess: float) -> float:
         """How far to pull a bump of this excess length (m): with the overshoot, at most ``max_pull``."""

@@ -125,7 +125,9 @@ def merge_wrinkles(wrinkles: list[WrinkleTarget], config: PlannerConfig) -> list
         base = (o[0] + offset * nrm[0], o[1] + offset * nrm[1])
         t0, t1 = min(ts), max(ts)
         merged = WrinkleTarget((base[0] + t0 * u[0], base[1] + t0 * u[1]), (base[0] + t1 * u[0], base[1] + t1 * u[1]),
-                               max(wrinkles[k].probability for k in members))
+                               max(wrinkles[k].probability for k in members),
+                               max((wrinkles[k].height for k in members if wrinkles[k].height is not None),
+                                   default=None))
         if max(point_segment_distance(p, merged.p0, merged.p1) for p in pts) > COVER_FRACTION * config.iron_width:
             out += [(wrinkles[k], [k]) for k in members]  # too far apart across the sole to iron as one
             continue

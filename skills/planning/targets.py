@@ -24,11 +24,14 @@ class AnalysisError(ValueError):
 
 @dataclass(frozen=True)
 class WrinkleTarget:
-    """A permanent wrinkle: a segment from p0 to p1 on the table, with P(d in W)."""
+    """A permanent wrinkle: a segment from p0 to p1 on the table, with P(d in W), and ``height``: how far it
+    stands above its sides in the scan's fused height map (m, :func:`measured_height`; None when the analysis
+    carries no height map, e.g. an ``ironing-analysis/1`` file)."""
 
     p0: tuple[float, float]
     p1: tuple[float, float]
     probability: float = 1.0
+    height: float | None = None
 
     @property
     def length(self) -> float:
@@ -40,10 +43,37 @@ class WrinkleTarget:
         return wrinkles_from_analysis(analysis)
 
     @classmethod
-    def of(cls, wrinkle) -> "WrinkleTarget":
-        """From any object with ``p0``, ``p1`` and ``probability`` (a ``perception.Wrinkle``)."""
-        return cls(tuple(float(v) for v in wrinkle.p0[:2]), tuple(float(v) for v in wrinkle.p1[:2]),
-                   float(wrinkle.probability))
+    def of(cls, wrinkle, height_map=None) -> "WrinkleTarget":
+        """From any object with ``p0``, ``p1`` and ``probability`` (a ``perception.Wrinkle``); its ``height``
+        measured in ``height_map`` (a ``perception.fusion.HeightMap``, already smoothed as
+        :func:`measured_height` says) when given."""
+        p0, p1 = tuple(float(v) for v in wrinkle.p0[:2]), tuple(float(v) for v in wrinkle.p1[:2])
+        height = None if height_map is None else measured_height(height_map, p0, p1)
+        return cls(p0, p1, float(wrinkle.probability), height)
+
+
+def smoothed_height_map(height_map):
+    """The fused height map as perception reads a wrinkle's height from it (blurred at ``CREST_SMOOTH``)."""
+    from perception.analysis import CREST_SMOOTH, smoothed
+
+    return smoothed(height_map, CREST_SMOOTH)
+
+
+def measured_height(smooth_map, p0, p1) -> float:
+    """How far the wrinkle from ``p0`` to ``p1`` (table xy) stands above both of its sides in ``smooth_map``
+    (:func:`smoothed_height_map` of the scan's fused map), m: perception's own measure
+    (``perception.analysis.standing_height``, the one its ``min_standing`` test reads), which reads a narrow
+    wrinkle lower than it stands (the 2 mm blur and the 4 mm voxel: a 4.8 mm wrinkle 7 mm wide read 1.75 mm)."""
+    from perception.analysis import standing_height
+    from perception.segments import Segment
+
+    cell, (x0, y0) = smooth_map.cell, smooth_map.origin[:2]
+
+    def cr(p):
+        return (p[0] - x0) / cell - 0.5, (p[1] - y0) / cell - 0.5
+
+    (c0, r0), (c1, r1) = cr(p0), cr(p1)
+    return float(standing_height(smooth_map, Segment(c0, r0, c1, r1)))
 
 
 @dataclass(frozen=True)
@@ -185,8 +215,10 @@ class Targets:
         mapping (:meth:`from_json`)."""
         if isinstance(analysis, dict):
             return cls.from_json(analysis)
+        hm = getattr(analysis, "height_map", None)
+        smooth = None if hm is None else smoothed_height_map(hm)
         return cls(tuple(BumpTarget.of(b) for b in analysis.bumps),
-                   tuple(WrinkleTarget.of(w) for w in analysis.wrinkles), analysis.thresholds,
+                   tuple(WrinkleTarget.of(w, smooth) for w in analysis.wrinkles), analysis.thresholds,
                    getattr(analysis, "cloth", None))
 
     @classmethod
