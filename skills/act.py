@@ -49,7 +49,9 @@ PLANNER_PORTS = (
     Port("iron_tries", "param", int, 2,
          "a wrinkle still seen where this many earlier iterations ironed it is left (check tried)"),
     Port("repass_height", "param", float, 0.0,
-         "m: a wrinkle standing this high in the fused height map is ironed with two passes; 0 = one pass"),
+         "m: a wrinkle standing this high in the fused height map is pressed twice as long; 0 = one pass"),
+    Port("repass_slide_height", "param", float, 0.0,
+         "m: a wrinkle standing this high in the fused height map is slid there and back; 0 = one pass"),
 )
 
 
@@ -65,7 +67,8 @@ def planner_settings(params: dict, rig, thresholds=None, **overrides) -> tuple[P
                                    slide_speed=float(p["slide_speed"]), max_pull=float(p["max_pull"]),
                                    slide_overrun=None if p["slide_overrun"] < 0 else float(p["slide_overrun"]),
                                    iron_arm_pulls=bool(p["iron_arm_pulls"]), iron_tries=p["iron_tries"],
-                                   repass_height=float(p["repass_height"]), **extra)
+                                   repass_height=float(p["repass_height"]),
+                                   repass_slide_height=float(p["repass_slide_height"]), **extra)
     if p["order"] not in ("optimal", "greedy"):
         raise ValueError(f"order must be 'optimal' or 'greedy', not {p['order']!r}")
     return config, {"order": p["order"], "park": bool(p["park"])}

@@ -43,10 +43,10 @@ class PlannerConfig:
     directions tried on each side of a bump's short axis; ``iron_arm_pulls``: the
     iron arm may set the iron on the rig's rest and pull. ``iron_tries``: a wrinkle still seen
     where it was ironed in that many earlier iterations is left (check ``tried``), not ironed again.
-    ``repass_height``: a wrinkle whose standing height in the scan's fused height map (``WrinkleTarget.height``,
-    measured by perception's own rule) is at least this (m) is ironed with two passes in one contact (a press
-    held twice as long, a slide there and back): what one pass leaves of a tall wrinkle is seen by the next
-    scan and costs a whole iteration (docs/control.md); 0 turns it off.
+    ``repass_height`` / ``repass_slide_height``: a wrinkle whose standing height in the scan's fused height map
+    (``WrinkleTarget.height``, measured by perception's own rule) is at least this (m) is pressed with two
+    passes in one contact (held twice as long) / slid there and back: what one pass leaves of a tall wrinkle
+    is seen by the next scan and costs a whole iteration (docs/control.md); 0 turns either off.
     """
 
     iron_length: float = 0.24
@@ -72,6 +72,7 @@ class PlannerConfig:
     iron_arm_pulls: bool = True
     iron_tries: int = 2
     repass_height: float = 0.0
+    repass_slide_height: float = 0.0
 
     def __post_init__(self):
         problems = []
@@ -105,8 +106,9 @@ class PlannerConfig:
                             f"{self.merge_angle_deg} are outside [0, 0.05] / [0, 0.1] / [0, 45]")
         if isinstance(self.iron_tries, bool) or not isinstance(self.iron_tries, int) or not 1 <= self.iron_tries <= 10:
             problems.append(f"iron_tries {self.iron_tries!r} must be a whole number in [1, 10]")
-        if not 0.0 <= self.repass_height <= 0.02:
-            problems.append(f"repass_height {self.repass_height} m is outside [0, 0.02]")
+        if not (0.0 <= self.repass_height <= 0.02 and 0.0 <= self.repass_slide_height <= 0.02):
+            problems.append(f"repass_height {self.repass_height} m / repass_slide_height {self.repass_slide_height} m "
+                            "are outside [0, 0.02]")
         elif self.repass_height > 0 and self.press_time * MAX_PASSES > MAX_PRESS_TIME:
             problems.append(f"press_time {self.press_time} s: {MAX_PASSES} passes hold {MAX_PASSES * self.press_time:g} s, "
                             f"beyond {MAX_PRESS_TIME:g} s (repass_height {self.repass_height} m)")
@@ -118,10 +120,12 @@ class PlannerConfig:
         """How far a slide runs past each end of its wrinkle (m): ``slide_overrun`` or half the iron."""
         return 0.5 * self.iron_length if self.slide_overrun is None else float(self.slide_overrun)
 
-    def passes_for(self, height: float | None) -> int:
-        """How many passes an action makes over a wrinkle of measured standing ``height`` (m; None: not
-        measured, one pass): two at or above ``repass_height`` (when set), else one."""
-        if self.repass_height > 0 and height is not None and height >= self.repass_height:
+    def passes_for(self, kind: str, height: float | None) -> int:
+        """How many passes an action of ``kind`` ("static" or "slide") makes over a wrinkle of measured standing
+        ``height`` (m; None: not measured, one pass): two at or above ``repass_height`` (a press) or
+        ``repass_slide_height`` (a slide), when set; else one."""
+        limit = self.repass_slide_height if kind == "slide" else self.repass_height
+        if limit > 0 and height is not None and height >= limit:
             return MAX_PASSES
         return 1
 

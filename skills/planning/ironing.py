@@ -44,9 +44,9 @@ Choices where the paper leaves one (each measured or argued in docs/control.md):
   ``tried``): a true wrinkle keeps under a tenth of its height after one press or slide, so what
   two passes left standing is a print, a seam or a fold the iron cannot flatten, and a third pass
   would cost the same for nothing.
-- Passes (``PlannerConfig.repass_height``): a wrinkle that stands at least that high in the scan's fused
-  height map (``WrinkleTarget.height``) is ironed twice in one contact -- a press held twice as long, a slide
-  there and back (V-point leading out, trailing back; the action then leaves the cloth where it began,
+- Passes (``PlannerConfig.repass_height`` / ``repass_slide_height``): a wrinkle that stands at least that
+  high in the scan's fused height map (``WrinkleTarget.height``) is ironed twice in one contact -- a press
+  held twice as long, a slide there and back (V-point leading out, trailing back; the action then leaves the cloth where it began,
   ``IronAction.exit``, which the order counts) -- instead of once and again in a later iteration.
 - Detections of one wrinkle (collinear, overlapping or nearly touching) are
   ironed as one target (:mod:`.merge`): the action names the most probable
@@ -384,9 +384,9 @@ def plan_ironing(wrinkles: list[WrinkleTarget], config: PlannerConfig | None = N
         pieces = split_wrinkle(w, config.split_factor * config.iron_length)
         for pi, (p0, p1) in enumerate(pieces):
             name = f"wrinkle {wi}" + (f" piece {pi}" if len(pieces) > 1 else "")
-            a = replace(make_action(p0, p1, config, wrinkle=wi, piece=pi if len(pieces) > 1 else 0,
-                                    probability=w.probability, forward_yaw=forward), also=others,
-                        passes=config.passes_for(w.height), height=w.height)
+            a = make_action(p0, p1, config, wrinkle=wi, piece=pi if len(pieces) > 1 else 0,
+                            probability=w.probability, forward_yaw=forward)
+            a = replace(a, also=others, passes=config.passes_for(a.kind, w.height), height=w.height)
             variants, check, why = _place(a, config, area, reach, avoid, shape)
             if not variants:
                 reasons.append(why)

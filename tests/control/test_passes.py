@@ -22,7 +22,7 @@ from skills.planning.targets import measured_height, smoothed_height_map
 
 ROOT = Path(__file__).resolve().parents[2]
 RIG = Rig()
-CFG = PlannerConfig.for_rig(RIG, press_time=1.2, slide_speed=0.2, repass_height=0.0016)
+CFG = PlannerConfig.for_rig(RIG, press_time=1.2, slide_speed=0.2, repass_height=0.0016, repass_slide_height=0.0016)
 
 
 def _ridge_map(height: float, width: float = 0.008) -> HeightMap:
@@ -59,8 +59,13 @@ def test_targets_of_a_typed_analysis_carry_each_wrinkles_measured_height():
 
 
 def test_passes_from_the_measured_height():
-    assert [CFG.passes_for(h) for h in (None, 0.0, 0.0015, 0.0016, 0.004)] == [1, 1, 1, 2, 2]
-    assert PlannerConfig().passes_for(0.01) == 1  # off by default
+    for kind in ("static", "slide"):
+        assert [CFG.passes_for(kind, h) for h in (None, 0.0, 0.0015, 0.0016, 0.004)] == [1, 1, 1, 2, 2]
+        assert PlannerConfig().passes_for(kind, 0.01) == 1  # off by default
+    presses_only = replace(CFG, repass_slide_height=0.0)
+    assert presses_only.passes_for("static", 0.002) == 2 and presses_only.passes_for("slide", 0.002) == 1
+    slides_only = replace(CFG, repass_height=0.0)
+    assert slides_only.passes_for("static", 0.002) == 1 and slides_only.passes_for("slide", 0.002) == 2
     assert CFG.longest_press == pytest.approx(2.4) and PlannerConfig(press_time=1.2).longest_press == 1.2
     with pytest.raises(ValueError, match="repass_height"):
         PlannerConfig(repass_height=-0.001)
@@ -82,6 +87,9 @@ def test_a_tall_wrinkle_is_planned_with_two_passes_and_a_slide_of_two_ends_where
     assert [(by[k].kind, by[k].passes) for k in range(3)] == [("slide", 2), ("static", 2), ("static", 1)]
     assert by[0].height == 0.002 and by[0].exit == by[0].start and by[2].exit == by[2].end
     assert by[1].dwell == pytest.approx(2.4) and by[2].dwell == pytest.approx(1.2)
+    kept = plan_ironing([WrinkleTarget((-0.12, 0.0), (0.12, 0.0), 0.9, 0.002)], replace(CFG, repass_slide_height=0.0),
+                        RIG).actions[0]
+    assert kept.kind == "slide" and kept.passes == 1 and kept.exit == kept.end
     back = by[0].reversed()
     assert back.passes == 2 and back.exit == back.start == by[0].end
     # the order counts where each action leaves the cloth: the slide's exit is its start
