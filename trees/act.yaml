@@ -30,8 +30,8 @@ trees:
           # running a quarter of the iron (6 cm) past each end (its ends 0.9 s)
           # repass_height: a wrinkle standing 1.6 mm or more in the fused height map (perception's standing
           # height, which reads a narrow wrinkle at a third to a half of its height) is pressed twice as long in
-          # one contact: one press of such a wrinkle left what the next scan saw (seed 1001: two iterations),
-          # those of lower ones did not. Slides keep one pass (repass_slide_height 0): slid there and back, seed
+          # one contact: a later scan saw what one press left of about 4 of 11 such wrinkles (seeds 1001, 1002,
+          # 1041; none of 1040's four): 1.2 s wagered against a 3.5-5 s re-ironing. Slides keep one pass (repass_slide_height 0): slid there and back, seed
           # 200's 4.8 mm wrinkle was still seen (5 cm of it at one end instead of 12 cm) and pressed again as after
           # one pass: 1.9 s more (docs/control.md)
           ports: {order: optimal, press_depth: 0.010, press_time: 1.2, slide_speed: 0.2, slide_overrun: 0.06,
