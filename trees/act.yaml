@@ -28,8 +28,14 @@ trees:
           # press took 0.5 s more. A slide at 0.2 m/s covers each point 1.2 s, as long as a press (the iron's
           # 24 cm at 0.2 m/s; the simulator's slide takes the same 92% off a point at any speed, one pass),
           # running a quarter of the iron (6 cm) past each end (its ends 0.9 s)
+          # repass_height: a wrinkle standing 1.6 mm or more in the fused height map (perception's standing
+          # height, which reads a narrow wrinkle at a third to a half of its height) is pressed twice as long in
+          # one contact: a later scan saw what one press left of about 4 of 11 such wrinkles (seeds 1001, 1002,
+          # 1041; none of 1040's four): 1.2 s wagered against a 3.5-5 s re-ironing. Slides keep one pass (repass_slide_height 0): slid there and back, seed
+          # 200's 4.8 mm wrinkle was still seen (5 cm of it at one end instead of 12 cm) and pressed again as after
+          # one pass: 1.9 s more (docs/control.md)
           ports: {order: optimal, press_depth: 0.010, press_time: 1.2, slide_speed: 0.2, slide_overrun: 0.06,
-                  history: "{history}"}
+                  repass_height: 0.0016, repass_slide_height: 0.0, history: "{history}"}
         - type: sequence
           name: pull
           memory: true
