@@ -10,12 +10,16 @@ to scene: the machine's speed drifts over minutes, and a stage measured first pa
 Scenes: the cached scan directories under ``--data`` (what ``bench/perception.py`` renders there; nothing is
 rendered here), every ``--every``-th in name order.
 
-Per stage (``Analysis.timings``: fusion, bumps, discontinuity, classifier, segments, total) the median over
-the scenes of
+Per stage (``Analysis.timings``: fusion, bumps, discontinuity, classifier, height, segments, total; a version
+without a stage, such as one that timed the height evidence inside ``segments``, has ``null`` there) the
+median over the scenes of
 
-- ``wall_s``: seconds of the stage as ``analyze`` times it (``time.perf_counter``);
-- ``cpu_s``: CPU seconds of the process over the stage (every thread: Open3D and OpenCV run their own), from
-  a second run of the same scan in which the analysis module's clock is ``time.process_time``.
+- ``wall_s``: seconds of the stage as ``analyze`` times it (``time.perf_counter``): each stage's own time on
+  its thread, ``total`` the analysis' wall time (stages that overlap add up to more);
+- ``cpu_s``: CPU seconds of the process over the stage (every thread: the fusion's, the dense SIFT's and
+  OpenCV's), from a second run of the same scan in which the analysis module's clock is
+  ``time.process_time`` and its stages run in series (``analysis.OVERLAP = False`` where the version has
+  it: a process's CPU time cannot be split between overlapping stages), ``total`` the sum.
 
 Wall time depends on what else the machine runs; CPU time much less, so compare ``cpu_s`` first.
 ``load_average`` is ``os.getloadavg()`` at the start and the end.
@@ -54,7 +58,7 @@ from _project import ROOT  # noqa: E402  (first: the package, not this file)
 
 import numpy as np  # noqa: E402
 
-STAGES = ("fusion", "bumps", "discontinuity", "classifier", "segments", "total")
+STAGES = ("fusion", "bumps", "discontinuity", "classifier", "height", "segments", "total")
 
 
 def load_ref(ref: str, into: Path, name: str = "perception_before"):
@@ -77,12 +81,21 @@ def _git(*args) -> str:
 
 def _cpu_clock_run(module, scan, cfg, clf):
     """``module.analyze`` with the module's clock replaced by the process's CPU time: its timings in CPU s."""
-    real = module.time
+    real, overlap = module.time, getattr(module, "OVERLAP", None)
     module.time = types.SimpleNamespace(perf_counter=time.process_time)
+    if overlap is not None:
+        module.OVERLAP = False
     try:
         return module.analyze(scan, cfg, clf)
     finally:
         module.time = real
+        if overlap is not None:
+            module.OVERLAP = overlap
+
+
+def _median(values: list) -> float | None:
+    """Median of the values, rounded to 0.1 ms; None when the version does not time this stage."""
+    return None if any(v is None for v in values) else round(statistics.median(values), 4)
 
 
 def compare(a, b) -> list[str]:
@@ -158,10 +171,10 @@ def main(argv=None) -> int:
     for s in STAGES:
         row = {}
         for v in versions:
-            row[v] = {"cpu_s": round(statistics.median(t[s] for t in times[v]["cpu"]), 4),
-                      "wall_s": round(statistics.median(t[s] for t in times[v]["wall"]), 4)}
-        row["cpu_speedup"] = round(row["before"]["cpu_s"] / max(row["after"]["cpu_s"], 1e-9), 2)
-        row["wall_speedup"] = round(row["before"]["wall_s"] / max(row["after"]["wall_s"], 1e-9), 2)
+            row[v] = {c + "_s": _median([t.get(s) for t in times[v][c]]) for c in ("cpu", "wall")}
+        for c in ("cpu", "wall"):
+            a, b = row["after"][c + "_s"], row["before"][c + "_s"]
+            row[c + "_speedup"] = round(b / max(a, 1e-9), 2) if a is not None and b is not None else None
         stages[s] = row
     result.update({"scenes": len(scenes), "stages": stages, "identical": identical, "different": different})
     result["load_average"]["end"] = [round(v, 2) for v in os.getloadavg()]

@@ -7,17 +7,24 @@
 3. ``discontinuity``: normalised light images on the height-map grid, cloth mask
    (:mod:`perception.discontinuity`) and its outline in the table frame (:mod:`perception.outline`);
 4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
-5. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
+5. ``height``: the height evidence H (:mod:`perception.standing`): the relief of the height map, scored
+   above the noise floor over the cloth mask;
+6. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
    merge, the cloth's edge and flat albedo dropped (``min_standing``), NMS (:mod:`perception.segments`); then R = mean S along each segment (each
    sample the best S within half ``band_close`` across it, so a segment along a fold's centre reads the
    scores of its edges), Q from the bump Gaussians (worst case over the segment's points by default, see
    :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
+
+Bumps and the relief need only the height map: they run on a second thread while discontinuity and
+classifier run on the calling thread (:data:`OVERLAP`); ``timings`` holds each stage's own time and
+``total``, the analysis' wall time.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import cv2
@@ -27,11 +34,12 @@ from .bumps import Bump, BumpParams, Curvature, bump_q, find_bumps
 from .classifier import PixelClassifier
 from .config import AnalysisConfig
 from .discontinuity import Discontinuity, cloth_mask, discontinuity_scan
+from . import fusion
 from .fusion import HeightMap, fuse_height_map
 from .outline import ClothOutline, cloth_beyond, cloth_outline
 from .scan import Scan
 from .segments import Segment, along_edge, hough_segments, merge_collinear, near_boundary, sample_along, suppress
-from .standing import height_score, with_height
+from .standing import relief, relief_score, with_height
 from .thresholds import Thresholds
 
 FORMAT = "ironing-analysis/1"
@@ -114,32 +122,76 @@ def _model(path: str) -> PixelClassifier:
     return _MODEL_CACHE[path]
 
 
+# The stages that need only the height map (bumps, and the relief of the height evidence) run on a second
+# thread while the calling thread runs discontinuity and classifier: numpy and OpenCV release the GIL in their
+# big calls, and the classifier's dense SIFT and the fusion use fusion.THREADS threads of their own. False (or
+# one CPU): every stage in series on the calling thread, in the order of the module docstring
+# (bench/analysis_speed.py measures each stage's CPU time so, as it cannot split a process's CPU between
+# overlapping stages).
+OVERLAP = True
+
+# the keys of Analysis.timings, in order ("total" last)
+STAGES = ("fusion", "bumps", "discontinuity", "classifier", "height", "segments", "total")
+
+
 def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelClassifier | None = None) -> Analysis:
-    """Analyse one scan. Raises ScanError for a scan that cannot be analysed, ModelError for a bad model."""
+    """Analyse one scan. Raises ScanError for a scan that cannot be analysed, ModelError for a bad model.
+
+    ``Analysis.timings`` (seconds of ``time.perf_counter``): each stage's own time on the thread that ran it
+    (``height``: the height evidence, :func:`perception.standing.height_score`; ``segments``: the rest of
+    stage 5), and ``total``, the whole analysis' time from the start of the fusion to the end. With
+    :data:`OVERLAP`, bumps and the height evidence's relief run alongside discontinuity and classifier, so the
+    stages add up to more than ``total``.
+    """
     cfg = config or AnalysisConfig()
     clf = classifier or _model(cfg.model)
     t = {}
-    t0 = time.perf_counter()
-    hm = fuse_height_map(scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
-    t["fusion"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    bumps, curv = find_bumps(hm, BumpParams(cfg.bump_scale, (-0.125, 1.0), cfg.bump_min_height,
-                                            cfg.bump_min_curvedness, cfg.bump_min_volume))
-    t["bumps"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
-    cloth = cloth_mask(disc, hm)
-    outline = cloth_beyond(cloth_outline(cloth, disc.valid, hm, scan.work_area), scan.depth_frames, scan.work_area)
-    t["discontinuity"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    S = clf.score_map(disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
-    t["classifier"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    H = height_score(hm, cloth, k=cfg.standing_sigmas) * cloth if cfg.standing_sigmas > 0 else None
-    wrinkles = wrinkles_from_scores(S, cloth, hm, cfg, bumps, disc, outline, H)
-    t["segments"] = time.perf_counter() - t0
-    t["total"] = sum(t.values())
-    return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, outline, t)
+
+    def timed(name, fn, *args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            t[name] = t.get(name, 0.0) + time.perf_counter() - t0
+
+    start = time.perf_counter()
+    hm = timed("fusion", fuse_height_map, scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
+
+    def from_height():  # bumps and the height evidence's relief: the height map is all they need
+        found = timed("bumps", find_bumps, hm, BumpParams(cfg.bump_scale, (-0.125, 1.0), cfg.bump_min_height,
+                                                         cfg.bump_min_curvedness, cfg.bump_min_volume))
+        return found, timed("height", relief, hm) if cfg.standing_sigmas > 0 else None
+
+    def from_lights():
+        disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
+        cloth = cloth_mask(disc, hm)
+        outline = cloth_beyond(cloth_outline(cloth, disc.valid, hm, scan.work_area), scan.depth_frames,
+                               scan.work_area)
+        return disc, cloth, outline
+
+    if OVERLAP and fusion.THREADS > 1:
+        side = ThreadPoolExecutor(1, thread_name_prefix="analysis-height")
+        try:
+            job = side.submit(from_height)
+            try:
+                disc, cloth, outline = timed("discontinuity", from_lights)
+                S = timed("classifier", clf.score_map, disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
+            except BaseException:
+                # in series the height map's stages ran first: their error is the one the caller saw
+                if job.exception() is not None:
+                    raise job.exception() from None
+                raise
+            (bumps, curv), st = job.result()
+        finally:
+            side.shutdown(wait=True, cancel_futures=True)
+    else:
+        (bumps, curv), st = from_height()
+        disc, cloth, outline = timed("discontinuity", from_lights)
+        S = timed("classifier", clf.score_map, disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
+    H = timed("height", relief_score, st, cloth & hm.valid, k=cfg.standing_sigmas) * cloth if st is not None else None
+    wrinkles = timed("segments", wrinkles_from_scores, S, cloth, hm, cfg, bumps, disc, outline, H)
+    t["total"] = time.perf_counter() - start
+    return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, outline, {k: t[k] for k in STAGES if k in t})
 
 
 def wrinkles_from_scores(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],

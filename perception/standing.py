@@ -57,9 +57,15 @@ def noise_floor(standing: np.ndarray, where: np.ndarray, k: float = 6.0, floor_m
 def height_score(hm: HeightMap, where: np.ndarray, span: float = 0.0005, smooth: float = 0.003,
                  reach: float = 0.02, k: float = 6.0, floor_min: float = 0.0005) -> np.ndarray:
     """A score in [0, 1] per cell: 0 up to the noise floor over ``where``, 1 from ``span`` above it."""
-    st = relief(hm, smooth, reach)
-    lo = noise_floor(st, where & hm.valid, k, floor_min)
-    return np.clip((st - lo) / span, 0.0, 1.0).astype(np.float32)
+    return relief_score(relief(hm, smooth, reach), where & hm.valid, span, k, floor_min)
+
+
+def relief_score(standing: np.ndarray, where: np.ndarray, span: float = 0.0005, k: float = 6.0,
+                 floor_min: float = 0.0005) -> np.ndarray:
+    """:func:`height_score` of a :func:`relief` map already computed (``where``: the cloth's valid cells), so
+    that the relief, which needs only the height map, can be computed before the cloth mask is known."""
+    lo = noise_floor(standing, where, k, floor_min)
+    return np.clip((standing - lo) / span, 0.0, 1.0).astype(np.float32)
 
 
 def with_height(S: np.ndarray, H: np.ndarray | None) -> np.ndarray:

@@ -1,6 +1,7 @@
 """The faster stages give the results of the code they replaced, bit for bit.
 
-The references are the previous implementations, kept here as the oracles: for the fusion (main at 8679dfa),
+The references are the previous implementations, kept here as the oracles: for the analysis, its stages in
+series on one thread (``analysis.OVERLAP = False``); for the fusion (main at 8679dfa),
 Open3D's ``VoxelBlockGrid`` integrating every block the frames touch, read back voxel by voxel; for the
 classifier (main at a166af6), the dense SIFT of one orientation map at a time read one histogram cell at a
 time, and the SVM's decision as one expression with its temporaries.
@@ -9,13 +10,14 @@ time, and the SVM's decision as one expression with its temporaries.
 from __future__ import annotations
 
 import math
+import threading
 
 import cv2
 import numpy as np
 import open3d as o3d
 import pytest
 
-from perception import classifier, dsift, fusion, outline
+from perception import analysis, classifier, dsift, fusion, outline
 from perception.classifier import PixelClassifier, feature_maps, features_at
 from perception.discontinuity import cloth_mask, discontinuity_scan
 from perception.fusion import columns_to_height_map, fuse_height_map, grid_shape
@@ -225,3 +227,51 @@ def test_the_polygon_test_of_all_edge_pairs_at_once_is_the_pair_by_pair_one():
         assert outline.is_simple(p) == expected
         seen.add(expected)
     assert seen == {True, False}
+
+
+# ------------------------------------------------------------------------------------------- overlapped stages
+def _same_analysis(a, b):
+    assert np.array_equal(a.height_map.height, b.height_map.height)
+    assert np.array_equal(a.curvature.shape_index, b.curvature.shape_index)
+    assert [x.to_json() for x in a.bumps] == [x.to_json() for x in b.bumps]
+    assert np.array_equal(a.discontinuity.combined, b.discontinuity.combined)
+    assert np.array_equal(a.cloth_mask, b.cloth_mask)
+    assert np.array_equal(a.score_map, b.score_map)
+    assert [w.to_json() for w in a.wrinkles] == [w.to_json() for w in b.wrinkles]
+    assert a.cloth.to_json() == b.cloth.to_json()
+
+
+def _analysis_threads():
+    return [t for t in threading.enumerate() if t.name.startswith("analysis-height")]
+
+
+def test_the_overlapped_stages_give_the_analysis_in_series_and_leave_no_thread(master_scan, monkeypatch):
+    monkeypatch.setattr(fusion, "THREADS", 2)
+    monkeypatch.setattr(analysis, "OVERLAP", False)
+    serial = analysis.analyze(master_scan)
+    monkeypatch.setattr(analysis, "OVERLAP", True)
+    overlapped = analysis.analyze(master_scan)
+    _same_analysis(serial, overlapped)
+    assert not _analysis_threads()
+    assert list(overlapped.timings) == list(analysis.STAGES)
+    assert overlapped.timings["total"] <= sum(v for k, v in overlapped.timings.items() if k != "total") + 1e-3
+
+
+@pytest.mark.parametrize("where", ["bumps", "classifier", "both"])
+def test_an_error_on_either_thread_is_the_one_the_stages_in_series_raise(master_scan, monkeypatch, where):
+    from perception.errors import ModelError, ScanError
+
+    monkeypatch.setattr(fusion, "THREADS", 2)
+    monkeypatch.setattr(analysis, "OVERLAP", True)
+    if where in ("bumps", "both"):
+        def bad_bumps(*a, **k):
+            raise ScanError("scan", "bumps failed")
+        monkeypatch.setattr(analysis, "find_bumps", bad_bumps)
+    if where in ("classifier", "both"):
+        def bad_scores(*a, **k):
+            raise ModelError("model", "scores failed")
+        monkeypatch.setattr(PixelClassifier, "score_map", bad_scores)
+    # in series the bumps ran first: with both failing, theirs is the error
+    with pytest.raises(ModelError if where == "classifier" else ScanError):
+        analysis.analyze(master_scan)
+    assert not _analysis_threads()
