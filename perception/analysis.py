@@ -8,16 +8,16 @@
    (:mod:`perception.discontinuity`) and its outline in the table frame (:mod:`perception.outline`);
 4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
 5. ``height``: the height evidence H (:mod:`perception.standing`): the relief of the height map, scored
-   above the noise floor over the cloth mask;
+   above the noise floor over the cloth mask, and the merged Hough segments of its mask (:func:`height_pieces`);
 6. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
    merge, the cloth's edge and flat albedo dropped (``min_standing``), NMS (:mod:`perception.segments`); then R = mean S along each segment (each
    sample the best S within half ``band_close`` across it, so a segment along a fold's centre reads the
    scores of its edges), Q from the bump Gaussians (worst case over the segment's points by default, see
    :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
 
-Bumps and the relief need only the height map: they run on a second thread while discontinuity and
-classifier run on the calling thread (:data:`OVERLAP`); ``timings`` holds each stage's own time and
-``total``, the analysis' wall time.
+Bumps and the relief need only the height map, H and its segments the cloth mask besides: they run on a
+second thread while discontinuity and classifier run on the calling thread (:data:`OVERLAP`); ``timings``
+holds each stage's own time and ``total``, the analysis' wall time.
 """
 
 from __future__ import annotations
@@ -138,10 +138,10 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
     """Analyse one scan. Raises ScanError for a scan that cannot be analysed, ModelError for a bad model.
 
     ``Analysis.timings`` (seconds of ``time.perf_counter``): each stage's own time on the thread that ran it
-    (``height``: the height evidence, :func:`perception.standing.height_score`; ``segments``: the rest of
-    stage 5), and ``total``, the whole analysis' time from the start of the fusion to the end. With
-    :data:`OVERLAP`, bumps and the height evidence's relief run alongside discontinuity and classifier, so the
-    stages add up to more than ``total``.
+    (``height``: the height evidence, :func:`perception.standing.height_score`, and the segments of its mask,
+    :func:`height_pieces`; ``segments``: the rest of stage 6), and ``total``, the whole analysis' time from
+    the start of the fusion to the end. With :data:`OVERLAP`, bumps and the height evidence run alongside
+    discontinuity and classifier, so the stages add up to more than ``total``.
     """
     cfg = config or AnalysisConfig()
     clf = classifier or _model(cfg.model)
@@ -169,37 +169,50 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
                                scan.work_area)
         return disc, cloth, outline
 
+    def evidence(height, cloth):  # the height evidence H over the cloth and its mask's segments (or None)
+        (bumps, _), st = height
+        if st is None:
+            return None, None
+        H = timed("height", relief_score, st, cloth & hm.valid, k=cfg.standing_sigmas) * cloth
+        return H, timed("height", height_pieces, H, hm, cfg, bumps)
+
     if OVERLAP and fusion.THREADS > 1:
         side = ThreadPoolExecutor(1, thread_name_prefix="analysis-height")
         try:
             job = side.submit(from_height)
             try:
                 disc, cloth, outline = timed("discontinuity", from_lights)
+                # one worker: H waits for the relief in the worker's queue, not here
+                job_h = side.submit(lambda: evidence(job.result(), cloth))
                 S = timed("classifier", clf.score_map, disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
             except BaseException:
                 # in series the height map's stages ran first: their error is the one the caller saw
                 if job.exception() is not None:
                     raise job.exception() from None
                 raise
-            (bumps, curv), st = job.result()
+            height = job.result()
+            H, pieces = job_h.result()
         finally:
             side.shutdown(wait=True, cancel_futures=True)
     else:
-        (bumps, curv), st = from_height()
+        height = from_height()
         disc, cloth, outline = timed("discontinuity", from_lights)
         S = timed("classifier", clf.score_map, disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
-    H = timed("height", relief_score, st, cloth & hm.valid, k=cfg.standing_sigmas) * cloth if st is not None else None
-    wrinkles = timed("segments", wrinkles_from_scores, S, cloth, hm, cfg, bumps, disc, outline, H)
+        H, pieces = evidence(height, cloth)
+    (bumps, curv), _ = height
+    wrinkles = timed("segments", wrinkles_from_scores, S, cloth, hm, cfg, bumps, disc, outline, H,
+                     height_pieces=pieces)
     t["total"] = time.perf_counter() - start
     return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, outline, {k: t[k] for k in STAGES if k in t})
 
 
 def wrinkles_from_scores(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],
                          disc: Discontinuity | None = None, outline: ClothOutline | None = None,
-                         H: np.ndarray | None = None, trace: list | None = None) -> list[Wrinkle]:
-    """Stage 5: the score map (and the height evidence ``H``, :mod:`perception.standing`) to wrinkles with R, Q
-    and P, sorted by P (highest first). ``trace``: see :func:`find_segments`."""
-    segs = find_segments(S, cloth, hm, cfg, bumps, disc, outline, H, trace)
+                         H: np.ndarray | None = None, trace: list | None = None,
+                         height_pieces: list | None = None) -> list[Wrinkle]:
+    """Stage 6: the score map (and the height evidence ``H``, :mod:`perception.standing`) to wrinkles with R, Q
+    and P, sorted by P (highest first). ``trace``, ``height_pieces``: see :func:`find_segments`."""
+    segs = find_segments(S, cloth, hm, cfg, bumps, disc, outline, H, trace, height_pieces)
     return score_segments(segs, with_height(S, H), bumps, hm, cfg.q_mode, cfg.bump_reach, band_halfwidth(hm.cell, cfg.band_close))
 
 
@@ -226,7 +239,7 @@ def band_halfwidth(cell: float, width: float) -> int:
 def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig,
                   bumps: list[Bump] = (), disc: Discontinuity | None = None,
                   outline: ClothOutline | None = None, H: np.ndarray | None = None,
-                  trace: list | None = None) -> list[Segment]:
+                  trace: list | None = None, height_pieces: list | None = None) -> list[Segment]:
     """Line segments of the wrinkle cells (S > ``wrinkle_pixel``), merged, suppressed, off the cloth's edge.
 
     With the height evidence ``H`` (:mod:`perception.standing`), the cells where it exceeds ``wrinkle_pixel``
@@ -253,39 +266,29 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     what)`` per segment: ``("hough", s, k)`` for each raw piece of mask ``k`` (0: the classifier's, 1: the
     height evidence's), ``("merged", s, k)`` for each merged one, then ``("dropped", s, reason)`` (reason
     ``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``, ``suppressed``) or ``("kept", s, "")``.
+
+    ``height_pieces``: the merged segments of ``H``'s mask (:func:`height_pieces` of the same ``H``), computed
+    beforehand (:func:`analyze` computes them while the classifier runs); not with ``trace``.
     """
     cell = hm.cell
+    if trace is not None and height_pieces is not None:
+        raise ValueError("find_segments: trace notes the height evidence's pieces as they are found: "
+                         "pass H, not height_pieces")
 
     def note(stage, seg, what):
         if trace is not None:
             trace.append((stage, seg, what))
     log_ratio = disc.log_ratio if disc is not None else None
 
-    def on_a_bump(p) -> bool:  # some of the (N, 2) cells p lie where a bump's Q is below one half
-        x, y = hm.to_xy(p[:, 0], p[:, 1])
-        return bool(bumps) and float(bump_q(bumps, x, y, cfg.bump_reach).min()) < 0.5
-
-    def across_bump(a, b) -> bool:
-        t = np.linspace(0, 1, 9)[:, None]
-        return on_a_bump(a * (1 - t) + b * t)
+    def on_a_bump(p) -> bool:
+        return _on_a_bump(p, hm, bumps, cfg.bump_reach)
 
     min_len = cfg.min_wrinkle_length / cell
-    masks = [close_bands(S > cfg.wrinkle_pixel, cell, cfg.band_close)]
+    merged = _mask_pieces(close_bands(S > cfg.wrinkle_pixel, cell, cfg.band_close), 0, hm, cfg, bumps, note)
     if H is not None:
-        masks.append(H > cfg.wrinkle_pixel)
+        merged += height_pieces if height_pieces is not None else _mask_pieces(H > cfg.wrinkle_pixel, 1, hm, cfg,
+                                                                                bumps, note)
     S = with_height(S, H)
-    merged = []
-    for k, mask in enumerate(masks):
-        raw = hough_segments(mask, min_length=min_len * 0.5, max_gap=0.006 / cell)
-        for s in raw:
-            note("hough", Segment(s.c0, s.r0, s.c1, s.r1), k)
-        # a fold across a bump breaks into collinear pieces that must become one segment, or the pieces off
-        # the bump escape its Q: long gaps are bridged there only
-        m = merge_collinear(raw, max_offset=0.006 / cell, max_gap=0.012 / cell, long_gap=0.06 / cell,
-                            bridge_ok=across_bump)
-        for s in m:
-            note("merged", s, k)
-        merged += m
     edges = [] if outline is None else \
         [tuple((np.asarray(p) - np.asarray(hm.origin)) / cell - 0.5 for p in (a, b))
          for a, b, clipped in outline.edges() if not clipped]
@@ -318,6 +321,42 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
         for s in out:
             note("kept" if id(s) in ids else "dropped", s, "" if id(s) in ids else "suppressed")
     return kept
+
+
+def _on_a_bump(p: np.ndarray, hm: HeightMap, bumps: list[Bump], reach: float) -> bool:
+    """Whether some of the (N, 2) cells ``p`` lie where a bump's Q is below one half."""
+    x, y = hm.to_xy(p[:, 0], p[:, 1])
+    return bool(bumps) and float(bump_q(bumps, x, y, reach).min()) < 0.5
+
+
+def _mask_pieces(mask: np.ndarray, k: int, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],
+                 note=None) -> list[Segment]:
+    """The Hough segments of one wrinkle mask (``k``: 0 the classifier's, 1 the height evidence's), merged
+    (:func:`find_segments`); ``note(stage, segment, k)`` is told each raw and each merged one."""
+    cell = hm.cell
+
+    def across_bump(a, b) -> bool:
+        t = np.linspace(0, 1, 9)[:, None]
+        return _on_a_bump(a * (1 - t) + b * t, hm, bumps, cfg.bump_reach)
+
+    raw = hough_segments(mask, min_length=cfg.min_wrinkle_length / cell * 0.5, max_gap=0.006 / cell)
+    if note is not None:
+        for s in raw:
+            note("hough", Segment(s.c0, s.r0, s.c1, s.r1), k)
+    # a fold across a bump breaks into collinear pieces that must become one segment, or the pieces off the
+    # bump escape its Q: long gaps are bridged there only
+    m = merge_collinear(raw, max_offset=0.006 / cell, max_gap=0.012 / cell, long_gap=0.06 / cell,
+                        bridge_ok=across_bump)
+    if note is not None:
+        for s in m:
+            note("merged", s, k)
+    return m
+
+
+def height_pieces(H: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump]) -> list[Segment]:
+    """The merged segments of the height evidence's mask (``H > wrinkle_pixel``), as :func:`find_segments`
+    finds them: they need neither the classifier's scores nor the light images."""
+    return _mask_pieces(H > cfg.wrinkle_pixel, 1, hm, cfg, bumps)
 
 
 def _side_medians(img: np.ndarray, valid: np.ndarray, s: Segment, cell: float, near: float, far: float):

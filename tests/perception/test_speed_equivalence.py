@@ -253,6 +253,13 @@ def test_the_overlapped_stages_give_the_analysis_in_series_and_leave_no_thread(m
     overlapped = analysis.analyze(master_scan)
     _same_analysis(serial, overlapped)
     assert not _analysis_threads()
+    # the height evidence's segments found beforehand are those find_segments finds from H itself
+    from perception.standing import height_score
+    an, cfg = overlapped, overlapped.config
+    H = height_score(an.height_map, an.cloth_mask, k=cfg.standing_sigmas) * an.cloth_mask
+    again = analysis.wrinkles_from_scores(an.score_map, an.cloth_mask, an.height_map, cfg, an.bumps,
+                                          an.discontinuity, an.cloth, H)
+    assert [w.to_json() for w in again] == [w.to_json() for w in an.wrinkles]
     assert list(overlapped.timings) == list(analysis.STAGES)
     assert overlapped.timings["total"] <= sum(v for k, v in overlapped.timings.items() if k != "total") + 1e-3
 
