@@ -8,7 +8,8 @@
    (:mod:`perception.discontinuity`) and its outline in the table frame (:mod:`perception.outline`);
 4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
 5. ``height``: the height evidence H (:mod:`perception.standing`): the relief of the height map, scored
-   above the noise floor over the cloth mask, and the merged Hough segments of its mask (:func:`height_pieces`);
+   above the noise floor over the cloth mask, and the merged Hough segments of its mask with the tests of
+   stage 6 that read no score (:func:`height_pieces`);
 6. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
    merge, the cloth's edge and flat albedo dropped (``min_standing``), NMS (:mod:`perception.segments`); then R = mean S along each segment (each
    sample the best S within half ``band_close`` across it, so a segment along a fold's centre reads the
@@ -139,7 +140,7 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
 
     ``Analysis.timings`` (seconds of ``time.perf_counter``): each stage's own time on the thread that ran it
     (``height``: the height evidence, :func:`perception.standing.height_score`, and the segments of its mask,
-    :func:`height_pieces`; ``segments``: the rest of stage 6), and ``total``, the whole analysis' time from
+    found and tested, :func:`height_pieces`; ``segments``: the rest of stage 6), and ``total``, the whole analysis' time from
     the start of the fusion to the end. With :data:`OVERLAP`, bumps and the height evidence run alongside
     discontinuity and classifier, so the stages add up to more than ``total``.
     """
@@ -169,12 +170,12 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
                                scan.work_area)
         return disc, cloth, outline
 
-    def evidence(height, cloth):  # the height evidence H over the cloth and its mask's segments (or None)
+    def evidence(height, cloth, disc, outline):  # H over the cloth, its mask's segments tested (or None)
         (bumps, _), st = height
         if st is None:
             return None, None
         H = timed("height", relief_score, st, cloth & hm.valid, k=cfg.standing_sigmas) * cloth
-        return H, timed("height", height_pieces, H, hm, cfg, bumps)
+        return H, timed("height", height_pieces, H, cloth, hm, cfg, bumps, disc, outline)
 
     if OVERLAP and fusion.THREADS > 1:
         side = ThreadPoolExecutor(1, thread_name_prefix="analysis-height")
@@ -183,7 +184,7 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
             try:
                 disc, cloth, outline = timed("discontinuity", from_lights)
                 # one worker: H waits for the relief in the worker's queue, not here
-                job_h = side.submit(lambda: evidence(job.result(), cloth))
+                job_h = side.submit(lambda: evidence(job.result(), cloth, disc, outline))
                 S = timed("classifier", clf.score_map, disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
             except BaseException:
                 # in series the height map's stages ran first: their error is the one the caller saw
@@ -198,7 +199,7 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
         height = from_height()
         disc, cloth, outline = timed("discontinuity", from_lights)
         S = timed("classifier", clf.score_map, disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
-        H, pieces = evidence(height, cloth)
+        H, pieces = evidence(height, cloth, disc, outline)
     (bumps, curv), _ = height
     wrinkles = timed("segments", wrinkles_from_scores, S, cloth, hm, cfg, bumps, disc, outline, H,
                      height_pieces=pieces)
@@ -267,8 +268,9 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     height evidence's), ``("merged", s, k)`` for each merged one, then ``("dropped", s, reason)`` (reason
     ``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``, ``suppressed``) or ``("kept", s, "")``.
 
-    ``height_pieces``: the merged segments of ``H``'s mask (:func:`height_pieces` of the same ``H``), computed
-    beforehand (:func:`analyze` computes them while the classifier runs); not with ``trace``.
+    ``height_pieces``: the merged segments of ``H``'s mask and their tests (:func:`height_pieces` of the same
+    ``H``, cloth, map, bumps, light images and outline), found beforehand (:func:`analyze` finds them while
+    the classifier runs); not with ``trace``.
     """
     cell = hm.cell
     if trace is not None and height_pieces is not None:
@@ -278,39 +280,25 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     def note(stage, seg, what):
         if trace is not None:
             trace.append((stage, seg, what))
-    log_ratio = disc.log_ratio if disc is not None else None
 
-    def on_a_bump(p) -> bool:
-        return _on_a_bump(p, hm, bumps, cfg.bump_reach)
-
-    min_len = cfg.min_wrinkle_length / cell
     merged = _mask_pieces(close_bands(S > cfg.wrinkle_pixel, cell, cfg.band_close), 0, hm, cfg, bumps, note)
+    tests = height_pieces.tests if height_pieces is not None else SegmentTests(cloth, hm, cfg, bumps, disc, outline)
+    reasons = [None] * len(merged)  # None: not tested yet
     if H is not None:
-        merged += height_pieces if height_pieces is not None else _mask_pieces(H > cfg.wrinkle_pixel, 1, hm, cfg,
-                                                                                bumps, note)
+        if height_pieces is not None:
+            merged += height_pieces.segments
+            reasons += height_pieces.reasons
+        else:
+            m = _mask_pieces(H > cfg.wrinkle_pixel, 1, hm, cfg, bumps, note)
+            merged += m
+            reasons += [None] * len(m)
     S = with_height(S, H)
-    edges = [] if outline is None else \
-        [tuple((np.asarray(p) - np.asarray(hm.origin)) / cell - 0.5 for p in (a, b))
-         for a, b, clipped in outline.edges() if not clipped]
-    smooth = smoothed(hm, CREST_SMOOTH)
     out = []
-    for s in merged:
-        if s.length < min_len:
-            note("dropped", s, "short")
+    for s, why in zip(merged, reasons):
+        why = tests.reason(s) if why is None else why
+        if why:
+            note("dropped", s, why)
             continue
-        if near_boundary(s, ~cloth) > 0.5:
-            note("dropped", s, "off_cloth")
-            continue
-        if along_edge(s, edges, cfg.boundary_band / cell) and ridge_height(hm, s) < cfg.min_ridge_height:
-            note("dropped", s, "edge")
-            continue  # the edge's own shading: a step down to the table, where a wrinkle stands up
-        if log_ratio is not None and shadow_step(log_ratio, disc.valid, s, cell) > cfg.max_shadow_step \
-                and ridge_height(hm, s) < cfg.min_ridge_height:
-            note("dropped", s, "shadow")
-            continue  # the edge of a cast shadow on flat cloth
-        if cfg.min_standing > 0 and not on_a_bump(s.samples(2.0)) and standing_height(smooth, s) < cfg.min_standing:
-            note("dropped", s, "flat_albedo")
-            continue  # albedo (a print, a plaid's line, a stripe) on flat cloth: nothing stands up
         s.score = float(np.mean(sample_along(S, s, band_halfwidth(cell, cfg.band_close))))
         out.append(s)
     # 1.8 cm: the two flanks of a wide fold can give parallel segments 1.2-1.6 cm apart (the alt renderer's
@@ -321,6 +309,50 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
         for s in out:
             note("kept" if id(s) in ids else "dropped", s, "" if id(s) in ids else "suppressed")
     return kept
+
+
+class SegmentTests:
+    """The tests by which :func:`find_segments` drops a merged segment before scoring it (its docstring),
+    with what they read (the cloth's seen edges in cells, the smoothed height, the log ratio) computed once.
+    They read neither S nor H: the height evidence's segments are tested while the classifier runs."""
+
+    def __init__(self, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],
+                 disc: Discontinuity | None = None, outline: ClothOutline | None = None):
+        self.cloth, self.hm, self.cfg, self.bumps, self.disc = cloth, hm, cfg, bumps, disc
+        cell = hm.cell
+        self.log_ratio = disc.log_ratio if disc is not None else None
+        self.edges = [] if outline is None else \
+            [tuple((np.asarray(p) - np.asarray(hm.origin)) / cell - 0.5 for p in (a, b))
+             for a, b, clipped in outline.edges() if not clipped]
+        self.smooth = smoothed(hm, CREST_SMOOTH)
+
+    def reason(self, s: Segment) -> str:
+        """Why the segment is dropped (``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``: the
+        first test it fails, in this order), or "" when it is kept."""
+        hm, cfg, cell = self.hm, self.cfg, self.hm.cell
+        if s.length < cfg.min_wrinkle_length / cell:
+            return "short"
+        if near_boundary(s, ~self.cloth) > 0.5:
+            return "off_cloth"
+        if along_edge(s, self.edges, cfg.boundary_band / cell) and ridge_height(hm, s) < cfg.min_ridge_height:
+            return "edge"  # the edge's own shading: a step down to the table, where a wrinkle stands up
+        if self.log_ratio is not None and shadow_step(self.log_ratio, self.disc.valid, s, cell) > cfg.max_shadow_step \
+                and ridge_height(hm, s) < cfg.min_ridge_height:
+            return "shadow"  # the edge of a cast shadow on flat cloth
+        if cfg.min_standing > 0 and not _on_a_bump(s.samples(2.0), hm, self.bumps, cfg.bump_reach) \
+                and standing_height(self.smooth, s) < cfg.min_standing:
+            return "flat_albedo"  # albedo (a print, a plaid's line, a stripe) on flat cloth: nothing stands up
+        return ""
+
+
+@dataclass
+class HeightPieces:
+    """The height evidence's merged segments (:func:`height_pieces`), each with its :class:`SegmentTests`
+    verdict ("" kept), and the tests, which :func:`find_segments` goes on with."""
+
+    segments: list
+    reasons: list
+    tests: SegmentTests
 
 
 def _on_a_bump(p: np.ndarray, hm: HeightMap, bumps: list[Bump], reach: float) -> bool:
@@ -353,10 +385,14 @@ def _mask_pieces(mask: np.ndarray, k: int, hm: HeightMap, cfg: AnalysisConfig, b
     return m
 
 
-def height_pieces(H: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump]) -> list[Segment]:
-    """The merged segments of the height evidence's mask (``H > wrinkle_pixel``), as :func:`find_segments`
-    finds them: they need neither the classifier's scores nor the light images."""
-    return _mask_pieces(H > cfg.wrinkle_pixel, 1, hm, cfg, bumps)
+def height_pieces(H: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],
+                  disc: Discontinuity | None = None, outline: ClothOutline | None = None) -> HeightPieces:
+    """The merged segments of the height evidence's mask (``H > wrinkle_pixel``) and their tests, as
+    :func:`find_segments` finds and tests them: they need the cloth and the light images, not the classifier's
+    scores."""
+    segs = _mask_pieces(H > cfg.wrinkle_pixel, 1, hm, cfg, bumps)
+    tests = SegmentTests(cloth, hm, cfg, bumps, disc, outline)
+    return HeightPieces(segs, [tests.reason(s) for s in segs], tests)
 
 
 def _side_medians(img: np.ndarray, valid: np.ndarray, s: Segment, cell: float, near: float, far: float):
