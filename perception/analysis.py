@@ -7,17 +7,25 @@
 3. ``discontinuity``: normalised light images on the height-map grid, cloth mask
    (:mod:`perception.discontinuity`) and its outline in the table frame (:mod:`perception.outline`);
 4. ``classifier``: S per candidate cell (:mod:`perception.classifier`);
-5. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
+5. ``height``: the height evidence H (:mod:`perception.standing`): the relief of the height map, scored
+   above the noise floor over the cloth mask, and the merged Hough segments of its mask with the tests of
+   stage 6 that read no score (:func:`height_pieces`);
+6. ``segments``: wrinkle-pixel mask closed across ``band_close`` (:func:`close_bands`), Hough, collinear
    merge, the cloth's edge and flat albedo dropped (``min_standing``), NMS (:mod:`perception.segments`); then R = mean S along each segment (each
    sample the best S within half ``band_close`` across it, so a segment along a fold's centre reads the
    scores of its edges), Q from the bump Gaussians (worst case over the segment's points by default, see
    :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
+
+Bumps and the relief need only the height map, H and its segments the cloth mask besides: they run on a
+second thread while discontinuity and classifier run on the calling thread (:data:`OVERLAP`); ``timings``
+holds each stage's own time and ``total``, the analysis' wall time.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import cv2
@@ -27,11 +35,12 @@ from .bumps import Bump, BumpParams, Curvature, bump_q, find_bumps
 from .classifier import PixelClassifier
 from .config import AnalysisConfig
 from .discontinuity import Discontinuity, cloth_mask, discontinuity_scan
+from . import fusion
 from .fusion import HeightMap, fuse_height_map
 from .outline import ClothOutline, cloth_beyond, cloth_outline
 from .scan import Scan
 from .segments import Segment, along_edge, hough_segments, merge_collinear, near_boundary, sample_along, suppress
-from .standing import height_score, with_height
+from .standing import relief, relief_score, with_height
 from .thresholds import Thresholds
 
 FORMAT = "ironing-analysis/1"
@@ -114,40 +123,97 @@ def _model(path: str) -> PixelClassifier:
     return _MODEL_CACHE[path]
 
 
+# The stages that need only the height map (bumps, and the relief of the height evidence) run on a second
+# thread while the calling thread runs discontinuity and classifier: numpy and OpenCV release the GIL in their
+# big calls, and the classifier's dense SIFT and the fusion use fusion.THREADS threads of their own. False (or
+# one CPU): every stage in series on the calling thread, in the order of the module docstring
+# (bench/analysis_speed.py measures each stage's CPU time so, as it cannot split a process's CPU between
+# overlapping stages).
+OVERLAP = True
+
+# the keys of Analysis.timings, in order ("total" last)
+STAGES = ("fusion", "bumps", "discontinuity", "classifier", "height", "segments", "total")
+
+
 def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelClassifier | None = None) -> Analysis:
-    """Analyse one scan. Raises ScanError for a scan that cannot be analysed, ModelError for a bad model."""
+    """Analyse one scan. Raises ScanError for a scan that cannot be analysed, ModelError for a bad model.
+
+    ``Analysis.timings`` (seconds of ``time.perf_counter``): each stage's own time on the thread that ran it
+    (``height``: the height evidence, :func:`perception.standing.height_score`, and the segments of its mask,
+    found and tested, :func:`height_pieces`; ``segments``: the rest of stage 6), and ``total``, the whole analysis' time from
+    the start of the fusion to the end. With :data:`OVERLAP`, bumps and the height evidence run alongside
+    discontinuity and classifier, so the stages add up to more than ``total``.
+    """
     cfg = config or AnalysisConfig()
     clf = classifier or _model(cfg.model)
     t = {}
-    t0 = time.perf_counter()
-    hm = fuse_height_map(scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
-    t["fusion"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    bumps, curv = find_bumps(hm, BumpParams(cfg.bump_scale, (-0.125, 1.0), cfg.bump_min_height,
-                                            cfg.bump_min_curvedness, cfg.bump_min_volume))
-    t["bumps"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
-    cloth = cloth_mask(disc, hm)
-    outline = cloth_beyond(cloth_outline(cloth, disc.valid, hm, scan.work_area), scan.depth_frames, scan.work_area)
-    t["discontinuity"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    S = clf.score_map(disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
-    t["classifier"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    H = height_score(hm, cloth, k=cfg.standing_sigmas) * cloth if cfg.standing_sigmas > 0 else None
-    wrinkles = wrinkles_from_scores(S, cloth, hm, cfg, bumps, disc, outline, H)
-    t["segments"] = time.perf_counter() - t0
-    t["total"] = sum(t.values())
-    return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, outline, t)
+
+    def timed(name, fn, *args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            t[name] = t.get(name, 0.0) + time.perf_counter() - t0
+
+    start = time.perf_counter()
+    hm = timed("fusion", fuse_height_map, scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
+
+    def from_height():  # bumps and the height evidence's relief: the height map is all they need
+        found = timed("bumps", find_bumps, hm, BumpParams(cfg.bump_scale, (-0.125, 1.0), cfg.bump_min_height,
+                                                         cfg.bump_min_curvedness, cfg.bump_min_volume))
+        return found, timed("height", relief, hm) if cfg.standing_sigmas > 0 else None
+
+    def from_lights():
+        disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
+        cloth = cloth_mask(disc, hm)
+        outline = cloth_beyond(cloth_outline(cloth, disc.valid, hm, scan.work_area), scan.depth_frames,
+                               scan.work_area)
+        return disc, cloth, outline
+
+    def evidence(height, cloth, disc, outline):  # H over the cloth, its mask's segments tested (or None)
+        (bumps, _), st = height
+        if st is None:
+            return None, None
+        H = timed("height", relief_score, st, cloth & hm.valid, k=cfg.standing_sigmas) * cloth
+        return H, timed("height", height_pieces, H, cloth, hm, cfg, bumps, disc, outline)
+
+    if OVERLAP and fusion.THREADS > 1:
+        side = ThreadPoolExecutor(1, thread_name_prefix="analysis-height")
+        try:
+            job = side.submit(from_height)
+            try:
+                disc, cloth, outline = timed("discontinuity", from_lights)
+                # one worker: H waits for the relief in the worker's queue, not here
+                job_h = side.submit(lambda: evidence(job.result(), cloth, disc, outline))
+                S = timed("classifier", clf.score_map, disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
+            except BaseException:
+                # in series the height map's stages ran first: their error is the one the caller saw
+                if job.exception() is not None:
+                    raise job.exception() from None
+                raise
+            height = job.result()
+            H, pieces = job_h.result()
+        finally:
+            side.shutdown(wait=True, cancel_futures=True)
+    else:
+        height = from_height()
+        disc, cloth, outline = timed("discontinuity", from_lights)
+        S = timed("classifier", clf.score_map, disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
+        H, pieces = evidence(height, cloth, disc, outline)
+    (bumps, curv), _ = height
+    wrinkles = timed("segments", wrinkles_from_scores, S, cloth, hm, cfg, bumps, disc, outline, H,
+                     height_pieces=pieces)
+    t["total"] = time.perf_counter() - start
+    return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, outline, {k: t[k] for k in STAGES if k in t})
 
 
 def wrinkles_from_scores(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],
                          disc: Discontinuity | None = None, outline: ClothOutline | None = None,
-                         H: np.ndarray | None = None, trace: list | None = None) -> list[Wrinkle]:
-    """Stage 5: the score map (and the height evidence ``H``, :mod:`perception.standing`) to wrinkles with R, Q
-    and P, sorted by P (highest first). ``trace``: see :func:`find_segments`."""
-    segs = find_segments(S, cloth, hm, cfg, bumps, disc, outline, H, trace)
+                         H: np.ndarray | None = None, trace: list | None = None,
+                         height_pieces: list | None = None) -> list[Wrinkle]:
+    """Stage 6: the score map (and the height evidence ``H``, :mod:`perception.standing`) to wrinkles with R, Q
+    and P, sorted by P (highest first). ``trace``, ``height_pieces``: see :func:`find_segments`."""
+    segs = find_segments(S, cloth, hm, cfg, bumps, disc, outline, H, trace, height_pieces)
     return score_segments(segs, with_height(S, H), bumps, hm, cfg.q_mode, cfg.bump_reach, band_halfwidth(hm.cell, cfg.band_close))
 
 
@@ -174,7 +240,7 @@ def band_halfwidth(cell: float, width: float) -> int:
 def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig,
                   bumps: list[Bump] = (), disc: Discontinuity | None = None,
                   outline: ClothOutline | None = None, H: np.ndarray | None = None,
-                  trace: list | None = None) -> list[Segment]:
+                  trace: list | None = None, height_pieces: list | None = None) -> list[Segment]:
     """Line segments of the wrinkle cells (S > ``wrinkle_pixel``), merged, suppressed, off the cloth's edge.
 
     With the height evidence ``H`` (:mod:`perception.standing`), the cells where it exceeds ``wrinkle_pixel``
@@ -201,61 +267,38 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     what)`` per segment: ``("hough", s, k)`` for each raw piece of mask ``k`` (0: the classifier's, 1: the
     height evidence's), ``("merged", s, k)`` for each merged one, then ``("dropped", s, reason)`` (reason
     ``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``, ``suppressed``) or ``("kept", s, "")``.
+
+    ``height_pieces``: the merged segments of ``H``'s mask and their tests (:func:`height_pieces` of the same
+    ``H``, cloth, map, bumps, light images and outline), found beforehand (:func:`analyze` finds them while
+    the classifier runs); not with ``trace``.
     """
     cell = hm.cell
+    if trace is not None and height_pieces is not None:
+        raise ValueError("find_segments: trace notes the height evidence's pieces as they are found: "
+                         "pass H, not height_pieces")
 
     def note(stage, seg, what):
         if trace is not None:
             trace.append((stage, seg, what))
-    log_ratio = disc.log_ratio if disc is not None else None
 
-    def on_a_bump(p) -> bool:  # some of the (N, 2) cells p lie where a bump's Q is below one half
-        x, y = hm.to_xy(p[:, 0], p[:, 1])
-        return bool(bumps) and float(bump_q(bumps, x, y, cfg.bump_reach).min()) < 0.5
-
-    def across_bump(a, b) -> bool:
-        t = np.linspace(0, 1, 9)[:, None]
-        return on_a_bump(a * (1 - t) + b * t)
-
-    min_len = cfg.min_wrinkle_length / cell
-    masks = [close_bands(S > cfg.wrinkle_pixel, cell, cfg.band_close)]
+    merged = _mask_pieces(close_bands(S > cfg.wrinkle_pixel, cell, cfg.band_close), 0, hm, cfg, bumps, note)
+    tests = height_pieces.tests if height_pieces is not None else SegmentTests(cloth, hm, cfg, bumps, disc, outline)
+    reasons = [None] * len(merged)  # None: not tested yet
     if H is not None:
-        masks.append(H > cfg.wrinkle_pixel)
+        if height_pieces is not None:
+            merged += height_pieces.segments
+            reasons += height_pieces.reasons
+        else:
+            m = _mask_pieces(H > cfg.wrinkle_pixel, 1, hm, cfg, bumps, note)
+            merged += m
+            reasons += [None] * len(m)
     S = with_height(S, H)
-    merged = []
-    for k, mask in enumerate(masks):
-        raw = hough_segments(mask, min_length=min_len * 0.5, max_gap=0.006 / cell)
-        for s in raw:
-            note("hough", Segment(s.c0, s.r0, s.c1, s.r1), k)
-        # a fold across a bump breaks into collinear pieces that must become one segment, or the pieces off
-        # the bump escape its Q: long gaps are bridged there only
-        m = merge_collinear(raw, max_offset=0.006 / cell, max_gap=0.012 / cell, long_gap=0.06 / cell,
-                            bridge_ok=across_bump)
-        for s in m:
-            note("merged", s, k)
-        merged += m
-    edges = [] if outline is None else \
-        [tuple((np.asarray(p) - np.asarray(hm.origin)) / cell - 0.5 for p in (a, b))
-         for a, b, clipped in outline.edges() if not clipped]
-    smooth = smoothed(hm, CREST_SMOOTH)
     out = []
-    for s in merged:
-        if s.length < min_len:
-            note("dropped", s, "short")
+    for s, why in zip(merged, reasons):
+        why = tests.reason(s) if why is None else why
+        if why:
+            note("dropped", s, why)
             continue
-        if near_boundary(s, ~cloth) > 0.5:
-            note("dropped", s, "off_cloth")
-            continue
-        if along_edge(s, edges, cfg.boundary_band / cell) and ridge_height(hm, s) < cfg.min_ridge_height:
-            note("dropped", s, "edge")
-            continue  # the edge's own shading: a step down to the table, where a wrinkle stands up
-        if log_ratio is not None and shadow_step(log_ratio, disc.valid, s, cell) > cfg.max_shadow_step \
-                and ridge_height(hm, s) < cfg.min_ridge_height:
-            note("dropped", s, "shadow")
-            continue  # the edge of a cast shadow on flat cloth
-        if cfg.min_standing > 0 and not on_a_bump(s.samples(2.0)) and standing_height(smooth, s) < cfg.min_standing:
-            note("dropped", s, "flat_albedo")
-            continue  # albedo (a print, a plaid's line, a stripe) on flat cloth: nothing stands up
         s.score = float(np.mean(sample_along(S, s, band_halfwidth(cell, cfg.band_close))))
         out.append(s)
     # 1.8 cm: the two flanks of a wide fold can give parallel segments 1.2-1.6 cm apart (the alt renderer's
@@ -266,6 +309,90 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
         for s in out:
             note("kept" if id(s) in ids else "dropped", s, "" if id(s) in ids else "suppressed")
     return kept
+
+
+class SegmentTests:
+    """The tests by which :func:`find_segments` drops a merged segment before scoring it (its docstring),
+    with what they read (the cloth's seen edges in cells, the smoothed height, the log ratio) computed once.
+    They read neither S nor H: the height evidence's segments are tested while the classifier runs."""
+
+    def __init__(self, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],
+                 disc: Discontinuity | None = None, outline: ClothOutline | None = None):
+        self.cloth, self.hm, self.cfg, self.bumps, self.disc = cloth, hm, cfg, bumps, disc
+        cell = hm.cell
+        self.log_ratio = disc.log_ratio if disc is not None else None
+        self.edges = [] if outline is None else \
+            [tuple((np.asarray(p) - np.asarray(hm.origin)) / cell - 0.5 for p in (a, b))
+             for a, b, clipped in outline.edges() if not clipped]
+        self.smooth = smoothed(hm, CREST_SMOOTH)
+
+    def reason(self, s: Segment) -> str:
+        """Why the segment is dropped (``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``: the
+        first test it fails, in this order), or "" when it is kept."""
+        hm, cfg, cell = self.hm, self.cfg, self.hm.cell
+        if s.length < cfg.min_wrinkle_length / cell:
+            return "short"
+        if near_boundary(s, ~self.cloth) > 0.5:
+            return "off_cloth"
+        if along_edge(s, self.edges, cfg.boundary_band / cell) and ridge_height(hm, s) < cfg.min_ridge_height:
+            return "edge"  # the edge's own shading: a step down to the table, where a wrinkle stands up
+        if self.log_ratio is not None and shadow_step(self.log_ratio, self.disc.valid, s, cell) > cfg.max_shadow_step \
+                and ridge_height(hm, s) < cfg.min_ridge_height:
+            return "shadow"  # the edge of a cast shadow on flat cloth
+        if cfg.min_standing > 0 and not _on_a_bump(s.samples(2.0), hm, self.bumps, cfg.bump_reach) \
+                and standing_height(self.smooth, s) < cfg.min_standing:
+            return "flat_albedo"  # albedo (a print, a plaid's line, a stripe) on flat cloth: nothing stands up
+        return ""
+
+
+@dataclass
+class HeightPieces:
+    """The height evidence's merged segments (:func:`height_pieces`), each with its :class:`SegmentTests`
+    verdict ("" kept), and the tests, which :func:`find_segments` goes on with."""
+
+    segments: list
+    reasons: list
+    tests: SegmentTests
+
+
+def _on_a_bump(p: np.ndarray, hm: HeightMap, bumps: list[Bump], reach: float) -> bool:
+    """Whether some of the (N, 2) cells ``p`` lie where a bump's Q is below one half."""
+    x, y = hm.to_xy(p[:, 0], p[:, 1])
+    return bool(bumps) and float(bump_q(bumps, x, y, reach).min()) < 0.5
+
+
+def _mask_pieces(mask: np.ndarray, k: int, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],
+                 note=None) -> list[Segment]:
+    """The Hough segments of one wrinkle mask (``k``: 0 the classifier's, 1 the height evidence's), merged
+    (:func:`find_segments`); ``note(stage, segment, k)`` is told each raw and each merged one."""
+    cell = hm.cell
+
+    def across_bump(a, b) -> bool:
+        t = np.linspace(0, 1, 9)[:, None]
+        return _on_a_bump(a * (1 - t) + b * t, hm, bumps, cfg.bump_reach)
+
+    raw = hough_segments(mask, min_length=cfg.min_wrinkle_length / cell * 0.5, max_gap=0.006 / cell)
+    if note is not None:
+        for s in raw:
+            note("hough", Segment(s.c0, s.r0, s.c1, s.r1), k)
+    # a fold across a bump breaks into collinear pieces that must become one segment, or the pieces off the
+    # bump escape its Q: long gaps are bridged there only
+    m = merge_collinear(raw, max_offset=0.006 / cell, max_gap=0.012 / cell, long_gap=0.06 / cell,
+                        bridge_ok=across_bump)
+    if note is not None:
+        for s in m:
+            note("merged", s, k)
+    return m
+
+
+def height_pieces(H: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],
+                  disc: Discontinuity | None = None, outline: ClothOutline | None = None) -> HeightPieces:
+    """The merged segments of the height evidence's mask (``H > wrinkle_pixel``) and their tests, as
+    :func:`find_segments` finds and tests them: they need the cloth and the light images, not the classifier's
+    scores."""
+    segs = _mask_pieces(H > cfg.wrinkle_pixel, 1, hm, cfg, bumps)
+    tests = SegmentTests(cloth, hm, cfg, bumps, disc, outline)
+    return HeightPieces(segs, [tests.reason(s) for s in segs], tests)
 
 
 def _side_medians(img: np.ndarray, valid: np.ndarray, s: Segment, cell: float, near: float, far: float):
