@@ -16,9 +16,11 @@ Scenes (``bench/scenes.py``, training seeds only): ``--mixed`` scenes of the who
 scenes of the classes named (the next training seeds), and ``--residual N`` simulator scenes in which some
 wrinkles are what the iron left of them (:func:`residual_scene`; after every ironing the mission scans such
 a cloth). In every scene, the wrinkles standing below the label's 0.5 mm are given to the training as known
-negatives (:func:`negatives_of`).
+negatives (:func:`negatives_of`). ``--mine N``: N rounds of hard-example mining on the training scenes
+(:func:`perception.training.mined_from_scan`; measured, not kept: docs/perception.md).
 
     python bench/train_classifier.py [--mixed 16] [--per-class 3] [--more SOURCE/CLASS=N ...] [--residual N]
+                                     [--mine N [--mine-cells 300] [--mine-false-cells M]]
                                      [--out perception/models/wrinkle_svm.npz]
 """
 
@@ -131,6 +133,12 @@ def main(argv=None) -> int:
                     help="simulator scenes in which some wrinkles are what the iron left of them (negatives)")
     ap.add_argument("--no-negatives", action="store_true",
                     help="do not sample the scenes' wrinkles below 0.5 mm as known negatives (drawn as any cell)")
+    ap.add_argument("--mine", type=int, default=0,
+                    help="rounds of hard-example mining on the training scenes (perception.training.mined_from_scan)")
+    ap.add_argument("--mine-cells", type=int, default=300,
+                    help="mined cells a scene and round, of each kind (wrinkle cells missed, false wrinkle cells)")
+    ap.add_argument("--mine-false-cells", type=int, default=None,
+                    help="of those, false wrinkle cells a scene and round (default: --mine-cells; 0: wrinkle cells only)")
     ap.add_argument("--data", default="/tmp/ironing-train", help="where rendered scenes are cached")
     ap.add_argument("--out", default=str(ROOT / "perception/models/wrinkle_svm.npz"))
     ap.add_argument("--components", type=int, default=300)
@@ -149,6 +157,7 @@ def main(argv=None) -> int:
     model, summary = train_on_scans(dirs, [None] * len(dirs), sift_source=args.sift_source,
                                     use_height=args.use_height or None, progress=progress,
                                     negatives=None if args.no_negatives else [negatives_of(d) for d in dirs],
+                                    mine=args.mine, n_mine=args.mine_cells, n_mine_false=args.mine_false_cells,
                                     C=args.C, n_components=args.components)
     # the model file says how it was made (PixelClassifier.info, JSON in the file)
     model.info = {"trained_by": " ".join(["python", "bench/train_classifier.py"]

@@ -125,6 +125,41 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
     return Samples(X, y, fm.ridge[pr, pc], r, c)
 
 
+def mined_from_scan(model: PixelClassifier, label_cells: np.ndarray, hm, disc, cloth, fm, rng: np.random.Generator,
+                    n_mine: int = 300, exclusion: float = 0.006, level: float | None = None,
+                    n_mine_false: int | None = None) -> Samples | None:
+    """Hard examples of one training scan for ``model``: up to ``n_mine`` labelled cells on the cloth that are
+    candidates and score S below ``level`` (the analysis' ``wrinkle_pixel``: wrinkle cells the Hough transform
+    would not see), and up to ``n_mine_false`` (default ``n_mine``) candidate cells at least ``exclusion`` from any label that score S at
+    or above it (false wrinkle cells); drawn at random among them. Their ``ridge_pos`` is empty: they do not
+    move the candidate threshold. None when the scan has no candidate cell."""
+    level = AnalysisConfig().wrinkle_pixel if level is None else level
+    valid = disc.valid & cloth
+    k = int(round(2 * exclusion / hm.cell)) | 1
+    near = cv2.dilate(label_cells.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))) > 0
+    cand = fm.ridge >= model.candidate_threshold
+    rows, cols, ys, Xs = [], [], [], []
+    for pool, want in ((label_cells & valid & cand, 1), (disc.valid & ~near & cand, 0)):
+        r, c = np.nonzero(pool)
+        if not len(r):
+            continue
+        X = features_at(fm, r, c, model.sift_size, model.use_sift, model.use_shading, model.sift_octave,
+                        model.sift_source, model.use_height)
+        S = model.probability(X)
+        wrong = np.nonzero((S < level) if want else (S >= level))[0]
+        cap = n_mine if want or n_mine_false is None else n_mine_false
+        if len(wrong) > cap:
+            wrong = rng.choice(wrong, cap, replace=False)
+        rows.append(r[wrong])
+        cols.append(c[wrong])
+        ys.append(np.full(len(wrong), want, np.int32))
+        Xs.append(X[wrong])
+    if not rows:
+        return None
+    return Samples(np.concatenate(Xs), np.concatenate(ys), np.zeros(0, np.float32), np.concatenate(rows),
+                   np.concatenate(cols))
+
+
 def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: float = SIFT_SIZE,
                        sift_octave: int = SIFT_OCTAVE, sift_source: str = DEFAULT_SIFT_SOURCE,
                        use_height: bool = DEFAULT_USE_HEIGHT, **kw) -> PixelClassifier:
@@ -190,11 +225,17 @@ class ScanProgress:
 def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 0,
                    sift_source: str | None = None, use_height: bool | None = None,
                    progress: Callable[[ScanProgress], None] | None = None,
-                   negatives: list | None = None, **fit) -> tuple[PixelClassifier, dict]:
+                   negatives: list | None = None, mine: int = 0, n_mine: int = 300, n_mine_false: int | None = None,
+                   **fit) -> tuple[PixelClassifier, dict]:
     """Train a classifier on labelled scans (``labels[i]`` for ``scans[i]``, see :func:`find_label_file`).
 
     ``negatives[i]`` (optional, None or a list of ``((x0, y0), (x1, y1), halfwidth)`` table-frame segments)
     marks cells of scan ``i`` known not to be wrinkles (see the module doc); they are sampled as negatives.
+
+    ``mine`` rounds of hard-example mining (:func:`mined_from_scan`): after each fit, every scan is read again,
+    up to ``n_mine`` of its labelled candidate cells the model scores below the wrinkle-pixel level and up to
+    ``n_mine_false`` (default ``n_mine``) of its candidate cells away from the labels it scores at or above it are added to the samples,
+    and the model is fitted again (the candidate threshold stays the first fit's: mined cells are candidates).
 
     Returns the model and a summary (scans, samples, positives, seconds per stage). Raises TrainingError,
     ScanError or ModelError naming the file at fault.
@@ -218,7 +259,22 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
                                   time.perf_counter() - t))
     t1 = time.perf_counter()
     model = train_from_samples(samples, seed=seed, sift_source=src, use_height=height, **fit)
+    mined = []
+    for _ in range(mine):  # hard examples: what the model just fitted gets wrong on its own training scans
+        found = []
+        for i, (scan_dir, lab) in enumerate(zip(scans, labels)):
+            scan = load_scan(scan_dir)
+            mask = load_label_png(find_label_file(lab, Path(scan_dir)), scan.image_shape)
+            hm, disc, cloth, fm = prepare(scan)
+            m = mined_from_scan(model, label_from_image(mask, hm, scan), hm, disc, cloth, fm, rng, n_mine=n_mine,
+                                n_mine_false=n_mine_false)
+            if m is not None:
+                found.append(m)
+        mined.append((sum(int(m.y.sum()) for m in found), sum(int((m.y == 0).sum()) for m in found)))
+        samples += found
+        model = train_from_samples(samples, seed=seed, sift_source=src, use_height=height, **fit)
     return model, {"scans": len(scans), "samples": int(sum(len(s.y) for s in samples)),
+                   "mined": [list(m) for m in mined],
                    "scans_with_negatives": sum(1 for n in (negatives or []) if n),
                    "positives": int(sum(int(s.y.sum()) for s in samples)),
                    "candidate_threshold": model.candidate_threshold, "sift_source": src,
