@@ -48,12 +48,10 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 from perception import analysis as A  # noqa: E402
-from perception.bumps import BumpParams, bump_q, find_bumps  # noqa: E402
+from perception.bumps import bump_q  # noqa: E402
 from perception.classifier import PixelClassifier  # noqa: E402
 from perception.config import AnalysisConfig  # noqa: E402
-from perception.discontinuity import cloth_mask, discontinuity_scan  # noqa: E402
 from perception.fusion import fuse_height_map  # noqa: E402
-from perception.outline import cloth_beyond, cloth_outline  # noqa: E402
 from perception.scan import load_scan  # noqa: E402
 from perception.segments import Segment  # noqa: E402
 from perception.standing import height_score, with_height  # noqa: E402
@@ -82,11 +80,8 @@ def stages(d: Path, cfg: AnalysisConfig, clf, model: str, cache: Path) -> dict:
         return pickle.loads(f.read_bytes())
     scan = load_scan(d)
     hm = fuse_height_map(scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
-    bumps, _ = find_bumps(hm, BumpParams(cfg.bump_scale, (-0.125, 1.0), cfg.bump_min_height,
-                                         cfg.bump_min_curvedness, cfg.bump_min_volume))
-    disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
-    cloth = cloth_mask(disc, hm)
-    outline = cloth_beyond(cloth_outline(cloth, disc.valid, hm, scan.work_area), scan.depth_frames, scan.work_area)
+    bumps, _ = A.bumps_of(hm, cfg)
+    disc, cloth, outline = A.lights_of(scan, hm)
     S = clf.score_map(disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
     out = {"hm": hm, "bumps": bumps, "disc": disc, "cloth": cloth, "outline": outline, "S": S}
     cache.mkdir(parents=True, exist_ok=True)

@@ -31,12 +31,9 @@ from pathlib import Path
 from _project import ROOT, sibling as _sibling  # noqa: E402  (first: the package, not this file)
 
 from perception import analysis as A  # noqa: E402
-from perception.bumps import BumpParams, find_bumps  # noqa: E402
 from perception.classifier import PixelClassifier, feature_maps  # noqa: E402
 from perception.config import AnalysisConfig  # noqa: E402
-from perception.discontinuity import cloth_mask, discontinuity_scan  # noqa: E402
 from perception.fusion import fuse_height_map  # noqa: E402
-from perception.outline import cloth_beyond, cloth_outline  # noqa: E402
 from perception.scan import load_scan  # noqa: E402
 from perception.standing import height_score  # noqa: E402
 
@@ -60,11 +57,8 @@ def stages(d: Path, cfg: AnalysisConfig, cache: Path) -> dict:
         return pickle.loads(f.read_bytes())
     scan = load_scan(d)
     hm = fuse_height_map(scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
-    bumps, curv = find_bumps(hm, BumpParams(cfg.bump_scale, (-0.125, 1.0), cfg.bump_min_height,
-                                            cfg.bump_min_curvedness, cfg.bump_min_volume))
-    disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
-    cloth = cloth_mask(disc, hm)
-    outline = cloth_beyond(cloth_outline(cloth, disc.valid, hm, scan.work_area), scan.depth_frames, scan.work_area)
+    bumps, curv = A.bumps_of(hm, cfg)
+    disc, cloth, outline = A.lights_of(scan, hm)
     fm = feature_maps(disc, None, SIFT)
     for source in SIFT[0]:
         fm.dense_sift(source, SIFT[1])

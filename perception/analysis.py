@@ -159,16 +159,11 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
     hm = timed("fusion", fuse_height_map, scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
 
     def from_height():  # bumps and the height evidence's relief: the height map is all they need
-        found = timed("bumps", find_bumps, hm, BumpParams(cfg.bump_scale, (-0.125, 1.0), cfg.bump_min_height,
-                                                         cfg.bump_min_curvedness, cfg.bump_min_volume))
+        found = timed("bumps", bumps_of, hm, cfg)
         return found, timed("height", relief, hm) if cfg.standing_sigmas > 0 else None
 
     def from_lights():
-        disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
-        cloth = cloth_mask(disc, hm)
-        outline = cloth_beyond(cloth_outline(cloth, disc.valid, hm, scan.work_area), scan.depth_frames,
-                               scan.work_area)
-        return disc, cloth, outline
+        return lights_of(scan, hm)
 
     def evidence(height, cloth, disc, outline):  # H over the cloth, its mask's segments tested (or None)
         (bumps, _), st = height
@@ -205,6 +200,20 @@ def analyze(scan: Scan, config: AnalysisConfig | None = None, classifier: PixelC
                      height_pieces=pieces)
     t["total"] = time.perf_counter() - start
     return Analysis(bumps, wrinkles, cfg, hm, curv, disc, S, cloth, outline, {k: t[k] for k in STAGES if k in t})
+
+
+def bumps_of(hm: HeightMap, cfg: AnalysisConfig) -> tuple[list[Bump], Curvature]:
+    """Stage 2: the bumps of the height map (and its curvature maps)."""
+    return find_bumps(hm, BumpParams(cfg.bump_scale, (-0.125, 1.0), cfg.bump_min_height, cfg.bump_min_curvedness,
+                                     cfg.bump_min_volume))
+
+
+def lights_of(scan: Scan, hm: HeightMap) -> tuple[Discontinuity, np.ndarray, ClothOutline]:
+    """Stage 3: the normalised light images on the height map's grid, the cloth mask and the cloth's outline."""
+    disc = discontinuity_scan(scan.lights, hm, scan.color_K, scan.T_table_color)
+    cloth = cloth_mask(disc, hm)
+    outline = cloth_beyond(cloth_outline(cloth, disc.valid, hm, scan.work_area), scan.depth_frames, scan.work_area)
+    return disc, cloth, outline
 
 
 def wrinkles_from_scores(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: AnalysisConfig, bumps: list[Bump],
