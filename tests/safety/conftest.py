@@ -1,6 +1,6 @@
 """The fault matrix's harness: a fault-free reference mission, cheap re-runs of it with one fault, ground truth.
 
-The reference (once per test process) runs ``trees/ironing.yaml`` on ``tests/safety/mission.yaml``
+The reference (once per test process; under xdist its tests are one group, so once per run) runs ``trees/ironing.yaml`` on ``tests/safety/mission.yaml``
 (one bump to pull, a static press and a slide with a transit between them) with the real perception,
 on the deterministic ``sim_direct`` profile, with 4 depth frames per sweep. It gives the times of the
 phases (from the world's trajectory labels and the tree's status changes) and the analysis of each
@@ -196,6 +196,14 @@ def _phases(segments, changes: _Changes) -> dict:
 def cheap_profile(tmp: Path, base: str = "sim_direct"):
     """Profile ``base`` (trees/hardware) with the 16 x 12 pixel cameras."""
     return load_profile(small_camera_profile(tmp, base, TINY_CAMERA))
+
+
+def pytest_collection_modifyitems(items) -> None:
+    """The tests of the reference mission are one xdist group (``--dist loadgroup``): one worker runs the
+    reference once for all of them, instead of every worker running it (a whole mission with real perception)."""
+    for item in items:
+        if "reference" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("safety_reference"))
 
 
 @pytest.fixture(scope="session")
