@@ -34,11 +34,12 @@ def sim_clock() -> SimClock:
 
 
 # Tests that take minutes, started first: with `--dist loadgroup` each worker takes the next test (xdist_group
-# modules first, the largest group first) in collection order, so a long test collected last (tests/sweep,
+# modules first, the largest group first: tests/safety's reference tests, the docs) in collection order, so a long test collected last (tests/sweep,
 # tests/scenarios sort late) would run alone at the end while the other worker idles. Prefixes of node ids,
 # the longest first (from `pytest -n 2 --durations=80`); everything else keeps its order.
 SLOW_FIRST = (
     "tests/sweep/test_sweep.py::test_the_same_seeds_give_the_same_records_locally_and_on_ray",
+    "tests/scenarios/test_random_layouts.py::test_a_random_layout_is_cleared_safely[9]",  # twice the others
     "tests/scenarios/test_random_layouts.py",
     "tests/mission/test_pause.py::test_a_pause_mid_press_lifts_the_iron_and_the_mission_resumes",
     "tests/executive/test_cli.py::test_replay_at_a_tick",
