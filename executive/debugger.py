@@ -145,6 +145,8 @@ def _same(a, b) -> bool:
 class Debugger(Shell):
     """Drives a :class:`~executive.runner.Session` from commands (see the module doc)."""
 
+    commands = COMMANDS
+
     def __init__(self, session: Session, out: IO[str], max_ticks: int | None = None,
                  restart: Callable[[], Session] | None = None):
         self.out = out
@@ -153,7 +155,6 @@ class Debugger(Shell):
         self.breaks: dict[int, Breakpoint | Watchpoint] = {}
         self._next_id = 1
         self.quit = False
-        self.last_command = ""
         self.stopped_at: tuple[str, str] | None = None  # (pre|post, path) of the breakpoint the tick stands at
         self._pause = threading.Event()  # set by request_pause() from another thread (a browser)
         self.interrupted: Callable[[], bool] = lambda: False  # True: Ctrl-C came while a command ran
@@ -189,9 +190,6 @@ class Debugger(Shell):
                          lambda: list(self._storage()))
 
     # ------------------------------------------------------------ driving
-    def say(self, text: str) -> None:
-        self.out.write(text + "\n")
-
     def run(self, commands: Iterable[str], echo: bool = False, repeat: bool = False) -> int:
         """Execute commands until ``quit`` or the end of input (which quits); the exit code.
 
@@ -221,25 +219,10 @@ class Debugger(Shell):
             return EXIT_CODES[self.s.ended]
         return EXIT_CODES["SUCCESS"] if self.finished is Status.SUCCESS else EXIT_CODES["FAILURE"]
 
-    def execute(self, line: str) -> None:
-        if not line.strip():
-            command = COMMANDS.find(self.last_command.split(" ", 1)[0]) if self.last_command else None
-            if command is None or not command.repeatable:
-                return
-            line = self.last_command
-        try:
-            words = split(line)
-        except ValueError as e:
-            self.say(f"error: {e}")
-            return
-        command = COMMANDS.find(words[0])
-        if command is None:
-            self.say(COMMANDS.unknown(words[0]))
-            return
-        self.last_command = line
+    def before_command(self) -> None:
+        """A pause asked for before this command does not stop it: only one asked while it runs
+        (:meth:`request_pause`)."""
         self._pause.clear()
-        command.handler(self, words[1:])
-        self.out.flush()
 
     def _storage(self) -> dict:
         return py_trees.blackboard.Blackboard.storage

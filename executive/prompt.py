@@ -83,11 +83,42 @@ class CommandSet:
 
 
 class Shell:
-    """What the debugger and the replay share as programs drive them (the live view, tests): ``command``
-    runs one line and returns what it printed, ``complete`` the completions of its last word. A shell has
-    ``out``, ``execute(line)`` and ``completer()``."""
+    """What the debugger and the replay share: ``execute`` runs one command line of the shell's
+    ``commands``, as a terminal and programs (the live view, tests) drive it; ``command`` runs one line and
+    returns what it printed, ``complete`` the completions of its last word. A shell has ``out``,
+    ``commands`` and ``completer()``."""
 
     out: IO[str]
+    commands: CommandSet
+    last_command: str = ""
+
+    def say(self, text: str) -> None:
+        self.out.write(text + "\n")
+
+    def execute(self, line: str) -> None:
+        """Run one command line. An empty line repeats the last command if it is repeatable; bad quoting
+        and an unknown command are said (with the closest name), never raised."""
+        if not line.strip():
+            command = self.commands.find(self.last_command.split(" ", 1)[0]) if self.last_command else None
+            if command is None or not command.repeatable:
+                return
+            line = self.last_command
+        try:
+            words = split(line)
+        except ValueError as e:
+            self.say(f"error: {e}")
+            return
+        command = self.commands.find(words[0])
+        if command is None:
+            self.say(self.commands.unknown(words[0]))
+            return
+        self.last_command = line
+        self.before_command()
+        command.handler(self, words[1:])
+        self.out.flush()
+
+    def before_command(self) -> None:
+        """What a shell does before each command it runs (nothing here)."""
 
     def command(self, line: str) -> str:
         """Run one command; what it printed (a session's tick status lines go to its own output)."""

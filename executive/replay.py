@@ -23,6 +23,8 @@ COMMANDS = CommandSet()
 class Replay(Shell):
     """Steps through a tick log's records; position -1 is before the first tick."""
 
+    commands = COMMANDS
+
     def __init__(self, log: LogData, out: IO[str]):
         self.log = log
         self.out = out
@@ -32,11 +34,7 @@ class Replay(Shell):
         self.breaks: dict[int, tuple[str, str | None]] = {}
         self._next_id = 1
         self.quit = False
-        self.last_command = ""
         self.goto(-1)
-
-    def say(self, text: str) -> None:
-        self.out.write(text + "\n")
 
     # ------------------------------------------------------------ state
     def goto(self, index: int) -> None:
@@ -104,24 +102,6 @@ class Replay(Shell):
             if self.quit:
                 break
         return 0
-
-    def execute(self, line: str) -> None:
-        if not line.strip():
-            command = COMMANDS.find(self.last_command.split(" ", 1)[0]) if self.last_command else None
-            if command is None or not command.repeatable:
-                return
-            line = self.last_command
-        try:
-            words = split(line)
-        except ValueError as e:
-            self.say(f"error: {e}")
-            return
-        command = COMMANDS.find(words[0])
-        if command is None:
-            self.say(COMMANDS.unknown(words[0]))
-            return
-        self.last_command = line
-        command.handler(self, words[1:])
 
     def _step(self) -> bool:
         """Apply the next record; False at the end of the log."""
