@@ -12,6 +12,12 @@ in float32 in the same operations and order, so every voxel gets the same value 
   in front of it or at most ``trunc`` behind, the voxel's TSDF becomes the running mean of
   ``min(d - z, trunc) / trunc`` and its weight counts the frames.
 
+The voxel loop (:func:`_integrate_blocks`) and the clipping of the frames to the work area
+(:func:`_clip_pixels`) are compiled by numba: one pass per voxel or pixel, in float32, the same operations in
+the same order as the numpy passes they replaced (no fast-math, no fused multiply-add), so the same bits;
+they release the GIL, so the frames' threads run them side by side. Compiled on first use and cached beside
+the module (``cache=True``: a few seconds once, then read back at import).
+
 Only the blocks over the voxel columns the height map is read from are integrated (Open3D integrated every
 touched block, most of them never read). The height map is read straight from the voxels: the table frame
 is the grid's world frame, so each vertical column of voxels is a ray from above and its topmost zero
@@ -28,6 +34,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import cv2
+import numba
 import numpy as np
 
 from .errors import ScanError
@@ -225,83 +232,72 @@ def _touched_blocks(d: np.ndarray, K: np.ndarray, extr: np.ndarray, voxel: float
     return np.concatenate(out).astype(np.int64)
 
 
-CHUNK_ROWS = 2  # block rows integrated at once: a few hundred kB of temporaries, which stay in the cache
-
-
 def _integrate(tsdf, weight, touched, org, d, K, extr, voxel: float, trunc_voxels: float) -> None:
     """One frame into the voxel grids ``tsdf`` and ``weight`` ((z, y, x), from block ``org``), in place, over the
     ``touched`` blocks ((z, y, x) bool), as Open3D's ``integrate`` (float32, its operations in its order).
 
     Open3D's test of the reading against ``depth_max`` is left out: the fusion passes the frame's largest
-    reading plus 10 cm, which no reading exceeds."""
+    reading plus 10 cm, which no reading exceeds. The voxel coordinates' products with the pose's columns are
+    computed here, the voxels by :func:`_integrate_blocks` (compiled; it releases the GIL)."""
     h, w = d.shape
-    flat = d.ravel()
     vs = _F32(voxel)
-    trunc = vs * _F32(trunc_voxels)
     E = extr.astype(_F32)
-    fx, fy, cx, cy = _F32(K[0, 0]), _F32(K[1, 1]), _F32(K[0, 2]), _F32(K[1, 2])
     # voxel coordinates in metres, as float(index) * voxel, and their products with the pose's columns
     nz, ny, nx = tsdf.shape
     x = (np.arange(nx) + org[0] * BLOCK).astype(_F32) * vs
     y = (np.arange(ny) + org[1] * BLOCK).astype(_F32) * vs
     z = (np.arange(nz) + org[2] * BLOCK).astype(_F32) * vs
-    ex, ey, ez = [[(c * E[a, i]) for a in range(3)] for i, c in enumerate((x, y, z))]
-    rows = touched.any(axis=2)
-    for bz, r0 in zip(*np.nonzero(np.logical_or.reduceat(rows, np.arange(0, rows.shape[1], CHUNK_ROWS), axis=1))):
-        r0 *= CHUNK_ROWS
-        r1 = min(r0 + CHUNK_ROWS, rows.shape[1])
-        cols = np.flatnonzero(touched[bz, r0:r1].any(axis=0))
-        c0, c1 = cols[0], cols[-1] + 1
-        zs, ys, xs = (slice(bz * BLOCK, (bz + 1) * BLOCK), slice(r0 * BLOCK, r1 * BLOCK),
-                      slice(c0 * BLOCK, c1 * BLOCK))
+    ex, ey, ez = [np.stack([c * E[a, i] for a in range(3)]) for i, c in enumerate((x, y, z))]
+    _integrate_blocks(tsdf, weight, touched, ex, ey, ez, np.ascontiguousarray(E[:, 3]),
+                      np.ascontiguousarray(d).ravel(), h, w, _F32(K[0, 0]), _F32(K[1, 1]), _F32(K[0, 2]),
+                      _F32(K[1, 2]), vs * _F32(trunc_voxels))
 
-        def cam(a):  # camera coordinate a of every voxel: ((x e0 + y e1) + z e2) + e3
-            c = (ex[a][xs][None, :] + ey[a][ys][:, None])[None] + ez[a][zs][:, None, None]
-            c += E[a, 3]
-            return c
 
-        zc = cam(2)
-        inv = np.divide(_F32(1.0), zc)
-        u = cam(0)
-        u *= fx
-        u *= inv
-        u += cx
-        v = cam(1)
-        v *= fy
-        v *= inv
-        v += cy
-        ok = v >= 0
-        ok &= u >= 0
-        ok &= v <= _F32(h - 1)
-        ok &= u <= _F32(w - 1)
-        ok &= zc > 0
-        block = touched[bz, r0:r1, c0:c1]
-        if not block.all():
-            ok &= np.repeat(np.repeat(block, BLOCK, 0), BLOCK, 1)[None]
-        # the pixel the voxel reads, truncated; a voxel off the image reads a pixel that is ignored
-        with np.errstate(invalid="ignore"):
-            pix = v.astype(np.int32)
-            pix *= w
-            pix += u.astype(np.int32)
-        sdf = flat.take(pix, mode="clip")
-        ok &= sdf > 0
-        sdf -= zc
-        ok &= sdf >= -trunc
-        np.minimum(sdf, trunc, out=sdf)
-        sdf /= trunc
-        tv, wv = tsdf[zs, ys, xs], weight[zs, ys, xs]
-        new = wv * tv
-        new += sdf
-        new *= np.divide(_F32(1.0), wv + _F32(1))
-        # tsdf = new where ok, bit for bit (a select on the float32 bit patterns: np.copyto(where=) is slower)
-        keep = ok.astype(np.int32)
-        keep -= 1  # 0 where updated, all ones where not
-        tb = tv.view(np.int32)
-        tb &= keep
-        np.invert(keep, out=keep)
-        keep &= new.view(np.int32)
-        tb |= keep
-        wv += ok
+@numba.njit(nogil=True, cache=True, boundscheck=False)
+def _integrate_blocks(tsdf, weight, touched, ex, ey, ez, e3, flat, h, w, fx, fy, cx, cy, trunc):
+    """The voxels of every touched block, one at a time, in float32 in Open3D's operations and order.
+
+    A voxel's camera coordinate a is ``((ex[a, x] + ey[a, y]) + ez[a, z]) + e3[a]``; it projects to
+    ``u = (x_c fx) / z_c + cx`` (as ``x_c fx * (1 / z_c)``), likewise ``v``; it reads the pixel
+    ``(int(v), int(u))`` when ``z_c > 0`` and the pixel is on the image; with a reading ``d > 0`` there and
+    ``d - z_c >= -trunc``, its TSDF becomes ``(w t + min(d - z_c, trunc) / trunc) * (1 / (w + 1))`` and its
+    weight ``w + 1``. No operation is fused or reordered (numba's default: no fast-math, no contraction)."""
+    nbz, nby, nbx = touched.shape
+    one = np.float32(1.0)
+    zero = np.float32(0.0)
+    hm1 = np.float32(h - 1)
+    wm1 = np.float32(w - 1)
+    ntrunc = -trunc
+    for bz in range(nbz):
+        for by in range(nby):
+            for bx in range(nbx):
+                if not touched[bz, by, bx]:
+                    continue
+                for iz in range(bz * BLOCK, bz * BLOCK + BLOCK):
+                    ez0, ez1, ez2 = ez[0, iz], ez[1, iz], ez[2, iz]
+                    for iy in range(by * BLOCK, by * BLOCK + BLOCK):
+                        ey0, ey1, ey2 = ey[0, iy], ey[1, iy], ey[2, iy]
+                        for ix in range(bx * BLOCK, bx * BLOCK + BLOCK):
+                            zc = ((ex[2, ix] + ey2) + ez2) + e3[2]
+                            if not zc > zero:
+                                continue
+                            inv = one / zc
+                            u = (((ex[0, ix] + ey0) + ez0) + e3[0]) * fx * inv + cx
+                            v = (((ex[1, ix] + ey1) + ez1) + e3[1]) * fy * inv + cy
+                            if not (v >= zero and u >= zero and v <= hm1 and u <= wm1):
+                                continue
+                            sdf = flat[np.int32(v) * w + np.int32(u)]
+                            if not sdf > zero:
+                                continue
+                            sdf = sdf - zc
+                            if not sdf >= ntrunc:
+                                continue
+                            if sdf > trunc:
+                                sdf = trunc
+                            sdf = sdf / trunc
+                            wv = weight[iz, iy, ix]
+                            tsdf[iz, iy, ix] = (wv * tsdf[iz, iy, ix] + sdf) * (one / (wv + one))
+                            weight[iz, iy, ix] = wv + one
 
 
 def _surface(tsdf: np.ndarray, weight: np.ndarray, weight_threshold: float, z0: int, voxel: float):
@@ -343,19 +339,40 @@ def _clip_to_area(f, work_area, margin) -> np.ndarray:
     """The frame's depth with readings off the work area set to 0 (a hole).
 
     A pixel's table point is ``t + d * (R @ ray)``; the ray's table-frame components are rank-one sums of the
-    cached pixel grid, so each coordinate costs a few float32 operations on the image.
+    cached pixel grid (:func:`_clip_pixels`, compiled: each coordinate a few float32 operations a pixel).
     """
-    d = np.asarray(f.depth_m, np.float32)
+    d = np.ascontiguousarray(f.depth_m, np.float32)
     K, T = np.asarray(f.K, float), np.asarray(f.T_table_camera, float)
     xn, yn = _rays(K, d.shape)
-    R, t = T[:3, :3].astype(np.float32), T[:3, 3].astype(np.float32)
     (x0, y0), (x1, y1) = work_area
-    keep = d > 0
-    for axis, lo, hi in ((0, x0 - margin, x1 + margin), (1, y0 - margin, y1 + margin), (2, -0.05, np.inf)):
-        c = d * (R[axis, 0] * xn + R[axis, 1] * yn + R[axis, 2])
-        c += t[axis]
-        keep &= (c > lo) & (c < hi)
-    return np.where(keep, d, np.float32(0))
+    # the bounds in float32, as numpy compares a float32 array with a Python float
+    lo = np.array([x0 - margin, y0 - margin, -0.05], np.float32)
+    hi = np.array([x1 + margin, y1 + margin, np.inf], np.float32)
+    out = np.empty_like(d)
+    _clip_pixels(d, xn.ravel(), yn.ravel(), T[:3, :3].astype(np.float32), T[:3, 3].astype(np.float32), lo, hi,
+                 out)
+    return out
+
+
+@numba.njit(nogil=True, cache=True, boundscheck=False)
+def _clip_pixels(d, xn, yn, R, t, lo, hi, out):
+    """``out = d`` where ``d > 0`` and every table coordinate ``d ((R[a, 0] xn + R[a, 1] yn) + R[a, 2]) + t[a]``
+    is strictly between ``lo[a]`` and ``hi[a]``, else 0 (float32, in that order of operations)."""
+    h, w = d.shape
+    zero = np.float32(0.0)
+    for i in range(h):
+        y = yn[i]
+        for j in range(w):
+            dv = d[i, j]
+            keep = dv > zero
+            if keep:
+                x = xn[j]
+                for a in range(3):
+                    c = dv * ((R[a, 0] * x + R[a, 1] * y) + R[a, 2]) + t[a]
+                    if not (c > lo[a] and c < hi[a]):
+                        keep = False
+                        break
+            out[i, j] = dv if keep else zero
 
 
 def fill_invalid(height: np.ndarray, valid: np.ndarray, max_iter: int = 8) -> np.ndarray:
