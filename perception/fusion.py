@@ -218,18 +218,35 @@ def _touched_blocks(d: np.ndarray, K: np.ndarray, extr: np.ndarray, voxel: float
     pose[:3, :3] = R.T
     pose[:3, 3] = -(R.T @ t)
     P = pose.astype(_F32)
-    xc = (u.astype(_F32) * _F32(step) - cx) * _F32(1.0) / fx
-    yc = (v.astype(_F32) * _F32(step) - cy) * _F32(1.0) / fy
-    o = P[:3, 3]
-    ray = [((xc * P[a, 0] + yc * P[a, 1]) + P[a, 2]) + P[a, 3] - o[a] for a in range(3)]
-    t_min = np.maximum(dd - trunc, _F32(0))
-    t_step = (np.minimum(dd + trunc, dm) - t_min) / _F32(3)
-    tt = t_min
-    out = []
-    for _ in range(4):
-        out.append(np.stack([np.floor((o[a] + tt * ray[a]) / bsize) for a in range(3)], 1))
-        tt = tt + t_step
-    return np.concatenate(out).astype(np.int64)
+    out = np.empty((4 * len(dd), 3), np.int64)
+    _touch_rays(u, v, dd, P, _F32(step), cx, cy, fx, fy, trunc, dm, bsize, out)
+    return out
+
+
+@numba.njit(nogil=True, cache=True, boundscheck=False)
+def _touch_rays(u, v, dd, P, step, cx, cy, fx, fy, trunc, dm, bsize, out):
+    """The block of each of the four points along every ray, float32 in Open3D's operations and order: the ray
+    ``((x P[a, 0] + y P[a, 1]) + P[a, 2]) + P[a, 3] - o[a]`` of the unit-depth point ``x = ((u step - cx) 1) /
+    fx`` (likewise y), the points ``o + t ray`` at ``t`` from ``max(d - trunc, 0)`` in three equal steps to
+    ``min(d + trunc, dm)``, the block ``floor(p / bsize)``; point k of ray i is row ``k n + i``."""
+    n = len(dd)
+    one = np.float32(1.0)
+    three = np.float32(3.0)
+    for i in range(n):
+        xc = (np.float32(u[i]) * step - cx) * one / fx
+        yc = (np.float32(v[i]) * step - cy) * one / fy
+        d = dd[i]
+        t_min = max(d - trunc, np.float32(0.0))
+        t_step = (min(d + trunc, dm) - t_min) / three
+        r0 = ((xc * P[0, 0] + yc * P[0, 1]) + P[0, 2]) + P[0, 3] - P[0, 3]
+        r1 = ((xc * P[1, 0] + yc * P[1, 1]) + P[1, 2]) + P[1, 3] - P[1, 3]
+        r2 = ((xc * P[2, 0] + yc * P[2, 1]) + P[2, 2]) + P[2, 3] - P[2, 3]
+        tt = t_min
+        for k in range(4):
+            out[k * n + i, 0] = math.floor((P[0, 3] + tt * r0) / bsize)
+            out[k * n + i, 1] = math.floor((P[1, 3] + tt * r1) / bsize)
+            out[k * n + i, 2] = math.floor((P[2, 3] + tt * r2) / bsize)
+            tt = tt + t_step
 
 
 def _integrate(tsdf, weight, touched, org, d, K, extr, voxel: float, trunc_voxels: float) -> None:
@@ -308,17 +325,32 @@ def _surface(tsdf: np.ndarray, weight: np.ndarray, weight_threshold: float, z0: 
     interpolated, where both voxels were observed by at least ``weight_threshold`` frames. ``z0`` is the
     voxel index of the grid's first layer.
     """
-    T = np.where(weight >= weight_threshold, tsdf, np.nan)
-    below, above = T[:-1], T[1:]
-    cross = (below < 0) & (above >= 0)
-    has = cross.any(axis=0)
-    nz = cross.shape[0]
-    k = nz - 1 - np.argmax(cross[::-1], axis=0)  # topmost crossing
-    tb = np.take_along_axis(below, k[None], 0)[0]
-    ta = np.take_along_axis(above, k[None], 0)[0]
-    frac = np.where(has, tb / np.where(has, tb - ta, 1), 0)
-    z = (np.int64(z0) + k + frac) * voxel
-    return z.astype(np.float32), has
+    z = np.empty(tsdf.shape[1:], np.float32)
+    has = np.zeros(tsdf.shape[1:], bool)
+    _surface_columns(tsdf, weight, _F32(weight_threshold), int(z0), float(voxel), z, has)
+    return z, has
+
+
+@numba.njit(nogil=True, cache=True, boundscheck=False)
+def _surface_columns(tsdf, weight, threshold, z0, voxel, z, has):
+    """Per column, downwards from the top, the first voxel pair (below ``k``, above ``k + 1``) both weighed at
+    least ``threshold`` with ``tsdf[k] < 0 <= tsdf[k + 1]``: ``z = float64(z0 + k + frac) * voxel`` in float32
+    with ``frac = tb / (tb - ta)`` (float32); a column without one gets the top pair's ``k`` and ``frac = 0``
+    (``has`` False)."""
+    nz, ny, nx = tsdf.shape
+    zero = np.float32(0.0)
+    for y in range(ny):
+        for x in range(nx):
+            z[y, x] = np.float32(np.float64(z0 + nz - 2) * voxel)
+    for k in range(nz - 2, -1, -1):  # layer by layer: the grids are (z, y, x)
+        for y in range(ny):
+            for x in range(nx):
+                if has[y, x] or not (weight[k, y, x] >= threshold and weight[k + 1, y, x] >= threshold):
+                    continue
+                tb, ta = tsdf[k, y, x], tsdf[k + 1, y, x]
+                if tb < zero and ta >= zero:
+                    has[y, x] = True
+                    z[y, x] = np.float32((np.float64(z0 + k) + np.float64(tb / (tb - ta))) * voxel)
 
 
 _RAYS: dict = {}
