@@ -12,11 +12,12 @@ in float32 in the same operations and order, so every voxel gets the same value 
   in front of it or at most ``trunc`` behind, the voxel's TSDF becomes the running mean of
   ``min(d - z, trunc) / trunc`` and its weight counts the frames.
 
-The voxel loop (:func:`_integrate_blocks`) and the clipping of the frames to the work area
-(:func:`_clip_pixels`) are compiled by numba: one pass per voxel or pixel, in float32, the same operations in
+The voxel loop (:func:`_integrate_blocks`), the clipping of the frames to the work area (:func:`_clip_pixels`),
+the touched blocks' points (:func:`_touch_rays`) and the surface read-back (:func:`_surface_columns`) are
+compiled by numba: one pass per voxel or pixel, in float32, the same operations in
 the same order as the numpy passes they replaced (no fast-math, no fused multiply-add), so the same bits;
-they release the GIL, so the frames' threads run them side by side. Compiled on first use and cached beside
-the module (``cache=True``: a few seconds once, then read back at import).
+they release the GIL, so the frames' threads run them side by side. They are typed, so compiled when this
+module is imported (about 4 s of CPU once, then read back from the cache beside the module, about 0.8 s).
 
 Only the blocks over the voxel columns the height map is read from are integrated (Open3D integrated every
 touched block, most of them never read). The height map is read straight from the voxels: the table frame
@@ -190,6 +191,11 @@ def columns_to_height_map(z: np.ndarray, valid: np.ndarray, origin, voxel: float
 
 
 _F32 = np.float32
+# the compiled loops: typed, so compiled (or read from the cache beside this module) when it is imported, not
+# at the first fusion: a process forked after the import (a sweep's missions) has them ready
+# error_model="numpy": no test for a zero divisor before each division (none is zero: each divides by a
+# camera depth > 0, a weight + 1, the truncation, a focal length, a block's size or a crossing's tb - ta < 0)
+_JIT = dict(nogil=True, cache=True, boundscheck=False, error_model="numpy")
 
 
 def _touched_blocks(d: np.ndarray, K: np.ndarray, extr: np.ndarray, voxel: float, trunc_voxels: float,
@@ -223,7 +229,8 @@ def _touched_blocks(d: np.ndarray, K: np.ndarray, extr: np.ndarray, voxel: float
     return out
 
 
-@numba.njit(nogil=True, cache=True, boundscheck=False)
+@numba.njit("void(int64[:], int64[:], float32[:], float32[:, :], float32, float32, float32, float32, "
+            "float32, float32, float32, float32, int64[:, :])", **_JIT)
 def _touch_rays(u, v, dd, P, step, cx, cy, fx, fy, trunc, dm, bsize, out):
     """The block of each of the four points along every ray, float32 in Open3D's operations and order: the ray
     ``((x P[a, 0] + y P[a, 1]) + P[a, 2]) + P[a, 3] - o[a]`` of the unit-depth point ``x = ((u step - cx) 1) /
@@ -270,7 +277,9 @@ def _integrate(tsdf, weight, touched, org, d, K, extr, voxel: float, trunc_voxel
                       _F32(K[1, 2]), vs * _F32(trunc_voxels))
 
 
-@numba.njit(nogil=True, cache=True, boundscheck=False)
+@numba.njit("void(float32[:, :, :], float32[:, :, :], boolean[:, :, :], float32[:, ::1], float32[:, ::1], "
+            "float32[:, ::1], float32[::1], float32[::1], int64, int64, float32, float32, float32, float32, "
+            "float32)", **_JIT)
 def _integrate_blocks(tsdf, weight, touched, ex, ey, ez, e3, flat, h, w, fx, fy, cx, cy, trunc):
     """The voxels of every touched block, one at a time, in float32 in Open3D's operations and order.
 
@@ -331,7 +340,8 @@ def _surface(tsdf: np.ndarray, weight: np.ndarray, weight_threshold: float, z0: 
     return z, has
 
 
-@numba.njit(nogil=True, cache=True, boundscheck=False)
+@numba.njit("void(float32[:, :, :], float32[:, :, :], float32, int64, float64, float32[:, :], "
+            "boolean[:, :])", **_JIT)
 def _surface_columns(tsdf, weight, threshold, z0, voxel, z, has):
     """Per column, downwards from the top, the first voxel pair (below ``k``, above ``k + 1``) both weighed at
     least ``threshold`` with ``tsdf[k] < 0 <= tsdf[k + 1]``: ``z = float64(z0 + k + frac) * voxel`` in float32
@@ -386,7 +396,8 @@ def _clip_to_area(f, work_area, margin) -> np.ndarray:
     return out
 
 
-@numba.njit(nogil=True, cache=True, boundscheck=False)
+@numba.njit("void(float32[:, :], float32[:], float32[:], float32[:, :], float32[:], float32[:], "
+            "float32[:], float32[:, :])", **_JIT)
 def _clip_pixels(d, xn, yn, R, t, lo, hi, out):
     """``out = d`` where ``d > 0`` and every table coordinate ``d ((R[a, 0] xn + R[a, 1] yn) + R[a, 2]) + t[a]``
     is strictly between ``lo[a]`` and ``hi[a]``, else 0 (float32, in that order of operations)."""
