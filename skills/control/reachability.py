@@ -18,6 +18,7 @@ import numpy as np
 
 from skills.planning.checks import ReachCheck
 
+from . import seed_cache
 from .poses import gripper_down_pose, sole_pose
 
 _YAWS = np.linspace(-math.pi, math.pi, 8, endpoint=False)
@@ -26,6 +27,7 @@ _YAWS = np.linspace(-math.pi, math.pi, 8, endpoint=False)
 # and the grid): a solve is a function of its target, seed and these alone (FrameIK.solve sets the whole state
 # from the seed), so a second mission in the same process (a sweep's worker, a test session, a notebook)
 # reuses the grid instead of its 3 x ~1.7 s of IK. The arrays are read-only: a caller cannot change them.
+# Across processes: the file cache of :mod:`skills.control.seed_cache`.
 _GRIDS: dict[tuple, dict] = {}
 
 
@@ -96,7 +98,12 @@ class BaxterReach:
         key = (repr(self.c.rig), tool.kind, tool.arm, ik.frame, ik.nominal.tobytes(), ik.posture_weight,
                home.tobytes(), xs.tobytes(), ys.tobytes(), z)
         if key not in _GRIDS:
-            _GRIDS[key] = self._solve_grid(ik, tool.kind, home, xs, ys, z)
+            file_key = seed_cache.grid_key(key)
+            grid = seed_cache.load(file_key)  # another process's solve of the same grid (seed_cache.py)
+            if grid is None:
+                grid = self._solve_grid(ik, tool.kind, home, xs, ys, z)
+                seed_cache.store(file_key, grid)
+            _GRIDS[key] = grid
         self._seeds[(tool.kind, tool.arm)] = _GRIDS[key]
 
     def _solve_grid(self, ik, kind: str, home: np.ndarray, xs: np.ndarray, ys: np.ndarray, z: float) -> dict:
