@@ -114,6 +114,7 @@ def store(key: str, grid: dict) -> Path | None:
         fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{key}.", suffix=".tmp")
         with os.fdopen(fd, "wb") as fh:
             np.savez(fh, format=np.array(FORMAT), key=np.array(key), cells=cells, q=qs)
+        os.chmod(tmp, 0o644)  # readable by others sharing IRONING_CACHE_DIR (mkstemp makes it 0600)
         os.replace(tmp, path)
         return path
     except OSError:
