@@ -3,22 +3,36 @@
 - ``depth_frame``: one 640x480 depth frame of the default scenario (Kinect model on);
   the baseline ``depth_frame_raw_cast`` is Open3D's bare ``cast_rays`` of the same
   rays, measured in the same run (what the noise model adds is the difference);
-- ``light_pair``: the two light images (one lamp each, with shadows);
+- ``light_pair``: the two light images (one lamp each, with shadows) at a pose the scene has not cast yet
+  (wall seconds, like the others unless said);
 - ``slide_sim_second``: one simulated second of the iron sliding on the cloth through
   Baxter's joints (100 physics sub-steps with FK and the cloth rules);
 - ``scene_build``: building the ray-casting scene after the cloth changed;
+- ``light_scan``: what one light scan of a mission renders (``CaptureLights``: a dark image, one under each
+  lamp, the two bare-table references, each a call of its own; process CPU seconds, every thread's, median over new
+  cloth states); the baseline
+  ``light_scan_uncached`` renders the same with the scene's pose cache off (``render.LIT_POSES = 0``: one ray
+  cast, albedo look-up and shadow test per image, as before it existed), in the same run, and
+  ``light_scan_identical`` says whether the two gave the same images bit for bit;
+- ``process_start``: CPU seconds of a fresh process building the controller's one-off models
+  (``BaxterController(Rig()).prepare()``, imports excluded) with an empty reach-grid file cache (``cold``) and
+  with the one that run left (``warm``; skills/control/seed_cache.py);
 - ``conditions``: the same depth frame, light pair and scene build for a cloth as it comes
   (``CONDITIONS``: posed, plaid, a curved wrinkle, unequal lamps, dropout blobs), and after a pull
   has dragged its edge (``dragged``: the grid grows and the polygon test decides).
 
-Usage: ``.venv/bin/python bench/sim.py [--repeat N]``
+Usage: ``.venv/bin/python bench/sim.py [--repeat N] [--no-process-start]``
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -86,12 +100,86 @@ def _slide_waypoints(world, xs, y: float, depth: float) -> list[np.ndarray]:
     return out
 
 
+def _first_pair(world) -> list:
+    """The two light images at a pose not cast before in this cloth state (the scene's pose cache emptied)."""
+    world.renderer.scene.forget_poses()
+    return world.renderer.images(world.true_color_pose(), DEFAULT_COLOR_INTRINSICS, [[1], [2]], world.rng)
+
+
+def _light_scan(world, repeat: int) -> dict:
+    """A mission's light scan (dark, lamp 1, lamp 2, two references), with and without the pose cache."""
+    from drivers.sim import render
+
+    K = DEFAULT_COLOR_INTRINSICS
+
+    def scan():
+        images = []
+        for lamps in ([], [1], [2]):
+            for k in (1, 2):
+                world.lamps.set(k, k in lamps)
+            images.append(world.render_color(K))
+        images += [world.render_reference(k, K) for k in (1, 2)]
+        return images
+
+    def new_state():  # a new cloth state (as after an iteration), its scene built and its BVH too, same draws
+        world.cloth.changed()
+        ray = o3d.core.Tensor(np.array([[0, 0, 1, 0, 0, -1]], np.float32))
+        world.renderer.scene.scene.cast_rays(ray)
+        world.rng = np.random.default_rng(7)
+
+    def timed() -> float:
+        times = []
+        for _ in range(repeat + 1):  # the first a warm-up
+            new_state()
+            t = time.process_time()
+            scan()
+            times.append(time.process_time() - t)
+        return statistics.median(times[1:])
+
+    out = {"light_scan": timed()}
+    new_state()
+    cached = scan()
+    keep = render.LIT_POSES
+    render.LIT_POSES = 0
+    try:
+        out["light_scan_uncached"] = timed()
+        new_state()
+        uncached = scan()
+    finally:
+        render.LIT_POSES = keep
+    for k in (1, 2):
+        world.lamps.set(k, False)
+    out["light_scan_identical"] = all(np.array_equal(a, b) for a, b in zip(cached, uncached))
+    return out
+
+
+_START = """
+import time
+from drivers.rig import Rig
+from skills.control import BaxterController
+t = time.process_time()
+BaxterController(Rig()).prepare()
+print(time.process_time() - t)
+"""
+
+
+def _process_start() -> dict:
+    """CPU seconds of ``BaxterController(Rig()).prepare()`` in a fresh process, reach-grid cache cold then warm."""
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, IRONING_CACHE_DIR=d)
+        run = lambda: float(subprocess.run([sys.executable, "-c", _START], env=env, cwd=ROOT, check=True,
+                                           capture_output=True, text=True).stdout.split()[-1])
+        cold = run()
+        warm = [run() for _ in range(3)]
+        return {"cold": cold, "warm": statistics.median(warm)}
+
+
 def _conditions(repeat: int) -> dict:
     """Rendering a cloth as it comes, before and after a pull drags its edge."""
     from drivers.sim import parse_scenario
 
     world = make_world(parse_scenario(CONDITIONS, "conditions"), SimClock(), Rig())
-    K, Kc = DEFAULT_DEPTH_INTRINSICS, DEFAULT_COLOR_INTRINSICS
+    K = DEFAULT_DEPTH_INTRINSICS
     out = {}
     for name in ("posed", "dragged"):
         if name == "dragged":  # a 2 cm pull at the +v edge, near the bump
@@ -101,8 +189,7 @@ def _conditions(repeat: int) -> dict:
             world.cloth.changed()
         out[name] = {
             "depth_frame": _median(lambda: world.render_depth(K), repeat),
-            "light_pair": _median(lambda: world.renderer.images(world.true_color_pose(), Kc, [[1], [2]], world.rng),
-                                  repeat),
+            "light_pair": _median(lambda: _first_pair(world), repeat),
             "scene_build": _median(lambda: ClothScene(world.cloth), max(3, repeat // 3)),
         }
     return out
@@ -111,11 +198,12 @@ def _conditions(repeat: int) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=15)
+    ap.add_argument("--no-process-start", action="store_true", help="leave out process_start (~10 s CPU)")
     args = ap.parse_args()
     scenario = load_scenario(ROOT / "trees" / "scenarios" / "default.yaml")
     clock = SimClock()
     world = make_world(scenario, clock, Rig())
-    K, Kc = DEFAULT_DEPTH_INTRINSICS, DEFAULT_COLOR_INTRINSICS
+    K = DEFAULT_DEPTH_INTRINSICS
     T = world.true_depth_pose()
     scene = world.renderer.scene
     rays = o3d.t.geometry.RaycastingScene.create_rays_pinhole(
@@ -123,8 +211,7 @@ def main() -> None:
     out = {
         "depth_frame": _median(lambda: world.render_depth(K), args.repeat),
         "depth_frame_raw_cast": _median(lambda: scene.scene.cast_rays(rays), args.repeat),
-        "light_pair": _median(lambda: world.renderer.images(world.true_color_pose(), Kc, [[1], [2]], world.rng),
-                              args.repeat),
+        "light_pair": _median(lambda: _first_pair(world), args.repeat),
         "scene_build": _median(lambda: ClothScene(world.cloth), max(3, args.repeat // 3)),
     }
 
@@ -143,6 +230,9 @@ def main() -> None:
         step += 1
 
     out["slide_sim_second"] = _median(sim_second, args.repeat)
+    out.update(_light_scan(world, max(3, args.repeat // 3)))
+    if not args.no_process_start:
+        out["process_start"] = _process_start()
     out["conditions"] = _conditions(args.repeat)
     out["slide_contact"] = world.truth()["iron_contact"]["count"] > 0
     out["targets"] = {"depth_frame": 0.050, "light_pair": 0.150}

@@ -27,6 +27,13 @@ to the light is blocked (cast shadows make wrinkles visible at low
 elevation), plus ``ambient``; an off or dead light contributes nothing.
 Sensor noise is Gaussian with std ``image_noise`` times the signal plus a
 small floor. Images are float in [0, 1] (1 = saturation).
+
+What does not change between the images of one pose is computed once
+(:meth:`ClothScene.lit_geometry`): a light scan's dark image and its two lit
+ones share one ray cast, one albedo look-up and one shadow test per lamp, and
+the bare table's references (their scene never changes) are shaded once a
+process. Only the noise is drawn per image, in the same order as before, so
+the images are the same bit for bit.
 """
 
 from __future__ import annotations
@@ -45,6 +52,7 @@ TABLE_HALF = 2.0  # m: the table plane drawn around the cloth
 DEFAULT_DEPTH_INTRINSICS = Intrinsics(640, 480, 575.8, 575.8, 319.5, 239.5)
 DEFAULT_COLOR_INTRINSICS = Intrinsics(640, 480, 525.0, 525.0, 319.5, 239.5)
 
+LIT_POSES = 2  # colour camera poses whose LitGeometry a scene keeps (a mission's scans use one, the home pose)
 _cast_threads = 0  # Open3D's ray-casting threads; 0: its own choice (every core)
 
 
@@ -109,6 +117,7 @@ class ClothScene:
         self.cloth = cloth
         self.version = cloth.version if cloth is not None else -1
         self.scene = o3d.t.geometry.RaycastingScene()
+        self._lit: dict = {}  # pose -> LitGeometry (lit_geometry)
         self.max_slope, self.top = 0.0, 0.0  # steepest gradient and highest point of the cloth
         if cloth is not None and with_cloth:
             X, Y, Z, on = cloth.surface_grid()
@@ -140,6 +149,25 @@ class ClothScene:
         return {"t": t, "hit": np.isfinite(t), "normals": hit["primitive_normals"].numpy(), "dirs": r[..., 3:],
                 "origin": r[0, 0, :3].copy(), "inv_len": _inverse_ray_lengths(K)}
 
+    def lit_geometry(self, cloth: Cloth | None, T_table_camera: np.ndarray, K: Intrinsics,
+                     table_albedo: float) -> "LitGeometry":
+        """The :class:`LitGeometry` of a colour camera pose (the last ``LIT_POSES`` poses kept): a light scan's
+        dark image, its two lit ones and, on the bare table, every reference of a mission share one ray cast,
+        one albedo look-up and one shadow test per lamp."""
+        key = (np.asarray(T_table_camera, np.float64).tobytes(), K, id(cloth),
+               cloth.version if cloth is not None else -1, float(table_albedo))
+        g = self._lit.pop(key, None)
+        if g is None:
+            g = LitGeometry(self.cast(T_table_camera, K), cloth, table_albedo)
+        self._lit[key] = g  # the most recent last
+        while len(self._lit) > LIT_POSES:
+            self._lit.pop(next(iter(self._lit)))
+        return g
+
+    def forget_poses(self) -> None:
+        """Drop the cached :class:`LitGeometry` (benchmarks: the cost of a pose's first images)."""
+        self._lit.clear()
+
     def occluded_towards(self, points: np.ndarray, target: np.ndarray) -> np.ndarray:
         """For points (N, 3), whether the segment from each (lifted 0.2 mm off the surface) to ``target`` is blocked."""
         d = (np.asarray(target, np.float32) - points).astype(np.float32)
@@ -147,6 +175,38 @@ class ClothScene:
         # unnormalised directions: t = 1 is the target for every ray, so one tfar serves all
         rays = np.concatenate([start, d], -1)
         return self.scene.test_occlusions(o3d.core.Tensor(rays), tnear=0.0, tfar=0.999, nthreads=_cast_threads).numpy().astype(bool)
+
+
+class LitGeometry:
+    """What a colour image's pixels see from one pose, the same for every image of that pose until the cloth
+    changes: the hit pixels ``idx``, their points and normals, their albedo, and the irradiance of each lamp
+    (``shading``, by (position, power), filled on first use). Arrays are read-only."""
+
+    def __init__(self, c: dict, cloth: Cloth | None, table_albedo: float) -> None:
+        idx = np.flatnonzero(c["hit"])
+        t, d, o = c["t"].ravel()[idx], c["dirs"].reshape(-1, 3), c["origin"]
+        self.cloth = cloth  # held: the cache's key names it by id()
+        self.idx = idx
+        self.pts = np.stack([o[k] + t * d[idx, k] for k in range(3)], -1)
+        self.normals = c["normals"].reshape(-1, 3)[idx]
+        self.albedo = (cloth.albedo_at(self.pts[:, :2]) if cloth is not None
+                       else np.full(len(idx), table_albedo)).astype(np.float32)
+        for a in (self.idx, self.pts, self.normals, self.albedo):
+            a.setflags(write=False)
+        self.shading: dict[tuple, np.ndarray] = {}
+
+    def irradiance(self, scene: "ClothScene", position: tuple, power: float) -> np.ndarray:
+        """power cos(incidence) / r^2 at every hit point from a lamp at ``position``, 0 where its light is blocked."""
+        pts, normals = self.pts, self.normals
+        to_light = (np.asarray(position, np.float32) - pts).astype(np.float32)
+        r2 = np.einsum("ij,ij->i", to_light, to_light)
+        cos = np.einsum("ij,ij->i", normals, to_light) / np.sqrt(r2)
+        irr = np.where(cos > 0, np.float32(power) * cos / np.maximum(r2, np.float32(1e-6)), np.float32(0))
+        lit = np.flatnonzero(irr > 0)
+        blocked = scene.occluded_towards(pts[lit], np.asarray(position, np.float32))
+        irr[lit[blocked]] = 0.0
+        irr.setflags(write=False)
+        return irr
 
 
 _LEN_CACHE: dict = {}
@@ -245,13 +305,8 @@ def render_lights(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.nda
     empty = only ambient; a lamp is a position [x, y, z] of power ``power``, or a pair (position, its own
     power)), from one ray cast; ``exposure`` scales the signal before noise and saturation; see the module
     docstring."""
-    c = scene.cast(T_table_camera, K)
-    idx = np.flatnonzero(c["hit"])
-    t, d, o = c["t"].ravel()[idx], c["dirs"].reshape(-1, 3), c["origin"]
-    pts = np.stack([o[k] + t * d[idx, k] for k in range(3)], -1)
-    normals = c["normals"].reshape(-1, 3)[idx]
-    albedo = (cloth.albedo_at(pts[:, :2]) if cloth is not None else np.full(len(idx), table_albedo)).astype(np.float32)
-    shading: dict[tuple, np.ndarray] = {}
+    g = scene.lit_geometry(cloth, T_table_camera, K, table_albedo)
+    idx, albedo, shading = g.idx, g.albedo, g.shading
     images = []
     for lights in light_sets:
         radiance = np.full(len(idx), ambient, np.float32)
@@ -259,14 +314,7 @@ def render_lights(scene: ClothScene, cloth: Cloth | None, T_table_camera: np.nda
             position, p = (L, power) if np.ndim(L[0]) == 0 else L
             key = (tuple(float(v) for v in position), float(p))
             if key not in shading:
-                to_light = (np.asarray(key[0], np.float32) - pts).astype(np.float32)
-                r2 = np.einsum("ij,ij->i", to_light, to_light)
-                cos = np.einsum("ij,ij->i", normals, to_light) / np.sqrt(r2)
-                irr = np.where(cos > 0, np.float32(key[1]) * cos / np.maximum(r2, np.float32(1e-6)), np.float32(0))
-                lit = np.flatnonzero(irr > 0)
-                blocked = scene.occluded_towards(pts[lit], np.asarray(key[0], np.float32))
-                irr[lit[blocked]] = 0.0
-                shading[key] = irr
+                shading[key] = g.irradiance(scene, *key)
             radiance = radiance + shading[key]
         img = np.zeros(K.height * K.width, np.float32)
         img[idx] = np.float32(exposure) * albedo * radiance
