@@ -123,7 +123,7 @@ def main(argv=None) -> int:
         for name in ["mixed"] + list(args.classes):
             n = args.mixed if name == "mixed" else args.per_class
             rows = []
-            for d in sc.eval_scenes(data, source, name, n):
+            for d in sc.eval_scenes(data, source, name, n, args.min_wrinkles):
                 r, t = analyse_scene(d, cfg, clf)
                 rows.append(r)
                 timings.append(t)

@@ -3,8 +3,9 @@
     python bench/perception_diagnose.py --sources alt --classes subtle print --per-class 5 [--set KEY=VALUE]
 
 For the evaluation scenes of ``bench/perception.py`` (same seeds, same cache ``--data``) it runs the
-analysis once per scene up to the classifier (stages 1-4, cached in ``--stages``, keyed by the scene, the
-model file and the source of the modules those stages run), then the segments stage with the config (the
+analysis once per scene up to the classifier's features (the model-free stages and feature maps of
+``bench/perception_models.py``, cached in ``--stages``, keyed by the scene and the source of the modules
+those stages run; ``--set`` does not reach them), the score map of the model, then the segments stage with the config (the
 shipped one, with ``--set`` overrides) and ``trace`` on (:func:`perception.analysis.find_segments`), and
 scores it with ``bench/scoring.py``.
 
@@ -36,13 +37,11 @@ from __future__ import annotations
 import argparse
 import collections
 import dataclasses
-import hashlib
 import json
-import pickle
 import sys
 from pathlib import Path
 
-from _project import ROOT, sibling as _sibling  # noqa: E402  (first: the package, not this file)
+from _project import sibling as _sibling  # noqa: E402  (first: the package, not this file)
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
@@ -51,42 +50,19 @@ from perception import analysis as A  # noqa: E402
 from perception.bumps import bump_q  # noqa: E402
 from perception.classifier import PixelClassifier  # noqa: E402
 from perception.config import AnalysisConfig  # noqa: E402
-from perception.fusion import fuse_height_map  # noqa: E402
-from perception.scan import load_scan  # noqa: E402
 from perception.segments import Segment  # noqa: E402
 from perception.standing import height_score, with_height  # noqa: E402
 
 _scoring = _sibling("scoring")
-STAGE_FILES = ("fusion", "bumps", "bumpsplit", "discontinuity", "outline", "classifier", "dsift", "scan")
 NEAR = 3  # cells: the tolerance of reading a score map along a true line (4.5 mm on the 1.5 mm grid)
 
 
-def _stage_key(d: Path, cfg: AnalysisConfig, model: str) -> str:
-    h = hashlib.sha1()
-    for name in STAGE_FILES:
-        h.update((ROOT / "perception" / f"{name}.py").read_bytes())
-    mf = Path(model) if model else ROOT / "perception" / "models" / "wrinkle_svm.npz"
-    h.update(mf.read_bytes())
-    h.update(json.dumps([d.name, (d / "render.json").read_text(), cfg.stride, cfg.cell, cfg.voxel,
-                         cfg.bump_scale, cfg.bump_min_height, cfg.bump_min_curvedness,
-                         cfg.bump_min_volume]).encode())
-    return h.hexdigest()[:16]
-
-
-def stages(d: Path, cfg: AnalysisConfig, clf, model: str, cache: Path) -> dict:
-    """Stages 1-4 of :func:`perception.analysis.analyze` for scene ``d`` (cached)."""
-    f = cache / f"{d.name}-{_stage_key(d, cfg, model)}.pkl"
-    if f.is_file():
-        return pickle.loads(f.read_bytes())
-    scan = load_scan(d)
-    hm = fuse_height_map(scan.depth_frames, scan.work_area, cell=cfg.cell, voxel=cfg.voxel)
-    bumps, _ = A.bumps_of(hm, cfg)
-    disc, cloth, outline = A.lights_of(scan, hm)
-    S = clf.score_map(disc, mask=cloth, stride=cfg.stride, hm=hm) * cloth
-    out = {"hm": hm, "bumps": bumps, "disc": disc, "cloth": cloth, "outline": outline, "S": S}
-    cache.mkdir(parents=True, exist_ok=True)
-    f.write_bytes(pickle.dumps(out))
-    return out
+def stages(d: Path, cfg: AnalysisConfig, clf, cache: Path) -> dict:
+    """Stages 1-4 of :func:`perception.analysis.analyze` for scene ``d``: the model-free stages and feature
+    maps of ``bench/perception_models.py`` (cached there, in ``cache``), then the classifier's score map."""
+    st = _sibling("perception_models").stages(d, cfg, cache)
+    S = clf.score_map(st["disc"], mask=st["cloth"], stride=cfg.stride, hm=st["hm"], fm=st["fm"]) * st["cloth"]
+    return {**st, "S": S}
 
 
 def _cells(hm, pts) -> np.ndarray:
@@ -222,7 +198,8 @@ def main(argv=None) -> int:
     sc = _sibling("scenes")
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sc.add_scene_arguments(ap, mixed=0, per_class=5)
-    ap.add_argument("--stages", default="/tmp/ironing-bench-stages", help="where stages 1-4 are cached")
+    ap.add_argument("--stages", default="/tmp/ironing-bench-models",
+                    help="where the model-free stages are cached (bench/perception_models.py's cache)")
     ap.add_argument("--model", default="", help="classifier model file (default: the shipped one)")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="AnalysisConfig overrides")
     ap.add_argument("--brief", action="store_true", help="only the summary and the scenes not perfect")
@@ -236,8 +213,8 @@ def main(argv=None) -> int:
         for name in (["mixed"] if args.mixed else []) + list(args.classes):
             n = args.mixed if name == "mixed" else args.per_class
             rows = []
-            for d in sc.eval_scenes(Path(args.data), source, name, n):
-                rows.append(diagnose(d, cfg, stages(d, cfg, clf, args.model, Path(args.stages))))
+            for d in sc.eval_scenes(Path(args.data), source, name, n, args.min_wrinkles):
+                rows.append(diagnose(d, cfg, stages(d, cfg, clf, Path(args.stages))))
             if not rows:
                 continue
             prec, rec, f1 = _scoring.prf(rows)

@@ -99,7 +99,7 @@ def main(argv=None) -> int:
         for name in ["mixed"] + list(args.classes):
             n = args.mixed if name == "mixed" else args.per_class
             rows = {m: [] for m in args.models}
-            for d in sc.eval_scenes(Path(args.data), source, name, n):
+            for d in sc.eval_scenes(Path(args.data), source, name, n, args.min_wrinkles):
                 st = stages(d, cfg, Path(args.stages))
                 truth = json.loads((d / "truth.json").read_text())
                 for m, clf in zip(args.models, clfs):

@@ -21,6 +21,7 @@ class                 simulator (``random_scenario`` keywords)    alt_render (``
 ====================  ==========================================  ======================================
 
 Seeds: evaluation uses seeds below 1000 (``mixed`` from 0, class ``k`` of ``CLASSES`` from 100 + 50 k),
+at most :data:`EVAL_SEEDS` of them a class (``mixed``: 100);
 training 1000 and above (:data:`TRAIN_SEED`), so no evaluation scene is ever trained on.
 
 A scene directory carries ``render.json`` (renderer, seed, keywords and a fingerprint of the renderer's
@@ -39,6 +40,7 @@ from _project import ROOT, sibling as _sibling  # noqa: E402  (first: the packag
 CLASSES = ("dark", "striped", "plaid", "print", "subtle", "curved", "askew", "unequal_lamps")
 SOURCES = ("sim", "alt")
 TRAIN_SEED = {"sim": 1000, "alt": 2000}
+EVAL_SEEDS = 50  # evaluation seeds of a condition class (100 + 50 k ... 100 + 50 k + 49); mixed: 0-99
 
 SIM_CLASS = {
     "mixed": {},
@@ -59,6 +61,8 @@ def add_scene_arguments(ap, mixed: int, per_class: int) -> None:
     ap.add_argument("--per-class", type=int, default=per_class, help="scenes of each condition class, per renderer")
     ap.add_argument("--classes", nargs="+", choices=CLASSES, default=list(CLASSES))
     ap.add_argument("--sources", nargs="+", choices=SOURCES, default=list(SOURCES))
+    ap.add_argument("--min-wrinkles", type=int, default=0,
+                    help="more scenes of a class (in seed order) until it holds this many true wrinkles")
     ap.add_argument("--data", default="/tmp/ironing-bench", help="where rendered scenes are cached")
 
 
@@ -115,10 +119,22 @@ def scene(source: str, seed: int, out: Path, **kw) -> Path:
     return out
 
 
-def eval_scenes(data: Path, source: str, name: str, n: int) -> list[Path]:
-    """The ``n`` evaluation scenes of class ``name`` (or ``mixed``) from ``source``."""
-    return [scene(source, eval_seed(name, i), data / f"{source}_{name}_{eval_seed(name, i):03d}",
-                  **overrides(source, name)) for i in range(n)]
+def eval_scenes(data: Path, source: str, name: str, n: int, min_wrinkles: int = 0) -> list[Path]:
+    """The ``n`` evaluation scenes of class ``name`` (or ``mixed``) from ``source``, then (``min_wrinkles``) the
+    next ones in seed order until the scenes hold at least ``min_wrinkles`` true permanent wrinkles as
+    ``bench/scoring.py`` counts them (:data:`EVAL_SEEDS` scenes at most; ``mixed`` 100): with 26, one wrinkle
+    is at most 1 / 51 = 0.02 of a class's F1 where the others are all found and nothing false is reported.
+    No scene is ever chosen by what the analysis makes of it, only by its truth."""
+    permanent = _sibling("scoring").permanent
+    out, held, cap = [], 0, 2 * EVAL_SEEDS if name == "mixed" else EVAL_SEEDS
+    for i in range(cap):
+        if i >= n and held >= min_wrinkles:
+            break
+        d = scene(source, eval_seed(name, i), data / f"{source}_{name}_{eval_seed(name, i):03d}",
+                  **overrides(source, name))
+        out.append(d)
+        held += len(permanent(json.loads((d / "truth.json").read_text())))
+    return out
 
 
 def train_scenes(data: Path, source: str, name: str, n: int) -> list[Path]:

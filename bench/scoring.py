@@ -91,11 +91,21 @@ def outline_iou(outline, truth: dict, work_area) -> float | None:
 
 
 # ----------------------------------------------------------------------------------------- scoring
+def standing_wrinkles(truth: dict) -> list:
+    """The true wrinkles that count: standing > 0.5 mm (folds on bumps included; see :func:`permanent`)."""
+    return [w for w in truth["wrinkles"] if w.get("max_height", w.get("height", 1)) > MIN_HEIGHT]
+
+
+def permanent(truth: dict) -> list:
+    """The true permanent wrinkles of a scene, the ones found or missed (standing, not riding on a bump)."""
+    return [w for w in standing_wrinkles(truth) if not w.get("on_bump")]
+
+
 def score(analysis_json: dict, truth: dict) -> dict:
     """Counts of one scene (see the module docstring)."""
     thr = analysis_json["threshold"]
     rep = [[w["p0"], w["p1"]] for w in analysis_json["wrinkles"] if w["probability"] >= thr]
-    standing = [w for w in truth["wrinkles"] if w.get("max_height", w.get("height", 1)) > MIN_HEIGHT]
+    standing = standing_wrinkles(truth)
     perm = [_truth_line(w) for w in standing if not w.get("on_bump")]
     curved = [len(_truth_line(w)) > 2 for w in standing if not w.get("on_bump")]
     folds = [_truth_line(w) for w in standing if w.get("on_bump")]

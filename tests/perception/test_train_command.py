@@ -82,3 +82,36 @@ def test_training_scene_list_with_more(monkeypatch):
     for bad in (["sim/stripes=2"], ["real/dark=1"], ["sim/dark"], ["sim/dark=x"]):
         with pytest.raises(SystemExit):
             tc.parse_more(bad)
+
+
+def test_evaluation_scenes_until_enough_wrinkles(monkeypatch, tmp_path):
+    """bench/scenes.py eval_scenes(..., min_wrinkles=W): the first n scenes, then the next seeds of the class
+    until they hold W true permanent wrinkles (as bench/scoring.py counts them), never past the class's seeds."""
+    import importlib.util
+    import json
+    import sys
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("_project", Path(__file__).resolve().parents[2] / "bench/_project.py")
+    project = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(project)
+    monkeypatch.setitem(sys.modules, "_project", project)
+    sc = project.sibling("scenes")
+    per_seed = {i: i % 3 for i in range(1000)}  # true wrinkles of seed i: 0, 1, 2, 0, 1, 2, ...
+
+    def fake_scene(source, seed, out, **kw):
+        out.mkdir(parents=True, exist_ok=True)
+        ws = [{"p0": [0, 0], "p1": [0.1, 0], "height": 0.002}] * per_seed[seed]
+        ws += [{"p0": [0, 0], "p1": [0.1, 0], "height": 0.0003},  # too low to count
+               {"p0": [0, 0], "p1": [0.1, 0], "height": 0.003, "on_bump": True}]  # a fold on a bump
+        (out / "truth.json").write_text(json.dumps({"wrinkles": ws, "bumps": []}))
+        return out
+
+    monkeypatch.setattr(sc, "scene", fake_scene)
+    plain = sc.eval_scenes(tmp_path, "sim", "dark", 2)
+    assert [d.name for d in plain] == ["sim_dark_100", "sim_dark_101"]
+    # dark seeds 100, 101, ...: 1, 2, 0, 1, 2 wrinkles -> 6 after five scenes
+    assert len(sc.eval_scenes(tmp_path, "sim", "dark", 2, min_wrinkles=6)) == 5
+    assert len(sc.eval_scenes(tmp_path, "sim", "dark", 7, min_wrinkles=6)) == 7  # n scenes at least
+    assert len(sc.eval_scenes(tmp_path, "sim", "dark", 0, min_wrinkles=10 ** 6)) == sc.EVAL_SEEDS
+    assert len(sc.eval_scenes(tmp_path, "alt", "mixed", 1, min_wrinkles=10 ** 6)) == 2 * sc.EVAL_SEEDS
