@@ -4,9 +4,11 @@
 same function ``ironing plan`` calls -- every action with its motion. ``ExecutePull`` and
 ``ExecuteIron`` send those motions segment by segment (approach, descend, press or slide, lift
 ...), polling them on later ticks; their feedback names the action and segment. An ironing action
-stops at the lift height, at press depth before and after its press or slide, and back up: the
-descent goes on into the cloth and the lift starts in it, without stopping at the surface. A motion is
-computed again only when the robot is not where the plan has it start (after a pause).
+stops at press depth before and after its press or slide, and back up at the lift height: the
+descent goes on into the cloth and the lift starts in it, without stopping at the surface; where the
+controller blended the approach into the descent (:mod:`skills.control.blend`, ``MotionSegment.blend``)
+the two are sent as one trajectory, and each tick is watched by the rule of the segment its time falls
+in. A motion is computed again only when the robot is not where the plan has it start (after a pause).
 
 While the iron moves, every tick compares the measured posture with the cloth's bound
 (:mod:`skills.control.contact`): outside a planned contact the sole's footprint must stay above
@@ -193,6 +195,7 @@ class _ExecuteActions(Skill):
         self._contacts = 0
         self._resuming = False
         self._ended = False
+        self._chain_last, self._chain_t0, self._sent_at = -1, 0.0, 0.0  # the trajectory sent (see _follow_chain)
 
     def pause(self) -> None:
         """Make the rig safe mid-action (as on a halt); the action starts again from its approach on resume."""
@@ -222,13 +225,25 @@ class _ExecuteActions(Skill):
         if segment is not None:
             status = self.robot.poll_trajectory()
             if status.state is TrajectoryState.RUNNING:
-                self.watch(segment)
+                self._follow_chain(self.clock.now() - self._sent_at)
+                self.watch(self._current)
                 return Status.RUNNING
             if status.state is not TrajectoryState.SUCCEEDED:
                 raise DeviceFault(self.robot.name, f"{segment.trajectory.label}: {status.state.value} "
                                                    f"{status.message}".strip())
-            self.segment_done(segment)
+            self._follow_chain(float("inf"))
+            self.segment_done(self._current)
         return self._next()
+
+    def _follow_chain(self, elapsed: float) -> None:
+        """Within segments sent as one trajectory (a segment that blends into the next, ``MotionSegment.blend``):
+        make the segment the robot is in ``elapsed`` s after the trajectory was sent the current one, so that the
+        contact monitor and the dwell watchdog check every tick by the rules of the segment it falls in."""
+        while self._segment < self._chain_last and \
+                elapsed >= self._segments[self._segment].end - self._chain_t0 - 1e-9:
+            self.segment_done(self._segments[self._segment])
+            self._segment += 1
+            self._begin(self._segments[self._segment])
 
     def _motion_now(self, action, planned):
         """``planned`` if the robot is where it starts, else the action's motion from where the robot is."""
@@ -238,8 +253,9 @@ class _ExecuteActions(Skill):
         return self.controller.trajectory_for(action, q, surface=getattr(self._plan, "surface", None))
 
     def _next(self) -> Status:
-        """Start the next segment, or the next action's first one; SUCCESS after the last."""
-        from .control.motions import starts_contact  # here, not at the top: the control package loads PlaCo
+        """Start the next segment, or the next action's first one (with the segments it blends into, as one
+        trajectory); SUCCESS after the last."""
+        from .control.motions import chained  # here, not at the top: the control package loads PlaCo
 
         self._segment += 1
         while self._segment >= len(self._segments):
@@ -265,12 +281,26 @@ class _ExecuteActions(Skill):
         if segment.gripper is not None:
             self.robot.set_gripper(segment.arm or self.controller.pull_arm, segment.gripper == "closed")
             self.gripper_set(self._steps[self._index][0], segment)
-        self.robot.execute(segment.trajectory)
+        last = self._segment
+        while self._segments[last].blend and last + 1 < len(self._segments):
+            last += 1
+            if self._segments[last].gripper is not None:
+                raise ValueError(f"{segment.trajectory.label}: a segment blended into sets the gripper")
+        self._chain_last, self._chain_t0 = last, segment.start
+        self.robot.execute(segment.trajectory if last == self._segment else
+                           chained(self._segments[self._segment:last + 1]))
+        self._sent_at = self.clock.now()
+        self._begin(segment)
+        return Status.RUNNING
+
+    def _begin(self, segment) -> None:
+        """The robot is in ``segment`` (the current one) now: count its contact, tell the hooks, say so."""
+        from .control.motions import starts_contact  # here, not at the top: the control package loads PlaCo
+
         if starts_contact(self._segments, self._segment):
             self._contacts += 1
         self.segment_started(segment)
         self.feedback_message = f"{self._steps[self._index][0].label}: {segment.label}"
-        return Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
         """Publish what was done and skipped (on any ending), then let the subclass make the rig safe."""

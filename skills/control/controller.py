@@ -12,7 +12,8 @@ Cartesian straight lines of the soleplate, solved by PlaCo IK every
    cloth (and clear of the other arm), else a Cartesian line (rising first if
    it is lower); see :meth:`PathSolver.joint_approach` for why;
 2. ``descend``: straight down onto the cloth and on into it to ``press_depth``,
-   slowing to ``press_speed`` where the sole meets the cloth (no stop at the surface);
+   slowing to ``press_speed`` where the sole meets the cloth (no stop at the surface); it starts while
+   the approach still slows down where every blended sample keeps the checks (:mod:`.blend`);
 3. ``press`` (static) or ``slide``: hold ``press_time`` / slide to the end at
    the action's speed, at press depth;
 4. ``lift``: out of the cloth at ``press_speed`` and on up to the lift height
@@ -64,6 +65,7 @@ from .motion_plan import (PARK_ROUTES, ActionPlan, Approach, ArmTransit, Hold, L
 from .motions import Motion, MotionResult, MotionSegment, Unreachable
 from .parks import nominal_posture, solve_home
 from .paths import PathSolver
+from .blend import blend_overlap, blended
 from .timing import concatenate, time_parameterize
 
 # m: an iron action whose approach cannot be one straight joint-space line is planned again with its descent
@@ -128,6 +130,8 @@ class BaxterController:
                        ("grip", self.iron_arm): Tool("grip", self.iron_arm, gripper_frame(self.iron_arm), bare)}
         self.paths = PathSolver(self.model, self.motion, self._solve_anywhere)
         self.sole_clearance = SoleClearance(self.model, self.rig.iron.footprint(), self.iron_arm)
+        # each iron approach blended into its descent (skills.control.blend); False: every segment ends at rest
+        self.blend = True
         self.iron_on_rest = False  # where the iron is now (the executing behaviour keeps it): on the rest, or held
         # held by whoever uses the model from another thread than the tick's (a planning job, skills.background)
         # and by the safety lift, so that the lift never reads the model's state mid-plan
@@ -440,7 +444,53 @@ class BaxterController:
             segments.append(MotionSegment(seg.label, traj, seg.contact, seg.gripper, t, plan.tool.arm, seg.sole))
             t += traj.duration
             q = traj.positions[-1]
+        if self.blend and surface is not None:
+            segments = self._blended(segments, clearance, surface, self.paths._floor(min_clear_z))
         return Motion(plan.label, tuple(segments), worst)
+
+    def _blended(self, segments: list[MotionSegment], clearance, surface: ClothSurface,
+                 floor: float) -> list[MotionSegment]:
+        """``segments`` with each iron approach blended into the descent after it (:mod:`.blend`): the descent
+        starts while the approach slows down, where every blended sample keeps the joint limits, the tool's
+        speed caps, the transit floor (``floor``, table z: the blended samples are still the transit's), the
+        sole's margin above ``surface`` and the arms' clearance. The approach then ends moving
+        (its ``blend``: how many of its samples are blended), and the descent is its own samples from there on (the straight, flat line onto the cloth)."""
+        out = list(segments)
+        dt = 1.0 / self.rate
+        m = self.motion
+
+        def xyz(qs):
+            return np.array([self.model.pose(SOLE_FRAME, q)[:3, 3] for q in qs])
+
+        def ok(window):
+            return bool(xyz(window)[:, 2].min() >= floor - 1e-9) and self.sole_clearance.first_violation(window, surface) is None and \
+                clearance.first_violation(window, m.clearance_every) is None
+
+        for i in range(len(out) - 1):
+            first, second = out[i], out[i + 1]
+            # only a transit into the flat descent onto a planned contact with the cloth (not onto the iron rest)
+            if first.label != "approach" or first.contact or first.sole != "clear" or not second.contact or \
+                    second.sole != "flat" or second.gripper is not None:
+                continue
+            a, b = first.trajectory.positions, second.trajectory.positions
+            k = blend_overlap(a, b, dt, self.model.velocity, self.model.acceleration, tool_xyz=xyz,
+                              speed=m.transit_speed, vertical_speed=m.vertical_speed, check=ok)
+            if k == 0:
+                continue
+            c = blended(a, b, k)
+            v = np.gradient(c, dt, axis=0)
+            v[0] = v[-1] = 0.0
+            n_a = len(a)
+            ta = JointTrajectory(self.joint_names, np.arange(n_a) * dt, c[:n_a], v[:n_a], first.trajectory.label)
+            tb = JointTrajectory(self.joint_names, np.arange(len(c) - n_a + 1) * dt, c[n_a - 1:], v[n_a - 1:],
+                                 second.trajectory.label)
+            out[i] = replace(first, trajectory=ta, blend=k)
+            out[i + 1] = replace(second, trajectory=tb)
+        t = 0.0  # the segments' start times within the motion, again
+        for i, s in enumerate(out):
+            out[i] = replace(s, start=t)
+            t += s.duration
+        return out
 
     def _segment(self, plan: ActionPlan, seg, q, min_clear_z, approach_goal, *, allow_joint: bool, surface=None):
         """One segment from ``q``: (trajectory, worst IK error, used a joint-space approach) or Unreachable.

@@ -15,6 +15,22 @@ def starts_contact(segments, k: int) -> bool:
     return bool(segments[k].contact) and not (k > 0 and segments[k - 1].contact)
 
 
+def chained(segments) -> JointTrajectory:
+    """Consecutive segments (each but the last blending into the next, :attr:`MotionSegment.blend`) as the one
+    trajectory the robot runs; times from the first one's start, labelled by their labels."""
+    names = segments[0].trajectory.names
+    t0 = segments[0].start
+    times, pos, vel = [], [], []
+    for k, s in enumerate(segments):
+        tr = s.trajectory
+        sl = slice(0 if k == 0 else 1, None)
+        times.append(tr.times[sl] + s.start - t0)
+        pos.append(tr.positions[sl])
+        vel.append(tr.velocities[sl] if tr.velocities is not None else np.gradient(tr.positions, tr.times, axis=0)[sl])
+    label = segments[0].trajectory.label + "".join(f" + {s.label}" for s in segments[1:])
+    return JointTrajectory(names, np.concatenate(times), np.concatenate(pos), np.concatenate(vel), label)
+
+
 @dataclass(frozen=True)
 class MotionSegment:
     """One tick-visible step of an action.
@@ -38,6 +54,10 @@ class MotionSegment:
     start: float = 0.0
     arm: str = ""
     sole: str = "clear"  # what the iron may do meanwhile (skills.control.motion_plan.SegmentPlan.sole)
+    # > 0: the segment's last ``blend`` samples are blended with the next segment's first ones, which has started
+    # (skills.control.blend): it ends moving, the next one continues from there without a stop, and the executor
+    # sends the two as one trajectory; 0: it ends at rest
+    blend: int = 0
 
     @property
     def duration(self) -> float:
@@ -49,8 +69,9 @@ class MotionSegment:
 
     def straight_in_joint_space(self, tol: float = 1e-6) -> bool:
         """Whether every sample lies on the joint-space line from the first to the last (a straight
-        joint-space transit, the quickest route between two postures)."""
-        positions = self.trajectory.positions
+        joint-space transit, the quickest route between two postures); of a segment that blends into the next,
+        the samples before the blend (its own route)."""
+        positions = self.trajectory.positions[:len(self.trajectory.positions) - self.blend]
         d = positions[-1] - positions[0]
         n = float(np.linalg.norm(d))
         if n < tol:
@@ -62,7 +83,8 @@ class MotionSegment:
 
 @dataclass(frozen=True)
 class Motion:
-    """A reachable action as consecutive segments, each starting where the previous one ended, at rest."""
+    """A reachable action as consecutive segments, each starting where the previous one ended, at rest (or, after
+    a segment that ``blend`` s into it, moving as that one ended)."""
 
     label: str
     segments: tuple[MotionSegment, ...]

@@ -96,9 +96,11 @@ def test_a_transit_into_a_tall_bump_is_refused_not_sent(ctrl):
     assert ctrl.trajectory_for(a, ctrl.home_configuration()).ok  # over a flat cloth it is fine
 
 
-def test_the_lift_is_the_least_that_clears_the_cloth_under_the_sole(ctrl):
+def test_the_lift_is_the_least_that_clears_the_cloth_under_the_sole(ctrl, monkeypatch):
     # over flat cloth the least lift; beside a 30 mm bump the bound under the footprint plus the margin and the
-    # spare, and the motion goes that high (not the 5 cm of old everywhere); over a tower no more than LIFT_MAX
+    # spare, and the motion goes that high (not the 5 cm of old everywhere); over a tower no more than LIFT_MAX.
+    # The plan's poses, unblended (a blended approach ends moving, into its descent: tests/control/test_blend.py)
+    monkeypatch.setattr(ctrl, "blend", False)
     r, margin = ctrl.sole_clearance.radius, ctrl.sole_clearance.margin
     assert ClothSurface().lift_over((0.0, 0.1), r, margin) == LIFT_HEIGHT  # 8 mm allowance + 10 mm < 3 cm
     surface = ClothSurface.of([BumpTarget((0.0, -0.06), (0.03, 0.03), 0.0, 0.03, 2e-4)])

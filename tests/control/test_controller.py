@@ -495,8 +495,11 @@ def test_the_reach_seed_grid_is_built_once_a_process_for_the_same_rig_and_tool()
 def test_a_lift_raised_for_the_next_approach_when_that_is_quicker(ctrl, monkeypatch):
     # two presses (layout of the look-ahead's measurement): from the first one's 3 cm lift the straight
     # joint-space line to the second dips, and its route over the floor stops on the way; from a lift 1-2 cm
-    # higher the line keeps clear, and the pair is quicker. The chain stays consistent and checked.
+    # higher the line keeps clear, and the pair is quicker. The chain stays consistent and checked. The rule on
+    # unblended motions (blended, the approach's end is not on its line: tests/control/test_blend.py)
     import skills.planning.iteration as iteration
+
+    monkeypatch.setattr(ctrl, "blend", False)
     from skills.planning.ironing import IroningPlan
 
     a = IronAction("static", (0.006, 0.162), (0.006, 0.162), -2.236, 0.01, 1.2, 0.2, wrinkle=0)

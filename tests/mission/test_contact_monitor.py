@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import pytest
+
 import py_trees
 from py_trees.common import Status
 
@@ -46,3 +48,54 @@ def test_a_planned_press_counts_one_planned_contact_and_makes_one(rig):
     behaviour, status = _run(rig, plan)
     assert status == Status.SUCCESS and BB.get("/contacts") == 1
     assert rig.world.truth()["iron_contact"]["count"] == 1
+
+
+def _blended_press(controller, rig):
+    a = press(0.1, -0.1, seconds=1.0)
+    motion = controller.trajectory_for(a, controller.as_q(rig.drivers.robot.joint_state()), surface=ClothSurface())
+    assert motion.ok and motion.segment("approach").blend > 0  # the descent starts while the approach slows down
+    return a, motion
+
+
+def test_a_blended_approach_and_descent_run_as_one_trajectory_each_segment_watched_by_its_own_rule(rig):
+    # sent as one trajectory, the descent's end is in the cloth: a monitor that kept the approach's rule ("clear")
+    # past the approach's end would call it an unplanned contact; the press counts one contact and the done record
+    # has each segment's time
+    controller = controller_of(rig.drivers)
+    a, motion = _blended_press(controller, rig)
+    sent = []
+    execute = rig.drivers.robot.execute
+    rig.drivers.robot.execute = lambda traj: (sent.append(traj.label), execute(traj))[1]
+    plan = replace(IroningPlan(actions=(a,)), steps=((a, motion),), surface=ClothSurface())
+    behaviour, status = _run(rig, plan)
+    assert status == Status.SUCCESS, behaviour.feedback_message
+    assert sent == ["iron wrinkle 0: approach + descend", "iron wrinkle 0: press", "iron wrinkle 0: lift"]
+    assert BB.get("/contacts") == 1 and rig.world.truth()["iron_contact"]["count"] == 1
+    done = BB.get("/done")[0]
+    assert done["segments"]["descend"] == pytest.approx(motion.segment("descend").duration, abs=1e-3)
+    assert done["robot_time"] == pytest.approx(motion.duration, abs=1e-3)
+
+
+def test_the_contact_monitor_watches_the_blended_samples(rig):
+    # a cloth bound high enough to meet only the blended end of the approach (the sole coming down as it still
+    # moves across): the monitor, on the approach's rule, catches it there, before the planned contact
+    controller = controller_of(rig.drivers)
+    a, motion = _blended_press(controller, rig)
+    approach = motion.segment("approach")
+    own = approach.trajectory.positions[:len(approach.trajectory.positions) - approach.blend]
+    mixed = approach.trajectory.positions[len(approach.trajectory.positions) - approach.blend:]
+    c = controller.sole_clearance
+
+    def low(positions, surface):
+        return min(c.gap(q, surface)[0] for q in positions)
+
+    flat = ClothSurface()
+    # raise the bound (the cloth's allowance) until the blended samples meet it and the approach's own do not
+    drop = 0.5 * (low(own, flat) + low(mixed, flat))
+    assert low(mixed, flat) < drop < low(own, flat)
+    raised = ClothSurface(allowance=flat.allowance + drop)
+    assert low(own, raised) > 0.0 > low(mixed, raised), (low(own, raised), low(mixed, raised))
+    plan = replace(IroningPlan(actions=(a,)), steps=((a, motion),), surface=raised)
+    behaviour, status = _run(rig, plan)
+    assert status == Status.FAILURE and "unplanned contact: during approach" in behaviour.feedback_message
+    assert BB.get("/contacts") == 0

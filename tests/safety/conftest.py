@@ -165,8 +165,14 @@ class _Changes:
 
 
 def _phases(segments, changes: _Changes) -> dict:
+    def first(label: str) -> str:
+        # segments sent as one trajectory (an approach blended into its descent, skills.control.blend) are labelled
+        # "iron wrinkle 0: approach + descend": the phase is the first one's, which is the longer, the middle of
+        # the trajectory in it
+        return label.split(" + ")[0]
+
     def seg(label_end: str, nth: int = 0) -> tuple[float, float]:
-        found = [(a, b) for a, b, label in segments if label.endswith(label_end)]
+        found = [(a, b) for a, b, label in segments if first(label).endswith(label_end)]
         return found[nth]
 
     def mid(label_end: str, nth: int = 0) -> float:
@@ -179,7 +185,7 @@ def _phases(segments, changes: _Changes) -> dict:
 
     sweep = [t for t, node, status in changes.changes if node.endswith("scan/sweep") and status in ("RUNNING", "SUCCESS")]
     ends = [t for t, node, status in changes.changes if node.endswith("iteration/end") and status == "SUCCESS"]
-    iron_approaches = [(a, b) for a, b, label in segments if label.startswith("iron") and label.endswith("approach")]
+    iron_approaches = [(a, b) for a, b, label in segments if label.startswith("iron") and first(label).endswith("approach")]
     return {phase: off_grid(t) for phase, t in {
         "scan": (sweep[0] + sweep[1]) / 2,  # mid-sweep of the first scan
         "grasp": mid(": grasp"),
