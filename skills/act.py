@@ -7,8 +7,10 @@ same function ``ironing plan`` calls -- every action with its motion. ``ExecuteP
 stops at press depth before and after its press or slide, and back up at the lift height: the
 descent goes on into the cloth and the lift starts in it, without stopping at the surface; where the
 controller blended the approach into the descent (:mod:`skills.control.blend`, ``MotionSegment.blend``)
-the two are sent as one trajectory, and each tick is watched by the rule of the segment its time falls
-in. A motion is computed again only when the robot is not where the plan has it start (after a pause).
+the two are sent as one trajectory (with ``blend_lifts``, a lift and the next action's approach or the
+park too), and each tick is watched by the rule of the segment its time falls in (of the action it
+belongs to). A motion is computed again only when the robot is not where the plan has it start (after a
+pause).
 
 While the iron moves, every tick compares the measured posture with the cloth's bound
 (:mod:`skills.control.contact`): outside a planned contact the sole's footprint must stay above
@@ -195,7 +197,8 @@ class _ExecuteActions(Skill):
         self._contacts = 0
         self._resuming = False
         self._ended = False
-        self._chain_last, self._chain_t0, self._sent_at = -1, 0.0, 0.0  # the trajectory sent (see _follow_chain)
+        # the trajectory sent: its (step, segment) pairs, their end times in it, which one runs (see _follow_chain)
+        self._chain, self._chain_ends, self._chain_pos, self._sent_at = [], [], 0, 0.0
 
     def pause(self) -> None:
         """Make the rig safe mid-action (as on a halt); the action starts again from its approach on resume."""
@@ -236,14 +239,53 @@ class _ExecuteActions(Skill):
         return self._next()
 
     def _follow_chain(self, elapsed: float) -> None:
-        """Within segments sent as one trajectory (a segment that blends into the next, ``MotionSegment.blend``):
-        make the segment the robot is in ``elapsed`` s after the trajectory was sent the current one, so that the
-        contact monitor and the dwell watchdog check every tick by the rules of the segment it falls in."""
-        while self._segment < self._chain_last and \
-                elapsed >= self._segments[self._segment].end - self._chain_t0 - 1e-9:
+        """Within segments sent as one trajectory (each but the last blending into the next,
+        ``MotionSegment.blend``; the lift of one action into the next action's approach too): make the segment
+        the robot is in ``elapsed`` s after the trajectory was sent the current one (and its action the current
+        one), so that the contact monitor and the dwell watchdog check every tick by the rules of the segment
+        it falls in."""
+        while self._chain_pos < len(self._chain) - 1 and elapsed >= self._chain_ends[self._chain_pos] - 1e-9:
             self.segment_done(self._segments[self._segment])
-            self._segment += 1
+            self._chain_pos += 1
+            index, k = self._chain[self._chain_pos]
+            if index != self._index:  # on into the next action
+                self._finish_step()
+                self._use(self._steps[index][1])
+            self._segment = k
             self._begin(self._segments[self._segment])
+
+    def _finish_step(self) -> None:
+        self._done.append({"action": self._steps[self._index][0].label,
+                           "robot_time": round(self._segments[-1].end, 3),
+                           "segments": _time_by_kind(self._segments),
+                           **self._note})
+        self._index += 1
+
+    def _use(self, motion) -> None:
+        self._segments = list(motion.segments)
+        self._note = {"note": motion.note} if getattr(motion, "note", "") else {}
+
+    def _chain_from_here(self) -> list[tuple[int, int]]:
+        """(step, segment) of the current segment and of those it blends into, in order: what is sent as one
+        trajectory. Past the end of an action's motion only into the next action's planned motion, which starts
+        where this one ends."""
+        chain = [(self._index, self._segment)]
+        index, k, segments = self._index, self._segment, self._segments
+        while segments[k].blend:
+            if k + 1 < len(segments):
+                k += 1
+            else:
+                planned = self._steps[index + 1][1] if index + 1 < len(self._steps) else None
+                end = segments[k].trajectory.positions[-1]
+                if planned is None or not planned.ok or \
+                        np.max(np.abs(planned.segments[0].trajectory.positions[0] - end)) > START_TOLERANCE:
+                    raise ValueError(f"{segments[k].trajectory.label} ends moving, and no planned motion goes on "
+                                     f"from there")
+                index, k, segments = index + 1, 0, list(planned.segments)
+            if segments[k].gripper is not None:
+                raise ValueError(f"{segments[k].trajectory.label}: a segment blended into sets the gripper")
+            chain.append((index, k))
+        return chain
 
     def _motion_now(self, action, planned):
         """``planned`` if the robot is where it starts, else the action's motion from where the robot is."""
@@ -260,11 +302,7 @@ class _ExecuteActions(Skill):
         self._segment += 1
         while self._segment >= len(self._segments):
             if self._segments:
-                self._done.append({"action": self._steps[self._index][0].label,
-                                   "robot_time": round(self._segments[-1].end, 3),
-                                   "segments": _time_by_kind(self._segments),
-                                   **self._note})
-                self._index += 1
+                self._finish_step()
             self._segments, self._segment = [], 0
             if self._index >= len(self._steps):
                 self.feedback_message = f"{len(self._done)} done, {len(self._skipped)} skipped"
@@ -275,20 +313,16 @@ class _ExecuteActions(Skill):
                 self._skipped.append({"action": action.label, "reason": motion.reason})
                 self._index += 1
                 continue
-            self._segments = list(motion.segments)
-            self._note = {"note": motion.note} if getattr(motion, "note", "") else {}
+            self._use(motion)
         segment = self._segments[self._segment]
         if segment.gripper is not None:
             self.robot.set_gripper(segment.arm or self.controller.pull_arm, segment.gripper == "closed")
             self.gripper_set(self._steps[self._index][0], segment)
-        last = self._segment
-        while self._segments[last].blend and last + 1 < len(self._segments):
-            last += 1
-            if self._segments[last].gripper is not None:
-                raise ValueError(f"{segment.trajectory.label}: a segment blended into sets the gripper")
-        self._chain_last, self._chain_t0 = last, segment.start
-        self.robot.execute(segment.trajectory if last == self._segment else
-                           chained(self._segments[self._segment:last + 1]))
+        self._chain = self._chain_from_here()
+        parts = [(self._steps[i][1].segments[k] if i != self._index else self._segments[k]) for i, k in self._chain]
+        self._chain_ends = list(np.cumsum([p.duration for p in parts]))
+        self._chain_pos = 0
+        self.robot.execute(segment.trajectory if len(parts) == 1 else chained(parts))
         self._sent_at = self.clock.now()
         self._begin(segment)
         return Status.RUNNING

@@ -132,6 +132,10 @@ class BaxterController:
         self.sole_clearance = SoleClearance(self.model, self.rig.iron.footprint(), self.iron_arm)
         # each iron approach blended into its descent (skills.control.blend); False: every segment ends at rest
         self.blend = True
+        # also each ironing action's lift into the next step's transit (blend_steps, the planner's): measured
+        # (docs/control.md), off until the safety suite's fault phases (tests/safety/conftest.py) find the
+        # approach inside a trajectory that spans two actions
+        self.blend_lifts = False
         self.iron_on_rest = False  # where the iron is now (the executing behaviour keeps it): on the rest, or held
         # held by whoever uses the model from another thread than the tick's (a planning job, skills.background)
         # and by the safety lift, so that the lift never reads the model's state mid-plan
@@ -448,6 +452,61 @@ class BaxterController:
             segments = self._blended(segments, clearance, surface, self.paths._floor(min_clear_z))
         return Motion(plan.label, tuple(segments), worst)
 
+    def blend_steps(self, before: Motion, after: Motion, surface: ClothSurface | None = None) -> tuple[Motion, Motion] | None:
+        """``before`` (an ironing action) and ``after`` (the next action or the iron's park, planned from where
+        ``before`` ends) with ``before``'s lift blended into ``after``'s first segment (:mod:`.blend`): the transit
+        starts while the lift still rises, where every blended sample keeps the joint limits, the speed caps, the
+        transit floor, the sole's margin above ``surface`` (default: flat) and the arms' clearance. The blended
+        samples are the transit's (a "clear" segment), the lift ends moving (its ``blend``) and is that much
+        shorter. None: no blend (``blend`` off, not a lift into a transit of the iron, or no overlap keeps every
+        check; ``blend_lifts`` off)."""
+        if not (self.blend and self.blend_lifts) or not before.segments or not after.segments:
+            return None
+        surface = surface if surface is not None else ClothSurface(surface_z=self.motion.surface_z)
+        last, first = before.segments[-1], after.segments[0]
+        if last.label != "lift" or not last.contact or last.sole != "flat" or last.blend or last.arm != self.iron_arm \
+                or first.contact or first.sole != "clear" or first.gripper is not None or first.blended_start or \
+                first.arm != self.iron_arm:
+            return None
+        a, b = last.trajectory.positions, first.trajectory.positions
+        if np.max(np.abs(a[-1] - b[0])) > 1e-9:
+            return None
+        dt = 1.0 / self.rate
+        k = self._overlap(a, b, self.clearance, surface, self.paths._floor(self.motion.surface_z),
+                          len(b) - 2 - first.blend)
+        if k == 0:
+            return None
+        c = blended(a, b, k)
+        v = np.gradient(c, dt, axis=0)
+        v[0] = 0.0
+        n_a = len(a)
+        va = v[:n_a - k]
+        vb = first.trajectory.velocities.copy() if first.trajectory.velocities is not None else np.gradient(b, dt, axis=0)
+        vb[:k + 1] = v[n_a - 1 - k:n_a]
+        lift = replace(last, trajectory=JointTrajectory(self.joint_names, np.arange(n_a - k) * dt, c[:n_a - k], va,
+                                                        last.trajectory.label), blend=k)
+        transit = replace(first, trajectory=JointTrajectory(self.joint_names, first.trajectory.times.copy(),
+                                                            c[n_a - 1 - k:], vb, first.trajectory.label),
+                          blended_start=k)
+        return (replace(before, segments=before.segments[:-1] + (lift,)),
+                replace(after, segments=(transit,) + after.segments[1:]))
+
+    def _overlap(self, a, b, clearance, surface: ClothSurface, floor: float, most: int | None = None) -> int:
+        """:func:`.blend.blend_overlap` of ``a`` into ``b`` with the iron's checks of every blended sample: the
+        transit floor ``floor``, the sole's margin above ``surface``, the arms' clearance."""
+        m = self.motion
+
+        def xyz(qs):
+            return np.array([self.model.pose(SOLE_FRAME, q)[:3, 3] for q in qs])
+
+        def ok(window):
+            return bool(xyz(window)[:, 2].min() >= floor - 1e-9) and \
+                self.sole_clearance.first_violation(window, surface) is None and \
+                clearance.first_violation(window, m.clearance_every) is None
+
+        return blend_overlap(a, b, 1.0 / self.rate, self.model.velocity, self.model.acceleration, tool_xyz=xyz,
+                             speed=m.transit_speed, vertical_speed=m.vertical_speed, check=ok, max_samples=most)
+
     def _blended(self, segments: list[MotionSegment], clearance, surface: ClothSurface,
                  floor: float) -> list[MotionSegment]:
         """``segments`` with each iron approach blended into the descent after it (:mod:`.blend`): the descent
@@ -457,15 +516,6 @@ class BaxterController:
         (its ``blend``: how many of its samples are blended), and the descent is its own samples from there on (the straight, flat line onto the cloth)."""
         out = list(segments)
         dt = 1.0 / self.rate
-        m = self.motion
-
-        def xyz(qs):
-            return np.array([self.model.pose(SOLE_FRAME, q)[:3, 3] for q in qs])
-
-        def ok(window):
-            return bool(xyz(window)[:, 2].min() >= floor - 1e-9) and self.sole_clearance.first_violation(window, surface) is None and \
-                clearance.first_violation(window, m.clearance_every) is None
-
         for i in range(len(out) - 1):
             first, second = out[i], out[i + 1]
             # only a transit into the flat descent onto a planned contact with the cloth (not onto the iron rest)
@@ -473,8 +523,7 @@ class BaxterController:
                     second.sole != "flat" or second.gripper is not None:
                 continue
             a, b = first.trajectory.positions, second.trajectory.positions
-            k = blend_overlap(a, b, dt, self.model.velocity, self.model.acceleration, tool_xyz=xyz,
-                              speed=m.transit_speed, vertical_speed=m.vertical_speed, check=ok)
+            k = self._overlap(a, b, clearance, surface, floor)
             if k == 0:
                 continue
             c = blended(a, b, k)

@@ -16,18 +16,22 @@ def starts_contact(segments, k: int) -> bool:
 
 
 def chained(segments) -> JointTrajectory:
-    """Consecutive segments (each but the last blending into the next, :attr:`MotionSegment.blend`) as the one
-    trajectory the robot runs; times from the first one's start, labelled by their labels."""
+    """Consecutive segments (each but the last blending into the next, :attr:`MotionSegment.blend`; possibly of
+    consecutive motions) as the one trajectory the robot runs, labelled by their labels."""
     names = segments[0].trajectory.names
-    t0 = segments[0].start
+    t0 = 0.0
     times, pos, vel = [], [], []
     for k, s in enumerate(segments):
         tr = s.trajectory
         sl = slice(0 if k == 0 else 1, None)
-        times.append(tr.times[sl] + s.start - t0)
+        times.append(tr.times[sl] + t0)
         pos.append(tr.positions[sl])
         vel.append(tr.velocities[sl] if tr.velocities is not None else np.gradient(tr.positions, tr.times, axis=0)[sl])
-    label = segments[0].trajectory.label + "".join(f" + {s.label}" for s in segments[1:])
+        t0 += s.duration
+    label = segments[0].trajectory.label  # "iron wrinkle 0: approach + descend", "iron wrinkle 0: lift + park ..."
+    for before, s in zip(segments, segments[1:]):
+        same = before.trajectory.label.rsplit(": ", 1)[0] == s.trajectory.label.rsplit(": ", 1)[0]
+        label += f" + {s.label}" if same else f" + {s.trajectory.label}"
     return JointTrajectory(names, np.concatenate(times), np.concatenate(pos), np.concatenate(vel), label)
 
 
@@ -58,6 +62,8 @@ class MotionSegment:
     # (skills.control.blend): it ends moving, the next one continues from there without a stop, and the executor
     # sends the two as one trajectory; 0: it ends at rest
     blend: int = 0
+    # samples at its start blended with the previous segment's (a lift blended into this approach or park)
+    blended_start: int = 0
 
     @property
     def duration(self) -> float:
@@ -70,8 +76,8 @@ class MotionSegment:
     def straight_in_joint_space(self, tol: float = 1e-6) -> bool:
         """Whether every sample lies on the joint-space line from the first to the last (a straight
         joint-space transit, the quickest route between two postures); of a segment that blends into the next,
-        the samples before the blend (its own route)."""
-        positions = self.trajectory.positions[:len(self.trajectory.positions) - self.blend]
+        the samples outside the blends (its own route)."""
+        positions = self.trajectory.positions[self.blended_start:len(self.trajectory.positions) - self.blend]
         d = positions[-1] - positions[0]
         n = float(np.linalg.norm(d))
         if n < tol:

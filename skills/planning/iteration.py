@@ -162,6 +162,10 @@ class _WithSurface:
     def home_configuration(self):
         return self._motions.home_configuration()
 
+    def blend_steps(self, before, after):
+        blend = getattr(self._motions, "blend_steps", None)
+        return None if blend is None else blend(before, after, self._surface)
+
 
 # m: when the step after an ironing action (the next action's approach, or the iron's park) cannot be one
 # straight joint-space move from where that action ended, or is refused there, that action is planned again
@@ -216,8 +220,26 @@ def _ironing_motions(plan: IroningPlan, motions, start, rig: Rig, park: bool) ->
                     return (back, p) if p.ok else None
                 m = _look_ahead(steps, prev, (back, m), park_from, motions)[1]
             steps.append((back, m))
+    _blend_steps(steps, motions)
     return replace(plan, actions=tuple(a for a, _ in steps if isinstance(a, IronAction)), rejected=tuple(rejected),
                    steps=tuple(steps))
+
+
+def _blend_steps(steps: list, motions) -> None:
+    """Each ironing action's lift blended into the next step's transit (the next action's approach, the iron's
+    park: ``motions.blend_steps``, :mod:`skills.control.blend`), in place, once the steps are chosen: the transit
+    starts while the lift still rises, and the two are sent as one trajectory. A controller without it, or a pair
+    no blend keeps checked, is left as it is."""
+    blend = getattr(motions, "blend_steps", None)
+    if blend is None:
+        return
+    for k in range(len(steps) - 1):
+        (a, before), (b, after) = steps[k], steps[k + 1]
+        if not isinstance(a, IronAction):
+            continue
+        joined = blend(before, after)
+        if joined is not None:
+            steps[k], steps[k + 1] = (a, joined[0]), (b, joined[1])
 
 
 def _quickest_order(plan: IroningPlan, motions, start, rig: Rig, park: bool) -> IroningPlan:

@@ -20,8 +20,8 @@ def ctrl() -> BaxterController:
     return BaxterController()
 
 
-def _move(q0, q1, rate=100.0):
-    _, pos, _, _ = time_parameterize(np.stack([q0, q1]), np.full(2, 1.0), np.full(2, 2.0), rate)
+def _move(q0, q1, rate=100.0, accel=(2.0, 2.0)):
+    _, pos, _, _ = time_parameterize(np.stack([q0, q1]), np.full(2, 1.0), np.asarray(accel, float), rate)
     return pos
 
 
@@ -55,9 +55,20 @@ def test_the_overlap_keeps_every_blended_sample_within_the_limits_and_the_check(
                          check=lambda w: bool(w[:, 1].min() >= 0.95))
     assert 0 < high < free
     assert blended(a, b, high)[len(a) - 1 - high:len(a), 1].min() >= 0.95
-    # the downward speed cap: the blended tool comes down no faster than the cap (the descent alone reaches it)
-    slow = blend_overlap(a, b, dt, vmax, amax, tool_xyz=xyz, speed=10.0, vertical_speed=0.0, check=lambda w: True)
-    assert slow == 0
+    # the vertical cap: the blended tool comes down no faster than either segment alone does there (cap 0 here):
+    # a tool whose height both joints lower (z = q1 - q0), the first segment moving q0, the second q1 (quicker to
+    # speed up than the first slows down), the overlap that adds their speeds is cut short
+    def down(w):
+        return np.column_stack([w[:, 0], np.zeros(len(w)), w[:, 1] - w[:, 0]])
+
+    b = _move(np.array([0.5, 1.0]), np.array([0.5, 0.6]), accel=(2.0, 8.0))  # q1 speeds up 4x quicker
+    amax = np.array([2.0, 8.0])
+    own = max(np.abs(np.diff(down(a)[:, 2])).max(), np.abs(np.diff(down(b)[:, 2])).max()) / dt
+    free = blend_overlap(a, b, dt, vmax, amax, tool_xyz=down, speed=10.0, vertical_speed=10.0, check=lambda w: True)
+    slow = blend_overlap(a, b, dt, vmax, amax, tool_xyz=down, speed=10.0, vertical_speed=0.0, check=lambda w: True)
+    assert slow < free
+    assert np.abs(np.diff(down(blended(a, b, slow))[:, 2])).max() / dt <= own * (1 + 1e-9)
+    assert np.abs(np.diff(down(blended(a, b, free))[:, 2])).max() / dt > own
 
 
 def _action():
@@ -118,3 +129,38 @@ def test_no_blend_where_the_blended_samples_would_come_within_the_margin_of_the_
     positions = tighter.segment("approach").trajectory.positions
     assert ctrl.sole_clearance.first_violation(positions, ClothSurface()) is None
     assert tighter.segment("approach").blend < k
+
+
+def test_a_lift_blended_into_the_next_transit_keeps_the_checks_and_both_straight_lines(ctrl, monkeypatch):
+    # blend_steps: the next approach (or the park) starts while the lift still rises; the lift is its own samples
+    # up to the overlap (straight up, flat), the transit its own after it; the blended samples the transit's
+    from skills.planning.actions import ParkAction
+
+    surface, home = ClothSurface(), ctrl.home_configuration()
+    first = ctrl.trajectory_for(_action(), home, surface=surface)
+    park = ctrl.trajectory_for(ParkAction(ctrl.iron_arm), first.final_positions, surface=surface)
+    assert ctrl.blend_steps(first, park, surface) is None  # off by default
+    monkeypatch.setattr(ctrl, "blend_lifts", True)
+    joined = ctrl.blend_steps(first, park, surface)
+    assert joined is not None
+    before, after = joined
+    lift, transit = before.segments[-1], after.segments[0]
+    k = lift.blend
+    assert k > 0 and transit.blended_start == k
+    assert before.duration + after.duration == pytest.approx(first.duration + park.duration - k / ctrl.rate, abs=1e-6)
+    old_lift, old_park = first.segments[-1].trajectory.positions, park.segments[0].trajectory.positions
+    np.testing.assert_allclose(lift.trajectory.positions, old_lift[:len(old_lift) - k], atol=1e-12)
+    np.testing.assert_allclose(transit.trajectory.positions[k:], old_park[k:], atol=1e-12)
+    np.testing.assert_allclose(transit.trajectory.positions[0], lift.trajectory.positions[-1], atol=1e-12)
+    window = transit.trajectory.positions[:k + 1]
+    z = np.array([ctrl.model.pose(SOLE_FRAME, q)[2, 3] for q in window])
+    assert z.min() >= TRANSIT_CLEARANCE - 1e-9
+    assert ctrl.sole_clearance.first_violation(window, surface) is None
+    from skills.control.motions import chained
+    q = chained(list(before.segments) + list(after.segments)).positions
+    dt = 1.0 / ctrl.rate
+    assert np.all(np.abs(np.diff(q, axis=0)) / dt <= ctrl.model.velocity * (1 + 1e-9))
+    assert np.all(np.abs(np.diff(q, 2, axis=0)) / dt ** 2 <= ctrl.model.acceleration * (1 + 1e-6))
+    # a check that refuses the blended samples (the cloth said to stand under them): no blend
+    monkeypatch.setattr(ctrl.sole_clearance, "margin", 0.05)
+    assert ctrl.blend_steps(first, park, surface) is None

@@ -99,3 +99,31 @@ def test_the_contact_monitor_watches_the_blended_samples(rig):
     behaviour, status = _run(rig, plan)
     assert status == Status.FAILURE and "unplanned contact: during approach" in behaviour.feedback_message
     assert BB.get("/contacts") == 0
+
+
+def test_a_lift_blended_into_the_next_approach_runs_on_without_a_stop_and_each_action_is_recorded(rig, monkeypatch):
+    # two presses and the park: the first press's lift blends into the second's approach (and that into its
+    # descent), the second's lift into the park; every planned contact made once, each action's record its own
+    import skills.planning.iteration as iteration
+    from drivers.rig import Rig as RigModel
+
+    controller = controller_of(rig.drivers)
+    monkeypatch.setattr(controller, "blend_lifts", True)
+    a, b = press(0.1, -0.1, seconds=1.0), replace(press(-0.05, 0.05, seconds=1.0), wrinkle=1)
+    q = controller.as_q(rig.drivers.robot.joint_state())
+    plan = iteration._ironing_motions(IroningPlan((a, b)), iteration._WithSurface(controller, ClothSurface()), q,
+                                      RigModel(), True)
+    motions = [m for _, m in plan.steps]
+    assert any(m.segments[-1].blend > 0 for m in motions[:-1]), \
+        [(s.label, s.blend, s.blended_start) for m in motions for s in m.segments]
+    sent = []
+    execute = rig.drivers.robot.execute
+    rig.drivers.robot.execute = lambda traj: (sent.append(traj.label), execute(traj))[1]
+    behaviour, status = _run(rig, replace(plan, surface=ClothSurface()))
+    assert status == Status.SUCCESS, behaviour.feedback_message
+    assert any(" + " in s and s.split(" + ")[0].endswith("lift") for s in sent), sent  # on into the next step
+    assert BB.get("/contacts") == 2 and rig.world.truth()["iron_contact"]["count"] == 2
+    done = BB.get("/done")
+    assert [d["action"] for d in done] == [m.label for m in motions]
+    for d, m in zip(done, motions):
+        assert d["robot_time"] == pytest.approx(m.duration, abs=1e-3)
