@@ -14,7 +14,8 @@
    merge, the cloth's edge and flat albedo dropped (``min_standing``), NMS (:mod:`perception.segments`); then R = mean S along each segment (each
    sample the best S within half ``band_close`` across it, so a segment along a fold's centre reads the
    scores of its edges), Q from the bump Gaussians (worst case over the segment's points by default, see
-   :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
+   :class:`perception.config.AnalysisConfig`), P = Q * R, each wrinkle's standing height (``Wrinkle.height``,
+   the ``min_standing`` test's measure, which the planner's passes rule reads), sorted.
 
 Bumps and the relief need only the height map, H and its segments the cloth mask besides: they run on a
 second thread while discontinuity and classifier run on the calling thread (:data:`OVERLAP`); ``timings``
@@ -48,12 +49,17 @@ FORMAT = "ironing-analysis/1"
 
 @dataclass
 class Wrinkle:
-    """A candidate permanent wrinkle in the table frame, with the paper's R, Q and P = Q * R."""
+    """A candidate permanent wrinkle in the table frame, with the paper's R, Q and P = Q * R, and ``height``:
+    how far it stands above both of its sides in the scan's fused height map (m; :func:`standing_height` of
+    its segment on the map blurred at ``CREST_SMOOTH``, the measure the ``min_standing`` test reads; None when
+    not measured). It reads a narrow wrinkle lower than it stands (the 2 mm blur and the 4 mm voxel: a 4.8 mm
+    wrinkle 7 mm wide read 1.75 mm); the planner's passes rule reads it (``PlannerConfig.repass_height``)."""
 
     p0: tuple
     p1: tuple
     R: float
     Q: float
+    height: float | None = None
 
     @property
     def probability(self) -> float:
@@ -66,7 +72,7 @@ class Wrinkle:
     def to_json(self) -> dict:
         return {"p0": [float(self.p0[0]), float(self.p0[1])], "p1": [float(self.p1[0]), float(self.p1[1])],
                 "probability": float(self.probability), "R": float(self.R), "Q": float(self.Q),
-                "length": float(self.length)}
+                "length": float(self.length), **({} if self.height is None else {"height": float(self.height)})}
 
 
 @dataclass
@@ -223,7 +229,9 @@ def wrinkles_from_scores(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: A
     """Stage 6: the score map (and the height evidence ``H``, :mod:`perception.standing`) to wrinkles with R, Q
     and P, sorted by P (highest first). ``trace``, ``height_pieces``: see :func:`find_segments`."""
     segs = find_segments(S, cloth, hm, cfg, bumps, disc, outline, H, trace, height_pieces)
-    return score_segments(segs, with_height(S, H), bumps, hm, cfg.q_mode, cfg.bump_reach, band_halfwidth(hm.cell, cfg.band_close))
+    smooth = height_pieces.tests.smooth if height_pieces is not None else None  # blurred once, for the tests
+    return score_segments(segs, with_height(S, H), bumps, hm, cfg.q_mode, cfg.bump_reach,
+                          band_halfwidth(hm.cell, cfg.band_close), smooth)
 
 
 def close_bands(mask: np.ndarray, cell: float, width: float) -> np.ndarray:
@@ -472,8 +480,11 @@ def ridge_height(hm: HeightMap, s: Segment, near: float = 0.008, far: float = 0.
 
 
 def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: HeightMap,
-                   q_mode: str = "worst", reach: float = 1.0, halfwidth: int = 1) -> list[Wrinkle]:
-    """R, Q for each segment, as table-frame wrinkles sorted by P = Q * R (highest first).
+                   q_mode: str = "worst", reach: float = 1.0, halfwidth: int = 1,
+                   smooth: HeightMap | None = None) -> list[Wrinkle]:
+    """R, Q and the standing height for each segment, as table-frame wrinkles sorted by P = Q * R (highest
+    first). The height (:attr:`Wrinkle.height`) is :func:`standing_height` on ``smooth``, the fused map
+    blurred at ``CREST_SMOOTH`` (:func:`smoothed` of ``hm`` when not given).
 
     A segment that continues a fold held off by a bump (within 15 degrees of its direction, within 2 cm of
     its line, at most 10 cm beyond its end) takes that fold's Q: the pieces of a fold that crosses a bump are
@@ -487,11 +498,12 @@ def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: He
         q = bump_q(bumps, x, y, reach)
         Qs.append(float(q.min() if q_mode == "worst" else q.mean()))
     Qs = _inherit_fold_q(segs, Qs, offset=0.02 / hm.cell, gap=0.10 / hm.cell)
+    smooth = smoothed(hm, CREST_SMOOTH) if smooth is None else smooth
     out = []
     for s, R, Q in zip(segs, Rs, Qs):
         p0 = tuple(float(v) for v in hm.to_xy(s.c0, s.r0))
         p1 = tuple(float(v) for v in hm.to_xy(s.c1, s.r1))
-        out.append(Wrinkle(p0, p1, R, Q))
+        out.append(Wrinkle(p0, p1, R, Q, float(standing_height(smooth, s))))
     out.sort(key=lambda w: -w.probability)
     return out
 

@@ -25,8 +25,9 @@ class AnalysisError(ValueError):
 @dataclass(frozen=True)
 class WrinkleTarget:
     """A permanent wrinkle: a segment from p0 to p1 on the table, with P(d in W), and ``height``: how far it
-    stands above its sides in the scan's fused height map (m, :func:`measured_height`; None when the analysis
-    carries no height map, e.g. an ``ironing-analysis/1`` file)."""
+    stands above its sides in the scan's fused height map (m), as perception measured it
+    (``perception.Wrinkle.height``, the analysis file's optional ``height``); None when the analysis carries
+    none (a file written before it)."""
 
     p0: tuple[float, float]
     p1: tuple[float, float]
@@ -43,37 +44,12 @@ class WrinkleTarget:
         return wrinkles_from_analysis(analysis)
 
     @classmethod
-    def of(cls, wrinkle, height_map=None) -> "WrinkleTarget":
-        """From any object with ``p0``, ``p1`` and ``probability`` (a ``perception.Wrinkle``); its ``height``
-        measured in ``height_map`` (a ``perception.fusion.HeightMap``, already smoothed as
-        :func:`measured_height` says) when given."""
+    def of(cls, wrinkle) -> "WrinkleTarget":
+        """From any object with ``p0``, ``p1`` and ``probability`` (a ``perception.Wrinkle``), and its
+        ``height`` when it has one."""
         p0, p1 = tuple(float(v) for v in wrinkle.p0[:2]), tuple(float(v) for v in wrinkle.p1[:2])
-        height = None if height_map is None else measured_height(height_map, p0, p1)
-        return cls(p0, p1, float(wrinkle.probability), height)
-
-
-def smoothed_height_map(height_map):
-    """The fused height map as perception reads a wrinkle's height from it (blurred at ``CREST_SMOOTH``)."""
-    from perception.analysis import CREST_SMOOTH, smoothed
-
-    return smoothed(height_map, CREST_SMOOTH)
-
-
-def measured_height(smooth_map, p0, p1) -> float:
-    """How far the wrinkle from ``p0`` to ``p1`` (table xy) stands above both of its sides in ``smooth_map``
-    (:func:`smoothed_height_map` of the scan's fused map), m: perception's own measure
-    (``perception.analysis.standing_height``, the one its ``min_standing`` test reads), which reads a narrow
-    wrinkle lower than it stands (the 2 mm blur and the 4 mm voxel: a 4.8 mm wrinkle 7 mm wide read 1.75 mm)."""
-    from perception.analysis import standing_height
-    from perception.segments import Segment
-
-    cell, (x0, y0) = smooth_map.cell, smooth_map.origin[:2]
-
-    def cr(p):
-        return (p[0] - x0) / cell - 0.5, (p[1] - y0) / cell - 0.5
-
-    (c0, r0), (c1, r1) = cr(p0), cr(p1)
-    return float(standing_height(smooth_map, Segment(c0, r0, c1, r1)))
+        height = getattr(wrinkle, "height", None)
+        return cls(p0, p1, float(wrinkle.probability), None if height is None else float(height))
 
 
 @dataclass(frozen=True)
@@ -144,7 +120,9 @@ def wrinkles_from_analysis(analysis: dict) -> list[WrinkleTarget]:
         p = _num(w["probability"], f"{where}.probability")
         if not 0.0 <= p <= 1.0:
             raise AnalysisError(f"{where}.probability: {p} is not in [0, 1]")
-        out.append(WrinkleTarget(_xy(w["p0"], f"{where}.p0"), _xy(w["p1"], f"{where}.p1"), p))
+        height = w.get("height")
+        out.append(WrinkleTarget(_xy(w["p0"], f"{where}.p0"), _xy(w["p1"], f"{where}.p1"), p,
+                                 None if height is None else _num(height, f"{where}.height")))
     return out
 
 
@@ -215,10 +193,8 @@ class Targets:
         mapping (:meth:`from_json`)."""
         if isinstance(analysis, dict):
             return cls.from_json(analysis)
-        hm = getattr(analysis, "height_map", None)
-        smooth = None if hm is None else smoothed_height_map(hm)
         return cls(tuple(BumpTarget.of(b) for b in analysis.bumps),
-                   tuple(WrinkleTarget.of(w, smooth) for w in analysis.wrinkles), analysis.thresholds,
+                   tuple(WrinkleTarget.of(w) for w in analysis.wrinkles), analysis.thresholds,
                    getattr(analysis, "cloth", None))
 
     @classmethod

@@ -12,13 +12,15 @@ import pytest
 
 from drivers.rig import Rig
 from executive.cli import main
+from perception.analysis import score_segments
 from perception.fusion import HeightMap
+from perception.segments import Segment
 from skills.control import BaxterController
 from skills.control.bounds import unsafe
 from skills.planning import PlannerConfig, Targets, WrinkleTarget, plan_ironing
 from skills.planning.merge import merge_wrinkles
 from skills.planning.surface import LIFT_HEIGHT
-from skills.planning.targets import measured_height, smoothed_height_map
+from skills.planning.targets import AnalysisError
 
 ROOT = Path(__file__).resolve().parents[2]
 RIG = Rig()
@@ -35,27 +37,42 @@ def _ridge_map(height: float, width: float = 0.008) -> HeightMap:
     return HeightMap(z.astype(np.float32), np.ones_like(z, bool), (-0.15, -0.10), cell)
 
 
-def test_the_measured_height_is_perceptions_standing_height_of_the_segment():
+def _wrinkles_on(hm: HeightMap, *ys: float):
+    """Perception's wrinkles (``score_segments``) along y = each of ``ys`` from x -0.08 to 0.08 on ``hm``."""
+    def seg(y):
+        (c0, c1), r = ((np.array([-0.08, 0.08]) - hm.origin[0]) / hm.cell - 0.5), (y - hm.origin[1]) / hm.cell - 0.5
+        return Segment(float(c0), float(r), float(c1), float(r))
+
+    S = np.ones(hm.height.shape, np.float32)
+    return score_segments([seg(y) for y in ys], S, [], hm)
+
+
+def test_perceptions_wrinkles_carry_their_standing_height():
     for h in (0.001, 0.003, 0.006):
-        got = measured_height(smoothed_height_map(_ridge_map(h)), (-0.08, 0.0), (0.08, 0.0))
-        assert 0.5 * h < got <= h  # blurred at 2 mm: a narrow ridge reads lower than it stands
-    assert abs(measured_height(smoothed_height_map(_ridge_map(0.003)), (-0.08, 0.05), (0.08, 0.05))) < 1e-4
+        (w,) = _wrinkles_on(_ridge_map(h), 0.0)
+        assert 0.5 * h < w.height <= h  # blurred at 2 mm: a narrow ridge reads lower than it stands
+    (w,) = _wrinkles_on(_ridge_map(0.003), 0.05)
+    assert abs(w.height) < 1e-4
+    assert w.to_json()["height"] == w.height
 
 
-def test_targets_of_a_typed_analysis_carry_each_wrinkles_measured_height():
-    class W:
-        def __init__(self, p0, p1):
-            self.p0, self.p1, self.probability = p0, p1, 0.9
+def test_targets_carry_each_wrinkles_height_from_the_analysis_or_its_file():
+    tall, flat = sorted(_wrinkles_on(_ridge_map(0.004), 0.0, 0.06), key=lambda w: -w.height)
 
     class A:
         bumps, thresholds, cloth = [], PlannerConfig().thresholds, None
-        wrinkles = [W((-0.08, 0.0), (0.08, 0.0)), W((-0.08, 0.06), (0.08, 0.06))]
-        height_map = _ridge_map(0.004)
+        wrinkles = [tall, flat]
 
     t = Targets.of(A())
-    assert t.wrinkles[0].height > 0.002 and abs(t.wrinkles[1].height) < 1e-4
-    A.height_map = None
-    assert [w.height for w in Targets.of(A()).wrinkles] == [None, None]  # nothing measured: one pass
+    assert t.wrinkles[0].height == tall.height > 0.002 and abs(t.wrinkles[1].height) < 1e-4
+    doc = {"format": "ironing-analysis/1", "wrinkles": [tall.to_json(), flat.to_json()]}
+    assert [w.height for w in Targets.of(doc).wrinkles] == [tall.height, flat.height]
+    for w in doc["wrinkles"]:
+        del w["height"]
+    assert [w.height for w in Targets.of(doc).wrinkles] == [None, None]  # nothing measured: one pass
+    doc["wrinkles"][1]["height"] = "tall"
+    with pytest.raises(AnalysisError, match=r"wrinkles\[1\]\.height"):
+        Targets.of(doc)
 
 
 def test_passes_from_the_measured_height():
