@@ -283,7 +283,14 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     ``trace`` (a list, for diagnosis: ``bench/perception_diagnose.py``) receives one ``(stage, segment,
     what)`` per segment: ``("hough", s, k)`` for each raw piece of mask ``k`` (0: the classifier's, 1: the
     height evidence's), ``("merged", s, k)`` for each merged one, then ``("dropped", s, reason)`` (reason
-    ``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``, ``suppressed``) or ``("kept", s, "")``.
+    ``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``, ``suppressed``) or ``("kept", s, "")``;
+    then ``("kept", r, "rest")`` for each stretch of a suppressed segment kept on its own.
+
+    Suppression (:func:`perception.segments.suppress`): a segment more than half within 1.8 cm of a better
+    one is dropped, but for a stretch of it at least :data:`REST_FRACTION` x ``min_wrinkle_length`` long
+    farther than that from
+    every better one, which is kept when it passes the tests above and scores at least ``wrinkle_pixel``:
+    the end of a curved wrinkle beyond the chord that suppressed it.
 
     ``height_pieces``: the merged segments of ``H``'s mask and their tests (:func:`height_pieces` of the same
     ``H``, cloth, map, bumps, light images and outline), found beforehand (:func:`analyze` finds them while
@@ -320,11 +327,25 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
         out.append(s)
     # 1.8 cm: the two flanks of a wide fold can give parallel segments 1.2-1.6 cm apart (the alt renderer's
     # folds); at 1.2 cm both were reported. Two distinct wrinkles closer than that are one pass of the iron.
-    kept = suppress(out, tol=0.018 / cell, min_score=cfg.wrinkle_pixel)
+    # a suppressed segment's stretch of at least REST_FRACTION x min_wrinkle_length away from every better one
+    # (a curved wrinkle's end, bending away from the chord that suppressed it) is kept when it passes the same
+    # tests and scores as a wrinkle
+    min_rest = REST_FRACTION * cfg.min_wrinkle_length / cell
+
+    def rest_ok(r):
+        if tests.reason(r, min_rest):
+            return False
+        r.score = float(np.mean(sample_along(S, r, band_halfwidth(cell, cfg.band_close))))
+        return r.score >= cfg.wrinkle_pixel
+
+    kept = suppress(out, tol=0.018 / cell, min_score=cfg.wrinkle_pixel, min_rest=min_rest, rest_ok=rest_ok)
     if trace is not None:
-        ids = {id(s) for s in kept}
+        ids, mine = {id(s) for s in kept}, {id(s) for s in out}
         for s in out:
             note("kept" if id(s) in ids else "dropped", s, "" if id(s) in ids else "suppressed")
+        for s in kept:
+            if id(s) not in mine:
+                note("kept", s, "rest")
     return kept
 
 
@@ -343,11 +364,12 @@ class SegmentTests:
              for a, b, clipped in outline.edges() if not clipped]
         self.smooth = smoothed(hm, CREST_SMOOTH)
 
-    def reason(self, s: Segment) -> str:
+    def reason(self, s: Segment, min_length: float | None = None) -> str:
         """Why the segment is dropped (``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``: the
-        first test it fails, in this order), or "" when it is kept."""
+        first test it fails, in this order), or "" when it is kept. ``min_length`` (cells): the length test's
+        bound, ``min_wrinkle_length`` when not given."""
         hm, cfg, cell = self.hm, self.cfg, self.hm.cell
-        if s.length < cfg.min_wrinkle_length / cell:
+        if s.length < (cfg.min_wrinkle_length / cell if min_length is None else min_length):
             return "short"
         if near_boundary(s, ~self.cloth) > 0.5:
             return "off_cloth"
@@ -442,6 +464,12 @@ def shadow_step(log_ratio: np.ndarray, valid: np.ndarray, s: Segment, cell: floa
     a, b = _side_medians(log_ratio, valid, s, cell, near, far)
     return 0.0 if a is None or b is None else abs(a - b)
 
+
+# a suppressed segment's stretch away from every better one is kept from this fraction of min_wrinkle_length
+# (the Hough transform's own shortest piece): it continues a segment that passed the length test. A curved
+# 5.2 mm wrinkle 21 cm long (tests/scenarios/curved_wrinkle_end.yaml) left 2.1-2.5 cm of its end beyond 1.8 cm
+# of its chord: at 1 (3 cm) it was dropped, pressed with the chord only, and 1 cm of it stayed 5.2 mm high.
+REST_FRACTION = 0.5
 
 CREST_REACH = 0.0045  # m: the crest of a wrinkle is sought this far either side of its segment
 # m: the fused height is blurred by a Gaussian of this sigma before the crest is sought. The fused map's noise

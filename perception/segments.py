@@ -10,7 +10,8 @@ the table frame. Steps, each a small function:
    Longer gaps (up to ``long_gap``) are bridged only where the caller allows it: the analysis allows it
    across a bump, where a fold's shading breaks up, so the whole fold meets the bump's Q.
 3. ``suppress``: non-maximum suppression: a segment with more than half its length within ``tol`` of a
-   better one is dropped: one segment per wrinkle. "Better" is: scored as a wrinkle (score >= ``min_score``)
+   better one is dropped: one segment per wrinkle (with ``min_rest``, but for a stretch at least that long
+   farther than ``tol`` from them all, which is kept: a curved wrinkle's end beyond its chord). "Better" is: scored as a wrinkle (score >= ``min_score``)
    before not, then longer. Length, not score, ranks wrinkle segments because the Hough pieces of one
    wrinkle all score near 1: ranking by score kept a short, slightly better piece and then the long segment
    spanning the whole wrinkle too (measured on ``bench/perception.py``: 51 duplicates on 70 scenes ranked
@@ -144,13 +145,48 @@ def covered_fraction(s: Segment, other: Segment, tol: float) -> float:
     return float(np.mean(d <= tol))
 
 
-def suppress(segs: list[Segment], tol: float = 4.0, min_score: float = 0.5) -> list[Segment]:
-    """The segments kept by non-maximum suppression (see the module docstring), best first."""
+def uncovered_rest(s: Segment, kept: list[Segment], tol: float) -> Segment | None:
+    """The longest stretch of ``s`` (sampled every cell) farther than ``tol`` cells from every segment of
+    ``kept``, as a segment (None when no sample is)."""
+    p = s.samples(1.0)
+    far = np.ones(len(p), bool)
+    for k in kept:
+        a = np.array([k.c0, k.r0])
+        ab = np.array([k.c1 - k.c0, k.r1 - k.r0])
+        t = np.clip(((p - a) @ ab) / max(ab @ ab, 1e-9), 0, 1)
+        far &= np.linalg.norm(p - (a + t[:, None] * ab), axis=1) > tol
+    best, start = None, None
+    for i, f in enumerate(np.append(far, False)):
+        if f and start is None:
+            start = i
+        elif not f and start is not None:
+            if best is None or i - start > best[1] - best[0]:
+                best = (start, i)
+            start = None
+    if best is None:
+        return None
+    (c0, r0), (c1, r1) = p[best[0]], p[best[1] - 1]
+    return Segment(float(c0), float(r0), float(c1), float(r1), s.score)
+
+
+def suppress(segs: list[Segment], tol: float = 4.0, min_score: float = 0.5, min_rest: float = 0.0,
+             rest_ok=None) -> list[Segment]:
+    """The segments kept by non-maximum suppression (see the module docstring), best first.
+
+    ``min_rest`` (cells, 0: off): a segment suppressed by better ones that has a stretch of at least this
+    length farther than ``tol`` from all of them (:func:`uncovered_rest`) keeps that stretch, when
+    ``rest_ok(stretch)`` (if given) allows it: the end of a curved wrinkle, which bends away from the chord
+    of the piece that suppressed it (sweep seed 1144: a 21 cm arc reported as a 16 cm chord, its last 4 cm
+    never ironed)."""
     order = sorted(segs, key=lambda s: (-(s.score >= min_score), -s.length))
     kept: list[Segment] = []
     for s in order:
         if all(covered_fraction(s, k, tol) <= 0.5 for k in kept):
             kept.append(s)
+        elif min_rest > 0:
+            rest = uncovered_rest(s, kept, tol)
+            if rest is not None and rest.length >= min_rest and (rest_ok is None or rest_ok(rest)):
+                kept.append(rest)
     return kept
 
 

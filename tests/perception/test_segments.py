@@ -85,3 +85,18 @@ def test_a_segment_along_the_cloths_edge_is_the_edge_and_one_inside_or_across_it
     assert not along_edge(Segment(20, 10, 120, 11), edges, band)  # 1.5 cm inside, parallel: a wrinkle
     assert not along_edge(Segment(60, -4, 66, 60), edges, band)  # across the edge
     assert not along_edge(Segment(20, 3, 120, 4), [], band)  # no seen edge (clipped cloth)
+
+
+def test_the_end_of_a_curved_wrinkle_beyond_the_chord_that_suppressed_it_is_kept():
+    chord = Segment(0, 0, 100, 0, 0.9)  # the longer piece: most of the arc
+    bend = Segment(30, 1, 115, 20, 0.9)  # a piece along the arc's end, bending away from the chord
+    assert suppress([chord, bend], tol=12) == [chord]  # without min_rest: one segment, as before
+    kept = suppress([chord, bend], tol=12, min_rest=20)
+    assert kept[0] is chord and len(kept) == 2
+    rest = kept[1]
+    assert rest.length >= 20 and (rest.c1, rest.r1) == (115, 20)  # the arc's end, to the piece's end
+    assert rest.r0 > 12 - 1  # the stretch farther than tol from the chord only
+    assert suppress([chord, bend], tol=12, min_rest=20, rest_ok=lambda r: False) == [chord]
+    assert suppress([chord, bend], tol=12, min_rest=40) == [chord]  # a stretch shorter than min_rest: dropped
+    straight = Segment(20, 2, 108, 2, 0.9)  # a collinear piece 8 cells past the chord's end: no rest
+    assert suppress([chord, straight], tol=12, min_rest=20) == [chord]
