@@ -14,7 +14,8 @@
    merge, the cloth's edge and flat albedo dropped (``min_standing``), NMS (:mod:`perception.segments`); then R = mean S along each segment (each
    sample the best S within half ``band_close`` across it, so a segment along a fold's centre reads the
    scores of its edges), Q from the bump Gaussians (worst case over the segment's points by default, see
-   :class:`perception.config.AnalysisConfig`), P = Q * R, sorted.
+   :class:`perception.config.AnalysisConfig`), P = Q * R, each wrinkle's standing height (``Wrinkle.height``,
+   the ``min_standing`` test's measure, which the planner's passes rule reads), sorted.
 
 Bumps and the relief need only the height map, H and its segments the cloth mask besides: they run on a
 second thread while discontinuity and classifier run on the calling thread (:data:`OVERLAP`); ``timings``
@@ -48,12 +49,17 @@ FORMAT = "ironing-analysis/1"
 
 @dataclass
 class Wrinkle:
-    """A candidate permanent wrinkle in the table frame, with the paper's R, Q and P = Q * R."""
+    """A candidate permanent wrinkle in the table frame, with the paper's R, Q and P = Q * R, and ``height``:
+    how far it stands above both of its sides in the scan's fused height map (m; :func:`standing_height` of
+    its segment on the map blurred at ``CREST_SMOOTH``, the measure the ``min_standing`` test reads; None when
+    not measured). It reads a narrow wrinkle lower than it stands (the 2 mm blur and the 4 mm voxel: a 4.8 mm
+    wrinkle 7 mm wide read 1.75 mm); the planner's passes rule reads it (``PlannerConfig.repass_height``)."""
 
     p0: tuple
     p1: tuple
     R: float
     Q: float
+    height: float | None = None
 
     @property
     def probability(self) -> float:
@@ -66,7 +72,7 @@ class Wrinkle:
     def to_json(self) -> dict:
         return {"p0": [float(self.p0[0]), float(self.p0[1])], "p1": [float(self.p1[0]), float(self.p1[1])],
                 "probability": float(self.probability), "R": float(self.R), "Q": float(self.Q),
-                "length": float(self.length)}
+                "length": float(self.length), **({} if self.height is None else {"height": float(self.height)})}
 
 
 @dataclass
@@ -223,7 +229,9 @@ def wrinkles_from_scores(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: A
     """Stage 6: the score map (and the height evidence ``H``, :mod:`perception.standing`) to wrinkles with R, Q
     and P, sorted by P (highest first). ``trace``, ``height_pieces``: see :func:`find_segments`."""
     segs = find_segments(S, cloth, hm, cfg, bumps, disc, outline, H, trace, height_pieces)
-    return score_segments(segs, with_height(S, H), bumps, hm, cfg.q_mode, cfg.bump_reach, band_halfwidth(hm.cell, cfg.band_close))
+    smooth = height_pieces.tests.smooth if height_pieces is not None else None  # blurred once, for the tests
+    return score_segments(segs, with_height(S, H), bumps, hm, cfg.q_mode, cfg.bump_reach,
+                          band_halfwidth(hm.cell, cfg.band_close), smooth)
 
 
 def close_bands(mask: np.ndarray, cell: float, width: float) -> np.ndarray:
@@ -275,7 +283,14 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
     ``trace`` (a list, for diagnosis: ``bench/perception_diagnose.py``) receives one ``(stage, segment,
     what)`` per segment: ``("hough", s, k)`` for each raw piece of mask ``k`` (0: the classifier's, 1: the
     height evidence's), ``("merged", s, k)`` for each merged one, then ``("dropped", s, reason)`` (reason
-    ``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``, ``suppressed``) or ``("kept", s, "")``.
+    ``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``, ``suppressed``) or ``("kept", s, "")``;
+    then ``("kept", r, "rest")`` for each stretch of a suppressed segment kept on its own.
+
+    Suppression (:func:`perception.segments.suppress`): a segment more than half within 1.8 cm of a better
+    one is dropped, but for a stretch of it at least :data:`REST_FRACTION` x ``min_wrinkle_length`` long
+    farther than that from
+    every better one, which is kept when it passes the tests above and scores at least ``wrinkle_pixel``:
+    the end of a curved wrinkle beyond the chord that suppressed it.
 
     ``height_pieces``: the merged segments of ``H``'s mask and their tests (:func:`height_pieces` of the same
     ``H``, cloth, map, bumps, light images and outline), found beforehand (:func:`analyze` finds them while
@@ -312,11 +327,25 @@ def find_segments(S: np.ndarray, cloth: np.ndarray, hm: HeightMap, cfg: Analysis
         out.append(s)
     # 1.8 cm: the two flanks of a wide fold can give parallel segments 1.2-1.6 cm apart (the alt renderer's
     # folds); at 1.2 cm both were reported. Two distinct wrinkles closer than that are one pass of the iron.
-    kept = suppress(out, tol=0.018 / cell, min_score=cfg.wrinkle_pixel)
+    # a suppressed segment's stretch of at least REST_FRACTION x min_wrinkle_length away from every better one
+    # (a curved wrinkle's end, bending away from the chord that suppressed it) is kept when it passes the same
+    # tests and scores as a wrinkle
+    min_rest = REST_FRACTION * cfg.min_wrinkle_length / cell
+
+    def rest_ok(r):
+        if tests.reason(r, min_rest):
+            return False
+        r.score = float(np.mean(sample_along(S, r, band_halfwidth(cell, cfg.band_close))))
+        return r.score >= cfg.wrinkle_pixel
+
+    kept = suppress(out, tol=0.018 / cell, min_score=cfg.wrinkle_pixel, min_rest=min_rest, rest_ok=rest_ok)
     if trace is not None:
-        ids = {id(s) for s in kept}
+        ids, mine = {id(s) for s in kept}, {id(s) for s in out}
         for s in out:
             note("kept" if id(s) in ids else "dropped", s, "" if id(s) in ids else "suppressed")
+        for s in kept:
+            if id(s) not in mine:
+                note("kept", s, "rest")
     return kept
 
 
@@ -335,11 +364,12 @@ class SegmentTests:
              for a, b, clipped in outline.edges() if not clipped]
         self.smooth = smoothed(hm, CREST_SMOOTH)
 
-    def reason(self, s: Segment) -> str:
+    def reason(self, s: Segment, min_length: float | None = None) -> str:
         """Why the segment is dropped (``short``, ``off_cloth``, ``edge``, ``shadow``, ``flat_albedo``: the
-        first test it fails, in this order), or "" when it is kept."""
+        first test it fails, in this order), or "" when it is kept. ``min_length`` (cells): the length test's
+        bound, ``min_wrinkle_length`` when not given."""
         hm, cfg, cell = self.hm, self.cfg, self.hm.cell
-        if s.length < cfg.min_wrinkle_length / cell:
+        if s.length < (cfg.min_wrinkle_length / cell if min_length is None else min_length):
             return "short"
         if near_boundary(s, ~self.cloth) > 0.5:
             return "off_cloth"
@@ -435,6 +465,12 @@ def shadow_step(log_ratio: np.ndarray, valid: np.ndarray, s: Segment, cell: floa
     return 0.0 if a is None or b is None else abs(a - b)
 
 
+# a suppressed segment's stretch away from every better one is kept from this fraction of min_wrinkle_length
+# (the Hough transform's own shortest piece): it continues a segment that passed the length test. A curved
+# 5.2 mm wrinkle 21 cm long (tests/scenarios/curved_wrinkle_end.yaml) left 2.1-2.5 cm of its end beyond 1.8 cm
+# of its chord: at 1 (3 cm) it was dropped, pressed with the chord only, and 1 cm of it stayed 5.2 mm high.
+REST_FRACTION = 0.5
+
 CREST_REACH = 0.0045  # m: the crest of a wrinkle is sought this far either side of its segment
 # m: the fused height is blurred by a Gaussian of this sigma before the crest is sought. The fused map's noise
 # (0.22-0.32 mm MAD on the bench's cloths, correlated over about 1.5 cells) biases a per-sample maximum
@@ -472,8 +508,11 @@ def ridge_height(hm: HeightMap, s: Segment, near: float = 0.008, far: float = 0.
 
 
 def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: HeightMap,
-                   q_mode: str = "worst", reach: float = 1.0, halfwidth: int = 1) -> list[Wrinkle]:
-    """R, Q for each segment, as table-frame wrinkles sorted by P = Q * R (highest first).
+                   q_mode: str = "worst", reach: float = 1.0, halfwidth: int = 1,
+                   smooth: HeightMap | None = None) -> list[Wrinkle]:
+    """R, Q and the standing height for each segment, as table-frame wrinkles sorted by P = Q * R (highest
+    first). The height (:attr:`Wrinkle.height`) is :func:`standing_height` on ``smooth``, the fused map
+    blurred at ``CREST_SMOOTH`` (:func:`smoothed` of ``hm`` when not given).
 
     A segment that continues a fold held off by a bump (within 15 degrees of its direction, within 2 cm of
     its line, at most 10 cm beyond its end) takes that fold's Q: the pieces of a fold that crosses a bump are
@@ -487,11 +526,12 @@ def score_segments(segs: list[Segment], S: np.ndarray, bumps: list[Bump], hm: He
         q = bump_q(bumps, x, y, reach)
         Qs.append(float(q.min() if q_mode == "worst" else q.mean()))
     Qs = _inherit_fold_q(segs, Qs, offset=0.02 / hm.cell, gap=0.10 / hm.cell)
+    smooth = smoothed(hm, CREST_SMOOTH) if smooth is None else smooth
     out = []
     for s, R, Q in zip(segs, Rs, Qs):
         p0 = tuple(float(v) for v in hm.to_xy(s.c0, s.r0))
         p1 = tuple(float(v) for v in hm.to_xy(s.c1, s.r1))
-        out.append(Wrinkle(p0, p1, R, Q))
+        out.append(Wrinkle(p0, p1, R, Q, float(standing_height(smooth, s))))
     out.sort(key=lambda w: -w.probability)
     return out
 
