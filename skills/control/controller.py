@@ -130,8 +130,10 @@ class BaxterController:
                        ("grip", self.iron_arm): Tool("grip", self.iron_arm, gripper_frame(self.iron_arm), bare)}
         self.paths = PathSolver(self.model, self.motion, self._solve_anywhere)
         self.sole_clearance = SoleClearance(self.model, self.rig.iron.footprint(), self.iron_arm)
-        # each iron approach blended into its descent (skills.control.blend); False: every segment ends at rest
-        self.blend = True
+        # each iron approach blended into its descent (skills.control.blend); False: every segment ends at rest.
+        # Off by default: with it on, random layout 2 of the suite (tests/scenarios/test_random_layouts.py) ends
+        # "clear" with a curved wrinkle still standing in the ground truth; not yet understood (docs/control.md)
+        self.blend = False
         # also each ironing action's lift into the next step's transit (blend_steps, the planner's): measured
         # (docs/control.md), off until the safety suite's fault phases (tests/safety/conftest.py) find the
         # approach inside a trajectory that spans two actions

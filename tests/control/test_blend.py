@@ -17,7 +17,9 @@ from skills.planning.surface import ClothSurface
 
 @pytest.fixture(scope="module")
 def ctrl() -> BaxterController:
-    return BaxterController()
+    c = BaxterController()
+    c.blend = True  # off by default (docs/control.md): these tests are of the blend
+    return c
 
 
 def _move(q0, q1, rate=100.0, accel=(2.0, 2.0)):

@@ -57,11 +57,12 @@ def _blended_press(controller, rig):
     return a, motion
 
 
-def test_a_blended_approach_and_descent_run_as_one_trajectory_each_segment_watched_by_its_own_rule(rig):
+def test_a_blended_approach_and_descent_run_as_one_trajectory_each_segment_watched_by_its_own_rule(rig, monkeypatch):
     # sent as one trajectory, the descent's end is in the cloth: a monitor that kept the approach's rule ("clear")
     # past the approach's end would call it an unplanned contact; the press counts one contact and the done record
     # has each segment's time
     controller = controller_of(rig.drivers)
+    monkeypatch.setattr(controller, "blend", True)
     a, motion = _blended_press(controller, rig)
     sent = []
     execute = rig.drivers.robot.execute
@@ -76,10 +77,11 @@ def test_a_blended_approach_and_descent_run_as_one_trajectory_each_segment_watch
     assert done["robot_time"] == pytest.approx(motion.duration, abs=1e-3)
 
 
-def test_the_contact_monitor_watches_the_blended_samples(rig):
+def test_the_contact_monitor_watches_the_blended_samples(rig, monkeypatch):
     # a cloth bound high enough to meet only the blended end of the approach (the sole coming down as it still
     # moves across): the monitor, on the approach's rule, catches it there, before the planned contact
     controller = controller_of(rig.drivers)
+    monkeypatch.setattr(controller, "blend", True)
     a, motion = _blended_press(controller, rig)
     approach = motion.segment("approach")
     own = approach.trajectory.positions[:len(approach.trajectory.positions) - approach.blend]
@@ -108,6 +110,7 @@ def test_a_lift_blended_into_the_next_approach_runs_on_without_a_stop_and_each_a
     from drivers.rig import Rig as RigModel
 
     controller = controller_of(rig.drivers)
+    monkeypatch.setattr(controller, "blend", True)
     monkeypatch.setattr(controller, "blend_lifts", True)
     a, b = press(0.1, -0.1, seconds=1.0), replace(press(-0.05, 0.05, seconds=1.0), wrinkle=1)
     q = controller.as_q(rig.drivers.robot.joint_state())
