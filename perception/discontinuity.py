@@ -23,6 +23,9 @@ from .fusion import HeightMap
 
 MIN_REFERENCE = 0.03  # reference pixels darker than this fraction of the work area's brightness are unusable
 MIN_REFERENCE_ABS = 1e-4  # ... and never below this (a 16-bit count of about 6)
+THIN_CLOTH = 0.00025  # m: a thin cloth's height above the table on the map blurred by THIN_SIGMA
+THIN_SIGMA = 0.0075  # m: that blur (the table's fused noise there stays under 0.21 mm on most scans)
+THIN_ERODE = 0.009  # m: the blur's spread of a 0.5-1 mm step beyond the cloth's edge, and the fusion's
 
 
 @dataclass
@@ -118,7 +121,8 @@ def _morph(m: np.ndarray, op: int, size: float) -> np.ndarray:
 
 
 def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thickness: float = 0.0006,
-               texture_correlation: float = 0.6, texture_floor: float = 0.01, min_solidity: float = 0.85) -> np.ndarray:
+               texture_correlation: float = 0.6, texture_floor: float = 0.01, min_solidity: float = 0.85,
+               thin: float = THIN_CLOTH) -> np.ndarray:
     """Where the cloth is: it differs from the bare table under both lights alike, or it stands up.
 
     On the bare table both normalised images are 1 plus noise, and the two exposures' noise is independent;
@@ -133,7 +137,11 @@ def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thicknes
     - *height*: the smoothed surface stands more than ``thickness`` above the table.
 
     The largest closed-and-opened region of evidence, holes filled, is the cloth if it is solid (area /
-    convex hull area >= ``min_solidity``, a cloth lying flat is). If it is not (the noisy, dim far side of
+    convex hull area >= ``min_solidity``, a cloth lying flat is). If it is not, the *thin* height evidence is
+    added and the region tried again: a cloth 0.3-0.5 mm thick of the table's albedo stands ``thickness`` up
+    only on its bumps, and its print joined to them is no solid region (alt_render askew scene 407: the
+    mask was the bumps, 46% of the cloth); the cells standing ``thin`` above the table on the map blurred by
+    :data:`THIN_SIGMA`, connected to a raised cell, are the rest of it. If that is not solid either (the noisy, dim far side of
     the table passing the albedo test and joining the cloth), the height evidence alone is tried, which no
     light affects, if its region holds at least 60% of the albedo evidence. Otherwise — a cloth seen in none of these ways — the whole valid area is returned: no
     boundary to exclude is better than a wrong one.
@@ -150,12 +158,32 @@ def cloth_mask(d: Discontinuity, hm: HeightMap, contrast: float = 0.06, thicknes
     region = _solid_region((albedo | texture | raised) & d.valid, hm.cell, min_solidity)
     if region is not None:
         return region
+    # a thin cloth (0.3-0.5 mm) matching the table stands above ``thickness`` only on its bumps, and its print
+    # joined to them is no solid region: what stands ``thin`` above the table on the map blurred more,
+    # connected to those cells, is the rest of it. (In the first test too, it brought the noise of the table
+    # beside a 1 mm cloth into the mask: outline IoU down to 0.80 on alt_render mixed scenes.)
+    raised = raised | _thin_raised(hm, raised, thin)
+    region = _solid_region((albedo | texture | raised) & d.valid, hm.cell, min_solidity)
+    if region is not None:
+        return region
     region = _solid_region(raised & d.valid, hm.cell, min_solidity)
     # the height alone must hold most of the albedo evidence: a cloth too thin to stand up leaves only its
     # bumps raised, and a bump is not the cloth
     if region is not None and albedo.any() and (albedo & region).sum() >= 0.6 * albedo.sum():
         return region
     return d.valid.copy()
+
+
+def _thin_raised(hm: HeightMap, raised: np.ndarray, thin: float) -> np.ndarray:
+    """The cells standing ``thin`` above the table on the height map blurred by :data:`THIN_SIGMA` that are
+    connected to a ``raised`` cell, shrunk by the blur's spread onto the table beyond the cloth's edge."""
+    if not raised.any():
+        return raised
+    low = (cv2.GaussianBlur(hm.height, (0, 0), THIN_SIGMA / hm.cell) > thin).astype(np.uint8)
+    n, lab = cv2.connectedComponents(low, connectivity=8)
+    keep = np.unique(lab[raised & (low > 0)])
+    grown = np.isin(lab, keep[keep > 0]).astype(np.uint8)
+    return _morph(grown, cv2.MORPH_ERODE, THIN_ERODE / hm.cell) > 0
 
 
 def _solid_region(evidence: np.ndarray, cell: float, min_solidity: float) -> np.ndarray | None:

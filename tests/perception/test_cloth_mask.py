@@ -1,5 +1,6 @@
 """The cloth mask: the albedo, texture and height evidence; the height-only fallback and its 60% rule."""
 
+import cv2
 import numpy as np
 
 from perception.discontinuity import Discontinuity, cloth_mask
@@ -59,4 +60,34 @@ def test_a_cloth_too_thin_to_stand_up_is_not_taken_for_its_bump():
     # of the albedo evidence, so no boundary is trusted: the whole seen area
     bump = 0.01 * np.exp(-0.5 * (X ** 2 + Y ** 2) / 0.04 ** 2) * CLOTH
     d, hm = _scene([(CLOTH, 0.7), (FAR_SIDE, 0.85)], bump)
+    assert np.array_equal(cloth_mask(d, hm), d.valid)
+
+
+def _print():
+    """Printed discs of 8 mm radius: a chain through the bump from corner to corner, and a few apart."""
+    discs = np.zeros(SHAPE, bool)
+    for cx, cy in [(0.02 + 0.011 * k, 0.03 + 0.022 * k) for k in range(-7, 8) if abs(k) > 1] + [(-0.06, 0.15)]:
+        discs |= (X - cx) ** 2 + (Y - cy) ** 2 < 0.008 ** 2
+    return discs
+
+
+def test_a_thin_cloth_matching_the_table_is_grown_from_its_bump():
+    # alt_render askew scene 407: a 0.4 mm cloth of the table's albedo with printed discs and a bump; only the
+    # bump stands 0.6 mm up, the print joined to it is no solid region, and the mask was the bump (46%)
+    rng = np.random.default_rng(3)
+    discs = _print()
+    bump = 0.01 * np.exp(-0.5 * ((X - 0.02) ** 2 + (Y - 0.03) ** 2) / 0.03 ** 2) * CLOTH
+    height = cv2.GaussianBlur((0.0004 * CLOTH + bump).astype(np.float32), (0, 0), 2.0)  # the fusion's smoothing
+    height += (0.00005 * rng.standard_normal(SHAPE)).astype(np.float32)
+    d, hm = _scene([(discs & CLOTH, 0.6)], height)
+    m = cloth_mask(d, hm)
+    # the thin evidence is eroded by 9 mm (THIN_ERODE), on this 20 cm wide cloth IoU 0.90 (the bump alone: 0.32)
+    assert _iou(m, CLOTH) > 0.85 and _inside(m, CLOTH) > 0.99
+
+
+def test_a_thin_cloth_with_nothing_standing_up_is_not_grown_from_the_table():
+    # the same cloth without its bump: no cell stands 0.6 mm up, nothing to grow from: the whole seen area
+    discs = _print()
+    height = cv2.GaussianBlur((0.0004 * CLOTH).astype(np.float32), (0, 0), 2.0)
+    d, hm = _scene([(discs & CLOTH, 0.6)], height)
     assert np.array_equal(cloth_mask(d, hm), d.valid)
