@@ -80,7 +80,7 @@ class AnalysisConfig:
     min_standing: float = 0.0002
     q_mode: str = "worst"
     bump_reach: float = 1.5
-    standing_sigmas: float = 6.0
+    standing_sigmas: float = 4.5
     stride: int = 2
     model: str = ""
 

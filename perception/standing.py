@@ -24,7 +24,10 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from .config import AnalysisConfig
 from .fusion import HeightMap
+
+NOISE_SIGMAS = AnalysisConfig.standing_sigmas  # the default k: AnalysisConfig.standing_sigmas, one place
 
 
 def relief(hm: HeightMap, smooth: float = 0.003, reach: float = 0.02) -> np.ndarray:
@@ -41,7 +44,7 @@ def relief(hm: HeightMap, smooth: float = 0.003, reach: float = 0.02) -> np.ndar
     return hs - cv2.morphologyEx(hs, cv2.MORPH_OPEN, disc)
 
 
-def noise_floor(standing: np.ndarray, where: np.ndarray, k: float = 6.0, floor_min: float = 0.0005) -> float:
+def noise_floor(standing: np.ndarray, where: np.ndarray, k: float = NOISE_SIGMAS, floor_min: float = 0.0005) -> float:
     """Standing height (m) that noise on this scan's cloth hardly reaches: median + ``k`` robust sigmas.
 
     Wrinkles cover a few percent of the cloth, so the median and the median absolute deviation are the flat
@@ -55,12 +58,12 @@ def noise_floor(standing: np.ndarray, where: np.ndarray, k: float = 6.0, floor_m
 
 
 def height_score(hm: HeightMap, where: np.ndarray, span: float = 0.0005, smooth: float = 0.003,
-                 reach: float = 0.02, k: float = 6.0, floor_min: float = 0.0005) -> np.ndarray:
+                 reach: float = 0.02, k: float = NOISE_SIGMAS, floor_min: float = 0.0005) -> np.ndarray:
     """A score in [0, 1] per cell: 0 up to the noise floor over ``where``, 1 from ``span`` above it."""
     return relief_score(relief(hm, smooth, reach), where & hm.valid, span, k, floor_min)
 
 
-def relief_score(standing: np.ndarray, where: np.ndarray, span: float = 0.0005, k: float = 6.0,
+def relief_score(standing: np.ndarray, where: np.ndarray, span: float = 0.0005, k: float = NOISE_SIGMAS,
                  floor_min: float = 0.0005) -> np.ndarray:
     """:func:`height_score` of a :func:`relief` map already computed (``where``: the cloth's valid cells), so
     that the relief, which needs only the height map, can be computed before the cloth mask is known."""

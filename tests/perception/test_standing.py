@@ -36,7 +36,7 @@ def test_a_ridge_stands_up_and_the_cloths_edge_does_not():
 
 def test_the_noise_floor_follows_the_scans_own_noise():
     quiet, cloth, _ = _cloth_with_ridge(0.0, noise=0.0001)
-    loud, _, _ = _cloth_with_ridge(0.0, noise=0.0008)
+    loud, _, _ = _cloth_with_ridge(0.0, noise=0.001)
     lo_q = noise_floor(relief(quiet), cloth)
     lo_l = noise_floor(relief(loud), cloth)
     assert lo_q == 0.0005 < lo_l  # a quiet scan keeps the floor's minimum; a loud one raises it
@@ -55,3 +55,26 @@ def test_a_ridge_the_classifier_missed_is_a_wrinkle_and_nothing_else_is():
     assert w.probability > 0.9
     flat, cloth, _ = _cloth_with_ridge(0.0)
     assert wrinkles_from_scores(S, cloth, flat, cfg, [], H=height_score(flat, cloth) * cloth) == []
+
+
+def test_a_weak_ridge_among_many_wrinkles_stands_above_the_floor():
+    # random layout 2063: with its bumps pulled, eight wrinkles widened the relief's spread over the cloth and
+    # median + 6 robust sigmas came out 0.85 mm, above a 2.8 mm arc's relief (0.7-1.0 mm) though the flat
+    # cloth's noise topped at 0.59 mm (4.3 sigma). Here: a 1.5 mm ridge (relief 0.84 mm) beside 7 strong ones.
+    hm, cloth, y = _cloth_with_ridge(0.0015, noise=0.0006, seed=8)
+    x, _ = _grid()
+    z = hm.height.copy()
+    for x0 in np.linspace(0.03, 0.33, 7):
+        z += 0.004 * np.exp(-0.5 * ((x - x0) / 0.003) ** 2) * (y > 0.02) * (y < 0.14)
+    hm = HeightMap(z.astype(np.float32), hm.valid, hm.origin, hm.cell)
+    S = np.zeros((H, W), np.float32)
+
+    def weak(k):
+        found = wrinkles_from_scores(S, cloth, hm, AnalysisConfig(), [], H=height_score(hm, cloth, k=k) * cloth)
+        return sum(w.length for w in found if abs(w.p0[1] - 0.17) < 0.005 and abs(w.p1[1] - 0.17) < 0.005)
+
+    assert weak(AnalysisConfig().standing_sigmas) > 0.2  # the default: 4.5 sigmas
+    assert weak(6.0) < 0.1  # the old 6 sigmas missed it
+    # and flat cloth as noisy as that gives no wrinkle at the default
+    flat, cloth, _ = _cloth_with_ridge(0.0, noise=0.0006, seed=8)
+    assert wrinkles_from_scores(S, cloth, flat, AnalysisConfig(), [], H=height_score(flat, cloth) * cloth) == []
