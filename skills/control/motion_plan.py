@@ -218,9 +218,11 @@ def pull_plan(a: PullAction, tool: Tool, m: MotionConfig, iron_arm: str) -> Acti
 
 def rest_plan(a: RestAction, rest: np.ndarray, tool: Tool, m: MotionConfig, park: np.ndarray) -> ActionPlan:
     """Setting the iron down on the rest at pose ``rest`` (the sole's, 4x4): approach above it, descend,
-    ``release`` (the gripper opens: the iron stays), lift the bare hand, retreat to ``park``'s joints. Taking it
-    back: approach (gripper open), descend, ``grasp`` (the gripper closes on the iron), lift, retreat. ``tool``
-    is the sole frame of the iron arm, held or not (the hand's pose is the same)."""
+    ``release`` (the gripper opens: the iron stays), lift the bare hand; the arm stays there, above the rest:
+    the iron arm's pull comes next and starts from there (a retreat to the park first cost 0.84 s and the
+    approach from the park as much again, docs/control.md). Taking it back: approach (gripper open), descend,
+    ``grasp`` (the gripper closes on the iron), lift, retreat to ``park``'s joints (the iron waits at its park
+    for the next scan). ``tool`` is the sole frame of the iron arm, held or not (the hand's pose is the same)."""
     above = rest.copy()
     above[2, 3] += REST_HOVER
     if a.kind == "set_down":  # carried to the rest, then the hand is bare
@@ -233,8 +235,9 @@ def rest_plan(a: RestAction, rest: np.ndarray, tool: Tool, m: MotionConfig, park
         first = SegmentPlan("approach", (Approach(above, m.transit_speed),), gripper="open", sole=held)
         middle = (SegmentPlan("descend", (Line((above, rest), m.vertical_speed),), sole=held),
                   SegmentPlan("grasp", (Hold(m.grasp_time),), gripper="closed", sole=held))
-    segments = (first, *middle, SegmentPlan("lift", (Line((rest, above), m.vertical_speed),), sole=after),
-                SegmentPlan("retreat", (ArmTransit(tool.arm, park, m.transit_speed),), sole=after))
+    segments = (first, *middle, SegmentPlan("lift", (Line((rest, above), m.vertical_speed),), sole=after))
+    if a.kind == "take_back":
+        segments += (SegmentPlan("retreat", (ArmTransit(tool.arm, park, m.transit_speed),), sole=after),)
     return ActionPlan(a.label, tool, segments, above, m.surface_z)
 
 

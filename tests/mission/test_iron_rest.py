@@ -54,3 +54,22 @@ def test_the_iron_arm_pulls_with_the_iron_on_its_rest_and_takes_it_back(make_rig
     assert [p["grasp"] for p in truth["pulls"]] == [pytest.approx(list(pull.grasp), abs=0.005)]
     assert truth["iron_contact"]["count"] == 0 and truth["scorch_marks"] == []
     assert np.linalg.norm(rig.world.sole_pose[:3, 3] - c.soleplate_pose(c.home_configuration())[:3, 3]) < 0.002
+
+
+def test_the_iron_is_set_down_without_a_retreat_and_taken_back_to_its_park(make_rig):
+    """Setting the iron down ends with the bare hand above the rest (the iron arm's pull starts from there: no
+    retreat to the park and approach from it); taking it back ends at the iron's park, where the next scan wants it."""
+    rig = make_rig(BUMP)
+    c = controller_of(rig.drivers)
+    arm = rig.world.rig.iron.arm
+    home = c.home_configuration()
+    down = c.trajectory_for(RestAction("set_down", arm), home, surface=ClothSurface())
+    assert down.ok, down
+    assert [s.label for s in down.segments] == ["approach", "descend", "release", "lift"]
+    above_rest = rig.world.rig.iron_rest.T_table_sole()[:3, 3] + [0.0, 0.0, 0.03]
+    assert np.linalg.norm(c.soleplate_pose(down.final_positions)[:3, 3] - above_rest) < 0.002
+    back = c.trajectory_for(RestAction("take_back", arm), down.final_positions, iron_on_rest=True,
+                            surface=ClothSurface())
+    assert back.ok, back
+    assert [s.label for s in back.segments] == ["approach", "descend", "grasp", "lift", "retreat"]
+    assert np.max(np.abs(back.final_positions - home)) < 1e-6
