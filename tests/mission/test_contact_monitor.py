@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 import py_trees
@@ -130,3 +131,36 @@ def test_a_lift_blended_into_the_next_approach_runs_on_without_a_stop_and_each_a
     assert [d["action"] for d in done] == [m.label for m in motions]
     for d, m in zip(done, motions):
         assert d["robot_time"] == pytest.approx(m.duration, abs=1e-3)
+
+
+WRINKLE_UNDER_THE_BLENDED_PRESS = """\
+    format: ironing-scenario/1
+    seed: 3
+    cloth: {size: [0.60, 0.50], albedo: {base: 0.7, texture: weave, contrast: 0.05}}
+    wrinkles:
+      - {p0: [0.05, -0.115], p1: [0.15, -0.085], height: 0.003, width: 0.006}
+"""
+
+
+def test_a_blended_press_irons_the_same_cloth_as_the_unblended_one(make_rig, monkeypatch):
+    # the blend (on or off) must not move where or how long the sole presses: the simulator's wrinkle after one
+    # press is the same sample for sample (what test_random_layouts[2] hinted at with the blend on was a
+    # perception miss at its detection limit, docs/control.md "Blending"), only the approach is shorter
+    left, times = [], []
+    for on in (False, True):
+        rig = make_rig(WRINKLE_UNDER_THE_BLENDED_PRESS)
+        controller = controller_of(rig.drivers)
+        monkeypatch.setattr(controller, "blend", on)
+        a = press(0.1, -0.1, seconds=1.0)  # the wrinkle's midpoint, on its axis
+        motion = controller.trajectory_for(a, controller.as_q(rig.drivers.robot.joint_state()), surface=ClothSurface())
+        assert motion.ok and (motion.segment("approach").blend > 0) == on
+        plan = replace(IroningPlan(actions=(a,)), steps=((a, motion),), surface=ClothSurface())
+        behaviour, status = _run(rig, plan)
+        assert status == Status.SUCCESS, behaviour.feedback_message
+        assert rig.world.truth()["iron_contact"]["count"] == 1 and rig.world.truth()["scorch_marks"] == []
+        left.append(np.array(rig.world.cloth.wrinkles[0].amp))
+        times.append(motion.duration)
+    assert left[0].min() < 0.2  # the press did iron it
+    assert np.array_equal(left[0] < 0.5, left[1] < 0.5)  # the same samples ironed
+    assert np.max(np.abs(left[0] - left[1])) < 0.02  # as long: the residual within 2% of the height
+    assert times[1] < times[0] - 0.05
