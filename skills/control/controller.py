@@ -132,7 +132,9 @@ class BaxterController:
         self.sole_clearance = SoleClearance(self.model, self.rig.iron.footprint(), self.iron_arm)
         # each iron approach blended into its descent (skills.control.blend); False: every segment ends at rest.
         # Off by default: with it on, random layout 2 of the suite (tests/scenarios/test_random_layouts.py) ends
-        # "clear" with a curved wrinkle still standing in the ground truth; not yet understood (docs/control.md)
+        # "clear" with a curved wrinkle still standing in the ground truth: a wrinkle the first scans miss either way,
+        # which the third sees or not depending on 0.02 mm of other residuals; the blended press irons the same
+        # cloth (docs/control.md, "Blending")
         self.blend = False
         # also each ironing action's lift into the next step's transit (blend_steps, the planner's): measured
         # (docs/control.md), off until the safety suite's fault phases (tests/safety/conftest.py) find the
