@@ -56,7 +56,8 @@ from .surface import GRIP_LIFT
 from .targets import BumpTarget, ClothOutline, outline_exit, rectangle_outline
 
 GRASP_YAWS_DEG = (0, 90, 180, -90, 45, -45, 135, -135)  # relative to the pull direction
-REST_SECONDS = 7.0  # robot time of setting the iron down on its rest and taking it back (measured: 6.5 s from home)
+REST_SECONDS = 7.0  # robot time of setting the iron down on its rest and taking it back (6.5 s from home when set; 4.0 s since
+# the set-down stays above the rest, fc8b452, docs/control.md: the estimate is kept, the pull choices not re-tuned)
 CROSSING_SECONDS = 20.0  # a pull that drags another bump to be pulled is taken only when nothing else works
 OFF_AREA_SECONDS = 3.0
 CONE_SECONDS = 6.0  # per step of the cone (pull_cone_deg) off the bump's short axis
