@@ -146,7 +146,11 @@ def main(argv=None) -> int:
     ap.add_argument("--sift-source", help="image the SIFT descriptor is taken from (default: the shipped choice)")
     ap.add_argument("--use-height", action="store_true",
                     help="the model also reads the fused surface's ridge features (perception.classifier.height_ridges)")
+    ap.add_argument("--sift-size", type=float, default=12.0, help="keypoint size of the main SIFT descriptor (cells)")
+    ap.add_argument("--extra-sift", nargs="*", default=[], metavar="SOURCE:SIZE",
+                    help="more dense SIFT descriptors read per cell (ratio:6): source combined or ratio, size in cells")
     args = ap.parse_args(argv)
+    extra = tuple((src, float(sz)) for src, _, sz in (e.partition(":") for e in args.extra_sift))
     dirs = training_scenes(Path(args.data), args.mixed, args.per_class, parse_more(args.more))
     dirs += [residual_scene(Path(args.data), RESIDUAL_SEED + i) for i in range(args.residual)]  # last: the
     # samples of the scenes before them are drawn as without them
@@ -158,7 +162,8 @@ def main(argv=None) -> int:
                                     use_height=args.use_height or None, progress=progress,
                                     negatives=None if args.no_negatives else [negatives_of(d) for d in dirs],
                                     mine=args.mine, n_mine=args.mine_cells, n_mine_false=args.mine_false_cells,
-                                    C=args.C, n_components=args.components)
+                                    C=args.C, n_components=args.components, sift_size=args.sift_size,
+                                    extra_sift=extra)
     # the model file says how it was made (PixelClassifier.info, JSON in the file)
     model.info = {"trained_by": " ".join(["python", "bench/train_classifier.py"]
                                          + (sys.argv[1:] if argv is None else list(argv))),

@@ -146,22 +146,24 @@ class FeatureMaps:
         return self._dense[key]
 
 
-def feature_maps(d: Discontinuity, hm: HeightMap | None = None, dense: tuple = ((), 12.0)) -> FeatureMaps:
+def feature_maps(d: Discontinuity, hm: HeightMap | None = None, dense: tuple = ((), 12.0),
+                 extra: tuple = ()) -> FeatureMaps:
     """The maps of the light images (and, with ``hm``, of the fused surface: :func:`height_ridges`).
 
     ``dense`` = (sources, size): the dense SIFT of these images ("combined", "ratio") is computed too, on
     other threads while this one computes the shading maps (``fusion.THREADS``; OpenCV and numpy release the
-    GIL), and kept for :meth:`FeatureMaps.dense_sift`.
+    GIL), and kept for :meth:`FeatureMaps.dense_sift`; ``extra``: more (source, size) pairs computed alike.
     """
     L1, L2, LC = _log_images(d)
     LR = L1 - L2
     sift_image = np.clip(128 + 400 * LC, 0, 255).astype(np.uint8)
     sift_ratio = np.clip(128 + 200 * LR, 0, 255).astype(np.uint8)
     sources, size = dense
+    pairs = list(dict.fromkeys([(src, float(size)) for src in sources] + [(src, float(sz)) for src, sz in extra]))
     images = {"combined": sift_image, "ratio": sift_ratio}
-    pool = ThreadPoolExecutor(min(fusion.THREADS, len(sources))) if fusion.THREADS > 1 and sources else None
+    pool = ThreadPoolExecutor(min(fusion.THREADS, len(pairs))) if fusion.THREADS > 1 and pairs else None
     try:
-        jobs = {(src, size): pool.submit(DenseSift, images[src], size) for src in sources} if pool else {}
+        jobs = {(src, sz): pool.submit(DenseSift, images[src], sz) for src, sz in pairs} if pool else {}
         maps = []
         for L in (L1, L2, LR):
             g1 = cv2.GaussianBlur(L, (0, 0), 1.0)  # the Hessian's and the gradient's at one cell
@@ -176,9 +178,9 @@ def feature_maps(d: Discontinuity, hm: HeightMap | None = None, dense: tuple = (
     finally:
         if pool:
             pool.shutdown()
-    for src in sources:
-        if (src, size) not in dense_sift:
-            dense_sift[(src, size)] = DenseSift(images[src], size)
+    for src, sz in pairs:
+        if (src, sz) not in dense_sift:
+            dense_sift[(src, sz)] = DenseSift(images[src], sz)
     return FeatureMaps(sift_image, shading, ridge.astype(np.float32, copy=False), sift_ratio,
                        height_ridges(hm) if hm is not None else None, dense_sift)
 
@@ -213,10 +215,12 @@ SIFT_SOURCES = ("combined", "ratio", "both")
 
 def features_at(fm: FeatureMaps, rows: np.ndarray, cols: np.ndarray, sift_size: float,
                 use_sift: bool = True, use_shading: bool = True, sift_octave: int = 0,
-                sift_source: str = "combined", use_height: bool = False) -> np.ndarray:
-    """Feature rows at the cells: SIFT of ``sift_source`` ("combined", "ratio" or "both"), the surface's
-    :func:`height_ridges` (``use_height``), then the shading scalars (last: the candidate criterion is
-    read back from them)."""
+                sift_source: str = "combined", use_height: bool = False,
+                extra_sift: tuple = ()) -> np.ndarray:
+    """Feature rows at the cells: SIFT of ``sift_source`` ("combined", "ratio" or "both"), then the extra
+    dense SIFT descriptors ``extra_sift`` (``(source, size)`` pairs: "combined" or "ratio" at another keypoint
+    size), the surface's :func:`height_ridges` (``use_height``), then the shading scalars (last: the candidate
+    criterion is read back from them)."""
     parts = []
     for source in (("combined", "ratio") if sift_source == "both" else (sift_source,)) if use_sift else ():
         if sift_octave == 0:
@@ -224,6 +228,8 @@ def features_at(fm: FeatureMaps, rows: np.ndarray, cols: np.ndarray, sift_size: 
         else:  # a model read from a coarser octave: OpenCV's own descriptor
             img = fm.sift_image if source == "combined" else fm.sift_ratio_image
             parts.append(sift_at(img, rows, cols, sift_size, sift_octave))
+    for source, size in extra_sift:
+        parts.append(fm.dense_sift(source, float(size)).at(rows, cols))
     if use_height:
         parts.append(_need_height(fm)[:, rows, cols].T)
     if use_shading:
@@ -259,6 +265,7 @@ class PixelClassifier:
     sift_source: str = "combined"
     use_height: bool = False
     info: dict = field(default_factory=dict)
+    extra_sift: tuple = ()  # ((source, size), ...): dense SIFT descriptors read after the main one
 
     # -------------------------------------------------------------------------- inference
     def decision(self, X: np.ndarray) -> np.ndarray:
@@ -319,7 +326,7 @@ class PixelClassifier:
         ``hm`` (or ``fm`` made with it)."""
         sources = (("combined", "ratio") if self.sift_source == "both" else (self.sift_source,)) \
             if self.use_sift and self.sift_octave == 0 else ()
-        fm = fm or feature_maps(d, hm if self.use_height else None, (sources, self.sift_size))
+        fm = fm or feature_maps(d, hm if self.use_height else None, (sources, self.sift_size), self.extra_sift)
         if self.use_height:
             _need_height(fm)
         mask = d.valid if mask is None else (mask & d.valid)
@@ -328,7 +335,7 @@ class PixelClassifier:
         if len(rows):
             S[rows, cols] = self.probability(features_at(fm, rows, cols, self.sift_size, self.use_sift,
                                                          self.use_shading, self.sift_octave, self.sift_source,
-                                                         self.use_height))
+                                                         self.use_height, self.extra_sift))
         s = self.stride if stride is None else stride
         if s > 1:
             S = cv2.dilate(S, np.ones((s, s), np.uint8)) * mask
@@ -349,7 +356,10 @@ class PixelClassifier:
                                                               float(self.stride), float(self.sift_octave),
                                                               float(SIFT_SOURCES.index(self.sift_source)),
                                                               float(self.use_height)]),
-                            info=np.array(json.dumps(jsonable_info(self.info))))
+                            info=np.array(json.dumps(jsonable_info(self.info))),
+                            **({"extra_sift": np.array([[SIFT_SOURCES.index(src), float(sz)]
+                                                        for src, sz in self.extra_sift], np.float64)}
+                               if self.extra_sift else {}))
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> "PixelClassifier":
@@ -364,7 +374,9 @@ class PixelClassifier:
                        float(sc[1]), float(sc[2]), float(sc[3]), float(sc[4]), float(sc[5]), bool(sc[6]),
                        bool(sc[7]), int(sc[8]), int(sc[9]) if len(sc) > 9 else 0,
                        SIFT_SOURCES[int(sc[10])] if len(sc) > 10 else "combined",
-                       bool(sc[11]) if len(sc) > 11 else False, {**_saved_info(z), "source": str(p)})
+                       bool(sc[11]) if len(sc) > 11 else False, {**_saved_info(z), "source": str(p)},
+                       tuple((SIFT_SOURCES[int(a)], float(b)) for a, b in z["extra_sift"])
+                       if "extra_sift" in z else ())
         except FileNotFoundError:
             raise ModelError(p, "classifier model file missing") from None
         except ModelError:
@@ -401,7 +413,8 @@ def fit_platt(f: np.ndarray, y: np.ndarray) -> tuple[float, float]:
 def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, sift_size: float = 12.0,
                      use_sift: bool = True, use_shading: bool = True, n_components: int = 300, C: float = 1.0,
                      stride: int = 1, seed: int = 0, sift_octave: int = 0,
-                     sift_source: str = "combined", use_height: bool = False) -> PixelClassifier:
+                     sift_source: str = "combined", use_height: bool = False,
+                     extra_sift: tuple = ()) -> PixelClassifier:
     """Fit scaler, Nystroem RBF map, linear SVM on 80% of (X, y) and Platt's sigmoid on the other 20%."""
     from sklearn.kernel_approximation import Nystroem
     from sklearn.svm import LinearSVC
@@ -422,7 +435,7 @@ def train_classifier(X: np.ndarray, y: np.ndarray, candidate_threshold: float, s
                             ny.components_.astype(np.float32), ny.normalization_.astype(np.float32), gamma,
                             svm.coef_[0].astype(np.float32), float(svm.intercept_[0]), -1.0, 0.0,
                             candidate_threshold, sift_size, use_sift, use_shading, stride, sift_octave,
-                            sift_source, use_height)
+                            sift_source, use_height, extra_sift=tuple((s, float(z)) for s, z in extra_sift))
     a, b = fit_platt(model.decision(X[va]), y[va])
     model.platt_a, model.platt_b = a, b
     return model

@@ -92,7 +92,8 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
                       n_pos: int = 600, n_random: int = 600, n_hard: int = 900, exclusion: float = 0.006,
                       sift_size: float = SIFT_SIZE, sift_octave: int = SIFT_OCTAVE,
                       sift_source: str = DEFAULT_SIFT_SOURCE, use_height: bool = DEFAULT_USE_HEIGHT,
-                      negative_cells: np.ndarray | None = None, n_negative: int = 300) -> Samples:
+                      negative_cells: np.ndarray | None = None, n_negative: int = 300,
+                      extra_sift: tuple = ()) -> Samples:
     valid = disc.valid & cloth
     pos = label_cells & valid
     k = int(round(2 * exclusion / hm.cell)) | 1
@@ -121,7 +122,8 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
     r, c = np.concatenate(rows), np.concatenate(cols)
     y = np.zeros(len(r), np.int32)
     y[:len(pr)] = 1
-    X = features_at(fm, r, c, sift_size, sift_octave=sift_octave, sift_source=sift_source, use_height=use_height)
+    X = features_at(fm, r, c, sift_size, sift_octave=sift_octave, sift_source=sift_source, use_height=use_height,
+                    extra_sift=extra_sift)
     return Samples(X, y, fm.ridge[pr, pc], r, c)
 
 
@@ -144,7 +146,7 @@ def mined_from_scan(model: PixelClassifier, label_cells: np.ndarray, hm, disc, c
         if not len(r):
             continue
         X = features_at(fm, r, c, model.sift_size, model.use_sift, model.use_shading, model.sift_octave,
-                        model.sift_source, model.use_height)
+                        model.sift_source, model.use_height, model.extra_sift)
         S = model.probability(X)
         wrong = np.nonzero((S < level) if want else (S >= level))[0]
         cap = n_mine if want or n_mine_false is None else n_mine_false
@@ -162,7 +164,7 @@ def mined_from_scan(model: PixelClassifier, label_cells: np.ndarray, hm, disc, c
 
 def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: float = SIFT_SIZE,
                        sift_octave: int = SIFT_OCTAVE, sift_source: str = DEFAULT_SIFT_SOURCE,
-                       use_height: bool = DEFAULT_USE_HEIGHT, **kw) -> PixelClassifier:
+                       use_height: bool = DEFAULT_USE_HEIGHT, extra_sift: tuple = (), **kw) -> PixelClassifier:
     """Fit the classifier on pooled samples; the candidate threshold keeps ``recall`` of the positives."""
     X = np.concatenate([s.X for s in samples])
     y = np.concatenate([s.y for s in samples])
@@ -175,7 +177,7 @@ def train_from_samples(samples: list[Samples], recall: float = 0.99, sift_size: 
     # the classifier only ever sees candidates: train it on candidates
     neg_keep = (y == 1) | (_ridge_of(X) >= thr)
     return train_classifier(X[neg_keep], y[neg_keep], thr, sift_size=sift_size, sift_octave=sift_octave,
-                            sift_source=sift_source, use_height=use_height, **kw)
+                            sift_source=sift_source, use_height=use_height, extra_sift=extra_sift, **kw)
 
 
 def _ridge_of(X: np.ndarray) -> np.ndarray:
@@ -226,7 +228,7 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
                    sift_source: str | None = None, use_height: bool | None = None,
                    progress: Callable[[ScanProgress], None] | None = None,
                    negatives: list | None = None, mine: int = 0, n_mine: int = 300, n_mine_false: int | None = None,
-                   **fit) -> tuple[PixelClassifier, dict]:
+                   sift_size: float = SIFT_SIZE, extra_sift: tuple = (), **fit) -> tuple[PixelClassifier, dict]:
     """Train a classifier on labelled scans (``labels[i]`` for ``scans[i]``, see :func:`find_label_file`).
 
     ``negatives[i]`` (optional, None or a list of ``((x0, y0), (x1, y1), halfwidth)`` table-frame segments)
@@ -252,13 +254,15 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
         hm, disc, cloth, fm = prepare(scan)
         neg = negatives[i] if negatives is not None else None
         s = samples_from_scan(scan, label_from_image(mask, hm, scan), hm, disc, cloth, fm, rng, sift_source=src,
-                              use_height=height, negative_cells=label_from_segments(neg, hm) if neg else None)
+                              use_height=height, negative_cells=label_from_segments(neg, hm) if neg else None,
+                              sift_size=sift_size, extra_sift=extra_sift)
         samples.append(s)
         if progress:
             progress(ScanProgress(i + 1, len(scans), Path(scan_dir), len(s.y), int(s.y.sum()),
                                   time.perf_counter() - t))
     t1 = time.perf_counter()
-    model = train_from_samples(samples, seed=seed, sift_source=src, use_height=height, **fit)
+    model = train_from_samples(samples, seed=seed, sift_source=src, use_height=height, sift_size=sift_size,
+                               extra_sift=extra_sift, **fit)
     mined = []
     for _ in range(mine):  # hard examples: what the model just fitted gets wrong on its own training scans
         found = []
@@ -272,11 +276,13 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
                 found.append(m)
         mined.append((sum(int(m.y.sum()) for m in found), sum(int((m.y == 0).sum()) for m in found)))
         samples += found
-        model = train_from_samples(samples, seed=seed, sift_source=src, use_height=height, **fit)
+        model = train_from_samples(samples, seed=seed, sift_source=src, use_height=height, sift_size=sift_size,
+                               extra_sift=extra_sift, **fit)
     return model, {"scans": len(scans), "samples": int(sum(len(s.y) for s in samples)),
                    "mined": [list(m) for m in mined],
                    "scans_with_negatives": sum(1 for n in (negatives or []) if n),
                    "positives": int(sum(int(s.y.sum()) for s in samples)),
                    "candidate_threshold": model.candidate_threshold, "sift_source": src,
-                   "use_height": height,
+                   "use_height": height, "sift_size": sift_size,
+                   **({"extra_sift": [list(e) for e in extra_sift]} if extra_sift else {}),
                    "features_s": round(t1 - t0, 2), "fit_s": round(time.perf_counter() - t1, 2)}

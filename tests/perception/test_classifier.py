@@ -102,3 +102,36 @@ def test_a_height_model_round_trips_and_needs_the_height_map(tmp_path):
         m2.score_map(disc)
     S = m2.score_map(disc, hm=hm)
     assert S.shape == hm.height.shape and np.all((S >= 0) & (S <= 1)) and (S > 0).sum() > 50
+
+
+def test_a_model_with_extra_descriptors_round_trips_and_reads_them(tmp_path):
+    """``extra_sift``: dense SIFT of more (source, size) pairs, read after the main descriptor; saved in the
+    file (a model written without it reads as none)."""
+    from perception.classifier import N_SHADING, feature_maps, features_at
+    from perception.discontinuity import Discontinuity
+
+    m = PixelClassifier.load()
+    assert m.extra_sift == ()
+    n_main = m.mean.shape[0] - N_SHADING
+    rng = np.random.default_rng(3)
+    d = n_main + 128 + N_SHADING
+    m.mean, m.scale = np.zeros(d, np.float32), np.ones(d, np.float32)
+    m.landmarks = rng.standard_normal((m.landmarks.shape[0], d)).astype(np.float32)
+    m.extra_sift = (("ratio", 6.0),)
+    m.save(tmp_path / "x.npz")
+    m2 = PixelClassifier.load(tmp_path / "x.npz")
+    assert m2.extra_sift == (("ratio", 6.0),)
+    _, X = _ridge_map()
+    side = np.tanh((X - 0.15) / 0.002) * np.exp(-0.5 * ((X - 0.15) / 0.004) ** 2)
+    n1 = (1 + 0.6 * side + 0.01 * rng.standard_normal(X.shape)).astype(np.float32)
+    n2 = (1 - 0.6 * side + 0.01 * rng.standard_normal(X.shape)).astype(np.float32)
+    disc = Discontinuity(n1, n2, np.sqrt(n1 * n1 + n2 * n2), np.ones(X.shape, bool))
+    fm = feature_maps(disc, dense=(("combined", "ratio"), 12.0), extra=(("ratio", 6.0),))
+    rows, cols = np.array([80, 80]), np.array([100, 40])
+    F = features_at(fm, rows, cols, 12.0, sift_source="both", extra_sift=(("ratio", 6.0),))
+    assert F.shape == (2, d)
+    # the extra block is the ratio's descriptor at size 6, not the size-12 one
+    assert np.allclose(F[:, n_main:n_main + 128], fm.dense_sift("ratio", 6.0).at(rows, cols))
+    assert not np.allclose(F[:, n_main:n_main + 128], fm.dense_sift("ratio", 12.0).at(rows, cols))
+    S = m2.score_map(disc)
+    assert S.shape == X.shape and np.all((S >= 0) & (S <= 1)) and (S > 0).sum() > 50
