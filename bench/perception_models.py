@@ -39,7 +39,8 @@ from perception.standing import height_score  # noqa: E402
 
 STAGE_FILES = ("fusion", "bumps", "bumpsplit", "discontinuity", "outline", "classifier", "dsift", "scan",
                "standing", "config")
-SIFT = (("combined", "ratio"), 12.0)  # every shipped or trained model reads these (training.SIFT_SIZE)
+SIFT = (("combined", "ratio"), 12.0)  # every shipped or trained model reads these (training.SIFT_SIZE); a
+# model's extra descriptors (extra_sift: the shipped one reads the ratio's at size 6) are made when first read
 
 
 def _key(d: Path) -> str:

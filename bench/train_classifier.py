@@ -3,8 +3,17 @@
 The training is the user's: every scene is a scan directory with its ``label.png`` (``ironing sim render``
 writes it for the simulator, ``bench/alt_render.py`` for the independent renderer), and the model is fitted
 by :func:`perception.training.train_on_scans`, the function behind ``ironing train-classifier``. The shipped
-model (SIFT of the combined image) predates the recording of its training. The two candidates of SIFT of
-both images measured in docs/perception.md were made by (each file's ``info["trained_by"]``)::
+model (SIFT of both images and a finer descriptor of the log ratio, docs/perception.md "A finer descriptor of
+the ratio") was made by (its ``info["trained_by"]``)::
+
+    python bench/train_classifier.py --mixed 4 --per-class 2 --sift-source both
+        --more sim/striped=3 sim/askew=3 sim/subtle=3 alt/subtle=3 --extra-sift ratio:6
+        --data /tmp/ironing-train --out perception/models/wrinkle_svm.npz         (52 scenes; one line)
+
+``--extra-sift`` given with no value trains without the extra descriptor (the models before it). The first
+shipped model (SIFT of the combined image) predates the recording of its training. The two candidates of SIFT
+of both images measured in docs/perception.md were made by (each file's ``info["trained_by"]``; today add
+``--extra-sift`` with no value for the same features)::
 
     python bench/train_classifier.py --mixed 4 --per-class 2 --sift-source both
         --more sim/striped=3 sim/askew=3 sim/subtle=3 --data DIR                  (49 scenes; one line)
@@ -123,6 +132,23 @@ def negatives_of(scene: Path) -> list:
     return out
 
 
+def faint_of(scene: Path, below: float) -> list:
+    """The table-frame segments ((x0, y0), (x1, y1), halfwidth) of the scene's permanent wrinkles (at least the
+    label's 0.5 mm, on no bump) lower than ``below`` (m), half-width as the label's: the faint wrinkles
+    ``--faint-positives`` draws more labelled cells of."""
+    truth = json.loads((scene / "truth.json").read_text())
+    limit = _sibling("scoring").MIN_HEIGHT
+    out = []
+    for w in truth.get("wrinkles", []):
+        h = w.get("max_height", w.get("height", 1.0))
+        if w.get("on_bump") or not limit <= h < below:
+            continue
+        line = w.get("polyline") or [w["p0"], w["p1"]]
+        hw = max(0.002, w.get("width", 0.0) / 3)
+        out += [(tuple(a), tuple(b), hw) for a, b in zip(line[:-1], line[1:])]
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mixed", type=int, default=16, help="scenes of the whole envelope, per renderer")
@@ -147,10 +173,18 @@ def main(argv=None) -> int:
     ap.add_argument("--use-height", action="store_true",
                     help="the model also reads the fused surface's ridge features (perception.classifier.height_ridges)")
     ap.add_argument("--sift-size", type=float, default=12.0, help="keypoint size of the main SIFT descriptor (cells)")
-    ap.add_argument("--extra-sift", nargs="*", default=[], metavar="SOURCE:SIZE",
-                    help="more dense SIFT descriptors read per cell (ratio:6): source combined or ratio, size in cells")
+    ap.add_argument("--extra-sift", nargs="*", default=None, metavar="SOURCE:SIZE",
+                    help="more dense SIFT descriptors read per cell (ratio:6; source combined or ratio, size in "
+                         "cells); default the shipped choice (perception.training.DEFAULT_EXTRA_SIFT); "
+                         "given with no value: none")
+    ap.add_argument("--faint-positives", type=int, default=0,
+                    help="per scene, this many more labelled cells drawn on wrinkles lower than --faint-below")
+    ap.add_argument("--faint-below", type=float, default=0.0016, help="(m) the faint wrinkles' height bound")
     args = ap.parse_args(argv)
-    extra = tuple((src, float(sz)) for src, _, sz in (e.partition(":") for e in args.extra_sift))
+    extra = None if args.extra_sift is None else \
+        tuple((src, float(sz)) for src, _, sz in (e.partition(":") for e in args.extra_sift))
+    if extra and any(src not in ("combined", "ratio") or sz <= 0 for src, sz in extra):
+        raise SystemExit(f"--extra-sift {' '.join(args.extra_sift)}: expected SOURCE:SIZE, SOURCE combined or ratio")
     dirs = training_scenes(Path(args.data), args.mixed, args.per_class, parse_more(args.more))
     dirs += [residual_scene(Path(args.data), RESIDUAL_SEED + i) for i in range(args.residual)]  # last: the
     # samples of the scenes before them are drawn as without them
@@ -163,7 +197,9 @@ def main(argv=None) -> int:
                                     negatives=None if args.no_negatives else [negatives_of(d) for d in dirs],
                                     mine=args.mine, n_mine=args.mine_cells, n_mine_false=args.mine_false_cells,
                                     C=args.C, n_components=args.components, sift_size=args.sift_size,
-                                    extra_sift=extra)
+                                    extra_sift=extra, n_positive=args.faint_positives,
+                                    positives=[faint_of(d, args.faint_below) for d in dirs]
+                                    if args.faint_positives else None)
     # the model file says how it was made (PixelClassifier.info, JSON in the file)
     model.info = {"trained_by": " ".join(["python", "bench/train_classifier.py"]
                                          + (sys.argv[1:] if argv is None else list(argv))),

@@ -40,6 +40,9 @@ SIFT_SIZE = 12.0
 SIFT_OCTAVE = 0
 # SIFT of the combined image and of the albedo-free log ratio: the shipped model's choice (docs/perception.md)
 DEFAULT_SIFT_SOURCE = "both"
+# and one more descriptor of the log ratio at size 6 (0.9 cm histogram cells): the shipped model's choice since
+# issue 13's faint wrinkles (docs/perception.md, "A finer descriptor of the ratio")
+DEFAULT_EXTRA_SIFT = (("ratio", 6.0),)
 DEFAULT_USE_HEIGHT = False
 
 
@@ -93,7 +96,8 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
                       sift_size: float = SIFT_SIZE, sift_octave: int = SIFT_OCTAVE,
                       sift_source: str = DEFAULT_SIFT_SOURCE, use_height: bool = DEFAULT_USE_HEIGHT,
                       negative_cells: np.ndarray | None = None, n_negative: int = 300,
-                      extra_sift: tuple = ()) -> Samples:
+                      extra_sift: tuple = (), positive_cells: np.ndarray | None = None,
+                      n_positive: int = 300) -> Samples:
     valid = disc.valid & cloth
     pos = label_cells & valid
     k = int(round(2 * exclusion / hm.cell)) | 1
@@ -119,9 +123,19 @@ def samples_from_scan(scan: Scan, label_cells: np.ndarray, hm, disc, cloth, fm, 
             i = rng.choice(len(xr), min(n_negative, len(xr)), replace=False)
             rows.append(xr[i])
             cols.append(xc[i])
+    n_extra = 0
+    if positive_cells is not None:  # more labelled cells where asked (faint wrinkles), drawn after all the rest
+        er, ec = np.nonzero(positive_cells & pos)
+        if len(er):
+            i = rng.choice(len(er), min(n_positive, len(er)), replace=False)
+            rows.append(er[i])
+            cols.append(ec[i])
+            n_extra = len(i)
     r, c = np.concatenate(rows), np.concatenate(cols)
     y = np.zeros(len(r), np.int32)
     y[:len(pr)] = 1
+    if n_extra:
+        y[-n_extra:] = 1
     X = features_at(fm, r, c, sift_size, sift_octave=sift_octave, sift_source=sift_source, use_height=use_height,
                     extra_sift=extra_sift)
     return Samples(X, y, fm.ridge[pr, pc], r, c)
@@ -228,11 +242,19 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
                    sift_source: str | None = None, use_height: bool | None = None,
                    progress: Callable[[ScanProgress], None] | None = None,
                    negatives: list | None = None, mine: int = 0, n_mine: int = 300, n_mine_false: int | None = None,
-                   sift_size: float = SIFT_SIZE, extra_sift: tuple = (), **fit) -> tuple[PixelClassifier, dict]:
+                   sift_size: float = SIFT_SIZE, extra_sift: tuple | None = None, positives: list | None = None,
+                   n_positive: int = 300, **fit) -> tuple[PixelClassifier, dict]:
     """Train a classifier on labelled scans (``labels[i]`` for ``scans[i]``, see :func:`find_label_file`).
 
     ``negatives[i]`` (optional, None or a list of ``((x0, y0), (x1, y1), halfwidth)`` table-frame segments)
     marks cells of scan ``i`` known not to be wrinkles (see the module doc); they are sampled as negatives.
+
+    ``sift_size`` / ``extra_sift``: the main descriptor's keypoint size and the extra (source, size) descriptors
+    (None: :data:`DEFAULT_EXTRA_SIFT`, the shipped model's; ``()``: none).
+
+    ``positives[i]`` (optional, the same form): labelled cells of scan ``i`` near these segments are drawn
+    again as positives, up to ``n_positive`` (after every other draw: a scan without them samples as before):
+    the faint wrinkles, to weight the training toward them.
 
     ``mine`` rounds of hard-example mining (:func:`mined_from_scan`): after each fit, every scan is read again,
     up to ``n_mine`` of its labelled candidate cells the model scores below the wrinkle-pixel level and up to
@@ -244,6 +266,7 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
     """
     rng = np.random.default_rng(seed)
     src = sift_source or DEFAULT_SIFT_SOURCE
+    extra_sift = DEFAULT_EXTRA_SIFT if extra_sift is None else tuple((a, float(b)) for a, b in extra_sift)
     height = DEFAULT_USE_HEIGHT if use_height is None else use_height
     samples = []
     t0 = time.perf_counter()
@@ -253,9 +276,11 @@ def train_on_scans(scans: list[Path], labels: list[Path | None], *, seed: int = 
         mask = load_label_png(find_label_file(lab, Path(scan_dir)), scan.image_shape)
         hm, disc, cloth, fm = prepare(scan)
         neg = negatives[i] if negatives is not None else None
+        more = positives[i] if positives is not None else None
         s = samples_from_scan(scan, label_from_image(mask, hm, scan), hm, disc, cloth, fm, rng, sift_source=src,
                               use_height=height, negative_cells=label_from_segments(neg, hm) if neg else None,
-                              sift_size=sift_size, extra_sift=extra_sift)
+                              sift_size=sift_size, extra_sift=extra_sift,
+                              positive_cells=label_from_segments(more, hm) if more else None, n_positive=n_positive)
         samples.append(s)
         if progress:
             progress(ScanProgress(i + 1, len(scans), Path(scan_dir), len(s.y), int(s.y.sum()),

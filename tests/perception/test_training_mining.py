@@ -16,7 +16,7 @@ def _setup(scan_master):
 
 def _S(model, fm, r, c):
     return model.probability(features_at(fm, r, c, model.sift_size, model.use_sift, model.use_shading,
-                                         model.sift_octave, model.sift_source, model.use_height))
+                                         model.sift_octave, model.sift_source, model.use_height, model.extra_sift))
 
 
 def test_mined_cells_are_the_models_mistakes(scan_master):
@@ -33,7 +33,8 @@ def test_mined_cells_are_the_models_mistakes(scan_master):
     assert m is not None and len(m.y) == 20 and m.y.all() and len(m.ridge_pos) == 0
     assert (label & cloth & disc.valid & cand)[m.rows, m.cols].all()
     assert (_S(model, fm, m.rows, m.cols) < 0.99).all()
-    assert np.allclose(m.X, features_at(fm, m.rows, m.cols, model.sift_size, sift_source=model.sift_source))
+    assert np.allclose(m.X, features_at(fm, m.rows, m.cols, model.sift_size, sift_source=model.sift_source,
+                                        extra_sift=model.extra_sift))
     # a lax level: most candidates away from the wrinkles are "false"; none of them is near a label
     m = mined_from_scan(model, label, hm, disc, cloth, fm, np.random.default_rng(1), n_mine=0, level=0.01,
                         n_mine_false=30)

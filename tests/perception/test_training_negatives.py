@@ -65,3 +65,36 @@ def test_the_negatives_of_a_scene_are_its_wrinkles_below_the_labels_limit(tmp_pa
     assert [hw for _, _, hw in neg] == pytest.approx([0.003, 0.003, 0.002])
     (tmp_path / "truth.json").write_text(json.dumps({"wrinkles": wrinkles[2:]}))
     assert tc.negatives_of(tmp_path) == []
+
+
+def test_faint_positives_are_more_labelled_cells_drawn_after_the_usual_draws(scan_master):
+    scan = load_scan(scan_master)
+    hm, disc, cloth, fm = prepare(scan)
+    label = label_from_image(load_label_png(scan_master / "label.png", scan.image_shape), hm, scan)
+    everywhere = np.ones(hm.shape, bool)  # every labelled cell is "faint": the draws stay on the label
+    plain = samples_from_scan(scan, label, hm, disc, cloth, fm, np.random.default_rng(3))
+    more = samples_from_scan(scan, label, hm, disc, cloth, fm, np.random.default_rng(3), positive_cells=everywhere,
+                             n_positive=50)
+    n = len(plain.y)
+    assert np.array_equal(more.rows[:n], plain.rows) and np.array_equal(more.y[:n], plain.y)
+    assert np.array_equal(more.ridge_pos, plain.ridge_pos)  # the candidate threshold is the usual positives'
+    assert len(more.y) == n + 50 and more.y[n:].all()
+    assert (label & cloth)[more.rows[n:], more.cols[n:]].all()
+    off = samples_from_scan(scan, label, hm, disc, cloth, fm, np.random.default_rng(3), positive_cells=~label,
+                            n_positive=50)
+    assert len(off.y) == n  # nothing drawn off the label
+
+
+def test_the_faint_wrinkles_of_a_scene(tmp_path, monkeypatch):
+    tc = _bench("train_classifier", monkeypatch)
+    wrinkles = [
+        {"p0": [0, 0], "p1": [0.1, 0], "width": 0.009, "max_height": 0.0012, "on_bump": False},  # faint
+        {"p0": [0, 0.1], "p1": [0.1, 0.1], "width": 0.004, "height": 0.0014, "on_bump": False},  # faint (alt)
+        {"p0": [0, 0.2], "p1": [0.1, 0.2], "width": 0.006, "max_height": 0.003, "on_bump": False},  # high
+        {"p0": [0, 0.3], "p1": [0.1, 0.3], "width": 0.006, "max_height": 0.0012, "on_bump": True},  # a fold
+        {"p0": [0, 0.4], "p1": [0.1, 0.4], "width": 0.006, "max_height": 0.0003, "on_bump": False},  # a residual
+    ]
+    (tmp_path / "truth.json").write_text(json.dumps({"wrinkles": wrinkles}))
+    faint = tc.faint_of(tmp_path, 0.0016)
+    assert [(a, b) for a, b, _ in faint] == [((0, 0), (0.1, 0)), ((0, 0.1), (0.1, 0.1))]
+    assert [hw for _, _, hw in faint] == pytest.approx([0.003, 0.002])
