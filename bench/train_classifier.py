@@ -2,17 +2,18 @@
 
 The training is the user's: every scene is a scan directory with its ``label.png`` (``ironing sim render``
 writes it for the simulator, ``bench/alt_render.py`` for the independent renderer), and the model is fitted
-by :func:`perception.training.train_on_scans`, the function behind ``ironing train-classifier``. The candidate
-with a finer descriptor of the log ratio (docs/perception.md "A finer descriptor of the ratio"; measured, not
-shipped) was made by::
+by :func:`perception.training.train_on_scans`, the function behind ``ironing train-classifier``. The shipped
+model (SIFT of both images and a finer descriptor of the log ratio, docs/perception.md "A finer descriptor of
+the ratio") was made by (its ``info["trained_by"]``)::
 
     python bench/train_classifier.py --mixed 4 --per-class 2 --sift-source both
         --more sim/striped=3 sim/askew=3 sim/subtle=3 alt/subtle=3 --extra-sift ratio:6
-        --data /tmp/ironing-train --out MODEL                                       (52 scenes; one line)
+        --data /tmp/ironing-train --out perception/models/wrinkle_svm.npz         (52 scenes; one line)
 
-The first shipped model (SIFT of the combined image) predates the recording of its training. The two
-candidates of SIFT of both images measured in docs/perception.md (the first is the one shipped) were made by
-(each file's ``info["trained_by"]``)::
+``--extra-sift`` given with no value trains without the extra descriptor (the models before it). The first
+shipped model (SIFT of the combined image) predates the recording of its training. The two candidates of SIFT
+of both images measured in docs/perception.md were made by (each file's ``info["trained_by"]``; today add
+``--extra-sift`` with no value for the same features)::
 
     python bench/train_classifier.py --mixed 4 --per-class 2 --sift-source both
         --more sim/striped=3 sim/askew=3 sim/subtle=3 --data DIR                  (49 scenes; one line)
@@ -174,7 +175,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sift-size", type=float, default=12.0, help="keypoint size of the main SIFT descriptor (cells)")
     ap.add_argument("--extra-sift", nargs="*", default=None, metavar="SOURCE:SIZE",
                     help="more dense SIFT descriptors read per cell (ratio:6; source combined or ratio, size in "
-                         "cells); default the shipped choice (perception.training.DEFAULT_EXTRA_SIFT: none)")
+                         "cells); default the shipped choice (perception.training.DEFAULT_EXTRA_SIFT); "
+                         "given with no value: none")
     ap.add_argument("--faint-positives", type=int, default=0,
                     help="per scene, this many more labelled cells drawn on wrinkles lower than --faint-below")
     ap.add_argument("--faint-below", type=float, default=0.0016, help="(m) the faint wrinkles' height bound")

@@ -14,9 +14,9 @@ rectified table grid of :mod:`perception.discontinuity`:
   descriptor sees stripes and checks instead of the wrinkles (alt_render subtle 0.58 -> 0.83, askew 0.75 ->
   1.00), and the mission clears 20 of 20 random layouts against 17: the shipped model reads both
   (docs/perception.md, "Training the classifier"). ``extra_sift``: more dense SIFT descriptors, (source, size)
-  pairs read after the main one(s): the log ratio's at size 6 too (0.9 cm histogram cells against 1.8 cm) found
-  alt_render subtle wrinkles the shipped model misses (0.68 -> 0.88 F1) but less of the long_wrinkle scenario's
-  first scan: measured, not shipped (docs/perception.md, "A finer descriptor of the ratio"). A model may also read
+  pairs read after the main one(s); the shipped model reads the log ratio's at size 6 too (0.9 cm histogram
+  cells against 1.8 cm: the narrow ridge of a 1-1.5 mm wrinkle, not the stripes or print around it; alt_render
+  subtle 0.68 -> 0.88, docs/perception.md "A finer descriptor of the ratio"). A model may also read
   ``N_HEIGHT`` features of the fused surface (``use_height``, :func:`height_ridges`: ridge strength of the
   height at three scales, local relief), blind to albedo and to the lights; they come between the SIFT
   descriptor and the shading scalars. Saved in the model file; off in models written before it.

@@ -40,10 +40,9 @@ SIFT_SIZE = 12.0
 SIFT_OCTAVE = 0
 # SIFT of the combined image and of the albedo-free log ratio: the shipped model's choice (docs/perception.md)
 DEFAULT_SIFT_SOURCE = "both"
-# no extra descriptor: the shipped model's choice. One more of the log ratio at size 6 (("ratio", 6.0)) finds
-# more faint wrinkles on the bench but less of the long_wrinkle scenario's first scan (docs/perception.md, "A
-# finer descriptor of the ratio"): measured, not shipped
-DEFAULT_EXTRA_SIFT = ()
+# and one more descriptor of the log ratio at size 6 (0.9 cm histogram cells): the shipped model's choice since
+# issue 13's faint wrinkles (docs/perception.md, "A finer descriptor of the ratio")
+DEFAULT_EXTRA_SIFT = (("ratio", 6.0),)
 DEFAULT_USE_HEIGHT = False
 
 

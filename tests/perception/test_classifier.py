@@ -111,11 +111,12 @@ def test_a_model_with_extra_descriptors_round_trips_and_reads_them(tmp_path):
     from perception.discontinuity import Discontinuity
 
     m = PixelClassifier.load()
-    assert m.extra_sift == ()  # the shipped model reads none
+    assert m.extra_sift == (("ratio", 6.0),)  # the shipped model reads one (docs/perception.md)
+    m.extra_sift = ()
     m.save(tmp_path / "none.npz")
     assert PixelClassifier.load(tmp_path / "none.npz").extra_sift == ()  # no array in the file: none
     assert "extra_sift" not in np.load(tmp_path / "none.npz").files
-    n_main = m.mean.shape[0] - N_SHADING
+    n_main = m.mean.shape[0] - N_SHADING - 128
     rng = np.random.default_rng(3)
     d = n_main + 128 + N_SHADING
     m.mean, m.scale = np.zeros(d, np.float32), np.ones(d, np.float32)

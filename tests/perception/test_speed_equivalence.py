@@ -169,15 +169,14 @@ def test_the_shipped_models_scores_are_those_of_the_reference_features_and_decis
     hm, disc, cloth = master_disc
     model = PixelClassifier.load(None)
     assert model.sift_source == "both" and model.sift_octave == 0  # what the references stand for
+    assert model.extra_sift == (("ratio", 6.0),)
     S = model.score_map(disc, mask=cloth, stride=1, hm=hm)
     fm = feature_maps(disc)  # no dense SIFT made ahead: each is made when read
     rows, cols = model.candidates(fm, cloth & disc.valid, 1)
     X = features_at(fm, rows, cols, model.sift_size, sift_source="both", extra_sift=model.extra_sift)
     assert np.array_equal(X[:, :128], reference_dense_sift(fm.sift_image, rows, cols))
     assert np.array_equal(X[:, 128:256], reference_dense_sift(fm.sift_ratio_image, rows, cols))
-    for i, (source, size) in enumerate(model.extra_sift):  # none in the shipped model; any a model reads
-        img = fm.sift_image if source == "combined" else fm.sift_ratio_image
-        assert np.array_equal(X[:, 256 + 128 * i:384 + 128 * i], reference_dense_sift(img, rows, cols, size))
+    assert np.array_equal(X[:, 256:384], reference_dense_sift(fm.sift_ratio_image, rows, cols, 6.0))
     f = reference_decision(model, X)
     assert np.array_equal(model.decision(X), f)
     ref = np.zeros_like(S)
